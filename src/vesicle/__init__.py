@@ -1,0 +1,8 @@
+"""vesicle: shapes of axisymmetric lipid vesicles with filaments and impurities.
+
+Implements the purely dissipative Helfrich dynamics of Shibuya, Saito and Hyuga (2000),
+its equilibria, the rod and ring filaments, and curvature-coupled impurities.
+All quantities are in the dimensionless units of :mod:`vesicle.units`.
+"""
+
+__version__ = "0.1.0"
