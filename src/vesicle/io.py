@@ -1,0 +1,163 @@
+"""Results as self-describing xarray Datasets, and netCDF files written atomically.
+
+Every variable carries ``units`` (from :data:`vesicle.units.UNITS`) and ``long_name``; the
+global attributes say how the file was made (package version, git commit, method, N,
+tolerances, the problem).  :func:`write_netcdf` writes under a temporary name in the same
+folder and renames, so an interrupted run never leaves a half-written file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from . import __version__
+from .units import UNITS
+
+_GIT_COMMIT: str | None = None
+
+
+def git_commit() -> str:
+    """The commit of the source tree this package runs from, or 'unknown'."""
+    global _GIT_COMMIT
+    if _GIT_COMMIT is None:
+        here = Path(__file__).resolve().parent
+        try:
+            out = subprocess.run(
+                ["git", "rev-parse", "HEAD"],
+                cwd=here,
+                capture_output=True,
+                text=True,
+                timeout=5,
+                check=True,
+            )
+            commit = out.stdout.strip()
+            dirty = subprocess.run(
+                ["git", "status", "--porcelain", "--untracked-files=no"],
+                cwd=here,
+                capture_output=True,
+                text=True,
+                timeout=5,
+                check=True,
+            ).stdout.strip()
+            _GIT_COMMIT = commit + ("-dirty" if dirty else "")
+        except (OSError, subprocess.SubprocessError):
+            _GIT_COMMIT = os.environ.get("VESICLE_GIT_COMMIT", "unknown")
+    return _GIT_COMMIT
+
+
+def provenance(**extra) -> dict:
+    """Global attributes common to every file: package version, commit, and ``extra``
+    (values that are not str/int/float are stored as JSON strings)."""
+    attrs = {
+        "title": "vesicle: axisymmetric vesicle shapes (Shibuya, Saito and Hyuga 2000)",
+        "vesicle_version": __version__,
+        "git_commit": git_commit(),
+        "units_note": (
+            "lengths in R0 (A = 4 pi R0^2), energy in 8 pi kappa, pressure P R0^3/kappa, "
+            "force F R0/(4 pi kappa), time eta R0^4/kappa"
+        ),
+        "Conventions": "CF-1.8 (in spirit)",
+    }
+    for k, v in extra.items():
+        if v is None:
+            continue
+        attrs[k] = (
+            v if isinstance(v, str | int | float | np.integer | np.floating) else json.dumps(v)
+        )
+    return attrs
+
+
+def var(data, dims, units: str, long_name: str, **attrs) -> xr.Variable:
+    """A variable with its ``units`` (a key of UNITS or a unit string) and ``long_name``."""
+    return xr.Variable(
+        dims, data, {"units": UNITS.get(units, units), "long_name": long_name, **attrs}
+    )
+
+
+def result_to_dataset(result, **extra_attrs) -> xr.Dataset:
+    """The contour along s and the scalars of a :class:`vesicle.solvers.Result`."""
+    geo = result.geometry
+    p = result.problem
+    s = geo.arclength
+    ds = xr.Dataset(
+        {
+            "rho": var(geo.rho, "s", "length", "distance from the symmetry axis"),
+            "z": var(geo.z, "s", "length", "height along the symmetry axis"),
+            "C1": var(geo.c1, "s", "curvature", "azimuthal principal curvature z_s/rho (Eq. 8)"),
+            "C2": var(geo.c2, "s", "curvature", "meridional principal curvature (Eq. 8)"),
+            "H": var(geo.h, "s", "curvature", "mean curvature H = C1 + C2"),
+            "energy": var(result.energy, (), "energy", "bending energy (Eq. 1)"),
+            "area": var(geo.area, (), "area", "membrane area"),
+            "volume": var(geo.volume, (), "volume", "enclosed volume"),
+            "reduced_volume": var(geo.reduced_volume, (), "reduced_volume", "reduced volume v"),
+            "sigma": var(result.sigma, (), "tension", "surface tension sigma R0^2/kappa"),
+            "pressure": var(result.pressure, (), "pressure", "pressure p = P R0^3/kappa"),
+            "pole_distance": var(geo.pole_distance, (), "length", "distance between the poles"),
+            "equator_radius": var(geo.equator_radius, (), "length", "radius at mid-height"),
+            "N": var(geo.n, (), "dimensionless", "number of grid intervals"),
+            "converged": var(
+                int(result.converged),
+                (),
+                "dimensionless",
+                "1 if the steady-state criterion was met",
+                flag_values="0 1",
+                flag_meanings="no yes",
+            ),
+            "residual": var(
+                result.residual,
+                (),
+                "1",
+                "final max |v_n| (units eta R0^3/kappa... velocity in R0 per time unit)",
+            ),
+            "steps": var(result.steps, (), "dimensionless", "steps (or Newton iterations) taken"),
+            "sim_time": var(result.sim_time, (), "time", "simulated (pseudo-)time"),
+            "wall_time": var(result.wall_time, (), "seconds", "wall-clock time of the solve"),
+        },
+        coords={"s": var(s, "s", "length", "arclength from the bottom pole")},
+    )
+    ds["residual"].attrs["units"] = "R0 kappa/(eta R0^4)"
+    ds["residual"].attrs["long_name"] = "final max |v_n|, the steady-state residual"
+    for k, v in result.multipliers.items():
+        if k in ("sigma", "pressure"):
+            continue
+        if k.endswith("_force"):
+            ds[k] = var(v / (4 * np.pi), (), "force", f"{k.replace('_', ' ')} (multiplier)")
+        elif k == "drift":
+            ds[k] = var(v, (), "R0 kappa/(eta R0^4)", "rigid drift velocity along z (gauge)")
+    ds.attrs.update(
+        provenance(
+            method=result.method,
+            status=result.status,
+            message=result.message,
+            tol=result.tol,
+            mode=p.mode,
+            problem={
+                k: getattr(p, k) for k in ("mode", "v", "pressure", "tension", "c0", "rod", "ring")
+            },
+            **extra_attrs,
+        )
+    )
+    return ds
+
+
+def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
+    """Write ``ds`` to ``path`` atomically: a temporary file in the same folder, then rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path

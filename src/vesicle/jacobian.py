@@ -1,0 +1,65 @@
+"""Coloured finite-difference Jacobians of banded residuals.
+
+A residual whose row attached to node i depends only on unknowns of nodes within
+``band`` of i has a Jacobian that is recovered from one residual evaluation per colour:
+unknowns of the same field whose nodes are 2·band + 1 apart never share a row (Curtis,
+Powell and Reid).  With F fields that is F (2 band + 1) evaluations, whatever N.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+
+def colour_groups(
+    row_node: np.ndarray, fields: Sequence[tuple[int, int, int]], band: int
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Colour groups of a banded residual.
+
+    Parameters
+    ----------
+    row_node : node each residual row is attached to.
+    fields : for each per-node field, (first node, last node, offset of its first unknown
+        in the unknown vector).
+    band : rows of node i depend on unknowns of nodes i−band..i+band only.
+
+    Returns
+    -------
+    list of (unknowns perturbed together, rows they reach, the column of each such row).
+    """
+    period = 2 * band + 1
+    groups = []
+    i = row_node
+    for lo, hi, off in fields:
+        nodes_all = np.arange(lo, hi + 1)
+        for k in range(period):
+            nodes = nodes_all[nodes_all % period == k]
+            if len(nodes) == 0:
+                continue
+            j = i + ((k - i) % period)
+            j = np.where(j > i + band, j - period, j)
+            ok = (j >= lo) & (j <= hi)
+            rows = np.nonzero(ok)[0]
+            groups.append((off + (nodes - lo), rows, off + (j[ok] - lo)))
+    return groups
+
+
+def banded_fd(
+    fun: Callable[[np.ndarray], np.ndarray],
+    y: np.ndarray,
+    f0: np.ndarray,
+    groups: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    eps: float = 1e-7,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rows, cols, values) of the banded part of ∂fun/∂y by forward differences."""
+    rows_all, cols_all, vals_all = [], [], []
+    for cols_pert, rows, cols in groups:
+        yp = y.copy()
+        yp[cols_pert] += eps
+        d = (fun(yp) - f0) / eps
+        rows_all.append(rows)
+        cols_all.append(cols)
+        vals_all.append(d[rows])
+    return np.concatenate(rows_all), np.concatenate(cols_all), np.concatenate(vals_all)

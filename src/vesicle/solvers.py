@@ -1,0 +1,560 @@
+"""Two integrators of the dissipative dynamics behind one interface, and the steady state.
+
+``explicit``
+    The paper's scheme: forward Euler in time of Eq. 11 with the tangential velocity of
+    Eq. 10, the multipliers fixed at every step by the linear conditions dA/dt = dV/dt = 0
+    (Eq. 6, and the same for a filament constraint).  A weak restoring term, −γ (C − C0),
+    in each constraint rate and a weak pull of the nodes toward equal chords remove the drift
+    of round-off and time stepping.  Stable for Δt ≲ 0.03 Δs⁴ only: the reference, and the
+    baseline of every speed comparison.
+
+``fast``
+    Pseudo-transient continuation: linearly implicit (backward) Euler steps of the same
+    dynamics, projected on the normal, with the node spacing fixed by the algebraic gauge
+    "all chords equal", the constraints imposed exactly and the multipliers solved with the
+    shape.  The step grows as the residual falls (switched evolution relaxation), so the
+    iteration turns into Newton's method on the steady state v_n = 0 and converges
+    quadratically.  The Jacobian is banded (each v_n reaches ±4 nodes) bordered by the
+    multiplier columns and constraint rows; its banded part is built by coloured finite
+    differences (:mod:`vesicle.jacobian`) from 18 residual evaluations, whatever N.
+
+Steady-state criterion (both methods): max_i |v_n,i| ≤ max(``tol``, round-off floor) with
+every constraint met to 1e-10 (relative); the floor, 20 ε (N/π)⁴, is the round-off of the
+fourth differences in v_n (4e-10 at N = 120, 8e-8 at N = 240).  Every :class:`Result`
+records whether it was met, the steps taken, the final residual, the simulated time and
+the wall time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .dynamics import (
+    Problem,
+    constraint_gradients,
+    constraint_values,
+    fixed_fields,
+    multiplier_fields,
+    node_velocity,
+    velocity_adjoint,
+)
+from .errors import ParameterError, check_range
+from .geometry import Contour, Geometry
+from .jacobian import banded_fd, colour_groups
+
+#: integrator names accepted by :func:`relax` and ``--method``
+METHODS = ("explicit", "fast")
+
+#: status values a result can carry
+STATUSES = ("converged", "not_converged", "diverged", "infeasible", "failed")
+
+#: half-width, in nodes, of the dependence of v_n_i on the node positions
+BAND = 4
+
+#: default steady-state tolerance on max |v_n|
+DEFAULT_TOL = 1e-8
+
+_CONSTRAINT_RTOL = 1e-10
+
+
+def roundoff_floor(n: int) -> float:
+    """The smallest max|v_n| that can be resolved at N intervals: v_n holds fourth
+    differences over Δs⁴ ≈ (π/N)⁴, so its round-off is about 20 ε (N/π)⁴."""
+    return 20.0 * np.finfo(float).eps * (n / math.pi) ** 4
+
+
+def effective_tol(tol: float, n: int) -> float:
+    """The tolerance actually applied: ``tol``, or the round-off floor if that is larger."""
+    return max(tol, roundoff_floor(n))
+
+
+@dataclass
+class Result:
+    """The outcome of a relaxation."""
+
+    contour: Contour
+    problem: Problem
+    multipliers: dict[str, float]
+    method: str
+    status: str
+    residual: float
+    steps: int
+    sim_time: float
+    wall_time: float
+    tol: float
+    history: dict[str, np.ndarray] = field(default_factory=dict)
+    message: str = ""
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    @property
+    def geometry(self) -> Geometry:
+        return self.contour.geometry()
+
+    @property
+    def energy(self) -> float:
+        return self.geometry.energy(self.problem.c0)
+
+    @property
+    def sigma(self) -> float:
+        return self.multipliers.get("sigma", self.problem.tension)
+
+    @property
+    def pressure(self) -> float:
+        return self.multipliers.get("pressure", self.problem.pressure)
+
+
+def _constraint_scale(problem: Problem, name: str) -> float:
+    if name == "sigma":
+        return problem.area
+    if name == "pressure":
+        return problem.volume
+    return 1.0
+
+
+def _constraints_met(geo: Geometry, problem: Problem) -> float:
+    """Largest relative constraint violation (drift excluded)."""
+    vals = constraint_values(geo, problem)
+    worst = 0.0
+    for name, val in vals.items():
+        if name == "drift":
+            continue
+        worst = max(worst, abs(val) / _constraint_scale(problem, name))
+    return worst
+
+
+def _bad_shape(geo: Geometry) -> str:
+    """Why a contour is no longer usable, or '' if it is."""
+    if not (np.all(np.isfinite(geo.rho)) and np.all(np.isfinite(geo.z))):
+        return "non-finite node coordinates"
+    c = geo.chords
+    if np.min(c) < 0.2 * np.mean(c):
+        return "nodes colliding"
+    if np.any(geo.rho[1:-1] <= 0.0):
+        return "contour crossed the axis"
+    return ""
+
+
+# --------------------------------------------------------------------------------------
+# explicit scheme
+# --------------------------------------------------------------------------------------
+def _explicit_multipliers(geo, problem, v0, gauge, gamma):
+    """Multipliers making every constraint rate −γ(C − C0) for ṙ from v0 + Σλφ (Eq. 6)."""
+    phis = multiplier_fields(geo, problem)
+    grads = constraint_gradients(geo, problem)
+    vals = constraint_values(geo, problem)
+    names = list(phis)
+    adj = {j: velocity_adjoint(geo, grads[j]) for j in names}
+    gauge_rate = {j: float(grads[j][0] @ gauge[0] + grads[j][1] @ gauge[1]) for j in names}
+
+    def solve(active):
+        a = np.array([[adj[j] @ phis[k] for k in active] for j in active])
+        b = np.array([-gamma * vals[j] - adj[j] @ v0 - gauge_rate[j] for j in active])
+        return dict(zip(active, np.linalg.solve(a, b)))
+
+    lam = solve(names)
+    if "rod_force" in lam and lam["rod_force"] < 0.0:
+        # the rod only pushes: a vesicle longer than the rod feels no force
+        lam = solve([k for k in names if k != "rod_force"])
+        lam["rod_force"] = 0.0
+    vn = v0 + sum(lam[k] * phis[k] for k in names)
+    return lam, vn
+
+
+def _gauge_pull(geo: Geometry, rate: float):
+    """Tangential pull of the nodes toward equal chords: v_t = rate (S_i^target − S_i)."""
+    s = np.concatenate(([0.0], np.cumsum(geo.chords)))
+    target = s[-1] * np.arange(geo.n + 1) / geo.n
+    vt = rate * (target - s)
+    t_r, t_z = geo.tangent
+    gr, gz = vt * t_r, vt * t_z
+    gr[0] = gr[-1] = 0.0
+    gz[0] = gz[-1] = 0.0
+    return gr, gz
+
+
+def explicit_stable_dt(geo: Geometry, problem: Problem, sigma: float = 0.0) -> float:
+    """Largest safe forward-Euler step: 0.03 Δs⁴, and 0.1 Δs²/|σ| under tension."""
+    ds = float(np.min(geo.g))
+    dt = 0.03 * ds**4
+    if sigma:
+        dt = min(dt, 0.1 * ds**2 / abs(sigma))
+    return dt
+
+
+def explicit(
+    problem: Problem,
+    contour: Contour,
+    *,
+    tol: float = DEFAULT_TOL,
+    dt: float | None = None,
+    max_steps: int = 10_000_000,
+    max_time: float = math.inf,
+    max_wall: float = math.inf,
+    check_every: int = 200,
+    record_every: int = 0,
+    asymmetric_kick: float = 0.0,
+    kick_time: float = 0.0,
+    stop_at_tol: bool = True,
+    observer=None,
+    observe_every: int = 1,
+) -> Result:
+    """Relax ``contour`` by the paper's explicit scheme (see module docstring).
+
+    ``observer(t, rho, z, multipliers)`` is called every ``observe_every`` steps (and at
+    t = 0); ``stop_at_tol=False`` integrates to ``max_time`` whatever the residual.
+
+    ``asymmetric_kick`` (rod only): for simulated time t < ``kick_time`` the top pole gets
+    (1 + kick) and the bottom (1 − kick) times the rod force, the paper's asymmetric start.
+    ``record_every`` > 0 stores (t, E, max|v_n|, A, V) every that many steps.
+    """
+    t0 = time.perf_counter()
+    rho = contour.rho.copy()
+    z = contour.z.copy()
+    t = 0.0
+    lam: dict[str, float] = {}
+    hist = {k: [] for k in ("time", "energy", "residual", "area", "volume")}
+    status, message, residual = "not_converged", "", math.inf
+    step = 0
+    sigma_guess = 0.0
+    tol_eff = effective_tol(tol, contour.n)
+    for step in range(1, max_steps + 1):
+        geo = Geometry(rho, z)
+        step_dt = dt if dt is not None else explicit_stable_dt(geo, problem, sigma_guess)
+        gamma = 0.02 / step_dt
+        v0 = fixed_fields(geo, problem)
+        gauge = _gauge_pull(geo, 0.01 / step_dt)
+        lam, vn = _explicit_multipliers(geo, problem, v0, gauge, gamma)
+        if asymmetric_kick and t < kick_time and "rod_force" in lam:
+            load = multiplier_fields(geo, problem)["rod_force"]
+            f = lam["rod_force"]
+            vn = vn + asymmetric_kick * f * load * np.where(
+                np.arange(geo.n + 1) < geo.n // 2, -1, 1
+            )
+        sigma_guess = lam.get("sigma", problem.tension)
+        if step % check_every == 0 or step == 1:
+            residual = float(np.max(np.abs(vn)))
+            if not math.isfinite(residual):
+                status, message = "diverged", "non-finite normal velocity"
+                break
+            if stop_at_tol and residual <= tol_eff and _constraints_met(geo, problem) < 1e-8:
+                status = "converged"
+                break
+        if record_every and (step - 1) % record_every == 0:
+            hist["time"].append(t)
+            hist["energy"].append(geo.energy(problem.c0))
+            hist["residual"].append(float(np.max(np.abs(vn))))
+            hist["area"].append(geo.area)
+            hist["volume"].append(geo.volume)
+        if observer is not None and (step - 1) % observe_every == 0:
+            observer(t, rho, z, lam)
+        rdot, zdot = node_velocity(geo, vn)
+        rho = rho + step_dt * (rdot + gauge[0])
+        z = z + step_dt * (zdot + gauge[1])
+        t += step_dt
+        bad = _bad_shape(Geometry(rho, z)) if step % check_every == 0 else ""
+        if bad:
+            status, message = "diverged", bad
+            break
+        if t >= max_time:
+            message = "simulated-time budget reached"
+            break
+        if time.perf_counter() - t0 > max_wall:
+            message = "wall-time budget reached"
+            break
+    else:
+        message = "step budget reached"
+    if status == "not_converged" and not stop_at_tol:
+        geo = Geometry(rho, z)
+        v0 = fixed_fields(geo, problem)
+        lam, vn = _explicit_multipliers(geo, problem, v0, (0 * rho, 0 * z), 0.0)
+        residual = float(np.max(np.abs(vn)))
+        if residual <= tol_eff:
+            status = "converged"
+    return Result(
+        contour=Contour(rho, z),
+        problem=problem,
+        multipliers={k: float(v) for k, v in lam.items()},
+        method="explicit",
+        status=status,
+        residual=residual,
+        steps=step,
+        sim_time=t,
+        wall_time=time.perf_counter() - t0,
+        tol=tol,
+        history={k: np.array(v) for k, v in hist.items() if v},
+        message=message,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# fast scheme: pseudo-transient continuation to Newton
+# --------------------------------------------------------------------------------------
+class _Layout:
+    """Unknown vector y = [ρ_1..ρ_{N−1}, z_0..z_N, λ_1..λ_m] and its colouring."""
+
+    def __init__(self, n: int, names: tuple[str, ...]):
+        self.n = n
+        self.names = names
+        self.m = len(names)
+        self.n_rho = n - 1
+        self.n_z = n + 1
+        self.size = self.n_rho + self.n_z + self.m
+        self.n_local = (n + 1) + (n - 1)  # normal rows, gauge rows
+
+    def pack(self, rho, z, lam) -> np.ndarray:
+        return np.concatenate((rho[1:-1], z, [lam.get(k, 0.0) for k in self.names]))
+
+    def unpack(self, y):
+        n = self.n
+        rho = np.zeros(n + 1)
+        rho[1:-1] = y[: self.n_rho]
+        z = y[self.n_rho : self.n_rho + self.n_z]
+        lam = dict(zip(self.names, y[self.n_rho + self.n_z :]))
+        return rho, z, lam
+
+
+class _FastSystem:
+    """Residual and Jacobian of one linearly implicit step (or of the steady state)."""
+
+    def __init__(self, problem: Problem, n: int):
+        self.problem = problem
+        self.lay = _Layout(n, problem.multipliers())
+        self._colour_rows()
+
+    def _colour_rows(self):
+        n = self.lay.n
+        # the node each local row is attached to: normal rows 0..N, gauge rows 1..N-1
+        row_node = np.concatenate((np.arange(n + 1), np.arange(1, n)))
+        self.groups = colour_groups(row_node, ((1, n - 1, 0), (0, n, self.lay.n_rho)), BAND)
+
+    def local(self, y, y_old, inv_dt, vn_extra=None):
+        """Normal rows inv_dt n·(r − r_old) − v_n and gauge rows N (c_{i+1/2} − c_{i−1/2})."""
+        rho, z, lam = self.lay.unpack(y)
+        geo = Geometry(rho, z)
+        vn = fixed_fields(geo, self.problem)
+        for k, phi in multiplier_fields(geo, self.problem).items():
+            vn = vn + lam[k] * phi
+        if vn_extra is not None:
+            vn = vn + vn_extra
+        n_r, n_z = geo.normal
+        if inv_dt:
+            rho_o, z_o, _ = self.lay.unpack(y_old)
+            normal = inv_dt * ((rho - rho_o) * n_r + (z - z_o) * n_z) - vn
+        else:
+            normal = -vn
+        c = geo.chords
+        gauge = self.lay.n * (c[1:] - c[:-1])
+        return np.concatenate((normal, gauge)), geo, vn
+
+    def residual(self, y, y_old, inv_dt):
+        loc, geo, vn = self.local(y, y_old, inv_dt)
+        vals = constraint_values(geo, self.problem)
+        cons = [vals[k] / _constraint_scale(self.problem, k) for k in self.lay.names]
+        return np.concatenate((loc, cons)), geo, vn
+
+    def jacobian(self, y, y_old, inv_dt, r_local, geo):
+        lay = self.lay
+        r, c, v = banded_fd(lambda yp: self.local(yp, y_old, inv_dt)[0], y, r_local, self.groups)
+        rows_all, cols_all, vals_all = [r], [c], [v]
+        # multiplier columns of the normal rows: −φ_k
+        base = lay.n_rho + lay.n_z
+        phis = multiplier_fields(geo, self.problem)
+        for a, k in enumerate(lay.names):
+            phi = phis[k]
+            nz = np.nonzero(phi)[0]
+            rows_all.append(nz)
+            cols_all.append(np.full(len(nz), base + a))
+            vals_all.append(-phi[nz])
+        # constraint rows
+        grads = constraint_gradients(geo, self.problem)
+        for a, k in enumerate(lay.names):
+            gr, gz = grads[k]
+            scale = _constraint_scale(self.problem, k)
+            g = np.concatenate((gr[1:-1], gz)) / scale
+            nz = np.nonzero(g)[0]
+            rows_all.append(np.full(len(nz), lay.n_local + a))
+            cols_all.append(nz)
+            vals_all.append(g[nz])
+        r = np.concatenate(rows_all)
+        c = np.concatenate(cols_all)
+        v = np.concatenate(vals_all)
+        return sp.csc_matrix((v, (r, c)), shape=(lay.size, lay.size))
+
+
+def _initial_multipliers(problem: Problem, geo: Geometry) -> dict[str, float]:
+    """Least-squares multipliers for the start: minimise |v_c + Σλφ| (a good Newton start)."""
+    phis = multiplier_fields(geo, problem)
+    v0 = fixed_fields(geo, problem)
+    names = list(phis)
+    a = np.stack([phis[k] for k in names], axis=1)
+    w = np.sqrt(np.maximum(geo.ops.w * geo.rho * geo.g, 1e-12))
+    lam, *_ = np.linalg.lstsq(a * w[:, None], -v0 * w, rcond=None)
+    out = dict(zip(names, lam))
+    if "rod_force" in out:
+        out["rod_force"] = max(out["rod_force"], 0.0)
+    return out
+
+
+def fast(
+    problem: Problem,
+    contour: Contour,
+    *,
+    tol: float = DEFAULT_TOL,
+    dt0: float = 1e-4,
+    dt_max: float = 1e12,
+    max_steps: int = 2000,
+    max_wall: float = math.inf,
+    multipliers: dict[str, float] | None = None,
+    record: bool = False,
+    dt_fixed: float | None = None,
+    max_time: float = math.inf,
+    stop_at_tol: bool = True,
+    observer=None,
+) -> Result:
+    """Relax ``contour`` to the steady state by pseudo-transient continuation (see module
+    docstring).  ``multipliers`` warm-starts σ, p and the forces (from a neighbouring
+    solution).
+
+    With ``dt_fixed`` the step stays fixed: a time-accurate (first-order, L-stable)
+    linearly implicit Euler integration of the dynamics up to ``max_time``;
+    ``observer(t, rho, z, multipliers)`` is then called after every step (and at t = 0).
+    """
+    t0 = time.perf_counter()
+    sysm = _FastSystem(problem, contour.n)
+    lay = sysm.lay
+    geo = contour.geometry()
+    lam0 = dict(multipliers) if multipliers else _initial_multipliers(problem, geo)
+    for k in lay.names:
+        lam0.setdefault(k, 0.0)
+    y = lay.pack(contour.rho, contour.z, lam0)
+    dt = dt_fixed if dt_fixed else dt0
+    t = 0.0
+    if observer is not None:
+        observer(0.0, contour.rho, contour.z, lam0)
+    hist = {k: [] for k in ("time", "energy", "residual", "dt")}
+    status, message = "not_converged", "step budget reached"
+    _res_ss, _, vn = sysm.residual(y, y, 0.0)
+    residual = float(np.max(np.abs(vn)))
+    prev = max(residual, 1e-300)
+    steps = 0
+    rejected = 0
+    stalled = 0
+    tol_eff = effective_tol(tol, contour.n)
+    while steps < max_steps:
+        if time.perf_counter() - t0 > max_wall:
+            message = "wall-time budget reached"
+            break
+        inv_dt = 0.0 if dt >= dt_max else 1.0 / dt
+        r, geo, vn = sysm.residual(y, y, inv_dt)
+        jac = sysm.jacobian(y, y, inv_dt, r[: lay.n_local], geo)
+        try:
+            dy = spla.spsolve(jac, -r)
+        except (RuntimeError, ValueError) as exc:  # singular matrix
+            dy = np.full_like(y, np.nan)
+            message = f"linear solve failed: {exc}"
+        y_new = y + dy
+        rho_n, z_n, lam_n = lay.unpack(y_new)
+        geo_n = Geometry(rho_n, z_n)
+        bad = "non-finite step" if not np.all(np.isfinite(dy)) else _bad_shape(geo_n)
+        if bad and dt_fixed:
+            status, message = "diverged", bad
+            break
+        if bad:
+            rejected += 1
+            dt *= 0.1
+            if rejected > 30 or dt < 1e-14:
+                status, message = "diverged", bad
+                break
+            continue
+        steps += 1
+        t += dt if inv_dt else 0.0
+        y = y_new
+        _, _, vn = sysm.residual(y, y, 0.0)
+        residual = float(np.max(np.abs(vn)))
+        if record:
+            hist["time"].append(t)
+            hist["energy"].append(geo_n.energy(problem.c0))
+            hist["residual"].append(residual)
+            hist["dt"].append(dt)
+        if not math.isfinite(residual):
+            status, message = "diverged", "non-finite normal velocity"
+            break
+        if observer is not None:
+            observer(t, rho_n, z_n, lam_n)
+        if dt_fixed:
+            if t >= max_time * (1 - 1e-12):
+                converged = residual <= tol_eff
+                status, message = ("converged" if converged else "not_converged"), ""
+                break
+            continue
+        if (
+            stop_at_tol
+            and residual <= tol_eff
+            and _constraints_met(geo_n, problem) < _CONSTRAINT_RTOL
+        ):
+            status, message = "converged", ""
+            break
+        stalled = stalled + 1 if (dt >= dt_max and residual > 0.5 * prev) else 0
+        if stalled >= 8:
+            message = "residual stalled above the tolerance (round-off level?)"
+            break
+        # switched evolution relaxation
+        dt = min(dt_max, dt * min(4.0, max(0.25, prev / residual)))
+        prev = residual
+    rho, z, lam = lay.unpack(y)
+    if lam.get("rod_force", 0.0) < 0.0:
+        # the rod only pushes: a vesicle longer than the rod is free
+        return _release_rod(problem, contour, tol=tol, max_steps=max_steps, t0=t0)
+    return Result(
+        contour=Contour(rho, z),
+        problem=problem,
+        multipliers={k: float(v) for k, v in lam.items()},
+        method="fast",
+        status=status,
+        residual=residual,
+        steps=steps,
+        sim_time=t,
+        wall_time=time.perf_counter() - t0,
+        tol=tol,
+        history={k: np.array(v) for k, v in hist.items() if v},
+        message=message,
+    )
+
+
+def _release_rod(problem, contour, *, tol, max_steps, t0):
+    """The free vesicle, for a rod shorter than its free pole distance (force 0)."""
+    from dataclasses import replace
+
+    free = fast(replace(problem, rod=None), contour, tol=tol, max_steps=max_steps)
+    free.problem = problem
+    free.multipliers["rod_force"] = 0.0
+    free.wall_time = time.perf_counter() - t0
+    free.message = "rod shorter than the free vesicle: no force"
+    return free
+
+
+def relax(
+    problem: Problem,
+    contour: Contour,
+    method: str = "fast",
+    **kwargs,
+) -> Result:
+    """Relax ``contour`` under ``problem`` with the named integrator (``explicit``/``fast``)."""
+    if method not in METHODS:
+        raise ParameterError("method", method, f"must be one of {', '.join(METHODS)}")
+    tol = kwargs.get("tol", DEFAULT_TOL)
+    check_range("tol", tol, 0.0, 1.0, lo_open=True)
+    return (
+        explicit(problem, contour, **kwargs)
+        if method == "explicit"
+        else fast(problem, contour, **kwargs)
+    )
