@@ -22,6 +22,24 @@ from .units import UNITS
 
 _GIT_COMMIT: str | None = None
 
+#: status of a point in a sweep; stored as the integer index, with flag_values/flag_meanings
+STATUS_FLAGS = ("converged", "not_converged", "infeasible", "failed", "diverged", "branch_lost")
+
+
+def status_code(status: str) -> int:
+    """Integer code of a status name (see :data:`STATUS_FLAGS`)."""
+    return STATUS_FLAGS.index(status)
+
+
+def status_attrs() -> dict:
+    """CF flag attributes for a status variable."""
+    return {
+        "flag_values": np.arange(len(STATUS_FLAGS), dtype=np.int8),
+        "flag_meanings": " ".join(STATUS_FLAGS),
+        "long_name": "status of the point",
+        "units": "1",
+    }
+
 
 def git_commit() -> str:
     """The commit of the source tree this package runs from, or 'unknown'."""
