@@ -9,9 +9,10 @@ The meridian (ρ_i, z_i), i = 0..N, runs from the bottom pole (ρ_0 = 0) to the 
     H = C1 + C2,
     Δ̃f = ρ⁻¹ ∂_s(ρ ∂_s f) = f_ss + (ρ_s/ρ) f_s                          (Eq. 9)
 
-with f_s = f_u/g, f_ss = (f_uu − f_u g_u/g)/g².  At a pole C1 = C2 and Δ̃f = 2 f_ss (f even),
-the limits of the expressions above; they are imposed there exactly.  On a sphere of any
-radius R the discrete curvatures are 1/R to the stencil's fourth-order accuracy.
+with f_s = f_u/g, f_ss = (f_uu − f_u g_u/g)/g².  At a pole C1 → C2 and Δ̃f = 2 f_ss (f even),
+the limits of the expressions above (C1 is extrapolated to the pole, see
+:attr:`Geometry.c1`).  On a sphere of any radius R the discrete curvatures are 1/R to the
+stencil's fourth-order accuracy.
 
 Integrals over the surface, dA = 2πρ ds, use the fourth-order pole-aware weights of
 :func:`vesicle.operators.odd_quadrature_weights`:
@@ -109,12 +110,19 @@ class Geometry:
 
     @cached_property
     def c1(self) -> np.ndarray:
-        """Azimuthal curvature C1 = z_s/ρ, equal to C2 at the poles."""
+        """Azimuthal curvature C1 = z_s/ρ.
+
+        At a pole C1 is the limit of z_s/ρ, an even function of u: it is extrapolated from
+        nodes 1 and 2 as a linear function of u² (weights 4/3, −1/3; the error is O(Δs⁴) like
+        the stencils', and every v_n still reaches only ±4 nodes), which keeps its
+        truncation error smooth through the pole (imposing C1 = C2 there instead leaves a
+        grid-scale kink in H that Δ̃H amplifies by 1/Δs²).
+        """
         c1 = np.empty_like(self.rho)
         inner = slice(1, self.n)
         c1[inner] = self.z_u[inner] / (self.g[inner] * self.rho[inner])
-        c1[0] = self.c2[0]
-        c1[-1] = self.c2[-1]
+        c1[0] = (4.0 * c1[1] - c1[2]) / 3.0
+        c1[-1] = (4.0 * c1[-2] - c1[-3]) / 3.0
         return c1
 
     @cached_property

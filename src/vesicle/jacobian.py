@@ -52,13 +52,25 @@ def banded_fd(
     f0: np.ndarray,
     groups: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
     eps: float = 1e-7,
+    central: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(rows, cols, values) of the banded part of ∂fun/∂y by forward differences."""
+    """(rows, cols, values) of the banded part of ∂fun/∂y by central (or forward)
+    differences of step ``eps``.
+
+    For a curvature-driven residual a node displacement ε changes the curvature by about
+    ε/Δs², so the relative truncation error of a difference quotient is (ε/Δs²)² for central
+    differences, against a round-off error of about 1e-15/ε: ε ≈ 1e-6 Δs balances them.
+    """
     rows_all, cols_all, vals_all = [], [], []
     for cols_pert, rows, cols in groups:
         yp = y.copy()
         yp[cols_pert] += eps
-        d = (fun(yp) - f0) / eps
+        if central:
+            ym = y.copy()
+            ym[cols_pert] -= eps
+            d = (fun(yp) - fun(ym)) / (2.0 * eps)
+        else:
+            d = (fun(yp) - f0) / eps
         rows_all.append(rows)
         cols_all.append(cols)
         vals_all.append(d[rows])

@@ -16,7 +16,7 @@
     iteration turns into Newton's method on the steady state v_n = 0 and converges
     quadratically.  The Jacobian is banded (each v_n reaches ±4 nodes) bordered by the
     multiplier columns and constraint rows; its banded part is built by coloured finite
-    differences (:mod:`vesicle.jacobian`) from 18 residual evaluations, whatever N.
+    differences (:mod:`vesicle.jacobian`) from 36 residual evaluations, whatever N.
 
 Steady-state criterion (both methods): max_i |v_n,i| ≤ max(``tol``, round-off floor) with
 every constraint met to 1e-10 (relative); the floor, 20 ε (N/π)⁴, is the round-off of the
@@ -363,7 +363,10 @@ class _FastSystem:
 
     def jacobian(self, y, y_old, inv_dt, r_local, geo):
         lay = self.lay
-        r, c, v = banded_fd(lambda yp: self.local(yp, y_old, inv_dt)[0], y, r_local, self.groups)
+        eps = 1e-6 * float(np.mean(geo.chords))
+        r, c, v = banded_fd(
+            lambda yp: self.local(yp, y_old, inv_dt)[0], y, r_local, self.groups, eps=eps
+        )
         rows_all, cols_all, vals_all = [r], [c], [v]
         # multiplier columns of the normal rows: −φ_k
         base = lay.n_rho + lay.n_z
@@ -411,7 +414,7 @@ def fast(
     tol: float = DEFAULT_TOL,
     dt0: float = 1e-4,
     dt_max: float = 1e12,
-    max_steps: int = 2000,
+    max_steps: int = 400,
     max_wall: float = math.inf,
     multipliers: dict[str, float] | None = None,
     record: bool = False,
@@ -445,6 +448,7 @@ def fast(
     _res_ss, _, vn = sysm.residual(y, y, 0.0)
     residual = float(np.max(np.abs(vn)))
     prev = max(residual, 1e-300)
+    prev_rms = math.sqrt(max(geo.integrate(vn**2), 0.0) / geo.area)
     steps = 0
     rejected = 0
     stalled = 0
@@ -507,8 +511,11 @@ def fast(
         if stalled >= 8:
             message = "residual stalled above the tolerance (round-off level?)"
             break
-        # switched evolution relaxation
-        dt = min(dt_max, dt * min(4.0, max(0.25, prev / residual)))
+        # switched evolution relaxation on the area-weighted rms of v_n (the max over nodes
+        # jumps from step to step at large N and would stall the growth of dt)
+        rms = math.sqrt(max(geo_n.integrate(vn**2), 0.0) / geo_n.area)
+        dt = min(dt_max, dt * min(4.0, max(0.25, prev_rms / max(rms, 1e-300))))
+        prev_rms = rms
         prev = residual
     rho, z, lam = lay.unpack(y)
     if lam.get("rod_force", 0.0) < 0.0:

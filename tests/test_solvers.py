@@ -1,0 +1,194 @@
+"""The dissipative dynamics and its two integrators, checked against exact physics."""
+
+import math
+
+import numpy as np
+import pytest
+
+from vesicle.dynamics import Problem
+from vesicle.errors import ParameterError
+from vesicle.shapes import legendre, sphere, spheroid
+from vesicle.solvers import explicit, fast, relax
+from vesicle.spectra import shape_spectrum
+
+
+def _mode_rate(method, l, p, n):
+    """Measured decay rate of a P_l deformation at fixed area and pressure p.
+
+    The discrete sphere is an equilibrium only to O(h²); the unperturbed run is subtracted
+    so that the linear dynamics about the discrete equilibrium is what is measured.
+    """
+    beta = -(l + 2) * (l - 1) * (l * (l + 1) - p / 2)  # Eq. 25, c0 = 0
+    t_end = 1.2 / abs(beta)
+    problem = Problem(mode="area_pressure", pressure=p)
+
+    def run(contour):
+        ts, amps = [], []
+
+        def obs(t, rho, z, lam):
+            ts.append(t)
+            amps.append(shape_spectrum(rho, z, l)[l])
+
+        if method == "fast":
+            fast(
+                problem,
+                contour,
+                dt_fixed=0.005 / abs(beta),
+                max_time=t_end,
+                observer=obs,
+                stop_at_tol=False,
+            )
+        else:
+            explicit(
+                problem,
+                contour,
+                dt=0.03 * (math.pi / n) ** 4,
+                max_time=t_end,
+                observer=obs,
+                observe_every=25,
+                stop_at_tol=False,
+            )
+        return np.array(ts), np.array(amps)
+
+    t, a = run(legendre(n, {l: 1e-3}))
+    _, a0 = run(sphere(n))
+    return np.polyfit(t, np.log(np.abs(a - a0)), 1)[0], beta
+
+
+@pytest.mark.parametrize("p", [0.0, -20.0])
+@pytest.mark.parametrize("l", [2, 3, 4])
+def test_mode_decay_rate_fast(l, p):
+    rate, beta = _mode_rate("fast", l, p, 32)
+    assert rate == pytest.approx(beta, rel=0.02)
+
+
+@pytest.mark.parametrize(("l", "p"), [(2, -20.0), (3, 0.0), (4, 0.0), (3, -20.0), (4, -20.0)])
+def test_mode_decay_rate_explicit(l, p):
+    rate, beta = _mode_rate("explicit", l, p, 24)
+    assert rate == pytest.approx(beta, rel=0.02)
+
+
+@pytest.mark.slow
+def test_mode_decay_rate_explicit_l2_p0():
+    rate, beta = _mode_rate("explicit", 2, 0.0, 24)
+    assert rate == pytest.approx(beta, rel=0.02)
+
+
+def test_sphere_stays_put():
+    """The sphere at fixed area and pressure is (to the discretisation) an equilibrium."""
+    n = 120
+    res = fast(Problem(mode="area_pressure", pressure=-20.0), sphere(n))
+    assert res.converged
+    geo = res.geometry
+    assert abs(res.energy - 1) < 1e-6
+    assert np.max(np.abs(geo.h - 2)) < 1e-4
+    assert np.max(np.abs(np.hypot(geo.rho, geo.z) - 1)) < 1e-5
+    assert res.sigma == pytest.approx(10.0, abs=1e-3)  # sphere: σ = −p R/2
+
+
+@pytest.mark.parametrize("kind", ["prolate", "oblate"])
+def test_fast_relaxes_spheroid_to_free_shape(kind):
+    n = 60
+    problem = Problem(mode="area_volume", v=0.7)
+    res = fast(problem, spheroid(n, 0.7, kind), record=True)
+    assert res.converged
+    geo = res.geometry
+    assert abs(geo.area / (4 * math.pi) - 1) < 1e-6
+    assert abs(geo.reduced_volume / 0.7 - 1) < 1e-6
+    # the discrete v_n is the gradient of the discrete energy only to truncation order: near
+    # the fixed point E may rise by that mismatch (measured 1e-9 at N = 60, 2e-10 at 120)
+    e = res.history["energy"]
+    assert np.all(np.diff(e) <= 1e-8 * e[0])
+    assert e[-1] < e[0]
+    assert np.ptp(geo.chords) / np.mean(geo.chords) < 0.01
+    if kind == "prolate":
+        assert geo.equator_radius == pytest.approx(0.425, abs=0.01)
+        assert geo.c2[n // 2] < 0  # a waist: the paper's C2 < 0 at the equator
+        assert geo.pole_distance > 3.5
+    else:
+        assert geo.equator_radius == pytest.approx(1.2285, abs=0.01)
+        assert geo.pole_distance < 0.6
+
+
+def test_explicit_relaxes_and_agrees_with_fast():
+    """Same start, same equilibrium; A and V kept, energy never rises, nodes equidistant."""
+    n = 24
+    problem = Problem(mode="area_volume", v=0.8)
+    start = spheroid(n, 0.8, "prolate")
+    ref = fast(problem, start)
+    res = explicit(problem, start, tol=1e-6, record_every=500)
+    assert ref.converged and res.converged
+    assert res.energy == pytest.approx(ref.energy, rel=1e-4)
+    geo = res.geometry
+    assert abs(geo.area / (4 * math.pi) - 1) < 1e-6
+    assert abs(geo.reduced_volume / 0.8 - 1) < 1e-6
+    e = res.history["energy"]
+    assert np.all(np.diff(e) <= 1e-6 * e[0])  # truncation mismatch at N = 24: 3.5e-7
+    a = res.history["area"]
+    assert np.max(np.abs(a / (4 * math.pi) - 1)) < 1e-6
+    assert np.ptp(geo.chords) / np.mean(geo.chords) < 0.01
+
+
+def test_area_and_volume_do_not_drift_over_a_long_explicit_run():
+    n = 24
+    problem = Problem(mode="area_volume", v=0.9)
+    res = explicit(
+        problem, spheroid(n, 0.9, "oblate"), max_steps=20000, stop_at_tol=False, record_every=1000
+    )
+    a, v = res.history["area"], res.history["volume"]
+    assert np.max(np.abs(a / (4 * math.pi) - 1)) < 1e-6
+    assert np.max(np.abs(v / (0.9 * 4 * math.pi / 3) - 1)) < 1e-6
+
+
+def test_energy_converges_in_n():
+    """Free prolate at v = 0.7: the energy converges at (at least) second order in N."""
+    e = [
+        fast(Problem(mode="area_volume", v=0.7), spheroid(n, 0.7, "prolate")).energy
+        for n in (30, 60, 120)
+    ]
+    order = math.log2(abs(e[0] - e[1]) / abs(e[1] - e[2]))
+    assert order > 1.8
+    assert abs(e[2] - e[1]) < 1e-4 * e[2]
+
+
+def test_tension_pressure_mode_sphere_radius():
+    """Given σ and p the sphere radius is R = −2σ/p (v_n = −2σ/R − p = 0).
+
+    That sphere is unstable to a change of size (d v_n/dR = 2σ/R² > 0), so the dynamics
+    runs away from it; Newton's method from the start (dt0 → ∞) finds it.
+    """
+    problem = Problem(mode="tension_pressure", tension=5.0, pressure=-8.0)
+    res = fast(problem, sphere(40), dt0=1e12)
+    assert res.converged
+    r = np.hypot(res.geometry.rho, res.geometry.z)
+    assert np.mean(r) == pytest.approx(1.25, rel=1e-5)
+
+
+def test_relax_rejects_bad_method_and_tolerance():
+    with pytest.raises(ParameterError, match="method"):
+        relax(Problem(mode="area_volume", v=0.9), sphere(20), method="rk4")
+    with pytest.raises(ParameterError, match="tol"):
+        relax(Problem(mode="area_volume", v=0.9), sphere(20), tol=-1.0)
+
+
+@pytest.mark.parametrize("extra", [{}, {"rod": 3.0}, {"ring": 0.6}])
+def test_coloured_jacobian_equals_dense_jacobian(extra):
+    """The banded colouring assumes every row reaches ±4 nodes; check it column by column."""
+    from vesicle.solvers import _FastSystem
+
+    n = 20
+    problem = Problem(mode="area_volume", v=0.8, **extra)
+    c = spheroid(n, 0.8, "prolate")
+    sysm = _FastSystem(problem, n)
+    lam = dict.fromkeys(problem.multipliers(), 0.3)
+    y = sysm.lay.pack(c.rho, c.z, lam)
+    r0, geo, _ = sysm.residual(y, y, 10.0)
+    jac = sysm.jacobian(y, y, 10.0, r0[: sysm.lay.n_local], geo).toarray()
+    dense = np.empty_like(jac)
+    eps = 1e-7
+    for k in range(len(y)):
+        yp, ym = y.copy(), y.copy()
+        yp[k] += eps
+        ym[k] -= eps
+        dense[:, k] = (sysm.residual(yp, y, 10.0)[0] - sysm.residual(ym, y, 10.0)[0]) / (2 * eps)
+    assert np.max(np.abs(jac - dense)) < 1e-5 * np.max(np.abs(dense))
