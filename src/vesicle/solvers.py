@@ -512,9 +512,10 @@ def fast(
             message = "residual stalled above the tolerance (round-off level?)"
             break
         # switched evolution relaxation on the area-weighted rms of v_n (the max over nodes
-        # jumps from step to step at large N and would stall the growth of dt)
+        # jumps from step to step), with the squared ratio: dt ∝ 1/rms² lets the iteration
+        # reach the Newton regime in about ten steps
         rms = math.sqrt(max(geo_n.integrate(vn**2), 0.0) / geo_n.area)
-        dt = min(dt_max, dt * min(4.0, max(0.25, prev_rms / max(rms, 1e-300))))
+        dt = min(dt_max, dt * min(4.0, max(0.25, (prev_rms / max(rms, 1e-300)) ** 2)))
         prev_rms = rms
         prev = residual
     rho, z, lam = lay.unpack(y)
