@@ -1,0 +1,62 @@
+"""Cost of one equilibrium against N, and the cost of a warm start.
+
+For N = 60, 120, 240, 480: the free prolate at v = 0.7 from the prolate spheroid, to
+tol = 1e-8 with the fast path; median wall time of ``--repeat`` runs and the exponent of a
+power-law fit.  Warm start: the solution at v = 0.7 (and its multipliers) is the start for
+v = 0.71 at N = 120, as in a sweep over neighbouring grid points.
+
+    python bench/scaling.py [--repeat 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from vesicle.dynamics import Problem
+from vesicle.shapes import spheroid
+from vesicle.solvers import fast
+
+
+def median_time(fn, repeat):
+    walls, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        walls.append(time.perf_counter() - t0)
+    return statistics.median(walls), out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--n", type=int, nargs="+", default=[60, 120, 240, 480])
+    args = ap.parse_args()
+    problem = Problem(mode="area_volume", v=0.7)
+    print("| N | median wall | Newton/pseudo-time steps | E |")
+    print("|---|---|---|---|")
+    times = []
+    for n in args.n:
+        start = spheroid(n, 0.7, "prolate")
+        wall, res = median_time(lambda: fast(problem, start), args.repeat)  # noqa: B023
+        times.append(wall)
+        print(f"| {n} | {wall * 1e3:.0f} ms | {res.steps} | {res.energy:.8f} |")
+    slope = np.polyfit(np.log(args.n), np.log(times), 1)[0]
+    print(f"\nfitted exponent: wall ∝ N^{slope:.2f}")
+    base = fast(problem, spheroid(120, 0.7, "prolate"))
+    nxt = Problem(mode="area_volume", v=0.71)
+    wall, res = median_time(
+        lambda: fast(nxt, base.contour, multipliers=base.multipliers, dt0=1e-2), args.repeat
+    )
+    cold, _ = median_time(lambda: fast(nxt, spheroid(120, 0.71, "prolate")), args.repeat)
+    print(
+        f"warm start v = 0.70 → 0.71 at N = 120: {wall * 1e3:.0f} ms ({res.steps} steps, "
+        f"{res.status}); cold start from the spheroid: {cold * 1e3:.0f} ms"
+    )
+
+
+if __name__ == "__main__":
+    main()
