@@ -108,9 +108,9 @@ def rod_load(geo: Geometry) -> np.ndarray:
     F δ0(s) with δ0 = δ/√g (Eq. 12) loads the pole node through the area π(Δs/2)² of the
     polar cap that the node represents.
     """
-    load = np.zeros(geo.n + 1)
-    load[0] = 1.0 / (math.pi * (0.5 * geo.g[0]) ** 2)
-    load[-1] = 1.0 / (math.pi * (0.5 * geo.g[-1]) ** 2)
+    load = np.zeros_like(geo.rho)
+    load[..., 0] = 1.0 / (math.pi * (0.5 * geo.g[..., 0]) ** 2)
+    load[..., -1] = 1.0 / (math.pi * (0.5 * geo.g[..., -1]) ** 2)
     return load
 
 
@@ -121,8 +121,8 @@ def ring_load(geo: Geometry) -> np.ndarray:
     on the grid 1/Δs at the node, projected on the normal (n_ρ).
     """
     m = geo.n // 2
-    load = np.zeros(geo.n + 1)
-    load[m] = geo.normal[0][m] / (2.0 * math.pi * geo.rho[m] * geo.g[m])
+    load = np.zeros_like(geo.rho)
+    load[..., m] = geo.normal[0][..., m] / (2.0 * math.pi * geo.rho[..., m] * geo.g[..., m])
     return load
 
 
@@ -133,7 +133,7 @@ def multiplier_fields(geo: Geometry, problem: Problem) -> dict[str, np.ndarray]:
         if name == "sigma":
             out[name] = -geo.h
         elif name == "pressure":
-            out[name] = -np.ones(geo.n + 1)
+            out[name] = -np.ones_like(geo.rho)
         elif name == "rod_force":
             out[name] = rod_load(geo)
         elif name == "ring_force":

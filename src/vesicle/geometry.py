@@ -30,7 +30,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .operators import Stencils, cumulative_integral, stencils
+from .operators import Stencils, apply, cumulative_integral, stencils
 from .units import AREA_SPHERE, VOLUME_SPHERE
 
 
@@ -54,33 +54,37 @@ class Geometry:
 
     Parameters
     ----------
-    rho, z : node coordinates, ρ_0 = ρ_N = 0 (the pole values are forced to zero).
+    rho, z : node coordinates, ρ_0 = ρ_N = 0 (the pole values are forced to zero).  They may
+        also be 2-D, one contour per row: the node-wise quantities (curvatures, frame,
+        Δ̃, velocities) are then computed for the whole batch at once (used to build
+        Jacobians); the integrals are defined for a single contour only.
     """
 
     def __init__(self, rho: np.ndarray, z: np.ndarray):
         rho = np.array(rho, dtype=float)
-        rho[0] = rho[-1] = 0.0
+        rho[..., 0] = 0.0
+        rho[..., -1] = 0.0
         self.rho = rho
         self.z = np.asarray(z, dtype=float)
-        self.n = len(rho) - 1
+        self.n = rho.shape[-1] - 1
         self.ops: Stencils = stencils(self.n)
 
     # --- first and second derivatives in the node index u -----------------------------
     @cached_property
     def rho_u(self) -> np.ndarray:
-        return self.ops.d1o @ self.rho
+        return apply(self.ops.d1o, self.rho)
 
     @cached_property
     def z_u(self) -> np.ndarray:
-        return self.ops.d1e @ self.z
+        return apply(self.ops.d1e, self.z)
 
     @cached_property
     def rho_uu(self) -> np.ndarray:
-        return self.ops.d2o @ self.rho
+        return apply(self.ops.d2o, self.rho)
 
     @cached_property
     def z_uu(self) -> np.ndarray:
-        return self.ops.d2e @ self.z
+        return apply(self.ops.d2e, self.z)
 
     @cached_property
     def g(self) -> np.ndarray:
@@ -119,10 +123,10 @@ class Geometry:
         grid-scale kink in H that Δ̃H amplifies by 1/Δs²).
         """
         c1 = np.empty_like(self.rho)
-        inner = slice(1, self.n)
+        inner = (..., slice(1, self.n))
         c1[inner] = self.z_u[inner] / (self.g[inner] * self.rho[inner])
-        c1[0] = (4.0 * c1[1] - c1[2]) / 3.0
-        c1[-1] = (4.0 * c1[-2] - c1[-3]) / 3.0
+        c1[..., 0] = (4.0 * c1[..., 1] - c1[..., 2]) / 3.0
+        c1[..., -1] = (4.0 * c1[..., -2] - c1[..., -3]) / 3.0
         return c1
 
     @cached_property
@@ -139,21 +143,21 @@ class Geometry:
     def ds(self, f: np.ndarray, parity: int = +1) -> np.ndarray:
         """∂f/∂s of a field of the given parity about the poles."""
         d1 = self.ops.d1e if parity > 0 else self.ops.d1o
-        return (d1 @ f) / self.g
+        return apply(d1, f) / self.g
 
     def laplace_beltrami(self, f: np.ndarray) -> np.ndarray:
         """Δ̃f = ρ⁻¹ ∂_s(ρ ∂_s f) of an even field f (Eq. 9); 2 f_ss at the poles."""
-        f_u = self.ops.d1e @ f
-        f_uu = self.ops.d2e @ f
+        f_u = apply(self.ops.d1e, f)
+        f_uu = apply(self.ops.d2e, f)
         g = self.g
         f_ss = (f_uu - f_u * self.g_u / g) / g**2
         out = np.empty_like(f_ss)
-        inner = slice(1, self.n)
+        inner = (..., slice(1, self.n))
         out[inner] = f_ss[inner] + self.rho_u[inner] * f_u[inner] / (
             self.rho[inner] * g[inner] ** 2
         )
-        out[0] = 2.0 * f_ss[0]
-        out[-1] = 2.0 * f_ss[-1]
+        out[..., 0] = 2.0 * f_ss[..., 0]
+        out[..., -1] = 2.0 * f_ss[..., -1]
         return out
 
     def integrate(self, f: np.ndarray) -> float:
@@ -189,7 +193,7 @@ class Geometry:
     @cached_property
     def chords(self) -> np.ndarray:
         """Lengths |r_{i+1} − r_i| of the N segments."""
-        return np.hypot(np.diff(self.rho), np.diff(self.z))
+        return np.hypot(np.diff(self.rho, axis=-1), np.diff(self.z, axis=-1))
 
     @property
     def pole_distance(self) -> float:

@@ -53,6 +53,7 @@ def banded_fd(
     groups: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
     eps: float = 1e-7,
     central: bool = True,
+    batched: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(rows, cols, values) of the banded part of ∂fun/∂y by central (or forward)
     differences of step ``eps``.
@@ -60,16 +61,32 @@ def banded_fd(
     For a curvature-driven residual a node displacement ε changes the curvature by about
     ε/Δs², so the relative truncation error of a difference quotient is (ε/Δs²)² for central
     differences, against a round-off error of about 1e-15/ε: ε ≈ 1e-6 Δs balances them.
+
+    With ``batched`` the perturbed states are stacked as rows and ``fun`` is called once on
+    the whole stack (it must then accept 2-D input, one state per row).
     """
+    if batched:
+        k = len(groups)
+        yb = np.repeat(y[None, :], 2 * k if central else k, axis=0)
+        for g, (cols_pert, _, _) in enumerate(groups):
+            yb[g, cols_pert] += eps
+            if central:
+                yb[k + g, cols_pert] -= eps
+        fb = fun(yb)
+        diffs = (fb[:k] - fb[k:]) / (2.0 * eps) if central else (fb - f0[None, :]) / eps
     rows_all, cols_all, vals_all = [], [], []
-    for cols_pert, rows, cols in groups:
-        yp = y.copy()
-        yp[cols_pert] += eps
-        if central:
+    for g, (cols_pert, rows, cols) in enumerate(groups):
+        if batched:
+            d = diffs[g]
+        elif central:
+            yp = y.copy()
+            yp[cols_pert] += eps
             ym = y.copy()
             ym[cols_pert] -= eps
             d = (fun(yp) - fun(ym)) / (2.0 * eps)
         else:
+            yp = y.copy()
+            yp[cols_pert] += eps
             d = (fun(yp) - f0) / eps
         rows_all.append(rows)
         cols_all.append(cols)

@@ -82,6 +82,11 @@ def odd_quadrature_weights(n: int) -> np.ndarray:
     return w
 
 
+def apply(m: sp.csr_matrix, f: np.ndarray) -> np.ndarray:
+    """m applied along the last axis of f (one contour, or a batch of contours as rows)."""
+    return m @ f if f.ndim == 1 else (m @ f.T).T
+
+
 def cumulative_integral(f: np.ndarray) -> np.ndarray:
     """(F)_i = ∫_0^i f du by the cumulative trapezoid rule (second order; used only for the
     gauge velocity of Eq. 10 and for arclength bookkeeping)."""

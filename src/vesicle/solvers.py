@@ -314,12 +314,14 @@ class _Layout:
         return np.concatenate((rho[1:-1], z, [lam.get(k, 0.0) for k in self.names]))
 
     def unpack(self, y):
+        """(ρ, z, multipliers) of y; for a batch y (one state per row) ρ and z are 2-D and
+        the multipliers are the first row's (they are never perturbed in a batch)."""
         n = self.n
-        rho = np.zeros(n + 1)
-        rho[1:-1] = y[: self.n_rho]
-        z = y[self.n_rho : self.n_rho + self.n_z]
-        lam = dict(zip(self.names, y[self.n_rho + self.n_z :]))
-        return rho, z, lam
+        rho = np.zeros((*y.shape[:-1], n + 1))
+        rho[..., 1:-1] = y[..., : self.n_rho]
+        z = y[..., self.n_rho : self.n_rho + self.n_z]
+        lam_vals = y[self.n_rho + self.n_z :] if y.ndim == 1 else y[0, self.n_rho + self.n_z :]
+        return rho, z, dict(zip(self.names, lam_vals))
 
 
 class _FastSystem:
@@ -352,8 +354,8 @@ class _FastSystem:
         else:
             normal = -vn
         c = geo.chords
-        gauge = self.lay.n * (c[1:] - c[:-1])
-        return np.concatenate((normal, gauge)), geo, vn
+        gauge = self.lay.n * (c[..., 1:] - c[..., :-1])
+        return np.concatenate((normal, gauge), axis=-1), geo, vn
 
     def residual(self, y, y_old, inv_dt):
         loc, geo, vn = self.local(y, y_old, inv_dt)
@@ -365,7 +367,12 @@ class _FastSystem:
         lay = self.lay
         eps = 1e-6 * float(np.mean(geo.chords))
         r, c, v = banded_fd(
-            lambda yp: self.local(yp, y_old, inv_dt)[0], y, r_local, self.groups, eps=eps
+            lambda yp: self.local(yp, y_old, inv_dt)[0],
+            y,
+            r_local,
+            self.groups,
+            eps=eps,
+            batched=True,
         )
         rows_all, cols_all, vals_all = [r], [c], [v]
         # multiplier columns of the normal rows: −φ_k
