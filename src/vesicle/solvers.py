@@ -112,6 +112,24 @@ class Result:
         return self.multipliers.get("pressure", self.problem.pressure)
 
 
+def _result(method, problem, rho, z, lam, status, residual, steps, t, t0, tol, hist, message):
+    """Pack the end state of a run into a :class:`Result`."""
+    return Result(
+        contour=Contour(rho, z),
+        problem=problem,
+        multipliers={k: float(v) for k, v in lam.items()},
+        method=method,
+        status=status,
+        residual=residual,
+        steps=steps,
+        sim_time=t,
+        wall_time=time.perf_counter() - t0,
+        tol=tol,
+        history={k: np.array(v) for k, v in hist.items() if v},
+        message=message,
+    )
+
+
 def _constraint_scale(problem: Problem, name: str) -> float:
     if name == "sigma":
         return problem.area
@@ -279,19 +297,8 @@ def explicit(
         residual = float(np.max(np.abs(vn)))
         if residual <= tol_eff:
             status = "converged"
-    return Result(
-        contour=Contour(rho, z),
-        problem=problem,
-        multipliers={k: float(v) for k, v in lam.items()},
-        method="explicit",
-        status=status,
-        residual=residual,
-        steps=step,
-        sim_time=t,
-        wall_time=time.perf_counter() - t0,
-        tol=tol,
-        history={k: np.array(v) for k, v in hist.items() if v},
-        message=message,
+    return _result(
+        "explicit", problem, rho, z, lam, status, residual, step, t, t0, tol, hist, message
     )
 
 
@@ -529,20 +536,7 @@ def fast(
     if lam.get("rod_force", 0.0) < 0.0:
         # the rod only pushes: a vesicle longer than the rod is free
         return _release_rod(problem, contour, tol=tol, max_steps=max_steps, t0=t0)
-    return Result(
-        contour=Contour(rho, z),
-        problem=problem,
-        multipliers={k: float(v) for k, v in lam.items()},
-        method="fast",
-        status=status,
-        residual=residual,
-        steps=steps,
-        sim_time=t,
-        wall_time=time.perf_counter() - t0,
-        tol=tol,
-        history={k: np.array(v) for k, v in hist.items() if v},
-        message=message,
-    )
+    return _result("fast", problem, rho, z, lam, status, residual, steps, t, t0, tol, hist, message)
 
 
 def _release_rod(problem, contour, *, tol, max_steps, t0):
