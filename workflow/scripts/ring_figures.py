@@ -1,0 +1,371 @@
+"""Figs. 3a and 3b of the paper (Sec. 4): a vesicle holding a ring of radius r at v = 0.7.
+
+``data`` mode follows the prolate and the oblate branches over the ring radii with
+:func:`vesicle.ring.ring_branch` and writes them, with dims ``(init, r, s)``, plus the
+summary numbers (the crossing radius, the ends of the branches, the force-free shapes),
+to one netCDF file.
+
+``figures`` mode draws from that file
+
+* Fig. 3a: the bending energy E(r) on the prolate (circles) and oblate (triangles)
+  branches; filled symbols are linearly stable states, open ones are unstable (to a
+  mirror-antisymmetric mode); the crossing radius r_c and the geometric limits.
+* Fig. 3b: the ring force f(r) (the Lagrange multiplier, solid), 2 dE/dr along the
+  branch (dashed) and twice Eq. (ring2) as printed (dotted; the printed formula counts one
+  side of the ring, so it estimates f/2).
+
+Both with the computed meridian shapes of chosen states drawn above the plot.
+
+Usable from Snakemake (``script:``, ``snakemake.params.mode``) or as::
+
+    python ring_figures.py data out.nc [--v 0.7] [--n 60]
+    python ring_figures.py figures in.nc fig3a.png fig3a.pdf fig3b.png fig3b.pdf
+"""
+
+import argparse
+import logging
+import string
+import sys
+from contextlib import redirect_stderr, redirect_stdout
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
+from matplotlib.gridspec import GridSpec
+
+from vesicle import limits, ring
+from vesicle.io import STATUS_FLAGS, provenance, status_code, write_netcdf
+from vesicle.sweep import grid_from_spec
+
+log = logging.getLogger("ring_figures")
+
+_CONVERGED = status_code("converged")
+_STYLE = {
+    "prolate": {"color": "#1f78b4", "marker": "o"},
+    "oblate": {"color": "#e66101", "marker": "^"},
+}
+
+DATA_DEFAULTS = {
+    "v": 0.7,
+    "r": {"start": 0.02, "stop": 1.30, "step": 0.02},
+    "extra_r": [1.305, 1.31, 1.315, 1.318],
+    "n": 60,
+    "tol": 1e-8,
+    "max_wall_per_point": 60.0,
+}
+DRAW_DEFAULTS = {
+    "insets": [
+        {"init": "prolate", "r": 0.05},
+        {"init": "prolate", "r": 0.42},
+        {"init": "prolate", "r": 0.9},
+        {"init": "prolate", "r": 1.16},
+        {"init": "oblate", "r": 0.7},
+        {"init": "oblate", "r": 1.22},
+        {"init": "oblate", "r": 1.3},
+    ],
+    "energy_ylim": [1.5, 3.1],
+    "force_ylim": [-10.0, 12.0],
+    "dpi": 150,
+}
+
+
+# ----------------------------------------------------------------------------- data
+
+
+def radii(job: dict) -> np.ndarray:
+    """The grid of ring radii: ``r`` ({start, stop, step} or a list) and ``extra_r``."""
+    base = grid_from_spec(job["r"])
+    extra = np.asarray(job.get("extra_r") or [], dtype=float)
+    return np.unique(np.round(np.concatenate((base, extra)), 10))
+
+
+def compute(job: dict) -> xr.Dataset:
+    """Both branches at ``job["v"]`` and their summary numbers, dims (init, r, s)."""
+    v = float(job["v"])
+    rs = radii(job)
+    pieces = {}
+    for init in ring.BRANCHES:
+        log.info("following the %s branch at v=%g over %d radii, N=%d", init, v, rs.size, job["n"])
+        pieces[init] = ring.ring_branch(
+            v,
+            rs,
+            init=init,
+            n=int(job["n"]),
+            tol=float(job["tol"]),
+            max_wall_per_point=float(job["max_wall_per_point"]),
+        )
+        codes = pieces[init]["status"].values
+        log.info(
+            "%s: %s; ends %s",
+            init,
+            ", ".join(f"{int((codes == i).sum())} {s}" for i, s in enumerate(STATUS_FLAGS)),
+            {k: pieces[init].attrs[k] for k in ("lower_end_r", "upper_end_r")},
+        )
+    per_init = {
+        "free_energy": ("energy", "bending energy of the force-free shape of the branch"),
+        "free_equator_radius": ("R0", "equator radius of the force-free shape"),
+        "upper_end_r": ("R0", "largest r reached by the continuation (fold or failure)"),
+        "lower_end_r": ("R0", "smallest r reached by the continuation (fold or failure)"),
+    }
+    summary = {}
+    for key, (units, long_name) in per_init.items():
+        summary[key] = xr.DataArray(
+            [float(pieces[i].attrs[key]) for i in ring.BRANCHES],
+            dims="init",
+            attrs={"units": "8 pi kappa" if units == "energy" else units, "long_name": long_name},
+        )
+    for crit, what in (
+        ("stable", "first loss of linear stability (any mode)"),
+        ("stable_symmetric", "first loss of stability to mirror-symmetric modes"),
+        ("force_zero", "first zero of the ring force past the force-free shape"),
+    ):
+        for side in ("upper", "lower"):
+            summary[f"{side}_{crit}_r"] = xr.DataArray(
+                [ring.branch_limit(pieces[i], side, crit) for i in ring.BRANCHES],
+                dims="init",
+                attrs={"units": "R0", "long_name": f"{what}, {side} side of the branch"},
+            )
+    ds = xr.concat([pieces[i] for i in ring.BRANCHES], dim="init", combine_attrs="drop_conflicts")
+    ds = ds.assign_coords(
+        init=("init", list(ring.BRANCHES), {"units": "1", "long_name": "branch followed"})
+    )
+    for key, da in summary.items():
+        ds[key] = da
+    ds["r_cross"] = xr.DataArray(
+        ring.crossing_radius(pieces["prolate"], pieces["oblate"]),
+        attrs={"units": "R0", "long_name": "ring radius where the two energies cross"},
+    )
+    r_min, r_max = limits.ring_limits(v)
+    ds["r_min_geom"] = xr.DataArray(r_min, attrs={"units": "R0", "long_name": "geometric r_min"})
+    ds["r_max_geom"] = xr.DataArray(r_max, attrs={"units": "R0", "long_name": "geometric r_max"})
+    keep = {k: ds.attrs[k] for k in ("branch_criterion", "jump_criterion", "stability_method")}
+    ds.attrs = provenance(
+        figure="3a, 3b",
+        v=v,
+        N=int(job["n"]),
+        tol=float(job["tol"]),
+        max_wall_per_point=float(job["max_wall_per_point"]),
+        method="fast",
+        job=job,
+        **keep,
+    )
+    return ds
+
+
+# -------------------------------------------------------------------------- figures
+
+
+def _layout(ds: xr.Dataset, insets: list[dict]):
+    """A figure with a row of shape panels above the main axes; returns the figure, the
+    main axes and the drawn insets as (letter, init, r)."""
+    chosen = []
+    for spec in insets:
+        init, r = spec["init"], float(spec["r"])
+        if init not in ds["init"].values:
+            continue
+        one = ds.sel(init=init)
+        ok = (one["status"].values == _CONVERGED) & (one["branch"].values == ring.branch_code(init))
+        if not ok.any():
+            continue
+        rr = one["r"].values
+        j = int(np.argmin(np.where(ok, np.abs(rr - r), np.inf)))
+        chosen.append((init, float(rr[j])))
+    k = max(len(chosen), 1)
+    fig = plt.figure(figsize=(7.2, 5.6))
+    gs = GridSpec(2, k, height_ratios=[1.0, 3.0], hspace=0.25, wspace=0.05, figure=fig)
+    ax = fig.add_subplot(gs[1, :])
+    drawn = []
+    for i, (init, r) in enumerate(chosen):
+        letter = string.ascii_uppercase[i]
+        sub = fig.add_subplot(gs[0, i])
+        point = ds.sel(init=init, r=r)
+        rho, z = point["rho"].values, point["z"].values
+        style = _STYLE[init]
+        sub.plot(rho, z, color=style["color"], lw=1.0)
+        sub.plot(-rho, z, color=style["color"], lw=1.0)
+        sub.plot([-r, r], [0, 0], color="k", lw=0.6, ls=":")
+        sub.set_aspect("equal")
+        sub.set_xlim(-1.45, 1.45)
+        sub.set_ylim(-2.1, 2.1)
+        sub.axis("off")
+        sub.set_title(f"{letter}: r={r:.2f}", fontsize=7)
+        drawn.append((letter, init, r))
+    return fig, ax, drawn
+
+
+def _label_points(ax, ds, drawn, key):
+    for letter, init, r in drawn:
+        y = float(ds[key].sel(init=init, r=r))
+        if np.isfinite(y):
+            ax.annotate(
+                letter,
+                (r, y),
+                xytext=(3, 4),
+                textcoords="offset points",
+                fontsize=7,
+                color=_STYLE[init]["color"],
+            )
+
+
+def _branch_points(ds, init):
+    one = ds.sel(init=init)
+    ok = (one["status"].values == _CONVERGED) & (one["branch"].values == ring.branch_code(init))
+    return one, ok
+
+
+def _limits_and_footer(ax, ds):
+    r_min, r_max = float(ds["r_min_geom"]), float(ds["r_max_geom"])
+    ax.axvline(r_max, color="0.4", ls="--", lw=0.8)
+    ax.text(r_max, 0.02, r" $r_{\max}$", transform=ax.get_xaxis_transform(), fontsize=7)
+    if r_min > 0:
+        ax.axvline(r_min, color="0.4", ls="--", lw=0.8)
+    ax.set_xlim(0.0, max(1.4, r_max + 0.04))
+    ax.set_xlabel(r"ring radius $r$ [$R_0$]")
+    ax.text(
+        1.0,
+        -0.16,
+        f"N = {ds.attrs.get('N')}, tol = {ds.attrs.get('tol')}, "
+        f"commit {str(ds.attrs.get('git_commit', ''))[:10]}",
+        transform=ax.transAxes,
+        ha="right",
+        fontsize=6,
+        color="0.4",
+    )
+
+
+def energy_figure(ds: xr.Dataset, opts: dict):
+    """Fig. 3a: E(r) on both branches."""
+    fig, ax, drawn = _layout(ds, opts["insets"])
+    for init in ring.BRANCHES:
+        one, ok = _branch_points(ds, init)
+        r, e = one["r"].values[ok], one["energy"].values[ok]
+        stable = one["stable"].values[ok] == 1
+        style = _STYLE[init]
+        ax.plot(r, e, color=style["color"], lw=0.8)
+        ax.plot(r[stable], e[stable], ls="", ms=3.5, label=f"{init}, stable", **style)
+        ax.plot(
+            r[~stable],
+            e[~stable],
+            ls="",
+            ms=3.5,
+            mfc="white",
+            label=f"{init}, unstable (antisymmetric mode)",
+            **style,
+        )
+    rc = float(ds["r_cross"])
+    if np.isfinite(rc):
+        ax.axvline(rc, color="k", lw=0.7, ls=":")
+        ax.text(rc, 0.95, f" $r_c$ = {rc:.3f}", transform=ax.get_xaxis_transform(), fontsize=7)
+    ax.axhline(2.0, color="0.6", lw=0.6, ls="-.")
+    ax.text(0.01, 2.0, "two spheres, E = 2", fontsize=6, color="0.4", va="bottom")
+    _label_points(ax, ds, drawn, "energy")
+    if opts.get("energy_ylim"):
+        ax.set_ylim(*opts["energy_ylim"])
+    ax.set_ylabel(r"bending energy $E$ [$8\pi\kappa$]")
+    ax.legend(fontsize=6, loc="upper left")
+    fig.suptitle(f"Fig. 3a: energy against ring radius, v = {ds.attrs.get('v')}", fontsize=9)
+    _limits_and_footer(ax, ds)
+    return fig
+
+
+def force_figure(ds: xr.Dataset, opts: dict):
+    """Fig. 3b: f(r) from the multiplier, from 2 dE/dr (dashed) and from Eq. (ring2)."""
+    fig, ax, drawn = _layout(ds, opts["insets"])
+    for init in ring.BRANCHES:
+        one, ok = _branch_points(ds, init)
+        r = one["r"].values[ok]
+        style = _STYLE[init]
+        ax.plot(r, one["force"].values[ok], lw=0.8, ms=3, label=f"{init}: f (multiplier)", **style)
+        ax.plot(
+            r,
+            one["force_energy"].values[ok],
+            color=style["color"],
+            ls="--",
+            lw=1.2,
+            label=f"{init}: 2 dE/dr",
+        )
+        ax.plot(
+            r,
+            2.0 * one["force_ring2"].values[ok],
+            color=style["color"],
+            ls=":",
+            lw=1.0,
+            label=f"{init}: 2 x Eq. (ring2)",
+        )
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    _label_points(ax, ds, drawn, "force")
+    ax.set_ylim(*opts.get("force_ylim") or (-10.0, 12.0))
+    ax.set_ylabel(r"ring force $f = F R_0/(4\pi\kappa)$")
+    ax.legend(fontsize=6, loc="lower left", ncol=2)
+    fig.suptitle(f"Fig. 3b: ring force against ring radius, v = {ds.attrs.get('v')}", fontsize=9)
+    _limits_and_footer(ax, ds)
+    return fig
+
+
+def draw(path_in: str, outputs: dict, opts: dict) -> None:
+    with xr.open_dataset(path_in) as ds:
+        ds = ds.load()
+    meta = {"Title": "vesicle ring filament", "Subject": ds.attrs.get("git_commit", "")}
+    for key, fn in (("a", energy_figure), ("b", force_figure)):
+        fig = fn(ds, opts)
+        fig.savefig(outputs[f"{key}_png"], dpi=opts["dpi"], metadata={"Title": meta["Title"]})
+        fig.savefig(outputs[f"{key}_pdf"], metadata=meta)
+        plt.close(fig)
+    log.info("Figs. 3a, 3b drawn from %s: r_c = %.4f", path_in, float(ds["r_cross"].values))
+
+
+# --------------------------------------------------------------------------- entry
+
+
+def _run_snakemake(smk) -> None:
+    if smk.params.mode == "data":
+        job = {**DATA_DEFAULTS, **dict(smk.params.job)}
+        write_netcdf(compute(job), smk.output[0])
+    else:
+        opts = {**DRAW_DEFAULTS, **dict(smk.params.figure)}
+        outputs = {k: getattr(smk.output, k) for k in ("a_png", "a_pdf", "b_png", "b_pdf")}
+        draw(smk.input[0], outputs, opts)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="mode", required=True)
+    d = sub.add_parser("data")
+    d.add_argument("out")
+    d.add_argument("--v", type=float, default=DATA_DEFAULTS["v"])
+    d.add_argument("--n", type=int, default=DATA_DEFAULTS["n"])
+    f = sub.add_parser("figures")
+    f.add_argument("inp")
+    f.add_argument("outputs", nargs=4, metavar="OUT")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO)
+    if args.mode == "data":
+        write_netcdf(compute({**DATA_DEFAULTS, "v": args.v, "n": args.n}), args.out)
+    else:
+        outputs = dict(zip(("a_png", "a_pdf", "b_png", "b_pdf"), args.outputs))
+        draw(args.inp, outputs, dict(DRAW_DEFAULTS))
+    return 0
+
+
+if __name__ == "__main__":
+    if "snakemake" in globals():
+        smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
+        with (
+            open(smk.log[0], "w") as log_file,
+            redirect_stdout(log_file),
+            redirect_stderr(log_file),
+        ):
+            logging.basicConfig(
+                stream=log_file, level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s"
+            )
+            try:
+                _run_snakemake(smk)
+            except Exception:
+                log.exception("ring figures failed")
+                raise
+    else:
+        sys.exit(main())
