@@ -1,0 +1,253 @@
+"""Curvature-coupled impurities (Sec. 5): the simulation against the linear theory of
+Eqs. 25-26, conservation (Eq. 20), the energy budget, the two integrators, the API."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.special import eval_legendre
+
+from vesicle.errors import ParameterError
+from vesicle.geometry import Geometry
+from vesicle.impurities import (
+    ImpurityParams,
+    arclength_spectrum,
+    domain_count,
+    energy_rate,
+    free_energy,
+    legendre_field,
+    noise_amplitudes,
+    run_from_noise,
+    simulate,
+)
+from vesicle.shapes import legendre, sphere
+from vesicle.spectra import field_spectrum, shape_spectrum
+from vesicle.stability import matrix
+
+N = 32
+
+
+def unit_sphere(n: int):
+    """The discrete sphere rescaled to area 4π exactly (the target of the constraint)."""
+    from vesicle.geometry import Contour
+
+    c = sphere(n)
+    k = math.sqrt(4 * math.pi / c.geometry().area)
+    return Contour(c.rho * k, c.z * k)
+
+
+# ----------------------------------------------------------------------------- parameters
+
+
+def test_params_are_validated():
+    ok = {"b": 0.1, "a2": 1.0, "a4": 1.0, "lam": 3.0, "d": 1.0}
+    ImpurityParams(**ok)
+    bad = [
+        ("b", 0.0),
+        ("b", -0.1),
+        ("d", 0.0),
+        ("d", -1.0),
+        ("a4", -0.5),
+        ("a2", math.nan),
+        ("lam", math.inf),
+        ("b", "0.1"),
+        ("d", True),
+        ("c0", math.nan),
+        ("p", -math.inf),
+    ]
+    for name, value in bad:
+        with pytest.raises(ParameterError) as exc:
+            ImpurityParams(**{**ok, name: value})
+        assert exc.value.name == name
+        assert name in str(exc.value)
+    p = ImpurityParams(**ok)
+    with pytest.raises(AttributeError):
+        p.b = 1.0  # frozen
+
+
+def test_run_arguments_are_validated():
+    prm = ImpurityParams(0.1, 1.0, 1.0, 3.0, 1.0)
+    for kw in ({"n": 33}, {"n": 8}, {"t_end": 0.0}, {"t_end": -1.0}, {"n_frames": 1}):
+        with pytest.raises(ParameterError):
+            run_from_noise(prm, **{"n": N, "t_end": 1e-3, "n_frames": 3, **kw})
+    with pytest.raises(ParameterError):
+        run_from_noise(prm, n=N, t_end=1e-3, n_frames=3, method="rk4")
+
+
+# ----------------------------------------------------------------------------- diagnostics
+
+
+def test_domain_count_of_legendre_modes():
+    c = sphere(120)
+    x = np.cos(np.arctan2(c.rho, c.z))
+    rng = np.random.default_rng(1)
+    for l in range(1, 11):
+        phi = eval_legendre(l, x)
+        assert domain_count(phi) == l
+        # noise below the threshold is ignored
+        assert domain_count(phi + 1e-3 * rng.uniform(-1, 1, len(phi))) == l
+    assert domain_count(np.zeros(5)) == 0
+
+
+def test_arclength_spectrum_is_the_legendre_spectrum_on_the_sphere():
+    c = unit_sphere(64)
+    phi = legendre_field(c, {2: 0.3, 5: -0.2, 9: 0.1})
+    a = arclength_spectrum(phi, 12)
+    b = field_spectrum(c.rho, c.z, phi, 12)
+    np.testing.assert_allclose(a, b, atol=1e-6)
+    np.testing.assert_allclose(a[[2, 5, 9]], [0.3, -0.2, 0.1], atol=1e-6)
+
+
+def test_noise_is_seeded_and_bounded():
+    a = noise_amplitudes(7, 32, 1e-3)
+    assert a.shape == (33,) and a[0] == 0.0
+    assert np.all(np.abs(a) <= 1e-3) and np.count_nonzero(a[1:]) == 32
+    np.testing.assert_array_equal(a, noise_amplitudes(7, 32, 1e-3))
+    assert not np.array_equal(a, noise_amplitudes(8, 32, 1e-3))
+    c = unit_sphere(N)
+    phi = legendre_field(c, a)
+    assert abs(c.geometry().integrate(phi)) < 1e-18
+
+
+# ----------------------------------------------------------------------------- Eq. 26
+
+
+def _mode_amplitudes(run, l):
+    ds = np.array([shape_spectrum(r, z, l)[l] for r, z in zip(run.rho, run.z)])
+    zs = np.array([field_spectrum(r, z, p, l)[l] for r, z, p in zip(run.rho, run.z, run.phi)])
+    return ds, zs
+
+
+def measured_rate(params: ImpurityParams, l: int, n: int = N, amp: float = 1e-4):
+    """Growth rate of the β+ eigenmode of Eq. 26 in the simulation.
+
+    Start on the eigenvector (δ+, ζ+) of Eq. 26 at amplitude ``amp``, run with fixed
+    Δt = 0.005/|β+|, subtract an unperturbed run (the discrete sphere is not exactly
+    steady), project (δ_l, ζ_l) on the left eigenvector of β+, and fit the logarithm over
+    the last two thirds of 150 steps.
+    """
+    m = matrix(l, params.b, params.a2, params.lam, params.d, params.c0, params.p)
+    w, v = np.linalg.eig(m)
+    vp = v[:, np.argmax(w.real)].real
+    vp = vp / np.max(np.abs(vp))
+    wl, u = np.linalg.eig(m.T)
+    up = u[:, np.argmax(wl.real)].real
+    beta = float(np.max(w.real))
+    dt = 0.005 / abs(beta)
+    times = dt * np.arange(151)
+    ref = unit_sphere(n)
+    start = legendre(n, {l: amp * vp[0]}) if abs(vp[0]) > 1e-12 else ref
+    pert = simulate(params, start, legendre_field(start, {l: amp * vp[1]}), times, dt=dt)
+    base = simulate(params, ref, np.zeros(n + 1), times, dt=dt)
+    d1, z1 = _mode_amplitudes(pert, l)
+    d0, z0 = _mode_amplitudes(base, l)
+    a = up[0] * (d1 - d0) + up[1] * (z1 - z0)
+    k = 50
+    slope = np.polyfit(times[k:], np.log(np.abs(a[k:])), 1)[0]
+    return beta, slope
+
+
+RATE_CASES = [
+    # (b, a2, a4, lam, d, c0, p), l[, N]
+    ((0.1, 1.0, 1.0, 3.0, 1.0, 0.0, 0.0), 2),  # Fig. 6 parameters, coupled, growing
+    ((0.1, 1.0, 1.0, 3.0, 1.0, 0.0, 0.0), 6),  # its l* = 6
+    ((0.1, -1.0, 1.0, 3.0, 1.0, 0.0, 0.0), 3),  # Fig. 5 parameters, a2 < 0
+    ((0.1, -1.0, 1.0, 3.0, 1.0, 0.0, 0.0), 7),  # its l* = 7 of Eq. 25
+    ((0.1, -1.0, 1.0, 3.0, 1.0, 0.0, 0.0), 11, 64),  # past the band: decaying, coupled
+    ((0.1, -2.0, 1.0, 0.0, 1.0, 0.0, 0.0), 2),  # λ = 0, spontaneous separation (Fig. 4b)
+    ((0.1, -2.0, 1.0, 0.0, 1.0, 0.0, 0.0), 5),  # λ = 0, decaying impurity wave
+    ((0.1, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0), 3),  # λ = 0, a2 > 0: M_φφ
+    ((0.1, 5.0, 1.0, 0.5, 1.0, 0.0, 0.0), 2),  # β+ is the shape mode
+    ((0.1, 1.0, 1.0, 3.0, 1.0, 0.0, -40.0), 4),  # Fig. 9: fixed pressure p = −40
+]
+
+
+@pytest.mark.parametrize(
+    "case", RATE_CASES, ids=lambda c: f"a2={c[0][1]}-lam={c[0][3]}-p={c[0][6]}-l={c[1]}"
+)
+def test_single_mode_grows_at_eq26_rate(case):
+    prm, l, *n = case
+    params = ImpurityParams(*prm)
+    beta, slope = measured_rate(params, l, n[0] if n else N)
+    # the implicit Euler step alone biases the rate by β Δt / 2 = 0.25 %
+    assert slope == pytest.approx(beta, rel=0.03), (beta, slope)
+
+
+# ----------------------------------------------------------------------------- conservation
+
+
+def test_noise_run_conserves_phi_and_area_and_is_self_describing():
+    params = ImpurityParams(0.1, -1.0, 1.0, 3.0, 1.0)  # Fig. 5: grows to |φ| ~ 1 by t = 0.06
+    run = run_from_noise(params, n=N, t_end=0.06, seed=3, n_frames=25)
+    assert run.status == "completed"
+    dg = run.diagnostics
+    assert dg["phi_max"][-1] > 0.5  # the nonlinear stage was reached
+    assert np.max(np.abs(dg["phi_integral"])) < 1e-14 * 4 * math.pi * np.max(dg["phi_max"])
+    assert np.max(np.abs(dg["area"] / (4 * math.pi) - 1.0)) < 1e-12
+    s = run.summary()
+    json.dumps(s)
+    for key in (
+        "l_star_linear",
+        "early_dominant_mode",
+        "late_dominant_mode",
+        "early_domain_count",
+        "late_domain_count",
+        "max_abs_phi_integral",
+        "max_rel_area_error",
+        "t_end",
+        "wall_time",
+    ):
+        assert key in s
+    assert s["l_star_linear"] == 7 and s["seed"] == 3 and s["t_end"] == pytest.approx(0.06)
+    ds = run.to_dataset()
+    assert ds.sizes["time"] == 25 and ds.sizes["s"] == N + 1
+    for name in ("rho", "z", "phi"):
+        assert ds[name].dims == ("time", "s")
+    for name in ("shape_spectrum", "phi_spectrum"):
+        assert ds[name].dims == ("time", "l")
+    for name in ("dominant_mode", "domain_count", "area", "phi_integral", "energy"):
+        assert ds[name].dims == ("time",)
+    for name in list(ds.data_vars) + list(ds.coords):
+        assert ds[name].attrs.get("units") and ds[name].attrs.get("long_name"), name
+    assert ds.attrs["seed"] == 3 and ds.attrs["N"] == N
+    assert json.loads(ds.attrs["params"])["lam"] == 3.0
+
+
+def test_energy_budget_includes_the_dilution_term():
+    """dF/dt measured along a run equals −∫u_n v_n − ∫μφHv_n − d∫(∂_sμ)² (energy_rate)."""
+    params = ImpurityParams(0.1, 1.0, 1.0, 3.0, 1.0)
+    c = legendre(N, {3: 0.05, 4: 0.03})
+    phi = legendre_field(c, {2: 0.2, 3: 0.4, 5: 0.3})
+    tau = 2e-5
+    run = simulate(params, c, phi, [0.0, tau, 2 * tau], rtol=1e-6)
+    f = [
+        free_energy(Geometry(r, z), p, params)["total"] for r, z, p in zip(run.rho, run.z, run.phi)
+    ]
+    measured = (f[2] - f[0]) / (2 * tau)
+    budget = energy_rate(Geometry(run.rho[1], run.z[1]), run.phi[1], params)
+    assert measured == pytest.approx(budget["total"], rel=1e-2)
+    # without the φHv_n term of Eq. 22 the budget would be off by more than 5 %
+    assert abs(measured - (budget["total"] - budget["dilution"])) > 0.05 * abs(measured)
+
+
+# ----------------------------------------------------------------------------- methods
+
+
+def test_explicit_and_implicit_agree_on_a_short_run():
+    params = ImpurityParams(0.1, -1.0, 1.0, 3.0, 1.0)
+    c = unit_sphere(N)
+    phi = legendre_field(c, {2: 0.05, 4: 0.1, 7: -0.05})
+    times = [0.0, 1e-3, 2e-3]
+    ex = simulate(params, c, phi, times, method="explicit")
+    im = simulate(params, c, phi, times, rtol=1e-4)
+    f0 = field_spectrum(c.rho, c.z, phi, 12)
+    fe = field_spectrum(ex.rho[-1], ex.z[-1], ex.phi[-1], 12)
+    fi = field_spectrum(im.rho[-1], im.z[-1], im.phi[-1], 12)
+    assert np.max(np.abs(fe - fi)) < 0.01 * np.max(np.abs(fe - f0))
+    se = shape_spectrum(ex.rho[-1], ex.z[-1], 12)
+    si = shape_spectrum(im.rho[-1], im.z[-1], 12)
+    assert np.max(np.abs(se - si)) < 0.01 * np.max(np.abs(se))
+    assert abs(ex.diagnostics["phi_integral"][-1]) < 1e-15
