@@ -218,6 +218,27 @@ def build_parser() -> argparse.ArgumentParser:
     im.add_argument("--n", type=_int("--n"), default=120, help="grid intervals (default 120)")
     im.add_argument("--t-end", type=_float("--t-end"), default=0.05, help="simulated time")
     im.add_argument("--seed", type=_int("--seed"), default=0, help="random seed (default 0)")
+    im.add_argument(
+        "--l-noise",
+        type=_int("--l-noise"),
+        default=32,
+        help="largest Legendre mode of the initial noise (default 32)",
+    )
+    im.add_argument(
+        "--amplitude",
+        type=_float("--amplitude"),
+        default=1e-3,
+        help="noise amplitudes uniform in [-A, A] (default 1e-3)",
+    )
+    im.add_argument(
+        "--n-frames", type=_int("--n-frames"), default=201, help="stored frames (default 201)"
+    )
+    im.add_argument(
+        "--rtol",
+        type=_float("--rtol"),
+        default=1e-3,
+        help="relative error per step of the adaptive integrator (default 1e-3)",
+    )
     im.add_argument("--out", metavar="FILE.nc", default=None, help="write the run as netCDF")
     im.add_argument("--json", action="store_true", help="print one JSON summary")
     return p
@@ -328,7 +349,16 @@ def _impurity(args) -> dict:
     params = ImpurityParams(
         b=args.b, a2=args.a2, a4=args.a4, lam=args.lam, d=args.d, c0=args.c0, p=args.p
     )
-    run = run_from_noise(params, n=args.n, t_end=args.t_end, seed=args.seed)
+    run = run_from_noise(
+        params,
+        n=args.n,
+        t_end=args.t_end,
+        seed=args.seed,
+        l_noise=args.l_noise,
+        amplitude=args.amplitude,
+        n_frames=args.n_frames,
+        rtol=args.rtol,
+    )
     if args.out:
         from .io import write_netcdf
 
