@@ -1,0 +1,213 @@
+"""The numbers of docs/rod.md: the rod filament of Sec. 3 at N = 60, 120, 240.
+
+    PYTHONPATH=src python bench/rod_convergence.py [--n 60 120 240] [--out DIR]
+
+For every N it computes
+
+* v = 0.7: the symmetric and the asymmetric (one-tube) branches from the free length to
+  ℓ = 7 in steps of 0.05, with the four force estimates, E_asym − E_sym and ℓ_c by every
+  criterion of :func:`vesicle.rod.critical_length` and every force estimate;
+* p = −80 (area and pressure fixed): the symmetric branch from ℓ = 2 to 5 in steps of 0.05
+  and the maximum of each force estimate (parabola through the largest value and its
+  neighbours);
+* the bulb and tube radii of the one-tube shape at ℓ = 6, 7, 8, 9 against the Sec. 3
+  formulas;
+
+writes the branches as netCDF and all numbers as JSON into ``--out`` (default
+``bench/out``), and prints the tables of docs/rod.md (Markdown).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vesicle.dynamics import Problem
+from vesicle.io import status_code, write_netcdf
+from vesicle.limits import capped_cylinder_ell
+from vesicle.rod import analyse, critical_lengths, relax_rod, rod_branch, rod_branches
+
+FORCES = ("force", "force_axial", "force_energy", "force_eq15")
+TABLE_ELLS = (3.9, 4.0, 4.2, 4.4, 4.6, 4.8, 5.0, 5.5, 6.0, 6.5, 7.0)
+TUBE_ELLS = (6.0, 7.0, 8.0, 9.0)
+
+
+def _good(ds):
+    return ds["status"].values == status_code("converged")
+
+
+def _maximum(ell, f):
+    """(ℓ, f) at the maximum of f: parabola through the largest sample and its neighbours."""
+    ok = np.isfinite(f)
+    ell, f = ell[ok], f[ok]
+    k = int(np.argmax(f))
+    if k == 0 or k == len(f) - 1:
+        return float(ell[k]), float(f[k])
+    a, b, c = np.polyfit(ell[k - 1 : k + 2] - ell[k], f[k - 1 : k + 2], 2)
+    x = -b / (2 * a)
+    return float(ell[k] + x), float(c - b * b / (4 * a))
+
+
+def v07(n: int, out: Path) -> dict:
+    ells = np.round(np.arange(3.5, 7.0 + 1e-9, 0.05), 10)
+    t0 = time.perf_counter()
+    branches = rod_branches(0.7, ells, n=n, max_wall_per_point=120.0)
+    res = {"wall": time.perf_counter() - t0}
+    for init, ds in branches.items():
+        write_netcdf(ds, out / f"rod_v07_{init}_N{n}.nc")
+        res[f"{init}_failed"] = int((~_good(ds)).sum())
+    sym, asym = branches["symmetric"], branches["asymmetric"]
+    res["free_length"] = float(sym.attrs["free_pole_distance"])
+    res["capped_cylinder_length"] = capped_cylinder_ell(0.7)
+    res["table"] = {}
+    for ell in TABLE_ELLS:
+        row = {}
+        for name, ds in (("sym", sym), ("asym", asym)):
+            d = ds.sel(ell=ell)
+            for f in (*FORCES, "energy"):
+                row[f"{name}_{f}"] = float(d[f])
+            row[f"{name}_morphology"] = int(d["morphology"])
+            row[f"{name}_asymmetry"] = float(d["asymmetry"])
+        row["dE"] = row["asym_energy"] - row["sym_energy"]
+        res["table"][f"{ell:.2f}"] = row
+    res["ell_c"] = {f: critical_lengths(sym, force=f) for f in FORCES}
+    de = (asym["energy"] - sym["energy"]).where(_good(asym) & _good(sym))
+    one = asym["one_tube_branch"].values == 1
+    res["one_tube_from"] = float(asym["ell"].values[one].min()) if one.any() else math.nan
+    k = int(np.nanargmin(de.values))
+    res["dE_min"] = {"ell": float(de["ell"].values[k]), "dE": float(de.values[k])}
+    res["dE_crossing"] = _crossing(de["ell"].values, de.values)
+    return res
+
+
+def _crossing(ell, d):
+    """First ℓ where d changes sign from + to − (linear interpolation), NaN if none."""
+    for i in range(len(ell) - 1):
+        if np.isfinite(d[i]) and np.isfinite(d[i + 1]) and d[i] > 0 >= d[i + 1]:
+            return float(ell[i] + d[i] * (ell[i + 1] - ell[i]) / (d[i] - d[i + 1]))
+    return math.nan
+
+
+def p80(n: int, out: Path) -> dict:
+    ells = np.round(np.arange(2.0, 5.0 + 1e-9, 0.05), 10)
+    t0 = time.perf_counter()
+    ds = rod_branch(None, ells, init="symmetric", n=n, pressure=-80.0, max_wall_per_point=120.0)
+    write_netcdf(ds, out / f"rod_p80_N{n}.nc")
+    good = _good(ds)
+    res = {"wall": time.perf_counter() - t0, "failed": int((~good).sum())}
+    ell = ds["ell"].values[good]
+    for f in FORCES:
+        where, fmax = _maximum(ell, ds[f].values[good])
+        res[f] = {"ell_max": where, "f_max": fmax, "f_end": float(ds[f].values[good][-1])}
+    prot = np.isin(ds["morphology"].values[good], [2, 3])
+    res["ell_protrusion"] = float(ell[prot][0]) if prot.any() else math.nan
+    res["sigma_end"] = float(ds["sigma"].values[good][-1])
+    res["tether_force"] = math.sqrt(2.0 * res["sigma_end"]) / 2.0
+    return res
+
+
+def tubes(n: int) -> dict:
+    res = {}
+    for ell in TUBE_ELLS:
+        r = relax_rod(Problem(mode="area_volume", v=0.7, rod=ell), init="asymmetric", n=n)
+        a = analyse(r)
+        res[f"{ell:.1f}"] = {
+            k: a[k]
+            for k in (
+                "morphology",
+                "bulb_radius",
+                "bulb_radius_sec3",
+                "tube_radius",
+                "tube_radius_sec3",
+                "tube_length",
+                "force",
+                "force_axial",
+            )
+        }
+        res[f"{ell:.1f}"]["tether_radius"] = 1.0 / math.sqrt(2.0 * r.sigma)
+        res[f"{ell:.1f}"]["status"] = r.status
+    return res
+
+
+def markdown(results: dict) -> str:
+    ns = sorted(results, key=int)
+    lines = ["### v = 0.7, symmetric branch: f(ℓ) (multiplier / axial / 2dE/dℓ / Eq. 15)", ""]
+    lines.append("| ℓ | " + " | ".join(f"N = {n}" for n in ns) + " |")
+    lines.append("|---|" + "---|" * len(ns))
+    for ell in TABLE_ELLS:
+        key = f"{ell:.2f}"
+        cells = []
+        for n in ns:
+            row = results[n]["v07"]["table"][key]
+            cells.append(" / ".join(f"{row['sym_' + f]:.3f}" for f in FORCES))
+        lines.append(f"| {ell:.2f} | " + " | ".join(cells) + " |")
+    lines += ["", "### ℓ_c at v = 0.7 (curvature / lines / neck)", ""]
+    lines.append("| force | " + " | ".join(f"N = {n}" for n in ns) + " |")
+    lines.append("|---|" + "---|" * len(ns))
+    for f in FORCES:
+        cells = []
+        for n in ns:
+            c = results[n]["v07"]["ell_c"][f]
+            cells.append(" / ".join(f"{c[m]:.3f}" for m in ("curvature", "lines", "neck")))
+        lines.append(f"| {f} | " + " | ".join(cells) + " |")
+    lines += ["", "### E_asym − E_sym at v = 0.7", ""]
+    lines.append("| ℓ | " + " | ".join(f"N = {n}" for n in ns) + " |")
+    lines.append("|---|" + "---|" * len(ns))
+    for ell in TABLE_ELLS:
+        key = f"{ell:.2f}"
+        cells = [f"{results[n]['v07']['table'][key]['dE']:+.5f}" for n in ns]
+        lines.append(f"| {ell:.2f} | " + " | ".join(cells) + " |")
+    lines += ["", "### p = −80: maximum force (ℓ at max, f_max)", ""]
+    lines.append("| force | " + " | ".join(f"N = {n}" for n in ns) + " |")
+    lines.append("|---|" + "---|" * len(ns))
+    for f in FORCES:
+        cells = []
+        for n in ns:
+            d = results[n]["p80"][f]
+            cells.append(f"{d['ell_max']:.3f}, {d['f_max']:.3f}")
+        lines.append(f"| {f} | " + " | ".join(cells) + " |")
+    lines += ["", "### one tube at v = 0.7: bulb and tube radii", ""]
+    lines.append("| ℓ | N | ρ_max | v^(1/3) | r_tube | 2(1−v^(2/3))/ℓ′ | 1/√(2σ) |")
+    lines.append("|---|---|---|---|---|---|---|")
+    for n in ns:
+        for ell in TUBE_ELLS:
+            d = results[n]["tubes"][f"{ell:.1f}"]
+            lines.append(
+                f"| {ell:.1f} | {n} | {d['bulb_radius']:.4f} | {d['bulb_radius_sec3']:.4f} | "
+                f"{d['tube_radius']:.4f} | {d['tube_radius_sec3']:.4f} | "
+                f"{d['tether_radius']:.4f} |"
+            )
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, nargs="+", default=[60, 120, 240])
+    p.add_argument("--out", type=Path, default=Path("bench/out"))
+    p.add_argument("--skip", nargs="*", default=[], choices=["v07", "p80", "tubes"])
+    args = p.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for n in args.n:
+        t0 = time.perf_counter()
+        results[n] = {}
+        if "v07" not in args.skip:
+            results[n]["v07"] = v07(n, args.out)
+        if "p80" not in args.skip:
+            results[n]["p80"] = p80(n, args.out)
+        if "tubes" not in args.skip:
+            results[n]["tubes"] = tubes(n)
+        results[n]["wall"] = time.perf_counter() - t0
+        print(f"N = {n}: {results[n]['wall']:.0f} s", flush=True)
+    (args.out / "rod_convergence.json").write_text(json.dumps(results, indent=1, default=str))
+    if not args.skip:
+        print(markdown(results))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1247 @@
+r"""A rigid rod inside the vesicle (Sec. 3): the poles pushed apart to a separation ℓ.
+
+Protocol (the paper's)
+    The rod pushes the two poles outward with equal point forces F δ0 (Eq. 12) until their
+    separation z_N − z_0 reaches ℓ; a vesicle longer than the rod feels no force (f ≥ 0).
+    In :class:`vesicle.dynamics.Problem` the separation is held by the multiplier
+    ``rod_force`` (F in κ/R0); the solvers release the rod (F = 0) when it would have to
+    pull.  Equilibria are found by continuation in ℓ from the free shape: each solution and
+    its multipliers start the next, the step is halved when Newton fails (down to
+    :data:`MIN_STEP`), and a point that still fails is recorded with its status.
+
+The force, four ways (all as f = F R0/(4πκ))
+    ``force``
+        the Lagrange multiplier, f = F/(4π).
+    ``force_eq15``
+        Eq. 15 from the logarithmic divergence of H at the poles (Eq. 14),
+        f = [H(ρ2) − H(ρ1)] / [2 log(ρ1/ρ2)], with ρ1, ρ2 the radii of the nodes
+        (1, 2) next to each pole (:data:`EQ15_NODES`), averaged over the two poles.
+    ``force_energy``
+        f = 2 dG/dℓ (G in 8πκ) by central differences over ℓ ± :data:`ENERGY_DELTA`
+        along the branch (two extra continuation steps per point).  G is the bending
+        energy E at fixed area and volume, and E + pV/(8π) at fixed area and imposed
+        pressure (:func:`free_energy`; the work of the rod goes into both).
+    ``force_axial``
+        the axial force carried by the membrane across any parallel, a first integral of
+        the shape equation.  With ρ_s = cos ψ, z_s = sin ψ, the Euler–Lagrange equations of
+        Eq. 1 for an axisymmetric surface have the conserved quantity
+
+        .. math::
+
+            \frac{F}{2\pi} = \rho\Big[\kappa\big(\tfrac12 H (C_1 - C_2)\sin\psi
+                - \cos\psi\, \partial_s H\big) + \sigma \sin\psi + \tfrac12 P\rho\Big],
+
+        equal to zero on a free vesicle and to F between two poles loaded by ±F; near a
+        pole it reduces to −ρ ∂_s H = F/(2πκ), the content of Eqs. 13–14, and on a long
+        tube of radius R at P = 0 to the tether force 2πκ/R.  It is evaluated on the smooth
+        body of the vesicle (median over the nodes with ρ ≥ ρ_max/2), far from the singular
+        poles.  It converges with N, and 2 dE/dℓ converges to it; the multiplier carries a
+        resolution-independent bias of about +10 % (+4 % on thin tubes) from the pole-node
+        discretisation of δ0 (see ``docs/rod.md``).
+
+Shape measures
+    ``asymmetry``: the rms distance between node i and the mirror image of node N − i
+    about the mid-plane z_m = (z_0 + z_N)/2, divided by ℓ (nodes are equally spaced in
+    arclength, so a mirror-symmetric shape maps node i to node N − i and gives 0).
+    ``centroid_offset``: (z̄ − z_m)/ℓ with z̄ the area centroid, signed (negative: the bulb
+    sits at the bottom).
+
+Morphology (:data:`MORPHOLOGIES`)
+    A *neck* seen from a pole is the first run, scanning from the pole (nodes 3 on), of at
+    least two consecutive nodes with C2 < −:data:`NECK_C2` (a concave meridian).  The pole
+    carries a *protrusion* when everything between the pole and that neck is thin,
+    max ρ < :data:`TUBE_FRACTION` ρ_max, and long, axial extent ≥ :data:`TUBE_ASPECT` times
+    the radius at the neck: a tube ending in a neck before the body.  (The waist of a free
+    prolate at v = 0.7 is also concave, but the lobe before it is as wide as the vesicle;
+    the conical tip that the point force raises on the bulb of a one-tube shape is concave
+    at its foot, but about as long as it is wide.)  Then: ``free`` if the rod carries no
+    force, ``elongated`` without protrusions, ``symmetric_protrusions`` with a tube at both
+    poles and ``asymmetric_protrusion`` with one.
+
+Asymmetric (one-tube) branch
+    The fast path does not integrate the dynamics with unequal pole forces; it builds the
+    state they lead to.  A one-tube start (:func:`bulb_tube_start`: a bulb holding the
+    volume joined smoothly to a capped tube of radius 2(1 − v^{2/3})/ℓ′, Sec. 3, with area,
+    volume and ℓ exact) is relaxed by Newton at N = 60 and refined to N (:func:`refine`,
+    Newton again at each doubling).  It is kept if it is mirror-asymmetric and its axial
+    force matches the multiplier to :data:`SEED_FORCE_MISMATCH` (an unresolved tube
+    violates the first integral).  A branch seeds at its longest pushed rod (then shorter
+    ones until a seed is kept) and follows the one-tube state down in ℓ, without
+    symmetrisation, until it merges with the symmetric one, and up through the longer rods.
+    Where no one-tube state is found the result is the symmetric state, which short rods
+    give from any start (Sec. 3).  The symmetric branch is followed with the contour
+    symmetrised before every step, so round-off cannot break the mirror symmetry.
+    ``method="explicit"`` instead runs the paper's explicit scheme, pushing the poles out
+    in steps of :data:`EXPLICIT_RAMP` in ℓ and, for the asymmetric start, with pole forces
+    (1 ± :data:`EXPLICIT_KICK`) F during that push; a start longer than the rod is first
+    relaxed with free poles.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+import xarray as xr
+from scipy.interpolate import CubicSpline
+from scipy.optimize import brentq
+
+from .dynamics import Problem
+from .errors import ParameterError, check_choice, check_finite, check_range
+from .geometry import Contour, Geometry
+from .io import provenance, status_attrs, status_code, var
+from .limits import check_rod_length
+from .shapes import INIT_NAMES, check_n, initial_shape, resample
+from .solvers import DEFAULT_TOL, Result, explicit, fast
+from .units import FORCE_UNIT
+
+__all__ = [
+    "BRANCH_INITS",
+    "CRITERIA",
+    "EQ15_NODES",
+    "MORPHOLOGIES",
+    "analyse",
+    "asymmetry",
+    "axial_force",
+    "bulb_tube_start",
+    "centroid_offset",
+    "classify",
+    "critical_length",
+    "critical_lengths",
+    "eq15_force",
+    "free_energy",
+    "morphology_attrs",
+    "protrusions",
+    "refine",
+    "relax_rod",
+    "rod_branch",
+    "rod_branches",
+    "tube_measures",
+]
+
+#: morphology names, stored as their index (flag_values / flag_meanings)
+MORPHOLOGIES = ("free", "elongated", "symmetric_protrusions", "asymmetric_protrusion")
+
+#: starts accepted by :func:`rod_branch`
+BRANCH_INITS = ("symmetric", "asymmetric")
+
+#: criteria of :func:`critical_length`
+CRITERIA = ("curvature", "lines", "neck")
+
+#: nodes (counted from each pole) whose radii ρ1, ρ2 enter Eq. 15
+EQ15_NODES = (1, 2)
+
+#: half-width of the central difference for 2 dE/dℓ
+ENERGY_DELTA = 0.01
+
+#: largest and smallest continuation steps in ℓ
+MAX_STEP = 0.1
+MIN_STEP = 2e-3
+#: iteration budgets of one continuation step and of a one-tube seed (Newton from a
+#: neighbouring state needs 10–30; a step that has not converged by then is halved)
+CONTINUATION_MAX_STEPS = 150
+SEED_MAX_STEPS = 400
+
+#: neck criterion: C2 below −NECK_C2 (1/R0) on at least two consecutive nodes
+NECK_C2 = 0.02
+#: a protrusion is thinner than TUBE_FRACTION ρ_max up to its neck
+TUBE_FRACTION = 0.75
+#: ... and at least TUBE_ASPECT times as long (pole to neck, along z) as its radius there
+TUBE_ASPECT = 1.5
+#: a shape with asymmetry above this is on the asymmetric branch
+ASYMMETRY_THRESHOLD = 1e-3
+
+#: explicit scheme: ℓ increment per push stage, simulated time per stage, pole-force kick
+EXPLICIT_RAMP = 0.05
+EXPLICIT_STAGE_TIME = 2e-3
+EXPLICIT_KICK = 0.1
+
+#: where a one-tube seed is tried, relative to the requested rod length
+_ONE_TUBE_SEED_OFFSETS = (0.0, -0.5, -1.0, 0.5)
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _check_ell(ell: object) -> float:
+    """ℓ > 0 and finite (:func:`vesicle.limits.check_rod_length`), and ≤ 100 as in Problem."""
+    return check_range("ell", check_rod_length(ell), 0.0, 100.0, lo_open=True)
+
+
+def _check_tol(tol: object) -> float:
+    return check_range("tol", tol, 0.0, 1.0, lo_open=True)
+
+
+def _check_wall(name: str, value: object) -> float:
+    return check_range(name, value, 0.0, None, lo_open=True)
+
+
+# --------------------------------------------------------------------------- shape measures
+
+
+def asymmetry(geo: Geometry) -> float:
+    """Mirror asymmetry: rms |r_i − mirror(r_{N−i})| over the nodes, divided by ℓ.
+
+    The mirror is taken about the mid-plane z_m = (z_0 + z_N)/2; a mirror-symmetric contour
+    with equally spaced nodes gives 0 (to round-off).
+    """
+    zm = 0.5 * (geo.z[0] + geo.z[-1])
+    ell = geo.pole_distance
+    d2 = (geo.rho - geo.rho[::-1]) ** 2 + (geo.z + geo.z[::-1] - 2.0 * zm) ** 2
+    return float(math.sqrt(float(np.mean(d2))) / ell) if ell > 0 else math.nan
+
+
+def centroid_offset(geo: Geometry) -> float:
+    """(z̄ − z_m)/ℓ, z̄ the area centroid, z_m the mid-plane between the poles (signed)."""
+    zm = 0.5 * (geo.z[0] + geo.z[-1])
+    zbar = geo.integrate(geo.z) / geo.area
+    return float((zbar - zm) / geo.pole_distance)
+
+
+def _symmetrised(contour: Contour) -> Contour:
+    """The mirror-symmetric part of a contour (node i paired with node N − i), centred."""
+    rho = 0.5 * (contour.rho + contour.rho[::-1])
+    z = 0.5 * (contour.z - contour.z[::-1])
+    return Contour(rho, z)
+
+
+def axial_force(result: Result) -> np.ndarray:
+    r"""Profile of the axial force f(s) = F(s)/(4π) carried across each parallel.
+
+    The first integral of the shape equation (module docstring):
+    F/(2π) = ρ[½ H (C1 − C2) z_s − ρ_s ∂_s H + σ z_s + ½ p ρ]  (κ = 1), constant along s at
+    equilibrium: 0 for a free vesicle, the rod force between loaded poles.
+    """
+    geo = result.geometry
+    t_r, t_z = geo.tangent
+    h = geo.h
+    hs = geo.ds(h)
+    per_2pi = (
+        geo.rho * (0.5 * h * (geo.c1 - geo.c2) * t_z - t_r * hs + result.sigma * t_z)
+        + 0.5 * result.pressure * geo.rho**2
+    )
+    return 2.0 * math.pi * per_2pi / FORCE_UNIT
+
+
+def _axial_summary(result: Result) -> tuple[float, float]:
+    """Median and spread (max − min) of :func:`axial_force` over the body, ρ ≥ ρ_max/2."""
+    prof = axial_force(result)
+    rho = result.geometry.rho
+    body = rho >= 0.5 * np.max(rho)
+    vals = prof[body]
+    if vals.size == 0 or not np.all(np.isfinite(vals)):
+        return math.nan, math.nan
+    return float(np.median(vals)), float(np.max(vals) - np.min(vals))
+
+
+def eq15_force(geo: Geometry, nodes: tuple[int, int] = EQ15_NODES) -> dict[str, float]:
+    """Pole force from the curvature at two radii near each pole, Eq. 15, as f = F/(4π).
+
+    f = [H(ρ2) − H(ρ1)] / [2 log(ρ1/ρ2)], with ρ1, ρ2 the radii of the nodes ``nodes``
+    counted from the pole (Eq. 14: H = H0 − (F/2πκ) log ρ/ρ0).
+
+    Returns
+    -------
+    dict with ``force_eq15`` (mean of the two poles), ``force_eq15_bottom``,
+    ``force_eq15_top``, and ``rho1``, ``rho2`` (radii used, mean of the two poles).
+    """
+    i1, i2 = nodes
+    n = geo.n
+    if not (0 < i1 < i2 < n // 2):
+        raise ParameterError("nodes", nodes, f"must satisfy 0 < i1 < i2 < N/2 = {n // 2}")
+    out = {}
+    radii = []
+    for side, h, rho in (("bottom", geo.h, geo.rho), ("top", geo.h[::-1], geo.rho[::-1])):
+        r1, r2 = float(rho[i1]), float(rho[i2])
+        if r1 > 0 and r2 > 0 and r1 != r2:
+            out[f"force_eq15_{side}"] = float((h[i2] - h[i1]) / (2.0 * math.log(r1 / r2)))
+        else:
+            out[f"force_eq15_{side}"] = math.nan
+        radii.append((r1, r2))
+    out["force_eq15"] = 0.5 * (out["force_eq15_bottom"] + out["force_eq15_top"])
+    out["rho1"] = 0.5 * (radii[0][0] + radii[1][0])
+    out["rho2"] = 0.5 * (radii[0][1] + radii[1][1])
+    return out
+
+
+def _pole_protrusion(rho: np.ndarray, z: np.ndarray, c2: np.ndarray) -> bool:
+    """Whether the pole at index 0 of (rho, z, c2) carries a protrusion (module docstring)."""
+    rmax = float(np.max(rho))
+    n = len(rho) - 1
+    neg = c2 < -NECK_C2
+    for i in range(3, n - 1):
+        if neg[i] and neg[i + 1]:
+            thin = float(np.max(rho[: i + 1])) < TUBE_FRACTION * rmax
+            return thin and abs(float(z[i] - z[0])) >= TUBE_ASPECT * float(rho[i])
+    return False
+
+
+def protrusions(geo: Geometry) -> tuple[bool, bool]:
+    """(bottom, top): whether each pole carries a tubular protrusion (module docstring)."""
+    return (
+        _pole_protrusion(geo.rho, geo.z, geo.c2),
+        _pole_protrusion(geo.rho[::-1], geo.z[::-1], geo.c2[::-1]),
+    )
+
+
+def free_energy(result: Result) -> float:
+    """The energy whose ℓ-derivative is the rod force, in 8πκ: the bending energy E of
+    Eq. 1, plus p V/(8π) when the pressure is imposed (``area_pressure``); with A (and V)
+    fixed the σA (and pV) terms are constant and G = E."""
+    e = result.energy
+    if result.problem.mode == "area_pressure":
+        e += result.problem.pressure * result.geometry.volume / (8.0 * math.pi)
+    return float(e)
+
+
+def _is_free(result: Result) -> bool:
+    return result.problem.rod is None or result.multipliers.get("rod_force", 0.0) <= 0.0
+
+
+def classify(result: Result) -> str:
+    """Morphology of a rod state, one of :data:`MORPHOLOGIES` (criterion in the module
+    docstring)."""
+    if _is_free(result):
+        return "free"
+    count = sum(protrusions(result.geometry))
+    return ("elongated", "asymmetric_protrusion", "symmetric_protrusions")[count]
+
+
+def morphology_attrs() -> dict:
+    """CF flag attributes of the morphology variable."""
+    return {
+        "flag_values": np.arange(len(MORPHOLOGIES), dtype=np.int8),
+        "flag_meanings": " ".join(MORPHOLOGIES),
+        "long_name": "morphology: free (rod not touching), elongated (no neck), "
+        "symmetric_protrusions (a tube at both poles), asymmetric_protrusion (one tube)",
+        "units": "1",
+    }
+
+
+def tube_measures(result: Result) -> dict[str, float]:
+    r"""Bulb radius, tube radius and tube length of a protruded shape (NaN if none).
+
+    ``bulb_radius``: ρ_max.  For each pole with a protrusion the thin run of nodes from
+    the pole with ρ < ρ_max/2 is the tube; nodes closer to the pole than twice its median
+    radius (the cap) are dropped and ``tube_radius`` is the median ρ of the rest (mean of
+    the tubes).  ``tube_length``: the summed axial extent of the thin runs.  The Sec. 3
+    prediction, ``tube_radius_sec3`` = 2(1 − v^{2/3})/ℓ′ with ℓ′ = ℓ − 2 v^{1/3} (the
+    total tube length beside a bulb of radius v^{1/3}), and ``bulb_radius_sec3`` = v^{1/3}
+    use the vesicle's reduced volume v.
+    """
+    geo = result.geometry
+    v = geo.reduced_volume
+    rmax = float(np.max(geo.rho))
+    out = {
+        "bulb_radius": rmax,
+        "bulb_radius_sec3": v ** (1.0 / 3.0),
+        "tube_radius": math.nan,
+        "tube_length": math.nan,
+        "tube_radius_sec3": math.nan,
+    }
+    lp = geo.pole_distance - 2.0 * v ** (1.0 / 3.0)
+    if lp > 0:
+        out["tube_radius_sec3"] = 2.0 * (1.0 - v ** (2.0 / 3.0)) / lp
+    if _is_free(result):
+        return out
+    radii, length = [], 0.0
+    s_all = geo.arclength
+    for side, has in zip((0, 1), protrusions(geo)):
+        if not has:
+            continue
+        rho = geo.rho if side == 0 else geo.rho[::-1]
+        z = geo.z if side == 0 else geo.z[::-1]
+        s = s_all if side == 0 else s_all[-1] - s_all[::-1]
+        thin = rho < 0.5 * rmax
+        end = int(np.argmin(thin)) if not thin.all() else len(rho) - 1
+        if end < 3:
+            continue
+        r0 = float(np.median(rho[1:end]))
+        body = (s[:end] > 2.0 * r0) & (np.arange(end) > 0)
+        if body.any():
+            radii.append(float(np.median(rho[:end][body])))
+        length += abs(float(z[end] - z[0]))
+    if radii:
+        out["tube_radius"] = float(np.mean(radii))
+        out["tube_length"] = length
+    return out
+
+
+def analyse(result: Result) -> dict:
+    """Rod measurements of a state (the command line adds them to its JSON).
+
+    Returns
+    -------
+    dict with ``force`` (multiplier, f = F/4π), ``force_eq15`` (Eq. 15, mean of the poles)
+    with ``force_eq15_bottom``/``_top`` and the radii ``rho1``, ``rho2`` used,
+    ``force_axial`` (first integral on the body) and its ``force_axial_spread``,
+    ``pole_separation``, ``rod_length``, ``morphology`` (name) and ``morphology_code``,
+    ``asymmetry``, ``centroid_offset``, ``n_protrusions``, ``energy`` and the
+    :func:`tube_measures`.  Plain Python scalars only.
+    """
+    geo = result.geometry
+    force = result.multipliers.get("rod_force", 0.0) / FORCE_UNIT
+    morph = classify(result)
+    ax, spread = _axial_summary(result)
+    out = {
+        "force": float(force),
+        **eq15_force(geo),
+        "eq15_nodes": f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
+        "force_axial": ax,
+        "force_axial_spread": spread,
+        "pole_separation": geo.pole_distance,
+        "rod_length": math.nan if result.problem.rod is None else float(result.problem.rod),
+        "morphology": morph,
+        "morphology_code": MORPHOLOGIES.index(morph),
+        "asymmetry": asymmetry(geo),
+        "centroid_offset": centroid_offset(geo),
+        "n_protrusions": 0 if morph == "free" else sum(protrusions(geo)),
+        "energy": result.energy,
+        "free_energy": free_energy(result),
+    }
+    out.update(tube_measures(result))
+    return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}
+
+
+# --------------------------------------------------------------------------- starts
+
+
+def _one_tube_curve(bulb: float, tube: float, ell: float, blend: float = 6.0):
+    """Sphere of radius ``bulb`` centred at z = 0 united smoothly with a capped tube of
+    radius ``tube`` reaching z = ell − bulb (the top pole); t ∈ [0, 1] bottom to top."""
+    z_top = ell - bulb
+    z_cap = z_top - tube
+
+    def curve(t):
+        z = -bulb + ell * 0.5 * (1.0 - np.cos(np.pi * t))
+        r_bulb = np.sqrt(np.maximum(bulb * bulb - z * z, 0.0))
+        r_tube = np.where(z <= z_cap, tube, np.sqrt(np.maximum(tube**2 - (z - z_cap) ** 2, 0.0)))
+        r_tube = np.where(z < 0.0, tube * np.clip(1.0 + z / bulb, 0.0, 1.0) ** 4, r_tube)
+        return (r_bulb**blend + r_tube**blend) ** (1.0 / blend), z
+
+    return curve
+
+
+def bulb_tube_start(n: int, v: float, ell: float) -> Contour:
+    r"""A one-tube start of area 4π, pole distance ℓ and reduced volume v (Sec. 3): a bulb
+    with a tube of radius 2(1 − v^{2/3})/ℓ′, ℓ′ = ℓ − 2v^{1/3}, on top.
+
+    The bulb radius (about v^{1/3}) is adjusted so that the sampled contour has the reduced
+    volume v; where that is impossible the closest one is returned.
+    """
+    n = check_n(n)
+    v = check_range("v", v, 0.0, 1.0, lo_open=True)
+    ell = _check_ell(ell)
+    r0 = v ** (1.0 / 3.0)
+    tube = min(2.0 * (1.0 - v ** (2.0 / 3.0)) / max(ell - 2.0 * r0, 0.2), 0.5 * r0)
+
+    def shape(bulb: float) -> Contour:
+        # resample() scales to area 4π: find the unscaled length giving pole distance ℓ
+        def miss(length):
+            return resample(_one_tube_curve(bulb, tube, length), n).geometry().pole_distance - ell
+
+        lo, hi = 2.0 * bulb + tube, 3.0 * max(ell, 2.0 * bulb + tube)
+        try:
+            length = brentq(miss, lo, hi, xtol=1e-12 * ell, rtol=1e-12, maxiter=100)
+        except ValueError:
+            length = max(ell, lo)
+        return resample(_one_tube_curve(bulb, tube, length), n)
+
+    def v_miss(bulb: float) -> float:
+        return shape(bulb).geometry().reduced_volume - v
+
+    lo, hi = 0.6 * r0, 1.3 * r0
+    try:
+        bulb = brentq(v_miss, lo, hi, xtol=1e-6, maxiter=50)
+    except ValueError:
+        bulb = min((lo, r0, hi), key=lambda b: abs(v_miss(b)))
+    return shape(bulb)
+
+
+# --------------------------------------------------------------------------- continuation
+
+
+class _State:
+    """A point of a branch: the result, its contour and multipliers."""
+
+    def __init__(self, result: Result, ell: float):
+        self.result = result
+        self.ell = ell
+        self.contour = result.contour
+        self.multipliers = dict(result.multipliers)
+        self.multipliers.setdefault("rod_force", 0.0)
+
+
+def _valid(result: Result, ell: float) -> bool:
+    """A converged state consistent with the rod: held at ℓ, or free and longer than ℓ."""
+    if not result.converged:
+        return False
+    pd = result.geometry.pole_distance
+    if result.multipliers.get("rod_force", 0.0) > 0.0:
+        return abs(pd - ell) <= 1e-8 * max(1.0, ell)
+    return pd >= ell * (1.0 - 1e-9)
+
+
+def _failed(problem: Problem, contour: Contour, exc: Exception) -> Result:
+    """A Result recording that a solve raised (the branch goes on)."""
+    return Result(
+        contour=contour,
+        problem=problem,
+        multipliers={},
+        method="fast",
+        status="failed",
+        residual=math.nan,
+        steps=0,
+        sim_time=0.0,
+        wall_time=0.0,
+        tol=math.nan,
+        message=f"{type(exc).__name__}: {exc}",
+    )
+
+
+def _fast(problem: Problem, contour: Contour, **kw) -> Result:
+    """:func:`vesicle.solvers.fast`, with an exception turned into a ``failed`` Result."""
+    try:
+        return fast(problem, contour, **kw)
+    except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+        return _failed(problem, contour, exc)
+
+
+def _solve(problem: Problem, state: _State, ell: float, symmetric: bool, tol: float, wall):
+    contour = _symmetrised(state.contour) if symmetric else state.contour
+    return _fast(
+        replace(problem, rod=ell),
+        contour,
+        tol=tol,
+        multipliers=dict(state.multipliers),
+        max_wall=wall,
+        max_steps=CONTINUATION_MAX_STEPS,
+    )
+
+
+def _advance(
+    problem: Problem,
+    state: _State,
+    target: float,
+    *,
+    symmetric: bool,
+    tol: float,
+    max_wall: float,
+    max_step: float = MAX_STEP,
+) -> tuple[_State, Result | None, int, float]:
+    """Continue from ``state`` to ``target``; steps adapt between MIN_STEP and max_step.
+
+    Returns (new state, failed last attempt or None, solves, wall time).  On failure the
+    state returned is the last good one, short of the target.
+    """
+    t0 = time.perf_counter()
+    step = max_step
+    solves = 0
+    while True:
+        gap = target - state.ell
+        if abs(gap) <= 1e-12 * max(1.0, abs(target)):
+            return state, None, solves, time.perf_counter() - t0
+        remaining = max_wall - (time.perf_counter() - t0)
+        if remaining <= 0:
+            last = state.result
+            failed = replace(last, status="not_converged", message="wall-time budget reached")
+            return state, failed, solves, time.perf_counter() - t0
+        ell = target if abs(gap) <= step else state.ell + math.copysign(step, gap)
+        res = _solve(problem, state, ell, symmetric, tol, remaining)
+        solves += 1
+        if _valid(res, ell):
+            state = _State(res, ell)
+            step = min(max_step, 1.5 * step)
+            continue
+        step *= 0.5
+        if step < MIN_STEP:
+            if res.converged:  # released although the free shape is shorter than the rod
+                res = replace(res, status="failed", message="rod released below its length")
+            return state, res, solves, time.perf_counter() - t0
+
+
+def _free_problem(problem: Problem) -> Problem:
+    return replace(problem, rod=None)
+
+
+def _free_state(problem: Problem, init: str, n: int, init_v, tol: float, max_wall: float):
+    """The relaxed free vesicle from the named start (Result with rod = None)."""
+    if init_v is None:
+        init_v = problem.v if problem.v is not None else 0.9
+    start = initial_shape(init, n, init_v)
+    return _fast(_free_problem(problem), start, tol=tol, max_wall=max_wall)
+
+
+def _as_rod_result(free: Result, problem: Problem) -> Result:
+    """The free vesicle as the answer to a rod shorter than it: f = 0."""
+    lam = dict(free.multipliers)
+    lam["rod_force"] = 0.0
+    msg = "rod shorter than the free vesicle: no force"
+    return replace(free, problem=problem, multipliers=lam, message=msg)
+
+
+def refine(contour: Contour, n: int) -> Contour:
+    """The contour resampled at ``n`` intervals, equally spaced in arclength (cubic splines
+    in arclength through the nodes and their reflections through the axis at the poles),
+    scaled to area 4π and centred."""
+    n = check_n(n)
+    geo = contour.geometry()
+    s = np.concatenate(([0.0], np.cumsum(geo.chords)))
+    k = 4
+    total = s[-1]
+    s_ext = np.concatenate((-s[k:0:-1], s, 2.0 * total - s[-2 : -k - 2 : -1]))
+    rho_ext = np.concatenate((-geo.rho[k:0:-1], geo.rho, -geo.rho[-2 : -k - 2 : -1]))
+    z_ext = np.concatenate((geo.z[k:0:-1], geo.z, geo.z[-2 : -k - 2 : -1]))
+    rho_s = CubicSpline(s_ext, rho_ext)
+    z_s = CubicSpline(s_ext, z_ext)
+
+    def curve(t):
+        return rho_s(t * total), z_s(t * total)
+
+    return resample(curve, n)
+
+
+#: the one-tube seed is first relaxed at this resolution, then refined to N
+_SEED_N = 60
+#: a seeded one-tube state is kept only if its axial force (first integral) and its
+#: multiplier agree to this fraction (an unresolved tube violates the first integral)
+SEED_FORCE_MISMATCH = 0.35
+
+
+def _one_tube(problem: Problem, n: int, v: float, ell: float, tol: float, max_wall: float):
+    """Newton from :func:`bulb_tube_start` at ℓ (relaxed at N = _SEED_N, then refined to
+    N); the state if it is one-tube, else None."""
+    t0 = time.perf_counter()
+    n_seed = min(n, _SEED_N)
+    start = bulb_tube_start(n_seed, min(max(v, 0.05), 0.999), ell)
+    res = _fast(
+        replace(problem, rod=ell),
+        start,
+        tol=max(tol, 1e-8),
+        max_wall=max_wall,
+        max_steps=SEED_MAX_STEPS,
+    )
+    while res.converged and res.contour.n < n:
+        n_next = min(n, 2 * res.contour.n)
+        remaining = max_wall - (time.perf_counter() - t0)
+        res = _fast(
+            replace(problem, rod=ell),
+            refine(res.contour, n_next),
+            tol=tol,
+            multipliers=dict(res.multipliers),
+            max_wall=max(remaining, 1e-3),
+            max_steps=SEED_MAX_STEPS,
+        )
+    if res.contour.n == n and _valid(res, ell) and asymmetry(res.geometry) > ASYMMETRY_THRESHOLD:
+        f = res.multipliers.get("rod_force", 0.0) / FORCE_UNIT
+        ax, _ = _axial_summary(res)
+        if math.isfinite(ax) and abs(ax - f) <= SEED_FORCE_MISMATCH * max(f, 0.1):
+            return res
+    return None
+
+
+# --------------------------------------------------------------------------- one point
+
+
+def relax_rod(
+    problem: Problem,
+    init: str = "prolate",
+    n: int = 120,
+    method: str = "fast",
+    init_v: float | None = None,
+    tol: float = DEFAULT_TOL,
+    max_wall: float = 600.0,
+) -> Result:
+    """One equilibrium with the rod ``problem.rod`` (the paper's protocol, Sec. 3).
+
+    Parameters
+    ----------
+    problem : a :class:`~vesicle.dynamics.Problem` with ``rod`` = ℓ (modes ``area_volume``
+        or ``area_pressure``).
+    init : start, one of ``sphere``, ``prolate``, ``oblate`` (mirror-symmetric; followed
+        with symmetrisation) or ``asymmetric`` (the one-tube branch where it exists, else the
+        symmetric state).
+    n : number of grid intervals N.
+    method : ``fast`` (continuation in ℓ from the relaxed free shape, Newton at every step)
+        or ``explicit`` (the paper's explicit scheme: the poles pushed out stage by stage,
+        with unequal pole forces during the push for ``asymmetric``; slow, meant for small N).
+    init_v : reduced volume of the start shape (default: the problem's v, or 0.9).
+    tol : steady-state tolerance on max |v_n|.
+    max_wall : wall-time budget in seconds.
+
+    Returns
+    -------
+    :class:`vesicle.solvers.Result`; a rod shorter than the free vesicle gives the free
+    shape with ``rod_force`` 0.
+    """
+    if problem.rod is None:
+        raise ParameterError("rod", None, "relax_rod needs a problem with a rod length ell")
+    ell = _check_ell(problem.rod)
+    check_choice("init", init, INIT_NAMES)
+    check_choice("method", method, ("fast", "explicit"))
+    n = check_n(n)
+    tol = _check_tol(tol)
+    max_wall = _check_wall("max_wall", max_wall)
+    if init_v is not None:
+        check_range("init_v", init_v, 0.0, 1.0, lo_open=True)
+    if problem.ring is not None:
+        raise ParameterError("ring", problem.ring, "a rod and a ring cannot be combined")
+    t0 = time.perf_counter()
+    if method == "explicit":
+        return _relax_explicit(problem, init, n, init_v, tol, max_wall)
+    free = _free_state(problem, init, n, init_v, tol, max_wall)
+    if not free.converged:
+        return replace(free, problem=problem, message=f"free shape: {free.message}")
+    free_len = free.geometry.pole_distance
+    if ell <= free_len:
+        return _as_rod_result(free, problem)
+    remaining = max_wall - (time.perf_counter() - t0)
+    start = _State(_as_rod_result(free, problem), free_len)
+    state, failed, _, _ = _advance(
+        problem, start, ell, symmetric=True, tol=tol, max_wall=max(remaining, 1e-3)
+    )
+    out = failed if failed is not None else state.result
+    if init == "asymmetric":
+        v = problem.v if problem.v is not None else out.geometry.reduced_volume
+        remaining = max_wall - (time.perf_counter() - t0)
+        if math.isfinite(v) and 0.0 < v < 1.0 and remaining > 0:
+            one = _relax_one_tube(problem, n, v, ell, free_len, tol, remaining)
+            if one is not None:
+                out = one
+    out.wall_time = time.perf_counter() - t0
+    return out
+
+
+def _relax_one_tube(problem, n, v, ell, free_len, tol, max_wall) -> Result | None:
+    """The one-tube state at ℓ, seeded at ℓ or, failing that, at ℓ − 0.5, ℓ − 1, ℓ + 0.5
+    (seeds closer than 0.3 to the free length are skipped) and followed to ℓ; None if no
+    seed leads to a one-tube state at ℓ."""
+    t0 = time.perf_counter()
+    for offset in _ONE_TUBE_SEED_OFFSETS:
+        seed_ell = ell + offset
+        remaining = max_wall - (time.perf_counter() - t0)
+        if seed_ell < free_len + 0.3 or remaining <= 0:
+            continue
+        res = _one_tube(problem, n, v, seed_ell, tol, remaining)
+        if res is None:
+            continue
+        remaining = max_wall - (time.perf_counter() - t0)
+        state, failed, _, _ = _advance(
+            problem, _State(res, seed_ell), ell, symmetric=False, tol=tol, max_wall=remaining
+        )
+        if failed is None and asymmetry(state.result.geometry) > ASYMMETRY_THRESHOLD:
+            return state.result
+    return None
+
+
+def _relax_explicit(problem, init, n, init_v, tol, max_wall) -> Result:
+    """The explicit scheme: push the poles out from the start shape to ℓ in stages of
+    EXPLICIT_RAMP (each EXPLICIT_STAGE_TIME of simulated time, unequal pole forces
+    1 ± EXPLICIT_KICK for the asymmetric start), then relax at ℓ to ``tol``."""
+    t0 = time.perf_counter()
+    ell = float(problem.rod)
+    if init_v is None:
+        init_v = problem.v if problem.v is not None else 0.9
+    contour = initial_shape(init, n, init_v)
+    kick = EXPLICIT_KICK if init == "asymmetric" else 0.0
+    current = contour.geometry().pole_distance
+    steps, sim_time = 0, 0.0
+    if current >= ell:
+        # longer than the rod: the poles are free (relaxed without the rod constraint, whose
+        # violation would otherwise keep the scheme from declaring convergence)
+        res = explicit(_free_problem(problem), contour, tol=tol, max_wall=max_wall)
+        if res.status == "diverged" or res.geometry.pole_distance >= ell:
+            out = _as_rod_result(res, problem) if res.converged else replace(res, problem=problem)
+            out.wall_time = time.perf_counter() - t0
+            return out
+        steps, sim_time = res.steps, res.sim_time
+        contour = res.contour
+        current = res.geometry.pole_distance
+    while current + EXPLICIT_RAMP < ell:
+        current += EXPLICIT_RAMP
+        remaining = max_wall - (time.perf_counter() - t0)
+        res = explicit(
+            replace(problem, rod=current),
+            contour,
+            tol=tol,
+            max_time=EXPLICIT_STAGE_TIME,
+            max_wall=remaining,
+            asymmetric_kick=kick,
+            kick_time=EXPLICIT_STAGE_TIME,
+            stop_at_tol=False,
+        )
+        steps += res.steps
+        sim_time += res.sim_time
+        if res.status == "diverged" or time.perf_counter() - t0 > max_wall:
+            res.steps, res.sim_time = steps, sim_time
+            res.problem = problem
+            res.wall_time = time.perf_counter() - t0
+            return res
+        contour = res.contour
+    remaining = max(max_wall - (time.perf_counter() - t0), 1e-3)
+    res = explicit(problem, contour, tol=tol, max_wall=remaining)
+    res.steps += steps
+    res.sim_time += sim_time
+    res.wall_time = time.perf_counter() - t0
+    if res.multipliers.get("rod_force", 0.0) <= 0.0:
+        res.multipliers["rod_force"] = 0.0
+    return res
+
+
+# --------------------------------------------------------------------------- branches
+
+
+def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: float) -> float:
+    """2 dG/dℓ (G of :func:`free_energy`) by central differences over ℓ ± ENERGY_DELTA
+    from a converged state."""
+    energies = []
+    for sign in (-1.0, 1.0):
+        ell = state.ell + sign * ENERGY_DELTA
+        res = _solve(problem, state, ell, symmetric, tol, wall)
+        if not _valid(res, ell):
+            return math.nan
+        energies.append(free_energy(res))
+    return (energies[1] - energies[0]) / ENERGY_DELTA  # 2 (G+ − G−)/(2δ)
+
+
+def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy: float):
+    geo = result.geometry
+    ok = bool(np.all(np.isfinite(geo.rho)) and np.all(np.isfinite(geo.z)))
+    rec = {
+        "status": result.status,
+        "residual": result.residual,
+        "steps": steps,
+        "wall_time": wall,
+        "sigma": result.sigma,
+        "pressure": result.pressure,
+        "force": result.multipliers.get("rod_force", 0.0) / FORCE_UNIT,
+        "force_energy": f_energy,
+        "rho": geo.rho.copy(),
+        "z": geo.z.copy(),
+        "message": result.message,
+    }
+    a = None
+    if ok and geo.pole_distance > 0:
+        try:
+            a = analyse(result)
+        except (FloatingPointError, ValueError, ZeroDivisionError):
+            a = None
+    if a is not None:
+        for key in (
+            "energy",
+            "free_energy",
+            "force_eq15",
+            "rho1",
+            "rho2",
+            "force_axial",
+            "force_axial_spread",
+            "asymmetry",
+            "centroid_offset",
+            "morphology_code",
+            "n_protrusions",
+            "bulb_radius",
+            "tube_radius",
+            "tube_length",
+            "tube_radius_sec3",
+        ):
+            rec[key] = a[key]
+        rec["pole_distance"] = a["pole_separation"]
+        if result.status != "converged":
+            rec["morphology_code"] = -1  # the last state of a failed point is not classified
+        rec["reduced_volume"] = geo.reduced_volume
+    return rec
+
+
+def _symmetric_branch(problem, free: Result, ells, tol, max_wall_per_point, derivative=True):
+    """Records of the symmetric branch at sorted ``ells`` (free below the free length)."""
+    free_len = free.geometry.pole_distance
+    records = {}
+    state = _State(_as_rod_result(free, problem), free_len)
+    for ell in ells:
+        t0 = time.perf_counter()
+        if ell <= free_len:
+            res = _as_rod_result(free, replace(problem, rod=ell))
+            records[ell] = _point_record(res, ell, time.perf_counter() - t0, 0, 0.0)
+            records[ell]["_state"] = _State(res, ell)
+            continue
+        new, failed, solves, _ = _advance(
+            problem, state, ell, symmetric=True, tol=tol, max_wall=max_wall_per_point
+        )
+        if failed is not None:
+            records[ell] = _point_record(failed, ell, time.perf_counter() - t0, solves, math.nan)
+            continue
+        state = new
+        fe = math.nan
+        if derivative:
+            fe = _energy_force(problem, state, True, tol, max_wall_per_point)
+        records[ell] = _point_record(
+            state.result, ell, time.perf_counter() - t0, state.result.steps, fe
+        )
+        records[ell]["_state"] = state
+    return records
+
+
+def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, derivative=True):
+    """Records of the one-tube branch; the symmetric records where it is not found.
+
+    A seed is tried at the largest pushed ℓ, then at shorter ones until one gives a
+    one-tube state; the branch is followed from there down (until it ends or merges with
+    the symmetric one) and up through the longer rods (until the continuation fails).
+    """
+    records = dict(sym)
+    pushed = [ell for ell in ells if sym[ell]["force"] > 0 or sym[ell]["status"] != "converged"]
+    seed = None
+    for ell in sorted(pushed, reverse=True):
+        v = problem.v if problem.v is not None else sym[ell].get("reduced_volume", math.nan)
+        if not (math.isfinite(v) and 0.0 < v < 1.0):
+            continue
+        t0 = time.perf_counter()
+        res = _one_tube(problem, n, v, ell, tol, max_wall_per_point)
+        if res is not None:
+            seed = (_State(res, ell), time.perf_counter() - t0)
+            break
+    if seed is None:
+        return records
+    start, seed_wall = seed
+    down = [e for e in sorted(pushed, reverse=True) if e <= start.ell]
+    up = [e for e in sorted(pushed) if e > start.ell]
+    for path in (down, up):
+        state = start
+        for ell in path:
+            t0 = time.perf_counter()
+            new, failed, _, _ = _advance(
+                problem, state, ell, symmetric=False, tol=tol, max_wall=max_wall_per_point
+            )
+            if failed is not None or asymmetry(new.result.geometry) <= ASYMMETRY_THRESHOLD:
+                break  # the one-tube branch ends, merges with the symmetric one, or is lost
+            state = new
+            fe = math.nan
+            if derivative:
+                fe = _energy_force(problem, state, False, tol, max_wall_per_point)
+            wall = time.perf_counter() - t0 + (seed_wall if ell == start.ell else 0.0)
+            records[ell] = _point_record(state.result, ell, wall, state.result.steps, fe)
+            records[ell]["on_one_tube_branch"] = 1
+    return records
+
+
+_FLOAT_VARS = {
+    "energy": ("energy", "bending energy (Eq. 1)"),
+    "free_energy": ("energy", "bending energy + p V/(8 pi) at imposed pressure, else = energy"),
+    "force": ("force", "rod force f = F R0/(4 pi kappa), Lagrange multiplier"),
+    "force_eq15": ("force", "rod force from the pole curvature at rho1, rho2, Eq. 15"),
+    "force_energy": ("force", "rod force 2 dG/d ell (G = free_energy), central differences"),
+    "force_axial": ("force", "axial force across the body, first integral of the shape eq."),
+    "force_axial_spread": ("force", "max - min of the axial force over the body"),
+    "rho1": ("length", "radius rho1 of Eq. 15 (node 1 from the pole, mean of both poles)"),
+    "rho2": ("length", "radius rho2 of Eq. 15 (node 2 from the pole, mean of both poles)"),
+    "pole_distance": ("length", "distance between the poles"),
+    "asymmetry": ("1", "mirror asymmetry: rms node-to-mirror-node distance / pole distance"),
+    "centroid_offset": ("1", "(area centroid - mid-plane between the poles) / pole distance"),
+    "reduced_volume": ("reduced_volume", "reduced volume v"),
+    "residual": ("R0 kappa/(eta R0^4)", "final max |v_n|, the steady-state residual"),
+    "wall_time": ("seconds", "wall-clock time of the point"),
+    "sigma": ("tension", "surface tension sigma R0^2/kappa (Lagrange multiplier)"),
+    "pressure": ("pressure", "pressure p = P R0^3/kappa (multiplier or imposed)"),
+    "bulb_radius": ("length", "bulb radius, max rho"),
+    "tube_radius": ("length", "median radius of the tube(s), caps excluded"),
+    "tube_length": ("length", "summed axial length of the thin part(s), rho < max rho / 2"),
+    "tube_radius_sec3": ("length", "Sec. 3 tube radius 2(1 - v^(2/3))/(ell - 2 v^(1/3))"),
+}
+
+
+def _records_to_dataset(ells_out, records, n, attrs) -> xr.Dataset:
+    m = len(ells_out)
+    data = {}
+    for name, (units, long_name) in _FLOAT_VARS.items():
+        vals = np.array([float(records[e].get(name, math.nan)) for e in ells_out])
+        data[name] = var(vals, "ell", units, long_name)
+    morph = np.array([int(records[e].get("morphology_code", -1)) for e in ells_out], np.int8)
+    data["morphology"] = xr.Variable("ell", morph, morphology_attrs())
+    data["morphology"].attrs["_FillValue"] = np.int8(-1)
+    status = np.array([status_code(records[e]["status"]) for e in ells_out], np.int8)
+    data["status"] = xr.Variable("ell", status, status_attrs())
+    steps = np.array([int(records[e].get("steps", -1)) for e in ells_out], np.int32)
+    data["steps"] = var(steps, "ell", "dimensionless", "Newton iterations of the last solve")
+    prot = np.array([int(records[e].get("n_protrusions", -1)) for e in ells_out], np.int8)
+    data["n_protrusions"] = var(prot, "ell", "dimensionless", "number of tubes (-1: unknown)")
+    one = np.array([int(records[e].get("on_one_tube_branch", 0)) for e in ells_out], np.int8)
+    data["one_tube_branch"] = var(
+        one,
+        "ell",
+        "dimensionless",
+        "1 if the state comes from the one-tube (asymmetric) continuation",
+        flag_values=np.array([0, 1], np.int8),
+        flag_meanings="symmetric_continuation one_tube_continuation",
+    )
+    rho = np.full((m, n + 1), np.nan)
+    z = np.full((m, n + 1), np.nan)
+    for i, e in enumerate(ells_out):
+        rho[i] = records[e]["rho"]
+        z[i] = records[e]["z"]
+    data["rho"] = var(rho, ("ell", "s"), "length", "distance from the symmetry axis")
+    data["z"] = var(z, ("ell", "s"), "length", "height along the symmetry axis")
+    coords = {
+        "ell": var(
+            np.asarray(ells_out, float),
+            "ell",
+            "length",
+            "rod length (pole separation imposed by the rod)",
+        ),
+        "s": var(np.arange(n + 1), "s", "dimensionless", "node index along the meridian"),
+    }
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(attrs)
+    return ds
+
+
+def rod_branch(
+    v: float | None,
+    ells: Sequence[float],
+    init: str = "symmetric",
+    n: int = 120,
+    tol: float = DEFAULT_TOL,
+    pressure: float | None = None,
+    max_wall_per_point: float = 60.0,
+) -> xr.Dataset:
+    """A branch of rod equilibria over the rod lengths ``ells`` (Sec. 3, Figs. 1, 2).
+
+    Parameters
+    ----------
+    v : reduced volume (area and volume fixed), or None with ``pressure`` (area and
+        pressure fixed, Fig. 1).
+    ells : rod lengths ℓ > 0 (any order; computed in increasing order by continuation).
+    init : ``symmetric`` (the mirror-symmetric branch from the free prolate, or sphere under
+        pressure) or ``asymmetric`` (the one-tube branch where it is found, else the
+        symmetric state).
+    n : grid intervals N.
+    tol : steady-state tolerance on max |v_n|.
+    pressure : fixed pressure p (only with v = None).
+    max_wall_per_point : wall-time budget per point, seconds.
+
+    Returns
+    -------
+    xarray.Dataset with dims ``ell`` and ``s`` (node index): energy, force (multiplier),
+    force_eq15 with rho1/rho2, force_energy (2 dE/dℓ), force_axial, pole_distance,
+    asymmetry, centroid_offset, morphology (int8, flag attrs), status (int8,
+    :data:`vesicle.io.STATUS_FLAGS`), residual, steps, wall_time, sigma, pressure,
+    reduced_volume, tube measures, rho(ell, s), z(ell, s).  A failed point keeps its status
+    and last state; the branch goes on.  Rods shorter than the free vesicle give f = 0 and
+    morphology ``free``.
+    """
+    check_choice("init", init, BRANCH_INITS)
+    return rod_branches(
+        v,
+        ells,
+        inits=(init,),
+        n=n,
+        tol=tol,
+        pressure=pressure,
+        max_wall_per_point=max_wall_per_point,
+    )[init]
+
+
+def rod_branches(
+    v: float | None,
+    ells: Sequence[float],
+    inits: Sequence[str] = BRANCH_INITS,
+    n: int = 120,
+    tol: float = DEFAULT_TOL,
+    pressure: float | None = None,
+    max_wall_per_point: float = 60.0,
+) -> dict[str, xr.Dataset]:
+    """:func:`rod_branch` for several starts at once (the symmetric branch, which the
+    asymmetric one falls back on, is computed once); a dict init → Dataset."""
+    for init in inits:
+        check_choice("init", init, BRANCH_INITS)
+    n = check_n(n)
+    tol = _check_tol(tol)
+    max_wall_per_point = _check_wall("max_wall_per_point", max_wall_per_point)
+    ells_in = [_check_ell(e) for e in np.atleast_1d(np.asarray(ells, dtype=object)).tolist()]
+    if not ells_in:
+        raise ParameterError("ells", ells, "must hold at least one rod length")
+    if v is None:
+        if pressure is None:
+            raise ParameterError("v", v, "give v in (0, 1] or a pressure")
+        problem = Problem(mode="area_pressure", pressure=check_finite("pressure", pressure))
+    else:
+        if pressure is not None:
+            raise ParameterError("pressure", pressure, "only with v=None (area and pressure)")
+        problem = Problem(mode="area_volume", v=check_range("v", v, 0.0, 1.0, lo_open=True))
+    ells_sorted = sorted(set(ells_in))
+
+    def attrs_for(init: str, **extra) -> dict:
+        return provenance(
+            N=n,
+            tol=tol,
+            v=v,
+            pressure=pressure,
+            init=init,
+            mode=problem.mode,
+            method="fast",
+            max_wall_per_point=max_wall_per_point,
+            eq15_nodes=f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
+            energy_delta=ENERGY_DELTA,
+            max_step=MAX_STEP,
+            **extra,
+        )
+
+    t0 = time.perf_counter()
+    free = _free_state(problem, "prolate", n, None, tol, 10.0 * max_wall_per_point)
+    if not free.converged:
+        records = {
+            e: _point_record(replace(free, problem=replace(problem, rod=e)), e, 0.0, 0, math.nan)
+            for e in ells_sorted
+        }
+        for rec in records.values():
+            rec["status"] = free.status
+        msg = f"free shape not found: {free.message}"
+        return {
+            init: _records_to_dataset(ells_in, records, n, attrs_for(init, message=msg))
+            for init in inits
+        }
+    extra = {"free_pole_distance": free.geometry.pole_distance, "free_energy": free.energy}
+    sym = _symmetric_branch(problem, free, ells_sorted, tol, max_wall_per_point)
+    sym_wall = time.perf_counter() - t0
+    out = {}
+    for init in inits:
+        t1 = time.perf_counter()
+        records = sym
+        if init == "asymmetric":
+            records = _asymmetric_branch(problem, ells_sorted, sym, n, tol, max_wall_per_point)
+        wall = sym_wall + time.perf_counter() - t1
+        out[init] = _records_to_dataset(
+            ells_in, records, n, attrs_for(init, branch_wall_time=wall, **extra)
+        )
+    return out
+
+
+# --------------------------------------------------------------------------- ℓ_c
+
+
+def _force_data(data, forces, force: str):
+    """(ell, f, morphology or None) of the converged points, sorted by ell."""
+    morph = None
+    if isinstance(data, xr.Dataset):
+        ds = data.sortby("ell")
+        ell = np.asarray(ds["ell"].values, float)
+        f = np.asarray(ds[force].values, float)
+        good = np.isfinite(f)
+        if "status" in ds:
+            good &= ds["status"].values == status_code("converged")
+        if "morphology" in ds:
+            morph = np.asarray(ds["morphology"].values)[good]
+        return ell[good], f[good], morph
+    if forces is None:
+        raise ParameterError("forces", None, "give the forces with the rod lengths")
+    ell = np.asarray(data, float)
+    f = np.asarray(forces, float)
+    if ell.shape != f.shape or ell.ndim != 1:
+        raise ParameterError("forces", f.shape, f"must match the rod lengths {ell.shape}")
+    order = np.argsort(ell)
+    ell, f = ell[order], f[order]
+    good = np.isfinite(ell) & np.isfinite(f)
+    return ell[good], f[good], None
+
+
+def _most_negative_curvature(ell: np.ndarray, f: np.ndarray, after: float) -> float:
+    """Vertex of the parabola through the three-point second differences of f around their
+    minimum (at interior points beyond ``after``): sub-grid location of the most negative
+    f''(ℓ)."""
+    h1, h2 = np.diff(ell)[:-1], np.diff(ell)[1:]
+    d2 = 2.0 * (h1 * f[2:] - (h1 + h2) * f[1:-1] + h2 * f[:-2]) / (h1 * h2 * (h1 + h2))
+    x = ell[1:-1]
+    ok = x >= after - 1e-12
+    if ok.sum() < 1:
+        raise ParameterError("data", "monotone slope", "f(ℓ) has no steep-to-mild turn")
+    k = int(np.flatnonzero(ok)[np.argmin(d2[ok])])
+    if k == 0 or k == len(x) - 1:
+        return float(x[k])
+    xs, ys = x[k - 1 : k + 2], d2[k - 1 : k + 2]
+    a, b, _ = np.polyfit(xs - xs[1], ys, 2)
+    if a <= 0:
+        return float(x[k])
+    return float(np.clip(xs[1] - b / (2.0 * a), xs[0], xs[2]))
+
+
+def critical_lengths(
+    data, forces=None, *, force: str = "force", morphology=None
+) -> dict[str, float]:
+    r"""ℓ_c by every criterion of :func:`critical_length` (NaN where one does not apply)."""
+    out = {}
+    for method in CRITERIA:
+        try:
+            out[method] = critical_length(
+                data, forces, method=method, force=force, morphology=morphology
+            )
+        except ParameterError:
+            out[method] = math.nan
+    return out
+
+
+def critical_length(
+    data,
+    forces=None,
+    *,
+    method: str = "curvature",
+    force: str = "force",
+    morphology=None,
+) -> float:
+    r"""The critical protrusion length ℓ_c, where f(ℓ) turns from steep to mild (Fig. 2c).
+
+    Parameters
+    ----------
+    data : rod lengths (with ``forces``) or a :func:`rod_branch` Dataset (its converged
+        points; ``force`` names the force variable, default the multiplier).
+    forces : forces f at ``data`` when ``data`` is an array.
+    method :
+        ``curvature`` (default): the ℓ of the most negative curvature f''(ℓ) of the
+        pushed points (f > 0), from three-point second differences beyond the steepest
+        point, located between grid points by the vertex of a parabola through the
+        minimum and its neighbours — the paper's "steep to mild" read literally, needing
+        nothing but f(ℓ).
+        ``lines``: intersection of the tangent at the steepest point with the tangent at
+        the mildest point beyond it (the two linear regimes).
+        ``neck``: the first ℓ whose morphology is protruded (needs the morphology).
+    morphology : morphology codes at ``data`` (for ``neck`` with arrays).
+
+    Returns
+    -------
+    ℓ_c (float).  Raises ParameterError if the data cannot give it.
+    """
+    check_choice("method", method, CRITERIA)
+    ell, f, morph = _force_data(data, forces, force)
+    if morphology is not None:
+        morph = np.asarray(morphology)
+        if not isinstance(data, xr.Dataset):
+            morph = morph[np.argsort(np.asarray(data, float))]
+    if method == "neck":
+        if morph is None:
+            raise ParameterError("morphology", None, "the neck criterion needs morphologies")
+        prot = np.isin(morph, [2, 3])
+        if not prot.any():
+            raise ParameterError("data", "no protrusion", "no protruded shape on the branch")
+        return float(ell[int(np.argmax(prot))])
+    pushed = f > 0
+    ell, f = ell[pushed], f[pushed]
+    if len(ell) < 5:
+        raise ParameterError("data", len(ell), "need at least 5 pushed points (f > 0)")
+    spline = CubicSpline(ell, f)
+    fine = np.linspace(ell[0], ell[-1], 4001)
+    slope = spline(fine, 1)
+    i_steep = int(np.argmax(slope))
+    lo = i_steep
+    hi = len(fine) - max(1, len(fine) // (len(ell) - 1))  # leave the last interval out
+    if hi <= lo + 1:
+        raise ParameterError("data", "monotone slope", "f(ℓ) has no steep-to-mild turn")
+    if method == "curvature":
+        return _most_negative_curvature(ell, f, float(fine[i_steep]))
+    i_mild = lo + int(np.argmin(slope[lo:hi]))
+    s1, s2 = slope[i_steep], slope[i_mild]
+    if not s1 > s2:
+        raise ParameterError("data", "monotone slope", "f(ℓ) has no steep-to-mild turn")
+    x1, y1 = fine[i_steep], float(spline(fine[i_steep]))
+    x2, y2 = fine[i_mild], float(spline(fine[i_mild]))
+    return float((y2 - y1 + s1 * x1 - s2 * x2) / (s1 - s2))

@@ -1,0 +1,422 @@
+"""Rod filament (Sec. 3): physics at small N, the branch dataset, and bad input.
+
+Tolerances are stated where they are used.  The multiplier force carries a bias of about
++10 % that does not shrink with N (the pole-node discretisation of the point force), so it
+is compared with the other estimates at 15 %; the axial first integral and 2 dG/dℓ are
+compared at a few per cent.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vesicle import rod
+from vesicle.cli import main
+from vesicle.dynamics import Problem
+from vesicle.errors import ParameterError
+from vesicle.geometry import Contour
+from vesicle.io import STATUS_FLAGS, status_code
+from vesicle.limits import bulb_and_tube, capped_cylinder_ell
+from vesicle.shapes import asymmetric, resample, spheroid
+from vesicle.solvers import Result, fast
+
+V = 0.7
+CONVERGED = status_code("converged")
+
+
+def av(ell=None, v=V):
+    return Problem(mode="area_volume", v=v, rod=ell)
+
+
+def mirrored(c: Contour) -> Contour:
+    """The mirror image about z = 0, nodes renumbered from the new bottom pole."""
+    return Contour(c.rho[::-1].copy(), -c.z[::-1].copy())
+
+
+@pytest.fixture(scope="module")
+def branch60():
+    """Symmetric branch at v = 0.7, N = 60, from below the free length past ℓ_c."""
+    ells = np.round(np.arange(3.5, 5.61, 0.1), 10)
+    return rod.rod_branch(V, ells, init="symmetric", n=60, tol=1e-8)
+
+
+# ----------------------------------------------------------------------------- geometry
+
+
+def two_tube_contour(n, bulb=0.8, tube=0.12, ell=6.0):
+    """A sphere with a capped tube along +z and one along −z (smooth union)."""
+    z_cap = 0.5 * ell - tube
+
+    def curve(t):
+        z = 0.5 * ell * np.cos(np.pi * (1.0 - t))
+        rb = np.sqrt(np.maximum(bulb**2 - z**2, 0.0))
+        a = np.abs(z)
+        rt = np.where(a <= z_cap, tube, np.sqrt(np.maximum(tube**2 - (a - z_cap) ** 2, 0.0)))
+        return (rb**6 + rt**6) ** (1 / 6), z
+
+    return resample(curve, n)
+
+
+def fake_result(contour, force=1.0, mode="area_volume"):
+    problem = Problem(mode=mode, v=V if mode == "area_volume" else None, rod=4.0)
+    return Result(
+        contour=contour,
+        problem=problem,
+        multipliers={"sigma": 1.0, "pressure": 0.0, "rod_force": 4 * math.pi * force},
+        method="fast",
+        status="converged",
+        residual=0.0,
+        steps=0,
+        sim_time=0.0,
+        wall_time=0.0,
+        tol=1e-8,
+    )
+
+
+def test_classifier_on_constructed_shapes():
+    """Elongated prolate, two tubes, one tube, and free, from their definitions."""
+    assert rod.classify(fake_result(spheroid(120, 0.7))) == "elongated"
+    assert rod.classify(fake_result(two_tube_contour(160))) == "symmetric_protrusions"
+    one = rod.bulb_tube_start(160, 0.7, 6.0)
+    assert rod.classify(fake_result(one)) == "asymmetric_protrusion"
+    assert rod.classify(fake_result(mirrored(one))) == "asymmetric_protrusion"
+    assert rod.classify(fake_result(one, force=0.0)) == "free"
+    attrs = rod.morphology_attrs()
+    assert attrs["flag_meanings"].split() == list(rod.MORPHOLOGIES)
+
+
+def test_asymmetry_measure():
+    """Zero (round-off) for mirror-symmetric contours, positive for a pear, and invariant
+    under mirroring."""
+    for c in (spheroid(60, 0.7), two_tube_contour(80)):
+        assert rod.asymmetry(c.geometry()) < 1e-12
+    pear = asymmetric(60, 0.7)
+    a = rod.asymmetry(pear.geometry())
+    assert a > 0.02
+    assert rod.asymmetry(mirrored(pear).geometry()) == pytest.approx(a, rel=1e-10)
+    assert rod.centroid_offset(mirrored(pear).geometry()) == pytest.approx(
+        -rod.centroid_offset(pear.geometry()), rel=1e-8
+    )
+
+
+@settings(max_examples=15, deadline=None)
+@given(amp=st.floats(0.05, 0.3), v=st.floats(0.6, 0.85))
+def test_asymmetry_and_morphology_are_mirror_invariant(amp, v):
+    c = asymmetric(40, v, amp)
+    g, gm = c.geometry(), mirrored(c).geometry()
+    assert rod.asymmetry(gm) == pytest.approx(rod.asymmetry(g), rel=1e-9, abs=1e-14)
+    assert rod.protrusions(gm) == rod.protrusions(g)[::-1]
+
+
+def test_axial_first_integral_vanishes_on_a_sphere_under_laplace_pressure():
+    """Sphere of radius 1 with σ and p = −2σ (Laplace): no axial force anywhere."""
+    theta = math.pi * (1 - np.arange(61) / 60)
+    res = fake_result(Contour(np.sin(theta), np.cos(theta)), force=0.0)
+    res.multipliers.update(sigma=40.0, pressure=-80.0)
+    assert np.max(np.abs(rod.axial_force(res))) < 1e-6  # fourth-order stencils, σ = 40
+
+
+def test_bulb_tube_start_geometry():
+    c = rod.bulb_tube_start(60, 0.7, 6.5)
+    g = c.geometry()
+    assert g.pole_distance == pytest.approx(6.5, rel=1e-10)
+    assert g.area == pytest.approx(4 * math.pi, rel=1e-9)
+    assert abs(g.reduced_volume - 0.7) < 0.1
+
+
+# ----------------------------------------------------------------------------- physics
+
+
+def test_short_rod_free_and_same_shape_from_either_start():
+    """A rod shorter than the free prolate carries no force, and the symmetric and
+    asymmetric starts give the same mirror-symmetric shape (Sec. 3)."""
+    out = {}
+    for init in ("prolate", "asymmetric"):
+        r = rod.relax_rod(av(3.0), init=init, n=48, tol=1e-8)
+        a = rod.analyse(r)
+        assert r.converged
+        assert a["force"] == 0.0
+        assert a["morphology"] == "free"
+        assert a["pole_separation"] > 3.0
+        assert a["asymmetry"] < 1e-9
+        out[init] = r
+    g1, g2 = out["prolate"].geometry, out["asymmetric"].geometry
+    assert out["prolate"].energy == pytest.approx(out["asymmetric"].energy, abs=1e-8)
+    assert np.max(np.abs(g1.rho - g2.rho)) < 1e-5
+
+
+def test_rod_just_past_free_length_gives_symmetric_shape_from_either_start():
+    """ℓ = 4.2 < ℓ_c: the pear start also ends mirror-symmetric (same energy, force)."""
+    a = rod.relax_rod(av(4.2), init="prolate", n=48)
+    b = rod.relax_rod(av(4.2), init="asymmetric", n=48)
+    assert a.converged and b.converged
+    assert rod.analyse(b)["asymmetry"] < 1e-8
+    assert b.energy == pytest.approx(a.energy, abs=1e-8)
+    assert rod.analyse(b)["morphology"] == "elongated"
+
+
+def test_branch_force_nonnegative_zero_below_free_length(branch60):
+    ds = branch60
+    assert (ds["status"] == CONVERGED).all()
+    f = ds["force"].values
+    free_len = ds.attrs["free_pole_distance"]
+    assert np.all(f >= 0.0)
+    below = ds["ell"].values <= free_len
+    assert below.any() and (~below).any()
+    assert np.all(f[below] == 0.0)
+    assert np.all(f[~below] > 0.0)
+    assert np.all(ds["morphology"].values[below] == rod.MORPHOLOGIES.index("free"))
+    np.testing.assert_allclose(ds["pole_distance"].values[below], free_len)
+    np.testing.assert_allclose(ds["pole_distance"].values[~below], ds["ell"].values[~below])
+    # the f = 0 boundary lies a little off the capped cylinder of v = 0.7 (Fig. 2b)
+    assert abs(free_len - capped_cylinder_ell(V)) < 0.2
+    # force rises monotonically along the branch
+    assert np.all(np.diff(f[~below]) > 0)
+    assert np.all(ds["asymmetry"].values < 1e-9)
+
+
+def test_critical_length_near_paper_value(branch60):
+    """ℓ_c = 4.6 at v = 0.7 (Fig. 2c); every criterion within 0.15 of it at N = 60."""
+    for force in ("force", "force_axial"):
+        for method, value in rod.critical_lengths(branch60, force=force).items():
+            assert abs(value - 4.6) < 0.15, (force, method, value)
+    morph = branch60["morphology"].values
+    ell = branch60["ell"].values
+    assert morph[ell < 4.45].max() <= rod.MORPHOLOGIES.index("elongated")
+    assert np.all(morph[ell > 4.75] == rod.MORPHOLOGIES.index("symmetric_protrusions"))
+
+
+def test_critical_length_on_synthetic_two_slope_curve():
+    """Slope 4 turning to slope 1 around ℓ0 = 4.6 (smoothed corner)."""
+    ell = np.round(np.arange(3.8, 6.01, 0.05), 10)
+    w = 0.05
+    f = 4 * (ell - 3.8) - 3 * w * np.logaddexp(0.0, (ell - 4.6) / w)
+    for method in ("curvature", "lines"):
+        assert rod.critical_length(ell, f, method=method) == pytest.approx(4.6, abs=0.03)
+    morph = np.where(ell >= 4.65, 2, 1)
+    assert rod.critical_length(ell, f, method="neck", morphology=morph) == pytest.approx(4.65)
+
+
+def test_force_estimates_agree_where_poles_are_smooth():
+    """Before protrusion (3.9 ≤ ℓ ≤ 4.3, N = 120): 2 dE/dℓ and Eq. 15 within 8 % of the
+    axial first integral, the multiplier within 15 % of it (its bias) and within 20 % of
+    2 dE/dℓ; the energy estimate converges toward the axial one with N."""
+    ells = [3.9, 4.1, 4.3]
+    fine = rod.rod_branch(V, ells, n=120)
+    coarse = rod.rod_branch(V, ells, n=60)
+    assert (fine["status"] == CONVERGED).all()
+    ax = fine["force_axial"].values
+    assert np.all(ax > 0)
+    np.testing.assert_allclose(fine["force_energy"].values, ax, rtol=0.08)
+    np.testing.assert_allclose(fine["force_eq15"].values, ax, rtol=0.08)
+    np.testing.assert_allclose(fine["force"].values, ax, rtol=0.15)
+    # multiplier (≈ +10 %) against 2 dE/dℓ (a few % low at N = 120): 20 %
+    np.testing.assert_allclose(fine["force"].values, fine["force_energy"].values, rtol=0.2)
+    err_fine = np.abs(fine["force_energy"] - fine["force_axial"]).values
+    err_coarse = np.abs(coarse["force_energy"] - coarse["force_axial"]).values
+    assert np.all(err_fine < err_coarse)
+    np.testing.assert_allclose(fine["rho1"].values, fine["rho2"].values / 2, rtol=0.1)
+
+
+def test_force_is_twice_energy_slope_on_the_tube_branch():
+    """Past ℓ_c (ℓ = 6, one tube, N = 60): 2 dE/dℓ within 3 % of the axial first integral."""
+    ds = rod.rod_branch(V, [5.8, 6.0], init="asymmetric", n=60)
+    assert (ds["one_tube_branch"] == 1).all()
+    np.testing.assert_allclose(ds["force_energy"], ds["force_axial"], rtol=0.03)
+
+
+def test_asymmetric_shape_has_lower_energy_past_critical_length():
+    """v = 0.7, ℓ = 6 (N = 60): one tube, lower in energy than two tubes (Fig. 2a)."""
+    sym = rod.relax_rod(av(6.0), init="prolate", n=60)
+    asym = rod.relax_rod(av(6.0), init="asymmetric", n=60)
+    assert sym.converged and asym.converged
+    a_sym, a_asym = rod.analyse(sym), rod.analyse(asym)
+    assert a_sym["morphology"] == "symmetric_protrusions"
+    assert a_asym["morphology"] == "asymmetric_protrusion"
+    assert a_sym["asymmetry"] < 1e-9 < 0.05 < a_asym["asymmetry"]
+    assert asym.energy < sym.energy - 0.005
+    assert asym.geometry.reduced_volume == pytest.approx(V, abs=1e-9)
+
+
+def test_fixed_pressure_force_rises_to_a_maximum_then_falls():
+    """p = −80, area fixed (Fig. 1), N = 60: f(ℓ) has an interior maximum; it falls by
+    more than 3 % toward the tether force √(2σ)/2 by ℓ = 5; 2 dG/dℓ (with pV) agrees
+    with the axial force to 8 % (to 2 % near the maximum)."""
+    ells = np.round(np.arange(2.2, 5.01, 0.2), 10)
+    ds = rod.rod_branch(None, ells, n=60, pressure=-80.0)
+    assert (ds["status"] == CONVERGED).all()
+    for name in ("force", "force_axial"):
+        f = ds[name].values
+        k = int(np.argmax(f))
+        assert 0 < k < len(f) - 1, name
+        assert np.all(np.diff(f[: k + 1]) > 0)
+        assert f[-1] < 0.97 * f[k]
+    np.testing.assert_allclose(
+        ds["force_energy"], ds["force_axial"], rtol=0.08
+    )  # N = 60: up to 7 % near the sphere
+    tether = math.sqrt(2 * ds["sigma"].values[-1]) / 2
+    assert ds["force_axial"].values[-1] == pytest.approx(tether, rel=0.1)
+    assert ds["morphology"].values[-1] == rod.MORPHOLOGIES.index("symmetric_protrusions")
+
+
+def test_long_rod_bulb_and_tube_radii_approach_sec3():
+    """One tube at v = 0.7, N = 60: bulb radius → v^(1/3), tube radius →
+    2(1 − v^(2/3))/ℓ′ with ℓ′ = ℓ − 2 v^(1/3), both errors shrinking with ℓ (≈ 1/ℓ′),
+    within 10 % and 15 % at ℓ = 8."""
+    bulb_err, tube_err = [], []
+    for ell in (6.0, 7.0, 8.0):
+        r = rod.relax_rod(av(ell), init="asymmetric", n=60)
+        a = rod.analyse(r)
+        assert a["morphology"] == "asymmetric_protrusion"
+        bulb, tube = bulb_and_tube(V, ell - 2 * V ** (1 / 3))
+        bulb_err.append(abs(a["bulb_radius"] / bulb - 1))
+        tube_err.append(abs(a["tube_radius"] / tube - 1))
+    assert bulb_err[0] > bulb_err[1] > bulb_err[2]
+    assert tube_err[0] > tube_err[1] > tube_err[2]
+    assert bulb_err[2] < 0.10 and tube_err[2] < 0.15
+
+
+def test_explicit_scheme_reaches_the_same_state():
+    """The paper's explicit scheme (poles pushed in stages) at N = 24 gives the Newton
+    state: energy to 1e-6, force to 1e-4."""
+    fast_r = rod.relax_rod(av(4.8), n=24, tol=1e-6)
+    expl = rod.relax_rod(av(4.8), n=24, method="explicit", tol=1e-6, max_wall=60)
+    assert expl.converged, expl.message
+    assert expl.method == "explicit"
+    assert expl.energy == pytest.approx(fast_r.energy, abs=1e-6)
+    assert rod.analyse(expl)["force"] == pytest.approx(rod.analyse(fast_r)["force"], abs=1e-4)
+
+
+# ----------------------------------------------------------------------------- datasets
+
+
+def test_branch_dataset_explains_itself(branch60):
+    ds = branch60
+    assert set(ds.dims) == {"ell", "s"}
+    for name in (
+        "energy",
+        "force",
+        "force_eq15",
+        "force_energy",
+        "force_axial",
+        "pole_distance",
+        "asymmetry",
+        "morphology",
+        "status",
+        "residual",
+        "steps",
+        "wall_time",
+        "sigma",
+        "pressure",
+        "rho",
+        "z",
+        "rho1",
+        "rho2",
+    ):
+        assert name in ds, name
+    for name in [*ds.data_vars, *ds.coords]:
+        assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
+    assert ds["status"].dtype == np.int8 and ds["morphology"].dtype == np.int8
+    assert ds["status"].attrs["flag_meanings"].split() == list(STATUS_FLAGS)
+    assert ds["morphology"].attrs["flag_meanings"].split() == list(rod.MORPHOLOGIES)
+    assert ds["rho"].dims == ("ell", "s")
+    for key in ("N", "tol", "v", "init", "vesicle_version", "git_commit"):
+        assert key in ds.attrs, key
+    assert ds.attrs["N"] == 60
+
+
+def test_branch_roundtrips_through_netcdf(tmp_path, branch60):
+    from vesicle.io import write_netcdf
+
+    path = write_netcdf(branch60, tmp_path / "b.nc")
+    with xr.open_dataset(path) as back:
+        np.testing.assert_array_equal(back["morphology"].values, branch60["morphology"].values)
+        np.testing.assert_allclose(back["force"].values, branch60["force"].values)
+
+
+def test_failed_point_is_recorded_and_branch_goes_on(monkeypatch):
+    """A solver failure at ℓ = 4.2 is stored with its status; 4.0 and 4.4 still converge."""
+
+    def failing_fast(problem, contour, **kw):
+        if problem.rod is not None and 4.19 <= problem.rod <= 4.21:
+            raise FloatingPointError("injected failure")
+        return fast(problem, contour, **kw)
+
+    monkeypatch.setattr(rod, "fast", failing_fast)
+    ds = rod.rod_branch(V, [4.0, 4.2, 4.4], n=40, max_wall_per_point=20)
+    status = ds["status"].values
+    assert status[0] == CONVERGED and status[2] == CONVERGED
+    assert status[1] == status_code("failed")
+    assert np.all(np.isfinite(ds["rho"].values[1]))
+
+
+def test_unsorted_grid_keeps_its_order():
+    ds = rod.rod_branch(V, [4.2, 3.0, 4.0], n=40)
+    assert ds["ell"].values.tolist() == [4.2, 3.0, 4.0]
+    assert ds["force"].values[1] == 0.0 and ds["force"].values[0] > ds["force"].values[2] > 0
+
+
+def test_cli_reports_rod_measurements(capsys):
+    assert main(["relax", "--v", "0.7", "--rod", "4.2", "--n", "40", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("force", "force_eq15", "rho1", "rho2", "pole_separation", "morphology"):
+        assert key in data, key
+    assert data["morphology"] == "elongated"
+    assert data["force"] > 0 and data["pole_separation"] == pytest.approx(4.2)
+
+
+# ----------------------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize("ell", [0.0, -1.0, math.nan, math.inf])
+def test_bad_rod_length_raises(ell):
+    with pytest.raises(ParameterError) as err:
+        rod.rod_branch(V, [4.0, ell], n=40)
+    assert err.value.name == "ell"
+    with pytest.raises(ParameterError) as err:
+        rod.relax_rod(av(4.0), n=40, init="nope")
+    assert err.value.name == "init"
+    with pytest.raises(ParameterError) as err:
+        Problem(mode="area_volume", v=V, rod=ell)
+    assert err.value.name == "ell"
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"init": "sideways"}, "init"),
+        ({"n": 41}, "N"),
+        ({"tol": -1.0}, "tol"),
+        ({"max_wall_per_point": 0.0}, "max_wall_per_point"),
+        ({"pressure": -80.0}, "pressure"),
+    ],
+)
+def test_bad_branch_arguments_raise(kwargs, name):
+    with pytest.raises(ParameterError) as err:
+        rod.rod_branch(V, [4.0], **kwargs)
+    assert err.value.name == name
+
+
+def test_bad_point_arguments_raise():
+    with pytest.raises(ParameterError) as err:
+        rod.relax_rod(av(None), n=40)
+    assert err.value.name == "rod"
+    with pytest.raises(ParameterError) as err:
+        rod.relax_rod(av(4.0), n=40, method="implicit")
+    assert err.value.name == "method"
+    with pytest.raises(ParameterError) as err:
+        rod.rod_branch(None, [4.0], n=40)
+    assert err.value.name == "v"
+    with pytest.raises(ParameterError) as err:
+        rod.rod_branch(1.5, [4.0], n=40)
+    assert err.value.name == "v"
+    with pytest.raises(ParameterError) as err:
+        rod.critical_length([4.0, 4.1], [1.0, 2.0], method="guess")
+    assert err.value.name == "method"
+    with pytest.raises(ParameterError):
+        rod.critical_length([4.0, 4.1], [1.0, 2.0])
