@@ -1,0 +1,49 @@
+# Shibuya, Saito and Hyuga (2000): vesicles with filaments and impurities.
+#   snakemake -j 2                                   default run (config/config.yaml)
+#   snakemake -j 2 --configfile config/paper.yaml    the paper's resolution
+#   snakemake --report report.html                   figures and captions
+# See docs/pipeline.md.
+
+import os
+
+from snakemake.utils import min_version, validate
+
+min_version("8.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, schema="workflow/schemas/config.schema.yaml")
+
+# each rule file appends the files it produces
+TARGETS = []
+
+
+report: "workflow/report/workflow.rst"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/phase.smk"
+
+
+# the rule files of the other families, once they exist
+if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "rod.smk")):
+
+    include: "workflow/rules/rod.smk"
+
+
+if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "ring.smk")):
+
+    include: "workflow/rules/ring.smk"
+
+
+if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "impurity.smk")):
+
+    include: "workflow/rules/impurity.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        TARGETS,

@@ -1,0 +1,43 @@
+# Default run: the phase diagrams of Secs. 3-4 on coarse grids (a few minutes on 2 cores:
+# `snakemake -j 2`). Every key is described in workflow/schemas/config.schema.yaml.
+N: 48
+tol: 1.0e-8
+max_wall_per_point: 30.0
+
+rod:
+  v: [0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95]
+  ell: {start: 2.0, stop: 6.0, step: 0.25}
+  inits: [symmetric, asymmetric]
+
+ring:
+  v: [0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95]
+  r: {start: 0.05, stop: 1.4, step: 0.05}
+  inits: [prolate, oblate]
+
+phase:
+  force_zero_tol: 1.0e-4
+
+dask:
+  scheduler_address: null
+  scheduler: threads
+  workers: 1
+  blas_threads: 1
+
+typical_shapes:
+  rod:
+    - {v: 0.9, ell: 2.25}
+    - {v: 0.7, ell: 3.5}
+    - {v: 0.7, ell: 5.5, init: asymmetric}
+    - {v: 0.85, ell: 5.5, init: symmetric}
+  ring:
+    - {v: 0.7, r: 0.45, init: prolate}
+    - {v: 0.7, r: 1.2, init: oblate}
+    - {v: 0.9, r: 0.9}
+
+figures:
+  dpi: 150
+  shape_size: 0.09
+
+rod_figures: {}
+ring_figures: {}
+impurity: {}

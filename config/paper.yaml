@@ -1,0 +1,49 @@
+# The paper's resolution, N = 120, on finer grids (under an hour on 2 cores:
+# `snakemake -j 2 --configfile config/paper.yaml`). Keys as in config/config.yaml.
+N: 120
+tol: 1.0e-8
+max_wall_per_point: 60.0
+
+rod:
+  v: [0.5, 0.525, 0.55, 0.575, 0.6, 0.625, 0.65, 0.675, 0.7, 0.725, 0.75, 0.775, 0.8, 0.825,
+      0.85, 0.875, 0.9, 0.925, 0.95]
+  ell: {start: 2.0, stop: 7.0, step: 0.1}
+  inits: [symmetric, asymmetric]
+
+ring:
+  v: [0.5, 0.525, 0.55, 0.575, 0.6, 0.625, 0.65, 0.675, 0.7, 0.725, 0.75, 0.775, 0.8, 0.825,
+      0.85, 0.875, 0.9, 0.925, 0.95]
+  r: {start: 0.02, stop: 1.4, step: 0.02}
+  inits: [prolate, oblate]
+
+phase:
+  force_zero_tol: 1.0e-4
+
+dask:
+  scheduler_address: null
+  scheduler: threads
+  workers: 1
+  blas_threads: 1
+
+typical_shapes:
+  rod:
+    - {v: 0.9, ell: 2.2}
+    - {v: 0.7, ell: 3.5}
+    - {v: 0.7, ell: 6.0, init: asymmetric}
+    - {v: 0.85, ell: 6.0, init: symmetric}
+    - {v: 0.55, ell: 4.5}
+  ring:
+    - {v: 0.7, r: 0.42, init: prolate}
+    - {v: 0.7, r: 1.23, init: oblate}
+    - {v: 0.9, r: 0.9}
+    - {v: 0.55, r: 0.2}
+
+figures:
+  dpi: 200
+  shape_size: 0.08
+
+# Figs. 1-3 at the paper's N (defaults of workflow/rules/rod.smk and ring.smk otherwise)
+rod_figures: {N: 120}
+ring_figures: {N: 120}
+# Figs. 4-9 at the paper's N (the default config uses N = 64)
+impurity: {n: 120, t_end: 1.0, n_frames: 201, fig4_n: 64}

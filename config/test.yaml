@@ -1,0 +1,55 @@
+# Tiny run for CI (tests/test_workflow.py): two volumes, a handful of grid points, small N.
+N: 32
+tol: 1.0e-7
+max_wall_per_point: 5.0
+
+rod:
+  v: [0.7, 0.85]
+  ell: {start: 2.5, stop: 4.5, step: 1.0}
+  inits: [symmetric, asymmetric]
+
+ring:
+  v: [0.7, 0.85]
+  r: {start: 0.4, stop: 1.2, step: 0.4}
+  inits: [prolate, oblate]
+
+phase:
+  force_zero_tol: 1.0e-4
+
+dask:
+  scheduler_address: null
+  scheduler: threads
+  workers: 1
+  blas_threads: 1
+
+typical_shapes:
+  rod:
+    - {v: 0.7, ell: 3.5}
+  ring:
+    - {v: 0.7, r: 0.4}
+
+figures:
+  dpi: 80
+  shape_size: 0.1
+
+# coarse Figs. 1, 2a, 2c (keys: workflow/rules/rod.smk)
+rod_figures:
+  N: 32
+  fig1: {ell: {start: 2.0, stop: 4.0, step: 1.0}, insets: [3.0]}
+  fig2: {ell: {start: 4.0, stop: 5.0, step: 0.5}, insets: [4.5]}
+
+# a coarse Fig. 3a/3b (keys: workflow/rules/ring.smk)
+ring_figures:
+  v: 0.7
+  r: {start: 0.4, stop: 1.2, step: 0.4}
+  extra_r: []
+  insets:
+    - {init: prolate, r: 0.4}
+
+# short impurity runs (keys: workflow/rules/impurity.smk)
+impurity:
+  n: 24
+  t_end: 0.02
+  n_frames: 11
+  fig4_n: 0
+  max_wall: 120.0

@@ -1,0 +1,15 @@
+# Software of every rule (used with `snakemake --sdm conda`); the vesicle package itself
+# is taken from the source tree (src/) of this repository.
+channels:
+  - conda-forge
+dependencies:
+  - python >=3.11
+  - numpy >=1.26
+  - scipy >=1.11
+  - xarray >=2024.1
+  - netcdf4 >=1.6
+  - dask >=2024.1
+  - distributed >=2024.1
+  - matplotlib >=3.8
+  - pandas
+  - pyyaml

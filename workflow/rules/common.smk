@@ -1,0 +1,103 @@
+# Shared helpers of the workflow: the parameter spaces of the sweeps, the per-job
+# parameters, and the environment of the jobs. No rules here.
+
+import importlib.util
+import os
+
+import pandas as pd
+from snakemake.utils import Paramspace
+
+# The package is imported by the job scripts; use the source tree next to this workflow
+# when it is not installed.
+_SRC = os.path.join(workflow.basedir, "src")
+if importlib.util.find_spec("vesicle") is None and os.path.isdir(_SRC):
+    _paths = [_SRC, os.environ.get("PYTHONPATH", "")]
+    os.environ.update(PYTHONPATH=os.pathsep.join(p for p in _paths if p))
+
+# One BLAS thread per job (unless set by the user), so that `snakemake -j C` uses C cores.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, str(config["dask"]["blas_threads"]))
+
+SWEEP_FAMILIES = ("rod", "ring")
+SWEEP_GRID = {"rod": "ell", "ring": "r"}
+
+
+def sweep_space(family):
+    """Paramspace of the reduced volumes of a sweep: one job and one file per v."""
+    values = [float(v) for v in config[family]["v"]]
+    return Paramspace(pd.DataFrame({"v": values}), filename_params="*")
+
+
+SWEEP_SPACES = {family: sweep_space(family) for family in SWEEP_FAMILIES}
+# the path pattern of one v, "v~{v}" (identical for every family)
+SWEEP_PATTERN = SWEEP_SPACES["rod"].wildcard_pattern
+
+
+def sweep_pieces(family):
+    """The per-v files of a sweep."""
+    return [
+        f"results/sweep/{family}/{instance}.nc"
+        for instance in SWEEP_SPACES[family].instance_patterns
+    ]
+
+
+def canonical_grid(spec):
+    """A grid spec in one spelling (floats, fixed key order), so that rewriting the same
+    grid differently in the config does not rerun anything."""
+    if isinstance(spec, dict):
+        return {key: float(spec[key]) for key in ("start", "stop", "step")}
+    return [float(x) for x in spec]
+
+
+def sweep_job_params(wildcards):
+    """What one job computes: only the keys it depends on, so that a change elsewhere in
+    the config (another v, another family) does not rerun it."""
+    family = wildcards.family
+    section = config[family]
+    v = float(SWEEP_SPACES[family].instance(wildcards)["v"])
+    params = {
+        "family": family,
+        "v": v,
+        "grid": canonical_grid(section[SWEEP_GRID[family]]),
+        "inits": list(section["inits"]),
+        "n": int(config["N"]),
+        "tol": float(config["tol"]),
+        "max_wall_per_point": float(config["max_wall_per_point"]),
+    }
+    return params
+
+
+def sweep_assemble_params(wildcards):
+    """What the assembly of a sweep depends on (beyond its input files)."""
+    return {
+        "family": wildcards.family,
+        "force_zero_tol": float(config["phase"]["force_zero_tol"]),
+    }
+
+
+def figure_params(family):
+    """What a phase-diagram figure depends on, in one spelling (as for the grids)."""
+    x = SWEEP_GRID[family]
+    shapes = [
+        {"v": float(e["v"]), x: float(e[x]), **({"init": e["init"]} if "init" in e else {})}
+        for e in config["typical_shapes"][family]
+    ]
+    return {
+        "typical_shapes": shapes,
+        "dpi": int(config["figures"]["dpi"]),
+        "shape_size": float(config["figures"]["shape_size"]),
+    }
+
+
+# Local Dask workers run inside the job, so the job reserves them; a distributed cluster
+# does the work elsewhere and the job only waits.
+SWEEP_THREADS = 1 if config["dask"]["scheduler_address"] else config["dask"]["workers"]
+
+PHASE_TARGETS = [
+    "results/rod_phase.nc",
+    "results/ring_phase.nc",
+    "results/figures/fig2b_rod_phase.png",
+    "results/figures/fig2b_rod_phase.pdf",
+    "results/figures/fig3c_ring_phase.png",
+    "results/figures/fig3c_ring_phase.pdf",
+]

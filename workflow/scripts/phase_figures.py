@@ -1,0 +1,286 @@
+"""Phase-diagram figures from an assembled sweep: Fig. 2b (rod) and Fig. 3c (ring).
+
+Fig. 2b, in the (ell, v) plane: the morphology of the lowest-energy converged state at each
+point, the f = 0 boundary read from the sweep (first ell with f > 0), the capped cylinder
+v = 3/ell - 4/ell^3 (dashed), typical shapes drawn at chosen points, and failed or
+unconverged points marked.
+
+Fig. 3c, in the (r, v) plane: the shape (prolate/oblate) of the lowest-energy converged
+state, the radius where the two energies cross, where each branch stops existing or loses
+stability, the geometric limits r_min(v), r_max(v) (dashed), typical shapes and failed
+points.
+
+Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring} in.nc out.png
+out.pdf``.
+"""
+
+import logging
+import sys
+from contextlib import redirect_stderr
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
+from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.patches import Patch
+
+from vesicle import limits, sweep
+from vesicle.io import STATUS_FLAGS, status_code
+
+log = logging.getLogger("phase_figures")
+
+_FAILED = status_code("failed")
+_DIVERGED = status_code("diverged")
+_MARK_LABELS = {
+    status_code("failed"): "solver failed",
+    status_code("diverged"): "diverged (past a branch end)",
+    status_code("not_converged"): "not converged",
+}
+_UNCONVERGED = status_code("not_converged")
+_CONVERGED = status_code("converged")
+
+_ROD_COLOURS = {
+    "free": "#d9d9d9",
+    "elongated": "#a6cee3",
+    "symmetric_protrusions": "#fdbf6f",
+    "asymmetric_protrusion": "#b2df8a",
+}
+_RING_COLOURS = {"prolate": "#a6cee3", "oblate": "#fdbf6f"}
+
+
+def _region_map(ax, x, y, codes, names, colours):
+    """Discrete colour map of ``codes`` (dims v, x); -1 (no state) left white."""
+    palette = ["#ffffff"] + [colours.get(n, "#eeeeee") for n in names]
+    cmap = ListedColormap(palette)
+    norm = BoundaryNorm(np.arange(-1.5, len(names)), cmap.N)
+    ax.pcolormesh(x, y, codes, cmap=cmap, norm=norm, shading="nearest", rasterized=True)
+    return [Patch(facecolor=colours.get(n, "#eeeeee"), label=n.replace("_", " ")) for n in names]
+
+
+def _mark_points(ax, ds, grid):
+    """Mark points where a branch solver failed (×), diverged (+: usually the first point
+    past the end of a branch) or did not converge (○).  A branch that has ended
+    (branch_lost) or a point outside the geometric limits (infeasible) is not marked."""
+    status = ds["status"].transpose("v", grid, "init").values
+    vv, xx = np.meshgrid(ds["v"].values, ds[grid].values, indexing="ij")
+    handles = []
+    for code, style in (
+        (_FAILED, {"marker": "x", "c": "crimson", "s": 24, "lw": 1.1}),
+        (_DIVERGED, {"marker": "+", "c": "0.3", "s": 24, "lw": 0.8}),
+        (_UNCONVERGED, {"marker": "o", "facecolors": "none", "edgecolors": "0.25", "s": 16}),
+    ):
+        mask = (status == code).any(-1)
+        if mask.any():
+            label = _MARK_LABELS[code]
+            handles.append(ax.scatter(xx[mask], vv[mask], zorder=5, label=label, **style))
+    return handles
+
+
+def _shape_scale(ax, extent, size):
+    """Data units per unit length of a shape, along x and along y, so that a shape of
+    ``extent`` spans ``size`` of the axes width with its true aspect ratio."""
+    ax.figure.draw_without_rendering()  # the final layout fixes the axes' aspect
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    bbox = ax.get_window_extent()
+    sx = size * (x1 - x0) / extent
+    sy = sx * (y1 - y0) / (x1 - x0) * bbox.width / bbox.height
+    return sx, sy
+
+
+def _pick_state(ds, grid, entry, x_key):
+    """The (v, x, init) of a typical shape: nearest grid point, the given init or the
+    lowest-energy converged one; None if nothing converged there."""
+    point = ds.sel(v=entry["v"], method="nearest").sel({grid: entry[x_key]}, method="nearest")
+    if "init" in entry:
+        if entry["init"] not in point["init"].values:
+            return None
+        state = point.sel(init=entry["init"])
+    else:
+        idx = int(point["state_init"])
+        if idx < 0:
+            return None
+        state = point.isel(init=idx)
+    if int(state["status"]) != _CONVERGED or "rho" not in state:
+        return None
+    return state
+
+
+def _draw_shapes(ax, ds, grid, entries, x_key, size, horizontal):
+    """Draw the meridian contour (mirrored) of each typical shape centred on its point."""
+    states = [(e, _pick_state(ds, grid, e, x_key)) for e in entries]
+    states = [(e, s) for e, s in states if s is not None]
+    if not states:
+        return
+    extent = max(
+        float(np.nanmax(np.abs(s["z"].values - np.nanmean(s["z"].values)))) * 2 for _, s in states
+    )
+    extent = max(extent, float(max(np.nanmax(s["rho"].values) for _, s in states)) * 2)
+    sx, sy = _shape_scale(ax, extent, size)
+    for _, s in states:
+        rho = s["rho"].values
+        z = s["z"].values - 0.5 * (np.nanmax(s["z"].values) + np.nanmin(s["z"].values))
+        a = np.concatenate([z, z[::-1]])
+        b = np.concatenate([rho, -rho[::-1]])
+        x0, v0 = float(s[grid]), float(s["v"])
+        if horizontal:  # rod: the symmetry axis (z) along ell
+            px, py = x0 + sx * a, v0 + sy * b
+        else:  # ring: the symmetry axis vertical, the equator along r
+            px, py = x0 + sx * b, v0 + sy * a
+        ax.fill(px, py, facecolor="white", edgecolor="k", lw=0.8, alpha=0.9, zorder=6)
+        ax.plot([x0], [v0], ".", color="k", ms=2, zorder=7)
+
+
+def _footer(ax, ds):
+    summary = sweep.summarize(ds)
+    counts = ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in summary["status"].items() if n)
+    ax.text(
+        0.0,
+        -0.13,
+        f"N = {ds.attrs.get('N', '?')}; {summary['points']} points: {counts}",
+        transform=ax.transAxes,
+        fontsize=6.5,
+        color="0.3",
+        va="top",
+    )
+
+
+def _limits(ax, ds, grid):
+    def edges(values):
+        values = np.asarray(values, float)
+        half = 0.5 * (np.diff(values).min() if values.size > 1 else 0.05)
+        return values.min() - half, values.max() + half
+
+    ax.set_xlim(*edges(ds[grid].values))
+    ax.set_ylim(*edges(ds["v"].values))
+
+
+def rod_figure(ds: xr.Dataset, opts: dict):
+    fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
+    ell, v = ds["ell"].values, ds["v"].values
+    names = str(ds["morphology"].attrs.get("flag_meanings", "")).split()
+    handles = _region_map(
+        ax, ell, v, ds["morphology_min"].transpose("v", "ell").values, names, _ROD_COLOURS
+    )
+    _limits(ax, ds, "ell")
+    ell_free = ds["ell_free"].values
+    ok = np.isfinite(ell_free)
+    (line,) = ax.plot(ell_free[ok], v[ok], "k-o", ms=3, lw=1.2, label="f = 0 (first grid f > 0)")
+    handles.append(line)
+    free = ds["free_pole_distance"].values
+    ok = np.isfinite(free)
+    if ok.any():
+        (line,) = ax.plot(
+            free[ok],
+            v[ok],
+            ls="-",
+            marker=".",
+            color="0.45",
+            ms=3,
+            lw=0.8,
+            label="free prolate length (pole distance)",
+        )
+        handles.append(line)
+    lo, hi = ax.get_xlim()
+    grid = np.linspace(max(2.0, lo), hi, 400)
+    (cyl,) = ax.plot(
+        grid,
+        3 / grid - 4 / grid**3,
+        "k--",
+        lw=1.0,
+        label=r"capped cylinder $v = 3/\ell - 4/\ell^3$",
+    )
+    handles.append(cyl)
+    handles += _mark_points(ax, ds, "ell")
+    _draw_shapes(ax, ds, "ell", opts["typical_shapes"], "ell", opts["shape_size"], True)
+    ax.set_xlabel(r"rod length $\ell$ [$R_0$]")
+    ax.set_ylabel(r"reduced volume $v$")
+    ax.set_title("Fig. 2b: rod morphology in the $(v, \\ell)$ plane")
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _footer(ax, ds)
+    return fig
+
+
+def ring_figure(ds: xr.Dataset, opts: dict):
+    fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
+    r, v = ds["r"].values, ds["v"].values
+    handles = _region_map(
+        ax, r, v, ds["branch_min"].transpose("v", "r").values, ["prolate", "oblate"], _RING_COLOURS
+    )
+    _limits(ax, ds, "r")
+    lines = (
+        ("r_cross", {"ls": "-", "marker": "o", "color": "k"}, "prolate = oblate energy"),
+        ("r_prolate_end", {"ls": ":", "marker": "^", "color": "tab:blue"}, "prolate ends"),
+        ("r_oblate_start", {"ls": ":", "marker": "v", "color": "tab:orange"}, "oblate ends"),
+        (
+            "r_prolate_stable_end",
+            {"ls": "none", "marker": "^", "mfc": "none", "color": "tab:blue"},
+            "prolate loses stability",
+        ),
+        (
+            "r_oblate_stable_start",
+            {"ls": "none", "marker": "v", "mfc": "none", "color": "tab:orange"},
+            "oblate loses stability",
+        ),
+    )
+    for name, style, label in lines:
+        if name not in ds:
+            continue
+        y = ds[name].values
+        ok = np.isfinite(y)
+        if ok.any():
+            (h,) = ax.plot(y[ok], v[ok], ms=5, lw=1.0, label=label, **style)
+            handles.append(h)
+    vv = np.linspace(max(1e-3, ax.get_ylim()[0]), min(1.0, ax.get_ylim()[1]), 300)
+    lims = np.array([limits.ring_limits(x) for x in vv])
+    (h,) = ax.plot(lims[:, 0], vv, "k--", lw=1.0, label=r"geometric limits $r_{min}, r_{max}$")
+    ax.plot(lims[:, 1], vv, "k--", lw=1.0)
+    handles.append(h)
+    handles += _mark_points(ax, ds, "r")
+    _draw_shapes(ax, ds, "r", opts["typical_shapes"], "r", opts["shape_size"], False)
+    ax.set_xlabel(r"ring radius $r$ [$R_0$]")
+    ax.set_ylabel(r"reduced volume $v$")
+    ax.set_title("Fig. 3c: prolate and oblate regions in the $(v, r)$ plane")
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _footer(ax, ds)
+    return fig
+
+
+def draw(family: str, path_in: str, png: str, pdf: str, opts: dict) -> None:
+    with xr.open_dataset(path_in) as ds:
+        ds = ds.load()
+    fig = (rod_figure if family == "rod" else ring_figure)(ds, opts)
+    meta = {"Title": f"vesicle {family} phase diagram", "Subject": ds.attrs.get("git_commit", "")}
+    fig.savefig(png, dpi=opts["dpi"], metadata={k: v for k, v in meta.items() if k == "Title"})
+    fig.savefig(pdf, metadata=meta)
+    plt.close(fig)
+    counts = {
+        STATUS_FLAGS[i]: int((ds["status"].values == i).sum()) for i in range(len(STATUS_FLAGS))
+    }
+    log.info("%s figure drawn from %s: %s", family, path_in, counts)
+
+
+if __name__ == "__main__":
+    if "snakemake" in globals():
+        smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
+        with open(smk.log[0], "w") as log_file, redirect_stderr(log_file):
+            logging.basicConfig(stream=log_file, level=logging.INFO)
+            try:
+                draw(
+                    smk.params.family,
+                    smk.input[0],
+                    smk.output.png,
+                    smk.output.pdf,
+                    dict(smk.params.figure),
+                )
+            except Exception:
+                log.exception("figure failed")
+                raise
+    else:
+        logging.basicConfig(level=logging.INFO)
+        fam, src, out_png, out_pdf = sys.argv[1:5]
+        draw(fam, src, out_png, out_pdf, {"typical_shapes": [], "dpi": 150, "shape_size": 0.09})
