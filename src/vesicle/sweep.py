@@ -451,6 +451,11 @@ def _harmonize(pieces: list[xr.Dataset]) -> list[xr.Dataset]:
     out = []
     for p in pieces:
         p = p.copy()
+        for name, da in p.data_vars.items():
+            if da.dtype.kind in "US":
+                # fixed-width strings of different widths would be cut to the first's width
+                # when the pieces are concatenated
+                p[name] = da.astype(object)
         if "s" in p.coords and not same_s:
             p = p.drop_vars("s")
         for name, t in templates.items():
