@@ -133,3 +133,15 @@ def test_divergence_is_a_status_not_an_exception():
     problem = Problem(mode="tension_pressure", tension=-50.0, pressure=0.0)
     res = explicit(problem, sphere(24), max_steps=200000, check_every=50)
     assert res.status == "diverged"
+
+
+def test_self_intersection_is_detected():
+    from vesicle.geometry import Geometry
+    from vesicle.solvers import _bad_shape, self_intersects
+
+    c = spheroid(40, 0.8, "prolate")
+    assert not self_intersects(c.rho, c.z)
+    # nodes 0..4 of a bow tie: two segments that cross
+    rho, z = np.array([0.0, 1.0, 1.0, 0.5, 0.0]), np.array([0.0, 1.0, 0.0, 1.0, 2.0])
+    assert self_intersects(rho, z)
+    assert _bad_shape(Geometry(rho, z)) == "self-intersection"

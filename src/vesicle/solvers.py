@@ -151,6 +151,23 @@ def _constraints_met(geo: Geometry, problem: Problem) -> float:
     return worst
 
 
+def self_intersects(rho: np.ndarray, z: np.ndarray) -> bool:
+    """True if two non-adjacent segments of the meridian cross (each straddles the other's
+    line), by one vectorised orientation test over all pairs."""
+    a = np.stack((rho[:-1], z[:-1]), axis=1)
+    d = np.stack((np.diff(rho), np.diff(z)), axis=1)
+    b = a + d
+    rel_a = a[None, :, :] - a[:, None, :]
+    rel_b = b[None, :, :] - a[:, None, :]
+    side_a = d[:, None, 0] * rel_a[..., 1] - d[:, None, 1] * rel_a[..., 0]
+    side_b = d[:, None, 0] * rel_b[..., 1] - d[:, None, 1] * rel_b[..., 0]
+    straddles = side_a * side_b < 0.0
+    crossing = straddles & straddles.T
+    k = len(d)
+    i, j = np.triu_indices(k, 2)
+    return bool(np.any(crossing[i, j]))
+
+
 def _bad_shape(geo: Geometry) -> str:
     """Why a contour is no longer usable, or '' if it is."""
     if not (np.all(np.isfinite(geo.rho)) and np.all(np.isfinite(geo.z))):
@@ -160,6 +177,8 @@ def _bad_shape(geo: Geometry) -> str:
         return "nodes colliding"
     if np.any(geo.rho[1:-1] <= 0.0):
         return "contour crossed the axis"
+    if self_intersects(geo.rho, geo.z):
+        return "self-intersection"
     return ""
 
 
