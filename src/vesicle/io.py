@@ -8,7 +8,9 @@ folder and renames, so an interrupted run never leaves a half-written file.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import logging
 import os
 import subprocess
 import tempfile
@@ -163,6 +165,28 @@ def result_to_dataset(result, **extra_attrs) -> xr.Dataset:
         )
     )
     return ds
+
+
+@contextlib.contextmanager
+def logged(log_path: str | os.PathLike, what: str = "job"):
+    """Run the body with stdout, stderr and :mod:`logging` sent to ``log_path`` (the log of
+    a workflow rule); an exception is logged with its traceback and raised again."""
+    with (
+        open(log_path, "w") as fh,
+        contextlib.redirect_stdout(fh),
+        contextlib.redirect_stderr(fh),
+    ):
+        logging.basicConfig(
+            stream=fh,
+            level=logging.INFO,
+            format="%(asctime)s %(levelname)s %(message)s",
+            force=True,
+        )
+        try:
+            yield fh
+        except Exception:
+            logging.exception("%s failed", what)
+            raise
 
 
 def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:

@@ -15,7 +15,6 @@ import json
 import logging
 import math
 import sys
-from contextlib import redirect_stderr, redirect_stdout
 
 import matplotlib
 
@@ -28,7 +27,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize
 
 from vesicle.impurities import ImpurityParams, linear_mode_rate, run_from_noise
-from vesicle.io import write_netcdf
+from vesicle.io import logged, write_netcdf
 from vesicle.stability import growth_rates, most_unstable_mode
 
 log = logging.getLogger("impurity_figures")
@@ -338,15 +337,8 @@ def main(smk) -> None:
 if __name__ == "__main__":
     if "snakemake" in globals():
         smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-        with open(smk.log[0], "w") as fh, redirect_stdout(fh), redirect_stderr(fh):
-            logging.basicConfig(
-                stream=fh, level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s"
-            )
-            try:
-                main(smk)
-            except Exception:
-                logging.exception("job failed")
-                raise
+        with logged(smk.log[0], "impurity job"):
+            main(smk)
     elif len(sys.argv) == 6 and sys.argv[1] == "figure":
         logging.basicConfig(level=logging.INFO)
         with xr.open_dataset(sys.argv[2]) as ds:

@@ -26,7 +26,6 @@ import argparse
 import logging
 import string
 import sys
-from contextlib import redirect_stderr, redirect_stdout
 
 import matplotlib
 
@@ -38,7 +37,7 @@ import xarray as xr
 from matplotlib.gridspec import GridSpec
 
 from vesicle import limits, ring
-from vesicle.io import STATUS_FLAGS, provenance, status_code, write_netcdf
+from vesicle.io import STATUS_FLAGS, logged, provenance, status_code, write_netcdf
 from vesicle.sweep import grid_from_spec
 
 log = logging.getLogger("ring_figures")
@@ -354,18 +353,7 @@ def main(argv=None) -> int:
 if __name__ == "__main__":
     if "snakemake" in globals():
         smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-        with (
-            open(smk.log[0], "w") as log_file,
-            redirect_stdout(log_file),
-            redirect_stderr(log_file),
-        ):
-            logging.basicConfig(
-                stream=log_file, level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s"
-            )
-            try:
-                _run_snakemake(smk)
-            except Exception:
-                log.exception("ring figures failed")
-                raise
+        with logged(smk.log[0], "ring figure job"):
+            _run_snakemake(smk)
     else:
         sys.exit(main())

@@ -17,7 +17,6 @@ import json
 import logging
 import math
 import sys
-from contextlib import redirect_stderr, redirect_stdout
 
 import matplotlib
 
@@ -28,7 +27,7 @@ import numpy as np
 import xarray as xr
 
 from vesicle import rod
-from vesicle.io import provenance, status_code, write_netcdf
+from vesicle.io import logged, provenance, status_code, write_netcdf
 
 log = logging.getLogger("rod_figures")
 
@@ -333,15 +332,8 @@ def _cli(argv) -> None:
 if __name__ == "__main__":
     if "snakemake" in globals():
         smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-        with open(smk.log[0], "w") as fh, redirect_stdout(fh), redirect_stderr(fh):
-            logging.basicConfig(
-                stream=fh, level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s"
-            )
-            try:
-                _snakemake_main(smk)
-            except Exception:
-                logging.exception("rod figure job failed")
-                raise
+        with logged(smk.log[0], "rod figure job"):
+            _snakemake_main(smk)
     else:
         logging.basicConfig(level=logging.INFO)
         _cli(sys.argv[1:])
