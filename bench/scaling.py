@@ -56,6 +56,23 @@ def main():
         f"warm start v = 0.70 → 0.71 at N = 120: {wall * 1e3:.0f} ms ({res.steps} steps, "
         f"{res.status}); cold start from the spheroid: {cold * 1e3:.0f} ms"
     )
+    # a rod point: v = 0.7, ell = 5 from the free shape (relax_rod continues in ell), and
+    # warm-started from the neighbouring grid point ell = 4.9
+    from vesicle import rod
+
+    at5 = Problem(mode="area_volume", v=0.7, rod=5.0)
+    wall, res = median_time(lambda: rod.relax_rod(at5, init="prolate", n=120), args.repeat)
+    print(
+        f"rod v = 0.7, ell = 5 from the free prolate at N = 120: {wall * 1e3:.0f} ms ({res.status})"
+    )
+    near = rod.relax_rod(Problem(mode="area_volume", v=0.7, rod=4.9), init="prolate", n=120)
+    wall, res = median_time(
+        lambda: fast(at5, near.contour, multipliers=near.multipliers, dt0=1e12), args.repeat
+    )
+    print(
+        f"rod warm start ell = 4.9 → 5.0 at N = 120: {wall * 1e3:.0f} ms ({res.steps} "
+        f"Newton steps, {res.status})"
+    )
 
 
 if __name__ == "__main__":
