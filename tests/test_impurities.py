@@ -19,13 +19,13 @@ from vesicle.impurities import (
     energy_rate,
     free_energy,
     legendre_field,
+    linear_mode_rate,
     noise_amplitudes,
     run_from_noise,
     simulate,
 )
 from vesicle.shapes import legendre, sphere
 from vesicle.spectra import field_spectrum, shape_spectrum
-from vesicle.stability import matrix
 
 N = 32
 
@@ -115,39 +115,12 @@ def test_noise_is_seeded_and_bounded():
 # ----------------------------------------------------------------------------- Eq. 26
 
 
-def _mode_amplitudes(run, l):
-    ds = np.array([shape_spectrum(r, z, l)[l] for r, z in zip(run.rho, run.z)])
-    zs = np.array([field_spectrum(r, z, p, l)[l] for r, z, p in zip(run.rho, run.z, run.phi)])
-    return ds, zs
-
-
 def measured_rate(params: ImpurityParams, l: int, n: int = N, amp: float = 1e-4):
-    """Growth rate of the β+ eigenmode of Eq. 26 in the simulation.
-
-    Start on the eigenvector (δ+, ζ+) of Eq. 26 at amplitude ``amp``, run with fixed
-    Δt = 0.005/|β+|, subtract an unperturbed run (the discrete sphere is not exactly
-    steady), project (δ_l, ζ_l) on the left eigenvector of β+, and fit the logarithm over
-    the last two thirds of 150 steps.
-    """
-    m = matrix(l, params.b, params.a2, params.lam, params.d, params.c0, params.p)
-    w, v = np.linalg.eig(m)
-    vp = v[:, np.argmax(w.real)].real
-    vp = vp / np.max(np.abs(vp))
-    wl, u = np.linalg.eig(m.T)
-    up = u[:, np.argmax(wl.real)].real
-    beta = float(np.max(w.real))
-    dt = 0.005 / abs(beta)
-    times = dt * np.arange(151)
-    ref = unit_sphere(n)
-    start = legendre(n, {l: amp * vp[0]}) if abs(vp[0]) > 1e-12 else ref
-    pert = simulate(params, start, legendre_field(start, {l: amp * vp[1]}), times, dt=dt)
-    base = simulate(params, ref, np.zeros(n + 1), times, dt=dt)
-    d1, z1 = _mode_amplitudes(pert, l)
-    d0, z0 = _mode_amplitudes(base, l)
-    a = up[0] * (d1 - d0) + up[1] * (z1 - z0)
-    k = 50
-    slope = np.polyfit(times[k:], np.log(np.abs(a[k:])), 1)[0]
-    return beta, slope
+    """(β+ of Eq. 26, the rate measured in the simulation) by
+    :func:`vesicle.impurities.linear_mode_rate`: start on the eigenvector of Eq. 26, fixed
+    Δt = 0.005/|β+|, subtract an unperturbed run, project on the left eigenvector, fit."""
+    res = linear_mode_rate(params, l, n, amplitude=amp)
+    return res["beta_plus"], res["measured"]
 
 
 RATE_CASES = [
