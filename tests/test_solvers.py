@@ -95,10 +95,11 @@ def test_fast_relaxes_spheroid_to_free_shape(kind):
     geo = res.geometry
     assert abs(geo.area / (4 * math.pi) - 1) < 1e-6
     assert abs(geo.reduced_volume / 0.7 - 1) < 1e-6
-    # the discrete v_n is the gradient of the discrete energy only to truncation order: near
-    # the fixed point E may rise by that mismatch (measured 1e-9 at N = 60, 2e-10 at 120)
+    # the pseudo-transient steps: E falls at every step (the sub-1e-9 rise of the
+    # time-accurate approach, see test_energy_rise_is_the_discretisation_offset, falls
+    # between the samples of these long steps)
     e = res.history["energy"]
-    assert np.all(np.diff(e) <= 1e-8 * e[0])
+    assert np.all(np.diff(e) <= 1e-13 * e[0])
     assert e[-1] < e[0]
     assert np.ptp(geo.chords) / np.mean(geo.chords) < 0.01
     if kind == "prolate":
@@ -108,6 +109,36 @@ def test_fast_relaxes_spheroid_to_free_shape(kind):
     else:
         assert geo.equator_radius == pytest.approx(1.2285, abs=0.01)
         assert geo.pole_distance < 0.6
+
+
+def _time_accurate_rise(n):
+    """Relative rise of E above its minimum along a time-accurate relaxation of the
+    prolate spheroid at v = 0.7 (fixed steps, to t = 4)."""
+    problem = Problem(mode="area_volume", v=0.7)
+    first = fast(problem, spheroid(n, 0.7, "prolate"), record=True, dt_fixed=2e-3, max_time=0.2)
+    last = fast(problem, first.contour, record=True, dt_fixed=2e-2, max_time=3.8)
+    assert last.converged
+    e = np.concatenate([first.history["energy"], last.history["energy"]])
+    assert e[-1] < e[0]
+    return (e[-1] - e.min()) / e[0], np.max(np.diff(e)) / e[0]
+
+
+def test_energy_rise_is_the_discretisation_offset():
+    """The energy never rises beyond the discretisation offset.
+
+    The discrete v_n is the gradient of the discrete energy only up to O(N^-4), so the
+    fixed point of the dynamics sits O(N^-4) away from the minimum of the discrete E and,
+    on the final approach, E can climb from that minimum to the fixed point by
+    O(N^-4)^2 = O(N^-8).  Measured (prolate v = 0.7): 8.8e-9 at N = 48, 3e-11 at 96, 5e-12
+    at 120 (relative); the oblate shows none above round-off.
+    """
+    r48, _ = _time_accurate_rise(48)
+    r96, _ = _time_accurate_rise(96)
+    r120, step120 = _time_accurate_rise(120)
+    assert r48 < 5e-8
+    assert math.log2(r48 / r96) > 6.0  # measured 8
+    assert r120 < 5e-11
+    assert step120 < 1e-11
 
 
 def test_explicit_relaxes_and_agrees_with_fast():
