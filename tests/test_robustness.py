@@ -145,3 +145,40 @@ def test_self_intersection_is_detected():
     rho, z = np.array([0.0, 1.0, 1.0, 0.5, 0.0]), np.array([0.0, 1.0, 0.0, 1.0, 2.0])
     assert self_intersects(rho, z)
     assert _bad_shape(Geometry(rho, z)) == "self-intersection"
+
+
+def _crossing_pairs_by_brute_force(rho, z):
+    """Every pair of non-adjacent segments tested (the O(N²) definition)."""
+    pts = np.stack((rho, z), axis=1)
+
+    def side(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    k = len(pts) - 1
+    for i in range(k):
+        for j in range(i + 2, k):
+            p1, p2, q1, q2 = pts[i], pts[i + 1], pts[j], pts[j + 1]
+            if side(p1, p2, q1) * side(p1, p2, q2) < 0 and side(q1, q2, p1) * side(q1, q2, p2) < 0:
+                return True
+    return False
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(4, 60),
+    wiggle=st.floats(0.0, 2.0),
+    uneven=st.booleans(),
+)
+def test_self_intersection_agrees_with_the_all_pairs_test(seed, n, wiggle, uneven):
+    """The k-d tree pruned test and the definition agree on random meanders, smooth or
+    with uneven segment lengths, crossing or not."""
+    from vesicle.solvers import self_intersects
+
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, np.pi, n + 1)
+    if uneven:
+        t = np.sort(np.concatenate(([0.0, np.pi], rng.uniform(0.0, np.pi, n - 1))))
+    rho = np.sin(t) + wiggle * rng.normal(size=n + 1) / n**0.5
+    z = -np.cos(t) + wiggle * rng.normal(size=n + 1) / n**0.5
+    assert self_intersects(rho, z) == _crossing_pairs_by_brute_force(rho, z)

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.spatial import cKDTree
 
 from .dynamics import (
     Problem,
@@ -153,19 +154,29 @@ def _constraints_met(geo: Geometry, problem: Problem) -> float:
 
 def self_intersects(rho: np.ndarray, z: np.ndarray) -> bool:
     """True if two non-adjacent segments of the meridian cross (each straddles the other's
-    line), by one vectorised orientation test over all pairs."""
+    line).
+
+    Segments that cross lie within half a segment length of the crossing point, so their
+    midpoints are at most the longest segment apart: only those pairs (found by a k-d tree,
+    O(N log N)) go to the orientation test.
+    """
     a = np.stack((rho[:-1], z[:-1]), axis=1)
-    d = np.stack((np.diff(rho), np.diff(z)), axis=1)
-    b = a + d
-    rel_a = a[None, :, :] - a[:, None, :]
-    rel_b = b[None, :, :] - a[:, None, :]
-    side_a = d[:, None, 0] * rel_a[..., 1] - d[:, None, 1] * rel_a[..., 0]
-    side_b = d[:, None, 0] * rel_b[..., 1] - d[:, None, 1] * rel_b[..., 0]
-    straddles = side_a * side_b < 0.0
-    crossing = straddles & straddles.T
-    k = len(d)
-    i, j = np.triu_indices(k, 2)
-    return bool(np.any(crossing[i, j]))
+    d = np.diff(np.stack((rho, z), axis=1), axis=0)
+    reach = float(np.max(np.hypot(d[:, 0], d[:, 1])))
+    if not math.isfinite(reach):
+        return False
+    pairs = cKDTree(a + 0.5 * d).query_pairs(reach * (1 + 1e-9), output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    keep = np.abs(i - j) >= 2
+    i, j = i[keep], j[keep]
+
+    def side(k, point):  # orientation of ``point`` against segment k
+        rel = point - a[k]
+        return d[k, 0] * rel[:, 1] - d[k, 1] * rel[:, 0]
+
+    j_straddles_i = side(i, a[j]) * side(i, a[j] + d[j]) < 0.0
+    i_straddles_j = side(j, a[i]) * side(j, a[i] + d[i]) < 0.0
+    return bool(np.any(j_straddles_i & i_straddles_j))
 
 
 def _bad_shape(geo: Geometry) -> str:
