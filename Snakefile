@@ -4,8 +4,6 @@
 #   snakemake --report report.html                   figures and captions
 # See docs/pipeline.md.
 
-import os
-
 from snakemake.utils import min_version, validate
 
 min_version("8.0")
@@ -25,25 +23,18 @@ report: "workflow/report/workflow.rst"
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/phase.smk"
-
-
-# the rule files of the other families, once they exist
-if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "rod.smk")):
-
-    include: "workflow/rules/rod.smk"
-
-
-if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "ring.smk")):
-
-    include: "workflow/rules/ring.smk"
-
-
-if os.path.exists(os.path.join(workflow.basedir, "workflow", "rules", "impurity.smk")):
-
-    include: "workflow/rules/impurity.smk"
+include: "workflow/rules/rod.smk"
+include: "workflow/rules/ring.smk"
+include: "workflow/rules/impurity.smk"
 
 
 rule all:
     default_target: True
     input:
         TARGETS,
+
+
+onsuccess:
+    for line in sweep_summaries():
+        print(line)
+    print(f"workflow wall time {time.perf_counter() - WORKFLOW_START:.0f} s")

@@ -296,7 +296,22 @@ def run_dir(tmp_path_factory):
     config = shutil.copy(TEST_CONFIG, workdir / "test.yaml")
     proc = _snakemake(workdir, "-j", "2", "--configfile", str(config), timeout=600)
     assert proc.returncode == 0, proc.stdout[-5000:] + proc.stderr[-5000:]
+    (workdir / "snakemake.out").write_text(proc.stdout + proc.stderr)
     return workdir
+
+
+def test_real_run_prints_point_count_and_median_per_sweep(run_dir):
+    """At the end of the run each sweep reports its point count and median time per point."""
+    config = yaml.safe_load(TEST_CONFIG.read_text())
+    out = (run_dir / "snakemake.out").read_text()
+    for family, grid in (("rod", "ell"), ("ring", "r")):
+        points = len(config[family]["v"]) * len(sweep.grid_from_spec(config[family][grid])) * 2
+        line = re.search(rf"^{family} phase .*$", out, re.M)
+        assert line, out[-3000:]
+        assert f"{points} points" in line.group(0)
+        median = re.search(r"median wall time per point ([0-9.e+-]+) s", line.group(0))
+        assert median and float(median.group(1)) > 0
+    assert re.search(r"^workflow wall time \d+ s$", out, re.M)
 
 
 def test_real_run_files_explain_themselves(run_dir):

@@ -2,7 +2,9 @@
 # parameters, and the environment of the jobs. No rules here.
 
 import importlib.util
+import json
 import os
+import time
 
 import pandas as pd
 from snakemake.utils import Paramspace
@@ -101,3 +103,28 @@ PHASE_TARGETS = [
     "results/figures/fig3c_ring_phase.png",
     "results/figures/fig3c_ring_phase.pdf",
 ]
+
+
+WORKFLOW_START = time.perf_counter()
+
+
+def sweep_summaries():
+    """One line per assembled phase dataset: point count, count per status, median wall
+    time per point (from the ``summary`` attribute that phase_assemble.py stores)."""
+    import sys
+
+    import netCDF4
+
+    if importlib.util.find_spec("vesicle") is None:
+        sys.path.insert(0, _SRC)
+    from vesicle.sweep import format_summary
+
+    lines = []
+    for family in SWEEP_FAMILIES:
+        path = f"results/{family}_phase.nc"
+        if not os.path.exists(path):
+            continue
+        with netCDF4.Dataset(path) as nc:
+            summary = json.loads(nc.getncattr("summary"))
+        lines.append(format_summary(summary, f"{family} phase ({path})"))
+    return lines

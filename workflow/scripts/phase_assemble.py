@@ -6,12 +6,11 @@ the count per status and the median wall time per point.
 """
 
 import logging
-from contextlib import redirect_stderr, redirect_stdout
 
 import xarray as xr
 
 from vesicle import sweep
-from vesicle.io import provenance, write_netcdf
+from vesicle.io import logged, provenance, write_netcdf
 
 
 def main(smk) -> None:
@@ -48,10 +47,5 @@ def main(smk) -> None:
 
 if __name__ == "__main__":
     smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-    with open(smk.log[0], "w") as log_file, redirect_stdout(log_file), redirect_stderr(log_file):
-        logging.basicConfig(stream=log_file, level=logging.INFO, format="%(asctime)s %(message)s")
-        try:
-            main(smk)
-        except Exception:
-            logging.exception("assembly failed")
-            raise
+    with logged(smk.log[0], "assembly"):
+        main(smk)

@@ -7,10 +7,9 @@ with dims ``(v, <grid>, init[, s])``, v of length one.
 
 import json
 import logging
-from contextlib import redirect_stderr, redirect_stdout
 
 from vesicle import sweep
-from vesicle.io import provenance, write_netcdf
+from vesicle.io import logged, provenance, write_netcdf
 
 
 def main(smk) -> None:
@@ -44,12 +43,5 @@ def main(smk) -> None:
 
 if __name__ == "__main__":
     smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-    with open(smk.log[0], "w") as log_file, redirect_stdout(log_file), redirect_stderr(log_file):
-        logging.basicConfig(
-            stream=log_file, level=logging.INFO, format="%(asctime)s %(levelname)s %(message)s"
-        )
-        try:
-            main(smk)
-        except Exception:
-            logging.exception("job failed")
-            raise
+    with logged(smk.log[0], "job"):
+        main(smk)
