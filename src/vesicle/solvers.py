@@ -491,7 +491,9 @@ def fast(
         observer(0.0, contour.rho, contour.z, lam0)
     hist = {k: [] for k in ("time", "energy", "residual", "dt")}
     status, message = "not_converged", "step budget reached"
-    _res_ss, _, vn = sysm.residual(y, y, 0.0)
+    # the residual of the current state (y_old = y: the inv_dt term vanishes, so it serves
+    # every step from this state, accepted or rejected)
+    r, geo, vn = sysm.residual(y, y, 0.0)
     residual = float(np.max(np.abs(vn)))
     prev = max(residual, 1e-300)
     prev_rms = math.sqrt(max(geo.integrate(vn**2), 0.0) / geo.area)
@@ -504,7 +506,6 @@ def fast(
             message = "wall-time budget reached"
             break
         inv_dt = 0.0 if dt >= dt_max else 1.0 / dt
-        r, geo, vn = sysm.residual(y, y, inv_dt)
         jac = sysm.jacobian(y, y, inv_dt, r[: lay.n_local], geo)
         try:
             dy = spla.spsolve(jac, -r)
@@ -528,7 +529,7 @@ def fast(
         steps += 1
         t += dt if inv_dt else 0.0
         y = y_new
-        _, _, vn = sysm.residual(y, y, 0.0)
+        r, geo, vn = sysm.residual(y, y, 0.0)
         residual = float(np.max(np.abs(vn)))
         if record:
             hist["time"].append(t)
