@@ -23,7 +23,7 @@ from vesicle.solvers import fast
 PARTS = [
     ("Jacobian, total", "solvers.py", "jacobian", 0),
     ("coloured central differences (banded_fd)", "jacobian.py", "banded_fd", 1),
-    ("batched residual of the 72 perturbed states", "solvers.py", "<lambda>", 2),
+    ("batched residual of the 36 perturbed states", "solvers.py", "<lambda>", 2),
     ("sparse assembly (COO → CSC)", "_compressed.py", "__init__", 1),
     ("sparse LU solve (SuperLU)", "linsolve.py", "spsolve", 0),
     ("residual of the current state", "solvers.py", "residual", 0),
