@@ -118,7 +118,7 @@ from .io import provenance, status_attrs, status_code, var
 from .jacobian import colour_groups
 from .limits import check_ring_radius, ring_limits
 from .shapes import check_n, spheroid
-from .solvers import DEFAULT_TOL, METHODS, Result, explicit, fast
+from .solvers import DEFAULT_TOL, METHODS, Result, constraint_scale, explicit, fast
 from .units import FORCE_UNIT
 
 __all__ = [
@@ -294,12 +294,14 @@ class Stability:
         return self._flag(self.growth_rate_symmetric)
 
 
-def _scale(problem: Problem, name: str) -> float:
-    if name == "sigma":
-        return problem.area
-    if name == "pressure":
-        return problem.volume
-    return 1.0
+def _stability_attrs(long_name: str) -> dict:
+    """Attributes of a stability flag variable (1 stable, 0 unstable, -1 unknown)."""
+    return {
+        "units": "1",
+        "long_name": long_name,
+        "flag_values": np.array([-1, 0, 1], np.int8),
+        "flag_meanings": "unknown unstable stable",
+    }
 
 
 def _steady_local(problem: Problem, n: int, names, y: np.ndarray):
@@ -340,7 +342,7 @@ def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float, band: int
     for a, key in enumerate(names):
         jac[: n + 1, nloc + a] = -phis[key]
         gr, gz = grads[key]
-        jac[nloc + a, :nloc] = np.concatenate((gr[1:-1], gz)) / _scale(problem, key)
+        jac[nloc + a, :nloc] = np.concatenate((gr[1:-1], gz)) / constraint_scale(problem, key)
     b = np.zeros((size, size))
     n_r, n_z = geo.normal
     i = np.arange(1, n)
@@ -965,22 +967,12 @@ def ring_branch(
             "stable": xr.Variable(
                 dims,
                 ints["stable"],
-                {
-                    "units": "1",
-                    "long_name": "linear stability, every mode (1 stable, 0 unstable, -1 unknown)",
-                    "flag_values": np.array([-1, 0, 1], np.int8),
-                    "flag_meanings": "unknown unstable stable",
-                },
+                _stability_attrs("linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
             ),
             "stable_symmetric": xr.Variable(
                 dims,
                 ints["stable_symmetric"],
-                {
-                    "units": "1",
-                    "long_name": "linear stability, mirror-symmetric modes only",
-                    "flag_values": np.array([-1, 0, 1], np.int8),
-                    "flag_meanings": "unknown unstable stable",
-                },
+                _stability_attrs("linear stability, mirror-symmetric modes only"),
             ),
             "growth_rate": var(
                 num["growth_rate"], dims, "1/time", "largest growth rate of all modes"

@@ -131,7 +131,8 @@ def _result(method, problem, rho, z, lam, status, residual, steps, t, t0, tol, h
     )
 
 
-def _constraint_scale(problem: Problem, name: str) -> float:
+def constraint_scale(problem: Problem, name: str) -> float:
+    """The size a constraint residual is divided by: A for the area, V for the volume."""
     if name == "sigma":
         return problem.area
     if name == "pressure":
@@ -148,7 +149,7 @@ def _constraints_met(geo: Geometry, problem: Problem) -> float:
             continue
         if name == "rod_force":
             val = min(val, 0.0)  # the rod only pushes: a longer vesicle meets it
-        worst = max(worst, abs(val) / _constraint_scale(problem, name))
+        worst = max(worst, abs(val) / constraint_scale(problem, name))
     return worst
 
 
@@ -399,7 +400,7 @@ class _FastSystem:
     def residual(self, y, y_old, inv_dt):
         loc, geo, vn = self.local(y, y_old, inv_dt)
         vals = constraint_values(geo, self.problem)
-        cons = [vals[k] / _constraint_scale(self.problem, k) for k in self.lay.names]
+        cons = [vals[k] / constraint_scale(self.problem, k) for k in self.lay.names]
         return np.concatenate((loc, cons)), geo, vn
 
     def jacobian(self, y, y_old, inv_dt, r_local, geo):
@@ -427,7 +428,7 @@ class _FastSystem:
         grads = constraint_gradients(geo, self.problem)
         for a, k in enumerate(lay.names):
             gr, gz = grads[k]
-            scale = _constraint_scale(self.problem, k)
+            scale = constraint_scale(self.problem, k)
             g = np.concatenate((gr[1:-1], gz)) / scale
             nz = np.nonzero(g)[0]
             rows_all.append(np.full(len(nz), lay.n_local + a))

@@ -761,6 +761,23 @@ def _zero(x: np.ndarray, f: np.ndarray) -> float:
     return math.nan
 
 
+def sweep_attrs(
+    family: str, n: int, tol: float, max_wall_per_point: float, solver=None, **extra
+) -> dict:
+    """Global attributes of a sweep file: :func:`vesicle.io.provenance` with the family, its
+    solver (``FAMILIES[family].solver`` unless given), N and the tolerances, and ``extra``."""
+    if solver is None:
+        solver = FAMILIES[family].solver
+    return provenance(
+        family=family,
+        solver=solver if isinstance(solver, str) else repr(solver),
+        N=n,
+        tol=tol,
+        max_wall_per_point=max_wall_per_point,
+        **extra,
+    )
+
+
 # --------------------------------------------------------------------------- summary
 
 
@@ -827,13 +844,7 @@ def sweep(
     if force_zero_tol is not None:
         ds = derive(ds, family, force_zero_tol)
     ds.attrs.update(
-        provenance(
-            family=family,
-            solver=FAMILIES[family].solver if not callable(solver) else repr(solver),
-            N=n,
-            tol=tol,
-            max_wall_per_point=max_wall_per_point,
-        )
+        sweep_attrs(family, n, tol, max_wall_per_point, solver if callable(solver) else None)
     )
     log.info(format_summary(summarize(ds), f"sweep {family}"))
     return ds

@@ -10,7 +10,7 @@ import logging
 import xarray as xr
 
 from vesicle import sweep
-from vesicle.io import logged, provenance, write_netcdf
+from vesicle.io import logged, write_netcdf
 
 
 def main(smk) -> None:
@@ -25,12 +25,11 @@ def main(smk) -> None:
     ds = sweep.derive(ds, family, job["force_zero_tol"])
     summary = sweep.summarize(ds)
     ds.attrs.update(
-        provenance(
-            family=family,
-            solver=sweep.FAMILIES[family].solver,
-            N=cfg["N"],
-            tol=cfg["tol"],
-            max_wall_per_point=cfg["max_wall_per_point"],
+        sweep.sweep_attrs(
+            family,
+            cfg["N"],
+            cfg["tol"],
+            cfg["max_wall_per_point"],
             force_zero_tol=job["force_zero_tol"],
             summary=summary,
             config=cfg,

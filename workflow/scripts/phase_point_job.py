@@ -9,7 +9,7 @@ import json
 import logging
 
 from vesicle import sweep
-from vesicle.io import logged, provenance, write_netcdf
+from vesicle.io import logged, write_netcdf
 
 
 def main(smk) -> None:
@@ -27,12 +27,11 @@ def main(smk) -> None:
     )
     ds = sweep.assemble(pieces, family)
     ds.attrs.update(
-        provenance(
-            family=family,
-            solver=sweep.FAMILIES[family].solver,
-            N=job["n"],
-            tol=job["tol"],
-            max_wall_per_point=job["max_wall_per_point"],
+        sweep.sweep_attrs(
+            family,
+            job["n"],
+            job["tol"],
+            job["max_wall_per_point"],
             job=job,
             config=smk.config,
         )
