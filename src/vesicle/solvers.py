@@ -378,10 +378,12 @@ class _FastSystem:
         row_node = np.concatenate((np.arange(n + 1), np.arange(1, n)))
         self.groups = colour_groups(row_node, ((1, n - 1, 0), (0, n, self.lay.n_rho)), BAND)
 
-    def local(self, y, y_old, inv_dt, vn_extra=None):
-        """Normal rows inv_dt n·(r − r_old) − v_n and gauge rows N (c_{i+1/2} − c_{i−1/2})."""
+    def local(self, y, y_old, inv_dt, vn_extra=None, geo=None):
+        """Normal rows inv_dt n·(r − r_old) − v_n and gauge rows N (c_{i+1/2} − c_{i−1/2});
+        ``geo``, if given, is the Geometry of ``y`` (built once by the caller)."""
         rho, z, lam = self.lay.unpack(y)
-        geo = Geometry(rho, z)
+        if geo is None:
+            geo = Geometry(rho, z)
         vn = fixed_fields(geo, self.problem)
         for k, phi in multiplier_fields(geo, self.problem).items():
             vn = vn + lam[k] * phi
@@ -397,8 +399,8 @@ class _FastSystem:
         gauge = self.lay.n * (c[..., 1:] - c[..., :-1])
         return np.concatenate((normal, gauge), axis=-1), geo, vn
 
-    def residual(self, y, y_old, inv_dt):
-        loc, geo, vn = self.local(y, y_old, inv_dt)
+    def residual(self, y, y_old, inv_dt, geo=None):
+        loc, geo, vn = self.local(y, y_old, inv_dt, geo=geo)
         vals = constraint_values(geo, self.problem)
         cons = [vals[k] / constraint_scale(self.problem, k) for k in self.lay.names]
         return np.concatenate((loc, cons)), geo, vn
@@ -530,7 +532,7 @@ def fast(
         steps += 1
         t += dt if inv_dt else 0.0
         y = y_new
-        r, geo, vn = sysm.residual(y, y, 0.0)
+        r, geo, vn = sysm.residual(y, y, 0.0, geo_n)
         residual = float(np.max(np.abs(vn)))
         if record:
             hist["time"].append(t)
