@@ -147,7 +147,7 @@ def test_self_intersection_is_detected():
     assert _bad_shape(Geometry(rho, z)) == "self-intersection"
 
 
-def _crossing_pairs_by_brute_force(rho, z):
+def _crosses_by_brute_force(rho, z):
     """Every pair of non-adjacent segments tested (the O(N²) definition)."""
     pts = np.stack((rho, z), axis=1)
 
@@ -181,4 +181,4 @@ def test_self_intersection_agrees_with_the_all_pairs_test(seed, n, wiggle, uneve
         t = np.sort(np.concatenate(([0.0, np.pi], rng.uniform(0.0, np.pi, n - 1))))
     rho = np.sin(t) + wiggle * rng.normal(size=n + 1) / n**0.5
     z = -np.cos(t) + wiggle * rng.normal(size=n + 1) / n**0.5
-    assert self_intersects(rho, z) == _crossing_pairs_by_brute_force(rho, z)
+    assert self_intersects(rho, z) == _crosses_by_brute_force(rho, z)

@@ -305,7 +305,8 @@ def test_real_run_prints_point_count_and_median_per_sweep(run_dir):
     config = yaml.safe_load(TEST_CONFIG.read_text())
     out = (run_dir / "snakemake.out").read_text()
     for family, grid in (("rod", "ell"), ("ring", "r")):
-        points = len(config[family]["v"]) * len(sweep.grid_from_spec(config[family][grid])) * 2
+        cfg = config[family]
+        points = len(cfg["v"]) * len(sweep.grid_from_spec(cfg[grid])) * len(cfg["inits"])
         line = re.search(rf"^{family} phase .*$", out, re.M)
         assert line, out[-3000:]
         assert f"{points} points" in line.group(0)
