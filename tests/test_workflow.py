@@ -5,9 +5,9 @@ failures are recorded and the sweep goes on, infeasible ring radii are not compu
 pieces assemble into a self-describing file, the phase boundaries are read correctly.
 
 The workflow: ``snakemake --lint``, a dry run, a real run of config/test.yaml in a
-temporary directory (the repository's results/ is never touched), the report, the schema
-refusing a typo or a wrong type before any job runs, and a new v that reruns only its own
-job.
+temporary directory (the repository's results/ is never touched), the report of that run
+(and that the ``workflow`` extra installs what the report needs), the schema refusing a
+typo or a wrong type before any job runs, and a new v that reruns only its own job.
 """
 
 import importlib.util
@@ -345,11 +345,35 @@ def test_real_run_files_explain_themselves(run_dir):
     assert (run_dir / "logs" / "phase" / "rod_assemble.log").read_text().count("points") >= 1
 
 
+def test_workflow_extra_installs_what_the_report_needs():
+    """`pip install -e '.[workflow]'` (the README's set-up) brings what `snakemake --report`
+    needs beyond snakemake itself: the requirements of snakemake's "reports" extra."""
+    import tomllib
+    from importlib.metadata import requires
+
+    from packaging.requirements import Requirement
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    reports = {
+        Requirement(r).name.lower()
+        for r in requires("snakemake") or []
+        if Requirement(r).marker is not None
+        and Requirement(r).marker.evaluate({"extra": "reports"})
+        and not Requirement(r).marker.evaluate({"extra": ""})
+    }
+    for extra in ("workflow", "test"):
+        names = {Requirement(r).name.lower() for r in project["optional-dependencies"][extra]}
+        assert "pygments" in names and reports <= names, (extra, reports - names)
+
+
 def test_report(run_dir):
+    """The report of the finished test-config run is built (what CI checks)."""
     config = run_dir / "test.yaml"
-    proc = _snakemake(run_dir, "--configfile", str(config), "--report", "report.html")
+    report = run_dir / "report.html"
+    proc = _snakemake(run_dir, "--configfile", str(config), "--report", report.name)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    html = (run_dir / "report.html").read_text()
+    assert report.is_file() and report.stat().st_size > 0
+    html = report.read_text()
     assert "Fig. 2b" in html and "Fig. 3c" in html
 
 
