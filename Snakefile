@@ -13,6 +13,8 @@ configfile: "config/config.yaml"
 
 
 validate(config, schema="workflow/schemas/config.schema.yaml")
+# then what the schema cannot check (vesicle.config.validate_config): in
+# workflow/rules/common.smk, the first include, also before any job
 
 # each rule file appends the files it produces
 TARGETS = []

@@ -1,12 +1,15 @@
-# Shared helpers of the workflow: the parameter spaces of the sweeps, the per-job
-# parameters, and the environment of the jobs. No rules here.
+# Shared helpers of the workflow: the checks of the config beyond its schema, the
+# parameter spaces of the sweeps, the per-job parameters, and the environment of the jobs.
+# No rules here.
 
 import importlib.util
 import json
 import os
+import sys
 import time
 
 import pandas as pd
+from snakemake.exceptions import WorkflowError
 from snakemake.utils import Paramspace
 
 # The package is imported by the job scripts; use the source tree next to this workflow
@@ -15,6 +18,17 @@ _SRC = os.path.join(workflow.basedir, "src")
 if importlib.util.find_spec("vesicle") is None and os.path.isdir(_SRC):
     _paths = [_SRC, os.environ.get("PYTHONPATH", "")]
     os.environ.update(PYTHONPATH=os.pathsep.join(p for p in _paths if p))
+
+# What the schema cannot check (empty or reversed grids, repeated values, v outside (0, 1],
+# inits of the other family; vesicle.config), refused here at parse time, before any job.
+if importlib.util.find_spec("vesicle") is None:
+    sys.path.insert(0, _SRC)
+from vesicle.config import ConfigError, validate_config
+
+try:
+    validate_config(config)
+except ConfigError as _exc:
+    raise WorkflowError(f"Error validating config: {_exc}") from None
 
 # One BLAS thread per job (unless set by the user), so that `snakemake -j C` uses C cores.
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
