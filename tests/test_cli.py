@@ -6,7 +6,8 @@ import sys
 
 import pytest
 
-from vesicle.cli import main
+from vesicle import cli, limits
+from vesicle.cli import build_parser, main
 
 PY = [sys.executable, "-m", "vesicle.cli"]
 
@@ -18,7 +19,7 @@ def run(*args):
 def test_help_explains_every_option():
     top = run("--help")
     assert top.returncode == 0
-    for sub in ("relax", "limits", "stability", "impurity"):
+    for sub in ("relax", "limits", "stability", "impurity", "plot", "info"):
         assert sub in top.stdout
     relax = run("relax", "--help")
     assert relax.returncode == 0
@@ -77,42 +78,135 @@ def test_relax_pressure_mode(capsys):
     assert data["energy"] == pytest.approx(1.0, abs=1e-5)  # N = 32
 
 
-@pytest.mark.parametrize(
-    ("args", "name"),
-    [
-        (["relax", "--v", "1.5"], "v"),
-        (["relax", "--v", "0"], "v"),
-        (["relax", "--v", "-0.2"], "v"),
-        (["relax", "--v", "nan"], "--v"),
-        (["relax", "--v", "inf"], "--v"),
-        (["relax", "--v", "0.7", "--n", "6"], "N"),
-        (["relax", "--v", "0.7", "--n", "41"], "N"),
-        (["relax", "--v", "0.7", "--init", "banana"], "--init"),
-        (["relax", "--v", "0.7", "--tol", "-1"], "tol"),
-        (["relax", "--v", "0.7", "--method", "rk4"], "--method"),
-        (["limits", "--v", "2"], "v"),
-        (["stability", "--b", "-1", "--a2", "1", "--lam", "1"], "b"),
-        (["stability", "--b", "0.1", "--a2", "1", "--lam", "1", "--d", "0"], "d"),
-    ],
-)
-def test_bad_input_one_line_exit_2(args, name, capsys):
+def _error_line(args, capsys):
+    """Exit status and the one stderr line of ``vesicle ARGS``."""
     try:
         code = main(args)
     except SystemExit as exc:  # argparse's own checks
         code = exc.code
     err = capsys.readouterr().err
-    assert code == 2, err
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]
     assert len(lines) == 1, err
-    assert name in lines[0]
+    return code, lines[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "name"),
+    [
+        (["relax", "--v", "nan"], "--v"),
+        (["relax", "--v", "inf"], "--v"),
+        (["relax", "--v", "0.7", "--init", "banana"], "--init"),
+        (["relax", "--v", "0.7", "--method", "rk4"], "--method"),
+        (["relax", "--v", "0.7", "--n", "forty"], "--n"),
+        (["relax", "--v", "0.7", "--pressure", "-20"], "--pressure"),
+        (["relax", "--rod", "3"], "--v"),
+        (["relax", "--pressure", "nan"], "--pressure must be finite"),
+        (["stability", "--b", "0.1", "--a2", "inf", "--lam", "1"], "--a2 must be finite"),
+        (["impurity", "--lam", "nan"], "--lam must be finite"),
+        (["plot", "x.nc"], "--out"),
+    ],
+)
+def test_argparse_errors_name_the_flag(args, name, capsys):
+    code, line = _error_line(args, capsys)
+    assert code == 2, line
+    assert name in line, line
+
+
+R_MIN_09, R_MAX_09 = limits.ring_limits(0.9)
+R_MAX_07 = limits.ring_limits(0.7)[1]
+
+
+@pytest.mark.parametrize(
+    ("args", "flag", "valid"),
+    [
+        # relax
+        (["relax", "--v", "1.5"], "--v=1.5", "(0, 1]"),
+        (["relax", "--v", "0"], "--v=0.0", "(0, 1]"),
+        (["relax", "--v", "-0.2"], "--v=-0.2", "(0, 1]"),
+        (["relax", "--v", "0.7", "--rod", "-1"], "--rod=-1.0", "(0, 100]"),
+        (["relax", "--pressure", "-80", "--rod", "0"], "--rod=0.0", "(0, 100]"),
+        (["relax", "--v", "0.7", "--rod", "150"], "--rod=150.0", "(0, 100]"),
+        (["relax", "--v", "0.7", "--ring", "5"], "--ring=5.0", f"(0, {R_MAX_07:.6g}] at --v 0.7"),
+        (["relax", "--v", "0.7", "--ring", "1.32"], "--ring=1.32", "r_max(v) = 1.31859"),
+        (["relax", "--v", "0.7", "--ring", "0"], "--ring=0.0", f"(0, {R_MAX_07:.6g}]"),
+        (
+            ["relax", "--v", "0.9", "--ring", "0.5"],
+            "--ring=0.5",
+            f"[{R_MIN_09:.6g}, {R_MAX_09:.6g}] at --v 0.9: [r_min(v), r_max(v)]",
+        ),
+        (["relax", "--v", "0.9", "--ring", "1.3"], "--ring=1.3", f"{R_MAX_09:.6g}]"),
+        (["relax", "--pressure", "-20", "--ring", "1"], "--ring=1.0", "needs --v"),
+        (["relax", "--v", "0.7", "--ring", "1", "--init", "sphere"], "--init='sphere'", "prolate"),
+        (["relax", "--v", "0.7", "--n", "6"], "--n=6", "even integer in [16, 20000]"),
+        (["relax", "--v", "0.7", "--n", "41"], "--n=41", "even integer in [16, 20000]"),
+        (["relax", "--v", "0.7", "--tol", "-1"], "--tol=-1.0", "(0, 1]"),
+        (["relax", "--v", "0.7", "--tol", "0"], "--tol=0.0", "(0, 1]"),
+        (["relax", "--v", "0.7", "--max-wall", "-5"], "--max-wall=-5.0", "(0, inf)"),
+        (["relax", "--v", "0.7", "--c0", "80"], "--c0=80.0", "[-50, 50]"),
+        (["relax", "--v", "0.7", "--init-v", "2"], "--init-v=2.0", "(0, 1]"),
+        (
+            ["relax", "--v", "0.7", "--tension", "1"],
+            "--tension=1.0",
+            "only be given with --pressure",
+        ),
+        # raised inside the library, reported under the flag it came from
+        (["relax", "--v", "0.03", "--init", "oblate"], "--v=0.03", "v >= 0.05"),
+        (
+            ["relax", "--v", "0.7", "--init-v", "0.03", "--init", "oblate"],
+            "--init-v=0.03",
+            ">= 0.05",
+        ),
+        # limits, stability, impurity
+        (["limits", "--v", "2"], "--v=2.0", "(0, 1]"),
+        (["stability", "--b", "-1", "--a2", "1", "--lam", "1"], "--b=-1.0", "(0, inf)"),
+        (["stability", "--b", "0.1", "--a2", "1", "--lam", "1", "--d", "0"], "--d=0.0", "(0, inf)"),
+        (
+            ["stability", "--b", "0.1", "--a2", "1", "--lam", "1", "--l-max", "0"],
+            "--l-max=0",
+            ">= 1",
+        ),
+        (["impurity", "--b", "0"], "--b=0.0", "(0, inf)"),
+        (["impurity", "--d", "-1"], "--d=-1.0", "(0, inf)"),
+        (["impurity", "--a4", "-1"], "--a4=-1.0", "[0, inf)"),
+        (["impurity", "--n", "23"], "--n=23", "even integer in [16, 20000]"),
+        (["impurity", "--t-end", "0"], "--t-end=0.0", "(0, inf)"),
+        (["impurity", "--seed", "-1"], "--seed=-1", ">= 0"),
+        (["impurity", "--l-noise", "0"], "--l-noise=0", "[1, 400]"),
+        (["impurity", "--amplitude", "0.9"], "--amplitude=0.9", "[0, 0.5]"),
+        (["impurity", "--n-frames", "1"], "--n-frames=1", "[2, 100000]"),
+        (["impurity", "--rtol", "0"], "--rtol=0.0", "(0, 1)"),
+        (["impurity", "--c0", "-60"], "--c0=-60.0", "[-50, 50]"),
+        # plot (the selection flags against a file: tests/test_viewer.py)
+        (["plot", "x.nc", "--out", "x.png", "--dpi", "5"], "--dpi=5", "[20, 1200]"),
+    ],
+)
+def test_bad_input_names_the_flag_and_the_range(args, flag, valid, capsys):
+    code, line = _error_line(args, capsys)
+    assert code == 2, line
+    assert line.startswith(f"vesicle {args[0]}: error: invalid {flag}: "), line
+    assert valid in line, line
+
+
+def test_ring_limit_is_r_max_of_the_two_caps(capsys):
+    """Just inside r_max(0.7) is accepted by the check; just outside is refused with it."""
+    r_max = limits.ring_limits(0.7)[1]
+    assert r_max == pytest.approx(1.3186, abs=1e-4)
+    code, line = _error_line(["relax", "--v", "0.7", "--ring", f"{R_MAX_07 + 1e-6}"], capsys)
+    assert code == 2 and "--ring" in line and "1.31859" in line
+    args = build_parser().parse_args(["relax", "--v", "0.7", "--ring", f"{R_MAX_07}"])
+    cli._check_relax(args)  # no error: the limit itself is allowed
 
 
 def test_bad_input_from_the_shell():
     res = run("relax", "--v", "1.5")
     assert res.returncode == 2
     assert res.stderr.strip().count("\n") == 0
-    assert "v=1.5" in res.stderr and "(0.0, 1.0]" in res.stderr
+    assert "--v=1.5" in res.stderr and "(0, 1]" in res.stderr
     assert "Traceback" not in res.stderr
+    res = run("relax", "--v", "0.7", "--rod", "-1")
+    assert res.returncode == 2
+    assert "invalid --rod=-1.0: must lie in (0, 100]" in res.stderr
+    assert "ell=" not in res.stderr
 
 
 def test_limits_json(capsys):

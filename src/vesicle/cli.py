@@ -6,8 +6,23 @@ relax      relax one vesicle (free, with a rod or with a ring) and print or stor
 limits     geometric limits at a reduced volume: ring radii and the capped cylinder
 stability  linear stability of the sphere with curvature-coupled impurities (Eqs. 24-26)
 impurity   simulate curvature-coupled impurities from a noisy sphere (Sec. 5)
+plot       draw a stored shape: a ``relax --out`` file, one point of a phase dataset
+           (``results/rod_phase.nc``: ``--v``, ``--ell``, ``--init``;
+           ``results/ring_phase.nc``: ``--v``, ``--r``, ``--init``; the nearest grid values
+           are taken and named) or one frame of an impurity run (``--time``), as the
+           meridian coloured by the mean curvature (by phi for an impurity run) beside the
+           surface of revolution, into ``--out F.png`` or ``F.pdf``
+info       what a result file holds: its kind, dims, grid ranges, status counts and
+           provenance, in a few lines
 
-Bad input prints one line naming the parameter and its valid range and exits with status 2.
+Bad input prints one line naming the flag as typed (``--rod``, ``--ring``, ``--v``,
+``--n``, ...) and its valid range, and exits with status 2.  Where the range depends on
+another flag the line gives it for that value: the ring radius at ``--v V`` must lie
+between r_min(V) and r_max(V), the radii of the two-spherical-caps limit
+(:func:`vesicle.limits.ring_limits`).  The flags are checked here before any computation;
+a :class:`~vesicle.errors.ParameterError` the library raises later is reported under the
+flag its parameter came from.  This module only parses, checks and calls: the drawing
+and the summaries are in :mod:`vesicle.viewer`.
 """
 
 from __future__ import annotations
@@ -48,6 +63,187 @@ def _int(name):
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+# --------------------------------------------------------------------------- flag checks
+
+#: the grid intervals a run accepts (vesicle.shapes.check_n)
+_N_RANGE = (16, 20000)
+#: the longest rod a problem accepts (vesicle.dynamics.Problem)
+_ROD_MAX = 100.0
+#: the spontaneous curvature a problem accepts (vesicle.dynamics.Problem)
+_C0_MAX = 50.0
+
+
+def _interval(lo, hi, lo_open: bool, hi_open: bool) -> str:
+    left = "(" if lo_open or lo is None else "["
+    right = ")" if hi_open or hi is None else "]"
+    low = "-inf" if lo is None else f"{lo:.6g}"
+    high = "inf" if hi is None else f"{hi:.6g}"
+    return f"{left}{low}, {high}{right}"
+
+
+def _within(flag, value, lo=None, hi=None, *, lo_open=False, hi_open=False, note="") -> None:
+    """Refuse ``value`` of ``flag`` outside the interval; the message names both."""
+    if value is None:
+        return
+    above = lo is None or value > lo or (not lo_open and value == lo)
+    below = hi is None or value < hi or (not hi_open and value == hi)
+    if not (above and below):
+        raise ParameterError(
+            flag, value, f"must lie in {_interval(lo, hi, lo_open, hi_open)}{note}"
+        )
+
+
+def _int_within(flag, value, lo, hi=None, *, even=False, note="") -> None:
+    """Refuse an integer ``value`` of ``flag`` outside [lo, hi] (or odd, if ``even``)."""
+    if value is None:
+        return
+    if value < lo or (hi is not None and value > hi) or (even and value % 2):
+        kind = "an even integer" if even else "an integer"
+        span = f"in [{lo}, {hi}]" if hi is not None else f">= {lo}"
+        raise ParameterError(flag, value, f"must be {kind} {span}{note}")
+
+
+def _check_ring(args) -> None:
+    """The ring radius against the geometric limits at the given --v."""
+    from .limits import V_TWO_SPHERES, ring_limits
+
+    if args.v is None:
+        raise ParameterError(
+            "--ring",
+            args.ring,
+            "needs --v: the ring is solved at fixed area and volume, not with --pressure",
+        )
+    r_min, r_max = ring_limits(args.v)
+    if r_min > 0.0:
+        note = (
+            f" at --v {args.v:g}: [r_min(v), r_max(v)], the ring radii of the "
+            "two-spherical-caps limit"
+        )
+    else:
+        note = (
+            f" at --v {args.v:g}: r_max(v) = {r_max:.6g} is the ring radius of the "
+            f"two-spherical-caps limit (no lower limit for v <= 1/sqrt(2) = {V_TWO_SPHERES:.4f})"
+        )
+    _within("--ring", args.ring, r_min, r_max, lo_open=r_min == 0.0, note=note)
+    if args.init is not None and args.init not in ("prolate", "oblate"):
+        raise ParameterError(
+            "--init", args.init, "must be prolate or oblate with --ring (the two ring branches)"
+        )
+
+
+def _check_relax(args) -> None:
+    if args.v is not None:
+        _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
+        if args.tension is not None:
+            raise ParameterError("--tension", args.tension, "may only be given with --pressure")
+    _within("--c0", args.c0, -_C0_MAX, _C0_MAX)
+    _within("--init-v", args.init_v, 0.0, 1.0, lo_open=True, note=" (reduced volume of the start)")
+    _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
+    _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
+    _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+    _within("--rod", args.rod, 0.0, _ROD_MAX, lo_open=True, note=" (rod length ell, in R0)")
+    if args.ring is not None:
+        _check_ring(args)
+
+
+def _check_limits(args) -> None:
+    _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
+
+
+def _check_stability(args) -> None:
+    _within("--b", args.b, 0.0, None, lo_open=True)
+    _within("--d", args.d, 0.0, None, lo_open=True)
+    _int_within("--l-max", args.l_max, 1)
+
+
+def _check_impurity(args) -> None:
+    _within("--b", args.b, 0.0, None, lo_open=True)
+    _within("--a4", args.a4, 0.0, None)
+    _within("--d", args.d, 0.0, None, lo_open=True)
+    _within("--c0", args.c0, -_C0_MAX, _C0_MAX)
+    _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
+    _within("--t-end", args.t_end, 0.0, None, lo_open=True)
+    _int_within("--seed", args.seed, 0)
+    _int_within("--l-noise", args.l_noise, 1, 400)
+    _within("--amplitude", args.amplitude, 0.0, 0.5)
+    _int_within("--n-frames", args.n_frames, 2, 100000)
+    _within("--rtol", args.rtol, 0.0, 1.0, lo_open=True, hi_open=True)
+
+
+def _check_plot(args) -> None:
+    _int_within("--dpi", args.dpi, 20, 1200)
+
+
+_CHECKS = {
+    "relax": _check_relax,
+    "limits": _check_limits,
+    "stability": _check_stability,
+    "impurity": _check_impurity,
+    "plot": _check_plot,
+}
+
+#: the flags a library parameter name can come from, per subcommand (several: the one
+#: whose value matches is taken)
+_FLAGS = {
+    "relax": {
+        "v": ("--v", "--init-v"),
+        "init_v": ("--init-v",),
+        "ell": ("--rod",),
+        "rod": ("--rod",),
+        "r": ("--ring",),
+        "ring": ("--ring",),
+        "N": ("--n",),
+        "n": ("--n",),
+        "tol": ("--tol",),
+        "max_wall": ("--max-wall",),
+        "c0": ("--c0",),
+        "pressure": ("--pressure",),
+        "tension": ("--tension",),
+        "mode": ("--pressure",),
+        "init": ("--init",),
+        "method": ("--method",),
+    },
+    "limits": {"v": ("--v",)},
+    "stability": {
+        **{k: (f"--{k}",) for k in ("b", "a2", "a4", "lam", "d", "c0", "p")},
+        "l": ("--l-max",),
+        "l_max": ("--l-max",),
+    },
+    "impurity": {
+        **{k: (f"--{k}",) for k in ("b", "a2", "a4", "lam", "d", "c0", "p", "seed", "rtol")},
+        "N": ("--n",),
+        "n": ("--n",),
+        "t_end": ("--t-end",),
+        "l_noise": ("--l-noise",),
+        "amplitude": ("--amplitude",),
+        "n_frames": ("--n-frames",),
+    },
+    "plot": {k: (f"--{k}",) for k in ("v", "ell", "r", "init", "time", "out")},
+}
+
+
+def _as_flag(command: str, args, exc: ParameterError) -> ParameterError:
+    """``exc`` renamed to the flag its parameter came from (unchanged if none)."""
+    flags = _FLAGS.get(command, {}).get(exc.name)
+    if not flags:
+        return exc
+    flag = flags[0]
+    for candidate in flags:
+        given = getattr(args, candidate.lstrip("-").replace("-", "_"), None)
+        if given is not None and given == exc.value:
+            flag = candidate
+            break
+    return ParameterError(flag, exc.value, exc.valid)
+
+
+def _message(command: str, args, exc: ParameterError) -> str:
+    """The line printed for ``exc``: the flag, the value given and the valid range."""
+    exc = _as_flag(command, args, exc)
+    if exc.value is None:  # a selection the file needs and the command line left out
+        return f"{exc.name} must be given: {exc.valid}"
+    return str(exc)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -147,14 +343,15 @@ def build_parser() -> argparse.ArgumentParser:
         type=_float("--rod"),
         metavar="ELL",
         default=None,
-        help="rod length ell: the poles are pushed apart until they are ell apart",
+        help="rod length ell in (0, 100]: the poles are pushed apart until they are ell apart",
     )
     f.add_argument(
         "--ring",
         type=_float("--ring"),
         metavar="R",
         default=None,
-        help="ring radius r held at the equator",
+        help="ring radius r held at the equator, with --v: between r_min(v) and r_max(v) "
+        "(vesicle limits --v V)",
     )
     r.add_argument(
         "--out",
@@ -241,6 +438,66 @@ def build_parser() -> argparse.ArgumentParser:
     )
     im.add_argument("--out", metavar="FILE.nc", default=None, help="write the run as netCDF")
     im.add_argument("--json", action="store_true", help="print one JSON summary")
+
+    pl = sub.add_parser(
+        "plot",
+        help="draw a stored shape (relax --out file, phase dataset point, impurity run)",
+        description=(
+            "Draw one shape of FILE.nc: the meridian coloured by the mean curvature H (by "
+            "phi for an impurity run) beside the surface of revolution in 3-D, with the "
+            "energy, the force and the status in the title. FILE is a 'vesicle relax --out' "
+            "file, a phase dataset (results/rod_phase.nc: select with --v, --ell, --init; "
+            "results/ring_phase.nc: --v, --r, --init; the nearest grid values are taken "
+            "and printed) or an impurity run ('vesicle impurity --out': --time)."
+        ),
+    )
+    pl.add_argument("file", metavar="FILE.nc", help="the result file")
+    pl.add_argument(
+        "--out", required=True, metavar="F.png|F.pdf", help="image to write (.png or .pdf)"
+    )
+    pl.add_argument(
+        "--v",
+        type=_float("--v"),
+        default=None,
+        metavar="V",
+        help="phase dataset: reduced volume (the nearest grid value is taken)",
+    )
+    pl.add_argument(
+        "--ell",
+        type=_float("--ell"),
+        default=None,
+        metavar="ELL",
+        help="rod phase dataset: rod length (nearest grid value)",
+    )
+    pl.add_argument(
+        "--r",
+        type=_float("--r"),
+        default=None,
+        metavar="R",
+        help="ring phase dataset: ring radius (nearest grid value)",
+    )
+    pl.add_argument(
+        "--init",
+        default=None,
+        help="phase dataset: the branch (symmetric/asymmetric, prolate/oblate; default the "
+        "lowest-energy converged state at the point)",
+    )
+    pl.add_argument(
+        "--time",
+        type=_float("--time"),
+        default=None,
+        metavar="T",
+        help="impurity run: time of the frame (default the last frame)",
+    )
+    pl.add_argument("--dpi", type=_int("--dpi"), default=150, help="PNG resolution (default 150)")
+
+    info = sub.add_parser(
+        "info",
+        help="what a result file holds",
+        description="Print the kind of FILE.nc, its dims, grid ranges, status counts and "
+        "provenance attributes in a few lines.",
+    )
+    info.add_argument("file", metavar="FILE.nc", help="the result file")
     return p
 
 
@@ -252,8 +509,6 @@ def _relax(args) -> dict:
 
     n = check_n(args.n)
     if args.v is not None:
-        if args.tension is not None:
-            raise ParameterError("--tension", args.tension, "may only be given with --pressure")
         problem = Problem(mode="area_volume", v=args.v, c0=args.c0, rod=args.rod, ring=args.ring)
         init = args.init or "prolate"
         v0 = args.init_v if args.init_v is not None else args.v
@@ -366,6 +621,31 @@ def _impurity(args) -> dict:
     return run.summary()
 
 
+def _plot(args) -> str:
+    from . import viewer
+
+    path, shape = viewer.plot_file(
+        args.file,
+        args.out,
+        dpi=args.dpi,
+        v=args.v,
+        ell=args.ell,
+        r=args.r,
+        init=args.init,
+        time=args.time,
+    )
+    lines = [f"{shape.kind}: {shape.label}" if shape.point else shape.kind]
+    lines += [f"  took {note}" for note in shape.notes]
+    lines.append(f"wrote {path}")
+    return "\n".join(lines)
+
+
+def _info(args) -> str:
+    from . import viewer
+
+    return viewer.describe(viewer.open_result(args.file), name=str(args.file))
+
+
 def _print_human(command: str, out) -> None:
     if command == "stability":
         from .stability import format_table
@@ -399,13 +679,24 @@ def _jsonable(x):
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    handlers = {"relax": _relax, "limits": _limits, "stability": _stability, "impurity": _impurity}
+    handlers = {
+        "relax": _relax,
+        "limits": _limits,
+        "stability": _stability,
+        "impurity": _impurity,
+        "plot": _plot,
+        "info": _info,
+    }
     try:
+        _CHECKS.get(args.command, lambda _: None)(args)
         out = handlers[args.command](args)
     except ParameterError as exc:
-        print(f"vesicle {args.command}: error: {exc}", file=sys.stderr)
+        message = _message(args.command, args, exc)
+        print(f"vesicle {args.command}: error: {message}", file=sys.stderr)
         return 2
-    if getattr(args, "json", False):
+    if isinstance(out, str):
+        print(out)
+    elif getattr(args, "json", False):
         print(json.dumps(_jsonable(out)))
     else:
         _print_human(args.command, out)

@@ -1,0 +1,576 @@
+r"""Look at stored results: draw one shape of a file, or say what a file holds.
+
+Three kinds of file are understood (:func:`file_kind`):
+
+``relax``
+    One shape, as written by ``vesicle relax --out`` (:func:`vesicle.io.result_to_dataset`):
+    ``rho``, ``z``, ``H`` along ``s`` and the scalars of the solve.
+``rod_phase``, ``ring_phase``
+    A phase dataset of the workflow (``results/rod_phase.nc``, dims ``v, ell, init, s``;
+    ``results/ring_phase.nc``, dims ``v, r, init, s``) or one of its per-v pieces
+    (``results/sweep/rod/v~0.7.nc``): the contour ``rho``, ``z`` of every point and its
+    ``energy``, ``force`` and ``status``.
+``impurity``
+    An impurity run, as written by ``vesicle impurity --out``
+    (:meth:`vesicle.impurities.ImpurityRun.to_dataset`): ``rho``, ``z``, ``phi`` along
+    ``time, s``.
+
+:func:`select_shape` picks one shape (the nearest grid value of ``v`` and ``ell`` or ``r``,
+an init, or the nearest time) and says which point it took; :func:`plot_shape` draws it,
+the meridian coloured by the mean curvature :math:`H = C_1 + C_2` (by :math:`\phi` for an
+impurity run) beside the surface of revolution in 3-D, with the energy, the force and the
+status in the title; :func:`describe` gives a few lines on the dims, the grid ranges, the
+status counts and the provenance of a file.
+
+A bad selection raises :class:`vesicle.errors.ParameterError` named ``v``, ``ell``, ``r``,
+``init``, ``time`` or ``out``, with the valid range read from the file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .errors import ParameterError
+from .io import STATUS_FLAGS
+
+__all__ = [
+    "KINDS",
+    "Shape",
+    "describe",
+    "file_kind",
+    "open_result",
+    "plot_file",
+    "plot_shape",
+    "select_shape",
+]
+
+#: the kinds of file :func:`file_kind` recognises
+KINDS = ("relax", "rod_phase", "ring_phase", "impurity")
+
+#: grid dimension of each phase kind
+_GRID = {"rod_phase": "ell", "ring_phase": "r"}
+
+#: global attributes :func:`describe` reports as provenance, in this order
+_PROVENANCE = (
+    "vesicle_version",
+    "git_commit",
+    "method",
+    "N",
+    "tol",
+    "max_wall_per_point",
+    "force_zero_tol",
+    "seed",
+    "t_end",
+    "history",
+)
+
+#: image formats :func:`plot_shape` writes
+_FORMATS = (".png", ".pdf")
+
+
+@dataclass
+class Shape:
+    """One shape taken from a file, ready to draw.
+
+    Attributes
+    ----------
+    rho, z : the meridian, from the bottom pole to the top pole
+    colour, colour_label : the values the meridian is coloured by, and their name
+    kind : the kind of file (:data:`KINDS`)
+    point : the coordinates of the shape in the file (``{"v": 0.7, "ell": 3.5, ...}``)
+    energy : bending energy (8 pi kappa; for an impurity run the free energy), or NaN
+    force : filament force f = F R0/(4 pi kappa), or None if the shape holds no filament
+    status : status of the point or of the run
+    rod, ring : the rod length or the ring radius of the point, if any
+    notes : how the point was chosen (nearest grid values, the init taken)
+    """
+
+    rho: np.ndarray
+    z: np.ndarray
+    colour: np.ndarray
+    colour_label: str
+    kind: str
+    point: dict
+    energy: float
+    force: float | None
+    status: str
+    rod: float | None = None
+    ring: float | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def label(self) -> str:
+        """The point, as ``v = 0.7, ell = 3.5, init = symmetric``."""
+        return ", ".join(f"{k} = {_fmt(v)}" for k, v in self.point.items())
+
+
+def _fmt(x) -> str:
+    if isinstance(x, float | np.floating):
+        return f"{float(x):.6g}"
+    return str(x)
+
+
+def open_result(path: str | Path) -> xr.Dataset:
+    """Load a netCDF file into memory (the file is closed again)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError("FILE", str(path), "must be an existing netCDF file")
+    try:
+        with xr.open_dataset(path) as ds:
+            return ds.load()
+    except (OSError, ValueError) as exc:
+        reason = f"could not be read as netCDF ({type(exc).__name__})"
+        raise ParameterError("FILE", str(path), reason) from None
+
+
+def file_kind(ds: xr.Dataset) -> str:
+    """The kind of a result file: ``relax``, ``rod_phase``, ``ring_phase`` or ``impurity``.
+
+    Raises
+    ------
+    ParameterError
+        Named ``FILE`` when the dataset is none of these.
+    """
+    if "rho" in ds and "z" in ds:
+        dims = set(ds["rho"].dims)
+        if "time" in dims and "phi" in ds:
+            return "impurity"
+        if {"v", "init"} <= dims and "ell" in dims:
+            return "rod_phase"
+        if {"v", "init"} <= dims and "r" in dims:
+            return "ring_phase"
+        if dims == {"s"}:
+            return "relax"
+    raise ParameterError(
+        "FILE",
+        ds.encoding.get("source", "dataset"),
+        "must be a vesicle result: a 'vesicle relax --out' file, a phase dataset "
+        "(dims v, ell|r, init, s) or an impurity run (dims time, s)",
+    )
+
+
+# --------------------------------------------------------------------------- selection
+
+
+def _nearest(values: np.ndarray, value: float | None, name: str, what: str):
+    """Index of the value of ``values`` nearest ``value`` and a note on the choice."""
+    values = np.asarray(values, dtype=float)
+    lo, hi = float(values.min()), float(values.max())
+    if values.size <= 8:
+        listing = ", ".join(f"{x:g}" for x in values)
+    else:
+        listing = f"{values[0]:g}, {values[1]:g}, ..., {values[-1]:g}"
+    if value is None:
+        if values.size == 1:
+            return 0, None
+        raise ParameterError(
+            name, None, f"the file holds {values.size} {what} in [{lo:g}, {hi:g}] ({listing})"
+        )
+    slack = 1e-9 * max(1.0, abs(lo), abs(hi))
+    if not lo - slack <= value <= hi + slack:
+        raise ParameterError(
+            name,
+            value,
+            f"must lie in [{lo:g}, {hi:g}], the range of the {values.size} {what} in the "
+            f"file ({listing})",
+        )
+    i = int(np.argmin(np.abs(values - value)))
+    if math.isclose(values[i], value, rel_tol=1e-9, abs_tol=1e-12):
+        return i, None
+    return i, f"{name} = {values[i]:g} (the nearest of the file's {what} to {value:g})"
+
+
+def _refuse(name: str, value, kind: str) -> None:
+    if value is not None:
+        use = {
+            "relax": "it holds one shape, nothing to select",
+            "rod_phase": "select a rod point with v, ell and init",
+            "ring_phase": "select a ring point with v, r and init",
+            "impurity": "select a frame with time",
+        }[kind]
+        raise ParameterError(name, value, f"does not apply to a {kind} file: {use}")
+
+
+def _status_name(code) -> str:
+    code = int(code)
+    return STATUS_FLAGS[code] if 0 <= code < len(STATUS_FLAGS) else f"status {code}"
+
+
+def _finite_or_nan(ds: xr.Dataset, name: str) -> float:
+    if name not in ds:
+        return math.nan
+    x = float(ds[name].values)
+    return x if math.isfinite(x) else math.nan
+
+
+def _mean_curvature(rho: np.ndarray, z: np.ndarray) -> np.ndarray:
+    from .geometry import Geometry
+
+    return np.asarray(Geometry(rho, z).h, dtype=float)
+
+
+def _problem(ds: xr.Dataset) -> dict:
+    try:
+        return json.loads(ds.attrs.get("problem", "{}"))
+    except (TypeError, ValueError):
+        return {}
+
+
+def _relax_shape(ds: xr.Dataset) -> Shape:
+    problem = _problem(ds)
+    rho, z = ds["rho"].values, ds["z"].values
+    h = ds["H"].values if "H" in ds else _mean_curvature(rho, z)
+    force = None
+    for name in ("rod_force", "ring_force"):
+        if name in ds:
+            force = float(ds[name].values)
+    point = {k: problem[k] for k in ("v", "pressure", "rod", "ring") if problem.get(k) is not None}
+    if problem.get("mode") != "area_volume":
+        point.pop("v", None)
+    if problem.get("mode") == "area_volume":
+        point.pop("pressure", None)
+    return Shape(
+        rho=rho,
+        z=z,
+        colour=h,
+        colour_label="mean curvature H (1/R0)",
+        kind="relax",
+        point=point,
+        energy=_finite_or_nan(ds, "energy"),
+        force=force,
+        status=str(ds.attrs.get("status", "unknown")),
+        rod=problem.get("rod"),
+        ring=problem.get("ring"),
+    )
+
+
+def _phase_shape(ds: xr.Dataset, kind: str, v, x, init) -> Shape:
+    grid = _GRID[kind]
+    notes = []
+    iv, note = _nearest(ds["v"].values, v, "v", "reduced volumes")
+    notes += [note] if note else []
+    ix, note = _nearest(ds[grid].values, x, grid, "rod lengths" if grid == "ell" else "ring radii")
+    notes += [note] if note else []
+    at = ds.isel(v=iv, **{grid: ix})
+    inits = [str(i) for i in at["init"].values]
+    has_shape = np.isfinite(at["rho"].values).all(axis=-1)
+    codes = at["status"].values.astype(int)
+    if init is None:
+        energy = np.where(codes == 0, at["energy"].values, np.inf)
+        if np.isfinite(energy).any():
+            k = int(np.argmin(energy))
+            why = "the lowest-energy converged state" if codes.size > 1 else "the only init"
+        elif has_shape.any():
+            k = int(np.flatnonzero(has_shape)[0])
+            why = "no init converged here; the first with a stored shape"
+        else:
+            k = 0
+            why = "no shape stored"
+        notes.append(f"init = {inits[k]} ({why})")
+    elif init not in inits:
+        raise ParameterError("init", init, f"must be one of {', '.join(inits)} (the file's inits)")
+    else:
+        k = inits.index(init)
+    point_ds = at.isel(init=k)
+    vv, xx = float(ds["v"].values[iv]), float(ds[grid].values[ix])
+    status = _status_name(point_ds["status"].values)
+    if not has_shape[k]:
+        stored = [
+            f"{float(g):g}"
+            for g, ok in zip(
+                ds[grid].values, np.isfinite(ds["rho"].isel(v=iv, init=k).values).all(-1)
+            )
+            if ok
+        ]
+        where = f"{grid} = {', '.join(stored)}" if stored else "none"
+        raise ParameterError(
+            grid,
+            xx,
+            f"has no shape stored at v = {vv:g}, init = {inits[k]} (status {status}); the "
+            f"points of that branch with a shape: {where}",
+        )
+    rho, z = point_ds["rho"].values, point_ds["z"].values
+    return Shape(
+        rho=rho,
+        z=z,
+        colour=_mean_curvature(rho, z),
+        colour_label="mean curvature H (1/R0)",
+        kind=kind,
+        point={"v": vv, grid: xx, "init": inits[k]},
+        energy=_finite_or_nan(point_ds, "energy"),
+        force=_finite_or_nan(point_ds, "force"),
+        status=status,
+        rod=xx if grid == "ell" else None,
+        ring=xx if grid == "r" else None,
+        notes=notes,
+    )
+
+
+def _impurity_shape(ds: xr.Dataset, time) -> Shape:
+    times = ds["time"].values
+    notes = []
+    if time is None:
+        it = times.size - 1
+        notes.append(f"time = {float(times[it]):g} (the last frame)")
+    else:
+        it, note = _nearest(times, time, "time", "frame times")
+        notes += [note] if note else []
+    frame = ds.isel(time=it)
+    return Shape(
+        rho=frame["rho"].values,
+        z=frame["z"].values,
+        colour=frame["phi"].values,
+        colour_label="impurity field phi",
+        kind="impurity",
+        point={"time": float(times[it])},
+        energy=_finite_or_nan(frame, "energy"),
+        force=None,
+        status=str(ds.attrs.get("status", "unknown")),
+        notes=notes,
+    )
+
+
+def select_shape(
+    ds: xr.Dataset,
+    *,
+    v: float | None = None,
+    ell: float | None = None,
+    r: float | None = None,
+    init: str | None = None,
+    time: float | None = None,
+) -> Shape:
+    """The shape of a file at the requested point.
+
+    Parameters
+    ----------
+    ds : a result dataset (:func:`open_result`)
+    v, ell, r : for a phase dataset: the reduced volume and the rod length (rod) or the ring
+        radius (ring); the nearest grid value is taken; required unless the file holds one
+        value only
+    init : for a phase dataset: the branch; default the lowest-energy converged state
+    time : for an impurity run: the nearest frame is taken; default the last
+
+    Returns
+    -------
+    Shape
+        With ``notes`` saying which grid values and init were taken.
+
+    Raises
+    ------
+    ParameterError
+        Named after the selector (``v``, ``ell``, ``r``, ``init``, ``time``) when it is out
+        of the file's range, does not apply to the kind of file, or is missing (then its
+        value is None).
+    """
+    kind = file_kind(ds)
+    if kind == "relax":
+        for name, value in (("v", v), ("ell", ell), ("r", r), ("init", init), ("time", time)):
+            _refuse(name, value, kind)
+        return _relax_shape(ds)
+    if kind == "impurity":
+        for name, value in (("v", v), ("ell", ell), ("r", r), ("init", init)):
+            _refuse(name, value, kind)
+        return _impurity_shape(ds, time)
+    _refuse("time", time, kind)
+    _refuse("r" if kind == "rod_phase" else "ell", r if kind == "rod_phase" else ell, kind)
+    return _phase_shape(ds, kind, v, ell if kind == "rod_phase" else r, init)
+
+
+# --------------------------------------------------------------------------- drawing
+
+
+def _norm(values: np.ndarray):
+    """Colour scale of ``values``: the 2nd to the 98th percentile (so that a few sharp
+    poles do not wash out the rest), centred on 0 where the values change sign; and
+    whether the values reach beyond it."""
+    from matplotlib.colors import Normalize, TwoSlopeNorm
+
+    finite = values[np.isfinite(values)]
+    if not finite.size:
+        return Normalize(vmin=0.0, vmax=1.0), False
+    lo, hi = (float(x) for x in np.percentile(finite, [2.0, 98.0]))
+    clipped = bool(finite.min() < lo or finite.max() > hi)
+    if lo < 0.0 < hi:
+        return TwoSlopeNorm(vcenter=0.0, vmin=lo, vmax=hi), clipped
+    if math.isclose(lo, hi):
+        lo, hi = lo - 0.5, hi + 0.5
+    return Normalize(vmin=lo, vmax=hi), clipped
+
+
+def _title(shape: Shape) -> str:
+    what = {
+        "relax": "relaxed shape",
+        "rod_phase": "rod phase dataset",
+        "ring_phase": "ring phase dataset",
+        "impurity": "impurity run",
+    }[shape.kind]
+    head = f"{what}: {shape.label}" if shape.point else what
+    energy = "free energy" if shape.kind == "impurity" else "E"
+    parts = [f"{energy} = {shape.energy:.6g} (8πκ)"]
+    if shape.force is not None and math.isfinite(shape.force):
+        parts.append(f"f = {shape.force:.4g} (4πκ/R0)")
+    elif shape.kind != "impurity":
+        parts.append("f: none" if shape.rod is None and shape.ring is None else "f: n/a")
+    parts.append(f"status {shape.status}")
+    return head + "\n" + ",  ".join(parts)
+
+
+def plot_shape(shape: Shape, out: str | Path, dpi: int = 150):
+    """Draw ``shape`` into ``out`` (.png or .pdf) and return the path.
+
+    Left: the meridian (rho, z) coloured by ``shape.colour`` with its mirror image in grey,
+    the symmetry axis, and the rod (a bar of length ell on the axis) or the ring (two dots
+    at the equator); right: the surface of revolution in 3-D in the same colours, to the
+    same scale in every direction.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
+
+    out = Path(out)
+    if out.suffix.lower() not in _FORMATS:
+        raise ParameterError("out", str(out), "must end in .png or .pdf")
+    rho, z, c = np.asarray(shape.rho), np.asarray(shape.z), np.asarray(shape.colour)
+    norm, clipped = _norm(c)
+    cmap = plt.get_cmap("RdBu_r")
+    radius = max(float(np.max(rho)), 1e-3)
+    z_lo, z_hi = float(np.min(z)), float(np.max(z))
+    mid = 0.5 * (z_lo + z_hi)
+    m = len(rho) // 2  # the equator node, where a ring sits
+
+    fig = plt.figure(figsize=(10.0, 5.4))
+    grid = fig.add_gridspec(1, 2, width_ratios=(1.15, 1.0), wspace=0.2)
+    ax = fig.add_subplot(grid[0])
+    points = np.column_stack([rho, z])
+    segments = np.stack([points[:-1], points[1:]], axis=1)
+    line = LineCollection(
+        segments, cmap=cmap, norm=norm, linewidths=2.5, capstyle="round", zorder=3
+    )
+    line.set_array(0.5 * (c[:-1] + c[1:]))
+    ax.add_collection(line)
+    ax.plot(-rho, z, color="0.6", lw=1.0)
+    ax.axvline(0.0, color="0.4", lw=0.6, ls="-.")
+    if shape.rod is not None:
+        rod_z = [mid - shape.rod / 2, mid + shape.rod / 2]
+        ax.plot([0.0, 0.0], rod_z, color="0.15", lw=1.5, alpha=0.7, zorder=2)
+    if shape.ring is not None:
+        ax.plot([-rho[m], rho[m]], [z[m], z[m]], "o", color="k", ms=6, zorder=4)
+    extent = max(radius, 0.5 * (z_hi - z_lo)) * 1.1
+    ax.set_xlim(-extent, extent)
+    ax.set_ylim(mid - extent, mid + extent)
+    ax.set_aspect("equal")
+    ax.set_xlabel("ρ (R0)")
+    ax.set_ylabel("z (R0)")
+    fig.colorbar(
+        line,
+        ax=ax,
+        shrink=0.8,
+        format="%.3g",
+        label=shape.colour_label,
+        extend="both" if clipped else "neither",
+    )
+
+    ax3 = fig.add_subplot(grid[1], projection="3d")
+    phi = np.linspace(0.0, 2.0 * np.pi, 73)
+    x3 = rho[:, None] * np.cos(phi)[None, :]
+    y3 = rho[:, None] * np.sin(phi)[None, :]
+    z3 = np.broadcast_to(z[:, None], x3.shape)
+    colours = cmap(norm(np.broadcast_to(c[:, None], x3.shape)))
+    ax3.plot_surface(
+        x3, y3, z3, facecolors=colours, rstride=1, cstride=1, linewidth=0, antialiased=False
+    )
+    ax3.set_xlim(-radius, radius)
+    ax3.set_ylim(-radius, radius)
+    ax3.set_zlim(z_lo, z_hi)
+    ax3.set_box_aspect((2.0 * radius, 2.0 * radius, max(z_hi - z_lo, 1e-3)), zoom=1.05)
+    ax3.set_proj_type("ortho")
+    ax3.set_axis_off()
+    ax3.view_init(elev=20, azim=-60)
+
+    fig.suptitle(_title(shape), fontsize=11)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
+def plot_file(path: str | Path, out: str | Path, dpi: int = 150, **select) -> tuple[Path, Shape]:
+    """Open ``path``, select a shape (:func:`select_shape` keywords) and draw it to ``out``."""
+    shape = select_shape(open_result(path), **select)
+    return plot_shape(shape, out, dpi=dpi), shape
+
+
+# --------------------------------------------------------------------------- summary
+
+
+def _range(values: np.ndarray) -> str:
+    values = np.asarray(values)
+    if values.dtype.kind in "OUS":
+        return ", ".join(str(x) for x in values)
+    values = values.astype(float)
+    if values.size == 1:
+        return f"{values[0]:g} (1 value)"
+    text = f"{values.min():g} to {values.max():g} ({values.size} values"
+    steps = np.diff(values)
+    if values.size > 2 and np.allclose(steps, steps[0], rtol=1e-6):
+        text += f", step {steps[0]:g}"
+    return text + ")"
+
+
+def _status_counts(codes: np.ndarray) -> str:
+    codes = np.asarray(codes).astype(int).ravel()
+    parts = [
+        f"{int((codes == i).sum())} {name}"
+        for i, name in enumerate(STATUS_FLAGS)
+        if (codes == i).any()
+    ]
+    return f"status of the {codes.size} points: " + ", ".join(parts)
+
+
+def describe(ds: xr.Dataset, name: str = "") -> str:
+    """A few lines on a result file: its kind and dims, the grid ranges, the status counts,
+    the problem or parameters, and the provenance attributes."""
+    kind = file_kind(ds)
+    dims = ", ".join(f"{d}={n}" for d, n in ds.sizes.items())
+    label = {
+        "relax": "one relaxed shape ('vesicle relax --out')",
+        "rod_phase": "rod phase dataset",
+        "ring_phase": "ring phase dataset",
+        "impurity": "impurity run ('vesicle impurity --out')",
+    }[kind]
+    lines = [f"{name + ': ' if name else ''}{label}; dims {dims}"]
+    if kind in _GRID:
+        grid = _GRID[kind]
+        lines.append(
+            f"v: {_range(ds['v'].values)}; {grid}: {_range(ds[grid].values)}; "
+            f"init: {_range(ds['init'].values)}"
+        )
+        lines.append(_status_counts(ds["status"].values))
+    elif kind == "relax":
+        problem = _problem(ds)
+        given = ", ".join(f"{k}={v}" for k, v in problem.items() if v is not None)
+        lines.append(
+            f"problem: {given}; status {ds.attrs.get('status', 'unknown')}; "
+            f"E = {_finite_or_nan(ds, 'energy'):.8g}, N = {int(ds['N'].values)}"
+        )
+    else:
+        times = ds["time"].values
+        params = ", ".join(
+            f"{k[len('param_') :]}={ds.attrs[k]}" for k in ds.attrs if k.startswith("param_")
+        )
+        lines.append(
+            f"time: {float(times.min()):g} to {float(times.max()):g} ({times.size} frames); "
+            f"status {ds.attrs.get('status', 'unknown')}; {params}"
+        )
+    prov = [f"{k}={ds.attrs[k]}" for k in _PROVENANCE if k in ds.attrs]
+    if prov:
+        lines.append("made by: " + ", ".join(prov))
+    return "\n".join(lines)
