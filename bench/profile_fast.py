@@ -27,7 +27,7 @@ PARTS = [
     ("sparse assembly (COO → CSC)", "_compressed.py", "__init__", 1),
     ("sparse LU solve (SuperLU)", "linsolve.py", "spsolve", 0),
     ("residual of the current state", "solvers.py", "residual", 0),
-    ("shape checks (self-intersection, spacing)", "solvers.py", "_bad_shape", 0),
+    ("shape checks (self-intersection, spacing)", "solvers.py", "bad_shape", 0),
     ("bending velocity (Eqs. 4-5), all calls", "dynamics.py", "bending_velocity", 0),
     ("geometry: H, C1, C2 (Eq. 8), all calls", "geometry.py", "h", 1),
     ("Laplace-Beltrami (Eq. 9), all calls", "geometry.py", "laplace_beltrami", 1),

@@ -11,6 +11,7 @@ import pytest
 from scipy.special import eval_legendre
 
 from vesicle.errors import ParameterError
+from vesicle.gauge import EQUAL
 from vesicle.geometry import Geometry
 from vesicle.impurities import (
     ImpurityParams,
@@ -215,7 +216,8 @@ def test_explicit_and_implicit_agree_on_a_short_run():
     phi = legendre_field(c, {2: 0.05, 4: 0.1, 7: -0.05})
     times = [0.0, 1e-3, 2e-3]
     ex = simulate(params, c, phi, times, method="explicit")
-    im = simulate(params, c, phi, times, rtol=1e-4)
+    # the same discretisation: the explicit scheme keeps its nodes at equal chords
+    im = simulate(params, c, phi, times, rtol=1e-4, gauge=EQUAL)
     f0 = field_spectrum(c.rho, c.z, phi, 12)
     fe = field_spectrum(ex.rho[-1], ex.z[-1], ex.phi[-1], 12)
     fi = field_spectrum(im.rho[-1], im.z[-1], im.phi[-1], 12)

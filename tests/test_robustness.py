@@ -137,14 +137,14 @@ def test_divergence_is_a_status_not_an_exception():
 
 def test_self_intersection_is_detected():
     from vesicle.geometry import Geometry
-    from vesicle.solvers import _bad_shape, self_intersects
+    from vesicle.solvers import bad_shape, self_intersects
 
     c = spheroid(40, 0.8, "prolate")
     assert not self_intersects(c.rho, c.z)
     # nodes 0..4 of a bow tie: two segments that cross
     rho, z = np.array([0.0, 1.0, 1.0, 0.5, 0.0]), np.array([0.0, 1.0, 0.0, 1.0, 2.0])
     assert self_intersects(rho, z)
-    assert _bad_shape(Geometry(rho, z)) == "self-intersection"
+    assert bad_shape(Geometry(rho, z)) == "self-intersection"
 
 
 def _crosses_by_brute_force(rho, z):

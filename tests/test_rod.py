@@ -8,6 +8,7 @@ compared at a few per cent.
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from vesicle import rod
 from vesicle.cli import main
 from vesicle.dynamics import Problem
 from vesicle.errors import ParameterError
+from vesicle.gauge import EQUAL
 from vesicle.geometry import Contour
 from vesicle.io import STATUS_FLAGS, status_code
 from vesicle.limits import bulb_and_tube, capped_cylinder_ell
@@ -177,7 +179,9 @@ def test_branch_force_nonnegative_zero_below_free_length(branch60):
     assert abs(free_len - capped_cylinder_ell(V)) < 0.2
     # force rises monotonically along the branch
     assert np.all(np.diff(f[~below]) > 0)
-    assert np.all(ds["asymmetry"].values < 1e-9)
+    # mirror-symmetric to the round-off of the Newton solve, which grows with the
+    # grading of the nodes toward the poles (chords down to 2 % of the longest here)
+    assert np.all(ds["asymmetry"].values < 1e-8)
 
 
 def test_critical_length_near_paper_value(branch60):
@@ -284,7 +288,8 @@ def test_long_rod_bulb_and_tube_radii_approach_sec3():
 def test_explicit_scheme_reaches_the_same_state():
     """The paper's explicit scheme (poles pushed in stages) at N = 24 gives the Newton
     state: energy to 1e-6, force to 1e-4."""
-    fast_r = rod.relax_rod(av(4.8), n=24, tol=1e-6)
+    # the same discretisation: Eq. 10 keeps the explicit scheme's nodes at equal chords
+    fast_r = rod.relax_rod(replace(av(4.8), gauge=EQUAL), n=24, tol=1e-6)
     expl = rod.relax_rod(av(4.8), n=24, method="explicit", tol=1e-6, max_wall=60)
     assert expl.converged, expl.message
     assert expl.method == "explicit"

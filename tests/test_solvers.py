@@ -1,12 +1,14 @@
 """The dissipative dynamics and its two integrators, checked against exact physics."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from vesicle.dynamics import Problem
 from vesicle.errors import ParameterError
+from vesicle.gauge import DEFAULT, EQUAL
 from vesicle.shapes import legendre, sphere, spheroid
 from vesicle.solvers import explicit, fast, relax
 from vesicle.spectra import shape_spectrum
@@ -86,22 +88,28 @@ def test_sphere_stays_put():
     assert res.sigma == pytest.approx(10.0, abs=1e-3)  # sphere: σ = −p R/2
 
 
+@pytest.mark.parametrize("gauge", [EQUAL, DEFAULT], ids=["equal", "adaptive"])
 @pytest.mark.parametrize("kind", ["prolate", "oblate"])
-def test_fast_relaxes_spheroid_to_free_shape(kind):
+def test_fast_relaxes_spheroid_to_free_shape(kind, gauge):
     n = 60
-    problem = Problem(mode="area_volume", v=0.7)
+    problem = Problem(mode="area_volume", v=0.7, gauge=gauge)
     res = fast(problem, spheroid(n, 0.7, kind), record=True)
     assert res.converged
     geo = res.geometry
     assert abs(geo.area / (4 * math.pi) - 1) < 1e-6
     assert abs(geo.reduced_volume / 0.7 - 1) < 1e-6
-    # the pseudo-transient steps: E falls at every step (the sub-1e-9 rise of the
-    # time-accurate approach, see test_energy_rise_is_the_discretisation_offset, falls
-    # between the samples of these long steps)
     e = res.history["energy"]
-    assert np.all(np.diff(e) <= 1e-13 * e[0])
     assert e[-1] < e[0]
-    assert np.ptp(geo.chords) / np.mean(geo.chords) < 0.01
+    # the nodes are where the gauge puts them: m c the same on every chord
+    mc = geo.chords * gauge.monitor(geo.rho, geo.z)
+    assert np.ptp(mc) / np.mean(mc) < 1e-8
+    if gauge == EQUAL:
+        # the pseudo-transient steps: E falls at every step (the sub-1e-9 rise of the
+        # time-accurate approach, see test_energy_rise_is_the_discretisation_offset, falls
+        # between the samples of these long steps).  With the adaptive gauge the nodes
+        # move along the curve as well, and the discrete E of a state the iteration
+        # passes through need not lie above that of the fixed point.
+        assert np.all(np.diff(e) <= 1e-13 * e[0])
     if kind == "prolate":
         assert geo.equator_radius == pytest.approx(0.425, abs=0.01)
         assert geo.c2[n // 2] < 0  # a waist: the paper's C2 < 0 at the equator
@@ -114,7 +122,7 @@ def test_fast_relaxes_spheroid_to_free_shape(kind):
 def _time_accurate_rise(n):
     """Relative rise of E above its minimum along a time-accurate relaxation of the
     prolate spheroid at v = 0.7 (fixed steps, to t = 4)."""
-    problem = Problem(mode="area_volume", v=0.7)
+    problem = Problem(mode="area_volume", v=0.7, gauge=EQUAL)
     first = fast(problem, spheroid(n, 0.7, "prolate"), record=True, dt_fixed=2e-3, max_time=0.2)
     last = fast(problem, first.contour, record=True, dt_fixed=2e-2, max_time=3.8)
     assert last.converged
@@ -146,7 +154,8 @@ def test_explicit_relaxes_and_agrees_with_fast():
     n = 24
     problem = Problem(mode="area_volume", v=0.8)
     start = spheroid(n, 0.8, "prolate")
-    ref = fast(problem, start)
+    # the same discretisation: Eq. 10 keeps the explicit scheme's nodes at equal chords
+    ref = fast(replace(problem, gauge=EQUAL), start)
     res = explicit(problem, start, tol=1e-6, record_every=500)
     assert ref.converged and res.converged
     assert res.energy == pytest.approx(ref.energy, rel=1e-4)
@@ -205,12 +214,12 @@ def test_relax_rejects_bad_method_and_tolerance():
 @pytest.mark.parametrize("extra", [{}, {"rod": 3.0}, {"ring": 0.6}])
 def test_coloured_jacobian_equals_dense_jacobian(extra):
     """The banded colouring assumes every row reaches ±4 nodes; check it column by column."""
-    from vesicle.solvers import _FastSystem
+    from vesicle.solvers import FastSystem
 
     n = 20
     problem = Problem(mode="area_volume", v=0.8, **extra)
     c = spheroid(n, 0.8, "prolate")
-    sysm = _FastSystem(problem, n)
+    sysm = FastSystem(problem, n)
     lam = dict.fromkeys(problem.multipliers(), 0.3)
     y = sysm.lay.pack(c.rho, c.z, lam)
     r0, geo, _ = sysm.residual(y, y, 10.0)

@@ -23,6 +23,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ParameterError, check_finite, check_range
+from .gauge import DEFAULT as DEFAULT_GAUGE
+from .gauge import POINT_LOAD as POINT_LOAD_GAUGE
+from .gauge import RING as RING_GAUGE
+from .gauge import Gauge
 from .geometry import Geometry
 from .operators import cumulative_integral
 from .units import AREA_SPHERE, VOLUME_SPHERE
@@ -46,6 +50,10 @@ class Problem:
     c0 : spontaneous curvature C0 R0.
     rod : rod length ℓ (pole separation held at ℓ by forces that only push), or None.
     ring : ring radius r at the equator node, or None.
+    gauge : the node placement of the fast, ring and impurity solvers
+        (:class:`vesicle.gauge.Gauge`); by default the adaptive gauge, graded toward the
+        poles when a rod loads them (:data:`vesicle.gauge.POINT_LOAD`), and equal chords
+        with a ring (:data:`vesicle.gauge.RING`).
     """
 
     mode: str = "area_volume"
@@ -56,6 +64,7 @@ class Problem:
     rod: float | None = None
     ring: float | None = None
     area: float = field(default=AREA_SPHERE)
+    gauge: Gauge | None = None
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -71,6 +80,15 @@ class Problem:
             check_range("ell", self.rod, 0.0, 100.0, lo_open=True)
         if self.ring is not None:
             check_range("r", self.ring, 0.0, math.sqrt(2.0), lo_open=True)
+        if self.gauge is None:
+            default = DEFAULT_GAUGE
+            if self.rod is not None:
+                default = POINT_LOAD_GAUGE
+            elif self.ring is not None:
+                default = RING_GAUGE
+            object.__setattr__(self, "gauge", default)
+        if not isinstance(self.gauge, Gauge):
+            raise ParameterError("gauge", self.gauge, "must be a vesicle.gauge.Gauge")
         if self.rod is not None and self.ring is not None:
             raise ParameterError("rod", self.rod, "a rod and a ring cannot be combined")
 

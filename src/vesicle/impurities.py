@@ -128,6 +128,8 @@ from .dynamics import (
     velocity_adjoint,
 )
 from .errors import ParameterError, check_finite, check_int, check_range
+from .gauge import DEFAULT as DEFAULT_GAUGE
+from .gauge import EQUAL, Gauge
 from .geometry import Contour, Geometry
 from .jacobian import banded_fd, colour_groups
 from .operators import cumulative_integral, odd_quadrature_weights
@@ -359,20 +361,28 @@ def dominant_mode(spectrum: np.ndarray, l_min: int = 1) -> int:
     return _dominant_mode(spectrum, l_min=l_min)
 
 
-def arclength_spectrum(phi: np.ndarray, l_max: int) -> np.ndarray:
+def arclength_spectrum(phi: np.ndarray, l_max: int, contour: Contour | None = None) -> np.ndarray:
     r"""ζ_l, l = 0..l_max, of φ against the arclength angle θ_s = π(1 − s/L).
 
-    c_l = (2l + 1)/2 ∫_0^π φ P_l(cos θ_s) sin θ_s dθ_s with the nodes at θ_s,i = π(1 − i/N)
-    (equal chords) and the fourth-order weights of
-    :func:`vesicle.operators.odd_quadrature_weights` (the integrand is odd about both
-    poles).  On the sphere θ_s is the polar angle; near it the two spectra agree to first
-    order, and unlike the polar-angle spectrum this one stays defined when the contour is
-    no longer star-shaped about the origin (tubes, necks of the late stage).
+    c_l = (2l + 1)/2 ∫_0^π φ P_l(cos θ_s) sin θ_s dθ_s, with dθ_s = (π/L) g du on the nodes
+    of ``contour`` (s_i the cumulative arclength, g = ds/du; equal chords if no contour is
+    given) and the fourth-order weights of :func:`vesicle.operators.odd_quadrature_weights`
+    in u (the integrand is odd about both poles).  On the sphere θ_s is the polar angle;
+    near it the two spectra agree to first order, and unlike the polar-angle spectrum this
+    one stays defined when the contour is no longer star-shaped about the origin (tubes,
+    necks of the late stage).
     """
     phi = np.asarray(phi, dtype=float)
     n = len(phi) - 1
-    theta = np.pi * (1.0 - np.arange(n + 1) / n)
-    w = odd_quadrature_weights(n) * (np.pi / n) * np.sin(theta)
+    if contour is None:
+        theta = np.pi * (1.0 - np.arange(n + 1) / n)
+        dtheta = np.full(n + 1, np.pi / n)
+    else:
+        geo = contour.geometry()
+        s = geo.arclength
+        theta = np.pi * (1.0 - s / s[-1])
+        dtheta = np.pi * geo.g / s[-1]
+    w = odd_quadrature_weights(n) * dtheta * np.sin(theta)
     ls = np.arange(l_max + 1)
     p = eval_legendre(ls[:, None], np.cos(theta)[None, :])
     return (2 * ls + 1) / 2.0 * (p @ (w * phi))
@@ -405,61 +415,67 @@ def _shape_amplitude(rho: np.ndarray, z: np.ndarray) -> float:
 
 
 class _Layout:
-    """y = [ρ_1..ρ_{N−1}, z_0..z_N, φ_0..φ_N, σ, drift]; rows = [normal 0..N, gauge 1..N−1,
-    φ 0..N, area, drift]."""
+    """y = [ρ_1..ρ_{N−1}, z_0..z_N, φ_0..φ_N, W, σ, drift] (W: the gauge's unknowns, none
+    for equal chords); rows = [normal 0..N, gauge, φ 0..N, area, drift]."""
 
     names = ("sigma", "drift")
 
-    def __init__(self, n: int):
+    def __init__(self, n: int, gauge: Gauge):
         self.n = n
+        self.gauge = gauge
+        self.n_w = gauge.extra(n)
         self.off_z = n - 1
         self.off_phi = self.off_z + n + 1
-        self.off_lam = self.off_phi + n + 1
+        self.off_w = self.off_phi + n + 1
+        self.off_lam = self.off_w + self.n_w
         self.size = self.off_lam + 2
         self.row_gauge = n + 1
-        self.row_phi = self.row_gauge + n - 1
+        self.row_phi = self.row_gauge + n - 1 + self.n_w
         self.n_local = self.row_phi + n + 1
 
     def pack(self, rho, z, phi, sigma, drift) -> np.ndarray:
-        return np.concatenate((rho[1:-1], z, phi, [sigma, drift]))
+        """y of a state; the gauge unknowns are those that go with the nodes."""
+        w = self.gauge.smoothed(rho, z)
+        return np.concatenate((rho[1:-1], z, phi, w, [sigma, drift]))
 
     def unpack(self, y):
-        """(ρ, z, φ, σ, drift) of one state y, or of a batch (one state per row; σ and drift
-        then of shape (k, 1), broadcasting against the node fields)."""
+        """(ρ, z, φ, σ, drift, W) of one state y, or of a batch (one state per row; σ and
+        drift then of shape (k, 1), broadcasting against the node fields)."""
         n = self.n
         rho = np.zeros((*y.shape[:-1], n + 1))
         rho[..., 1:-1] = y[..., : self.off_z]
         z = y[..., self.off_z : self.off_phi]
-        phi = y[..., self.off_phi : self.off_lam]
+        phi = y[..., self.off_phi : self.off_w]
+        w = y[..., self.off_w : self.off_lam]
         if y.ndim == 1:
-            return rho, z, phi, y[self.off_lam], y[self.off_lam + 1]
-        return rho, z, phi, y[:, self.off_lam, None], y[:, self.off_lam + 1, None]
+            return rho, z, phi, y[self.off_lam], y[self.off_lam + 1], w
+        return rho, z, phi, y[:, self.off_lam, None], y[:, self.off_lam + 1, None], w
 
 
 class _ImplicitSystem:
     """Residual, Jacobian and linearly implicit steps of the coupled system."""
 
-    def __init__(self, params: ImpurityParams, n: int):
+    def __init__(self, params: ImpurityParams, n: int, gauge: Gauge = DEFAULT_GAUGE):
         self.params = params
         self.problem = params.problem
-        self.lay = _Layout(n)
-        row_node = np.concatenate((np.arange(n + 1), np.arange(1, n), np.arange(n + 1)))
+        self.lay = _Layout(n, gauge)
         lay = self.lay
-        self.groups = colour_groups(
-            row_node, ((1, n - 1, 0), (0, n, lay.off_z), (0, n, lay.off_phi)), BAND
-        )
+        row_node = np.concatenate((np.arange(n + 1), gauge.row_nodes(n), np.arange(n + 1)))
+        fields = ((1, n - 1, 0), (0, n, lay.off_z), (0, n, lay.off_phi))
+        if lay.n_w:
+            fields = (*fields, (0, n - 1, lay.off_w))
+        self.groups = colour_groups(row_node, fields, max(BAND, gauge.band))
 
     # local rows, vectorised over columns of y -------------------------------------------
     def local_steady(self, y: np.ndarray):
         """Local rows without the 1/Δt terms: [−v_n, gauge, −dΔ̃μ], for y of shape (size,)
         or (k, size) (a batch of states, one per row)."""
         lay = self.lay
-        rho, z, phi, sigma, drift = lay.unpack(y)
+        rho, z, phi, sigma, drift, w = lay.unpack(y)
         geo = Geometry(rho, z)
         vn = normal_velocity(geo, phi, self.params, sigma, drift)
         mu = chemical_potential(geo, phi, self.params)
-        chords = np.hypot(np.diff(rho, axis=-1), np.diff(z, axis=-1))
-        gauge = lay.n * (chords[..., 1:] - chords[..., :-1])
+        gauge = lay.gauge.rows(rho, z, w)
         lap = self.params.d * geo.laplace_beltrami(mu)
         return np.concatenate((-vn, gauge, -lap), axis=-1), geo, vn
 
@@ -476,7 +492,7 @@ class _ImplicitSystem:
         the multiplier columns and the constraint rows."""
         lay = self.lay
         n = lay.n
-        eps = 1e-6 * math.pi / n
+        eps = 1e-6 * float(np.min(geo.chords))
         r, c, v = banded_fd(
             lambda yb: self.local_steady(yb)[0], y, f_loc, self.groups, eps=eps, batched=True
         )
@@ -504,7 +520,7 @@ class _ImplicitSystem:
         δφ − (t·δr)∂_sφ + φH(n·δr) in the φ rows."""
         lay = self.lay
         n = lay.n
-        _, _, phi, _, _ = lay.unpack(y)
+        _, _, phi, _, _, _ = lay.unpack(y)
         n_r, n_z = geo.normal
         t_r, t_z = geo.tangent
         phi_s = geo.ds(phi, +1)
@@ -539,12 +555,11 @@ class _ImplicitSystem:
         return spla.splu((stiff + mass / dt).tocsc()).solve(-res)
 
 
-def _bad_state(rho: np.ndarray, z: np.ndarray, phi: np.ndarray) -> str:
+def _bad_state(rho: np.ndarray, z: np.ndarray, phi: np.ndarray, gauge: Gauge = EQUAL) -> str:
     """Why a state is unusable, or ''."""
     if not (np.all(np.isfinite(rho)) and np.all(np.isfinite(z)) and np.all(np.isfinite(phi))):
         return "non-finite state"
-    c = np.hypot(np.diff(rho), np.diff(z))
-    if np.min(c) < 0.2 * np.mean(c):
+    if gauge.collapsed(rho, z):
         return "nodes colliding"
     if np.any(rho[1:-1] <= 0.0):
         return "contour crossed the axis"
@@ -698,7 +713,7 @@ class ImpurityRun:
                 geo = Geometry(rho, z)
                 ps = field_spectrum(rho, z, phi, self.l_max)
                 ss = shape_spectrum(rho, z, self.l_max)
-                pa = arclength_spectrum(phi, self.l_max)
+                pa = arclength_spectrum(phi, self.l_max, Contour(rho, z))
                 out["phi_spectrum"].append(ps)
                 out["phi_spectrum_s"].append(pa)
                 out["shape_spectrum"].append(ss)
@@ -920,6 +935,7 @@ def simulate(
     max_wall: float = math.inf,
     seed: int | None = None,
     init: dict[str, Any] | None = None,
+    gauge: Gauge = DEFAULT_GAUGE,
 ) -> ImpurityRun:
     r"""Integrate Eqs. 19 and 22 from (``contour``, ``phi``) and record the state at ``times``.
 
@@ -936,6 +952,10 @@ def simulate(
         adaptive scheme (error of a step ≤ rtol · amplitude + atol for φ and the shape).
     max_steps, max_wall : budgets; on exhaustion the run stops with status ``"stopped"``.
     seed, init : stored with the run for its provenance.
+    gauge : the node placement of the implicit scheme (:mod:`vesicle.gauge`); an adaptive
+        gauge first places the start's nodes (:meth:`vesicle.gauge.Gauge.place`, φ
+        interpolated along the meridian), so that the first step carries no tangential
+        redistribution (the explicit scheme keeps Eq. 10 and equal chords).
 
     Returns
     -------
@@ -952,7 +972,10 @@ def simulate(
     t_wall = time.perf_counter()
     rho = contour.rho.copy()
     z = contour.z.copy()
-    phi, _ = conserve(contour.geometry(), np.asarray(phi, dtype=float).copy())
+    phi = np.asarray(phi, dtype=float).copy()
+    if method == "implicit" and gauge.adaptive:
+        rho, z, phi = gauge.place(rho, z, fields=(phi,))
+    phi, _ = conserve(Geometry(rho, z), phi)
     frames: dict[str, list] = {"t": [], "rho": [], "z": [], "phi": [], "sigma": []}
     sigma = -0.5 * params.p  # the sphere's tension; refined by the first step
     drift = 0.0
@@ -1002,7 +1025,7 @@ def simulate(
                 status, message = "stopped", "step or wall-time budget reached"
                 break
     else:
-        sysm = _ImplicitSystem(params, n)
+        sysm = _ImplicitSystem(params, n, gauge)
         lay = sysm.lay
         y = lay.pack(rho, z, phi, sigma, drift)
         # least-squares multipliers for the first linearisation
@@ -1035,7 +1058,7 @@ def simulate(
                 y_new, err = None, math.inf
                 failure = f"linear solve failed: {exc}"
             else:
-                failure = "" if y_new is None else _bad_state(*lay.unpack(y_new)[:3])
+                failure = "" if y_new is None else _bad_state(*lay.unpack(y_new)[:3], lay.gauge)
             bad = failure or ("step error not finite" if not math.isfinite(err) else "")
             if bad or err > 1.0:
                 stats["rejected"] += 1
@@ -1044,7 +1067,7 @@ def simulate(
                     break
                 h = step * (0.2 if bad else max(0.2, 0.9 / err**0.5))
                 continue
-            rho_n, z_n, phi_n, s_n, d_n = lay.unpack(y_new)
+            rho_n, z_n, phi_n, s_n, d_n, _ = lay.unpack(y_new)
             rho_n, z_n = project_constraints(rho_n, z_n)
             geo = Geometry(rho_n, z_n)
             phi_n, shift = conserve(geo, phi_n)
@@ -1086,14 +1109,21 @@ def simulate(
 
 
 def _error_norm(lay: _Layout, y1: np.ndarray, y2: np.ndarray, y0: np.ndarray, rtol, atol):
-    """max over φ and the shape of |y2 − y1| / (rtol · amplitude + atol)."""
-    r1, z1, p1, _, _ = lay.unpack(y1)
-    r2, z2, p2, _, _ = lay.unpack(y2)
-    r0, z0, p0, _, _ = lay.unpack(y0)
+    """max over φ and the shape of |y2 − y1| / (rtol · amplitude + atol), gauge-invariant:
+    the shape by the normal component of the node difference, φ after removing the change
+    that a tangential shift of the nodes alone makes (∂_sφ t·δr), both in the frame of the
+    step's start (node motion along the curve is the gauge's, not the dynamics')."""
+    r1, z1, p1, *_ = lay.unpack(y1)
+    r2, z2, p2, *_ = lay.unpack(y2)
+    r0, z0, p0, *_ = lay.unpack(y0)
+    geo = Geometry(r0, z0)
+    (n_r, n_z), (t_r, t_z) = geo.normal, geo.tangent
+    d_r, d_z = r2 - r1, z2 - z1
     amp_phi = float(np.max(np.abs(p0)))
     amp_r = _shape_amplitude(r0, z0)
-    e_phi = float(np.max(np.abs(p2 - p1))) / (rtol * amp_phi + atol)
-    e_r = float(np.max(np.hypot(r2 - r1, z2 - z1))) / (rtol * amp_r + atol)
+    slide = geo.ds(p0, +1) * (t_r * d_r + t_z * d_z)
+    e_phi = float(np.max(np.abs(p2 - p1 - slide))) / (rtol * amp_phi + atol)
+    e_r = float(np.max(np.abs(n_r * d_r + n_z * d_z))) / (rtol * amp_r + atol)
     return max(e_phi, e_r)
 
 

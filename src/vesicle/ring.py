@@ -108,17 +108,15 @@ import xarray as xr
 
 from .dynamics import (
     Problem,
-    constraint_gradients,
-    fixed_fields,
-    multiplier_fields,
 )
 from .errors import ParameterError, check_choice, check_range
+from .gauge import RING as RING_GAUGE
+from .gauge import Gauge
 from .geometry import Contour, Geometry
 from .io import provenance, status_attrs, status_code, var
-from .jacobian import colour_groups
 from .limits import check_ring_radius, ring_limits
 from .shapes import check_n, spheroid
-from .solvers import DEFAULT_TOL, METHODS, Result, constraint_scale, explicit, fast
+from .solvers import DEFAULT_TOL, METHODS, FastSystem, Result, explicit, fast
 from .units import FORCE_UNIT
 
 __all__ = [
@@ -304,70 +302,49 @@ def _stability_attrs(long_name: str) -> dict:
     }
 
 
-def _steady_local(problem: Problem, n: int, names, y: np.ndarray):
-    """Normal rows −v_n and gauge rows N(c_{i+1/2} − c_{i−1/2}) of the steady problem."""
-    rho = np.zeros(n + 1)
-    rho[1:-1] = y[: n - 1]
-    z = y[n - 1 : 2 * n]
-    lam = dict(zip(names, y[2 * n :]))
-    geo = Geometry(rho, z)
-    vn = fixed_fields(geo, problem)
-    for key, phi in multiplier_fields(geo, problem).items():
-        vn = vn + lam[key] * phi
-    c = geo.chords
-    return np.concatenate((-vn, n * (c[1:] - c[:-1]))), geo
-
-
-def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float, band: int = 5):
-    """(J, B) of the linearised constrained dynamics B ẏ = −J y (module docstring)."""
-    rho, z = contour.rho, contour.z
+def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float):
+    """(J, B) of the linearised constrained dynamics B ẏ = −J y (module docstring), with
+    the unknowns and rows of :class:`vesicle.solvers.FastSystem` (the gauge's included)."""
+    sysm = FastSystem(problem, contour.n)
+    lay = sysm.lay
+    y = lay.pack(contour.rho, contour.z, lam)
+    r, geo, _ = sysm.residual(y, y, 0.0)
+    jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps).toarray()
     n = contour.n
-    names = problem.multipliers()
-    y = np.concatenate((rho[1:-1], z, [lam.get(k, 0.0) for k in names]))
-    size = y.size
-    nloc = 2 * n
-    _, geo = _steady_local(problem, n, names, y)
-    row_node = np.concatenate((np.arange(n + 1), np.arange(1, n)))
-    groups = colour_groups(row_node, ((1, n - 1, 0), (0, n, n - 1)), band)
-    jac = np.zeros((size, size))
-    for cols_pert, rows, cols in groups:
-        yp = y.copy()
-        ym = y.copy()
-        yp[cols_pert] += eps
-        ym[cols_pert] -= eps
-        d = _steady_local(problem, n, names, yp)[0] - _steady_local(problem, n, names, ym)[0]
-        jac[rows, cols] = d[rows] / (2.0 * eps)
-    phis = multiplier_fields(geo, problem)
-    grads = constraint_gradients(geo, problem)
-    for a, key in enumerate(names):
-        jac[: n + 1, nloc + a] = -phis[key]
-        gr, gz = grads[key]
-        jac[nloc + a, :nloc] = np.concatenate((gr[1:-1], gz)) / constraint_scale(problem, key)
-    b = np.zeros((size, size))
+    b = np.zeros_like(jac)
     n_r, n_z = geo.normal
     i = np.arange(1, n)
     b[i, i - 1] = n_r[1:-1]
-    b[np.arange(n + 1), n - 1 + np.arange(n + 1)] = n_z
+    b[np.arange(n + 1), lay.n_rho + np.arange(n + 1)] = n_z
     return jac, b, geo
 
 
 def _mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The mirror z → −z as signed permutations of the unknowns and of the equations.
 
-    Unknowns: ρ_i ↔ ρ_{N−i} (+), z_i ↔ z_{N−i} (−), the multipliers (+) but the rigid
-    drift (−).  Equations: the normal rows i ↔ N−i (+), the gauge rows i ↔ N−i (−; a
-    chord difference changes sign), the constraints (+) but the drift's (−).
+    Unknowns: ρ_i ↔ ρ_{N−i} (+), z_i ↔ z_{N−i} (−), the gauge's W_j ↔ W_{N−1−j} (+), the
+    multipliers (+) but the rigid drift (−).  Equations: the normal rows i ↔ N−i (+), the
+    gauge rows i ↔ N−i (−; a difference of chord terms changes sign), the smoothing rows
+    j ↔ N−1−j (+), the constraints (+) but the drift's (−).
     Returns (target, sign) of each unknown and of each equation.
     """
     names = problem.multipliers()
     m = len(names)
+    n_w = problem.gauge.extra(n)
     lam_sign = np.array([-1.0 if k == "drift" else 1.0 for k in names])
     i = np.arange(1, n)
     k = np.arange(n + 1)
-    y_to = np.concatenate((n - i - 1, n - 1 + (n - k), 2 * n + np.arange(m)))
-    y_sign = np.concatenate((np.ones(n - 1), -np.ones(n + 1), lam_sign))
-    e_to = np.concatenate((n - k, n + 1 + (n - i - 1), 2 * n + np.arange(m)))
-    e_sign = np.concatenate((np.ones(n + 1), -np.ones(n - 1), lam_sign))
+    j = np.arange(n_w)
+    off_w = 2 * n
+    off_lam = off_w + n_w
+    y_to = np.concatenate(
+        (n - i - 1, n - 1 + (n - k), off_w + (n_w - 1 - j), off_lam + np.arange(m))
+    )
+    y_sign = np.concatenate((np.ones(n - 1), -np.ones(n + 1), np.ones(n_w), lam_sign))
+    e_to = np.concatenate(
+        (n - k, n + 1 + (n - i - 1), off_w + (n_w - 1 - j), off_lam + np.arange(m))
+    )
+    e_sign = np.concatenate((np.ones(n + 1), -np.ones(n - 1), np.ones(n_w), lam_sign))
     return y_to, y_sign, e_to, e_sign
 
 
@@ -472,13 +449,15 @@ def free_shape(
     init_v: float | None = None,
     tol: float = DEFAULT_TOL,
     max_wall: float = 600.0,
+    gauge: Gauge = RING_GAUGE,
 ) -> Result:
     """The force-free shape of a branch: a spheroid of ``init`` (reduced volume ``init_v``,
     default ``v``) relaxed at fixed area and volume ``v`` by the fast solver."""
     init = _check_init(init)
     n = check_n(n)
     start = spheroid(n, v if init_v is None else init_v, init)
-    return fast(Problem(mode="area_volume", v=v), start, tol=tol, max_wall=max_wall)
+    problem = Problem(mode="area_volume", v=v, gauge=gauge)
+    return fast(problem, start, tol=tol, max_wall=max_wall)
 
 
 @dataclass
@@ -506,10 +485,10 @@ def _predict(path: list[_Node], r: float) -> tuple[np.ndarray, np.ndarray, dict]
     return rho, z, lam
 
 
-def _solve(v: float, r: float, rho, z, lam, tol: float, max_wall: float) -> Result:
+def _solve(v: float, r: float, rho, z, lam, tol: float, max_wall: float, gauge: Gauge) -> Result:
     """One Newton-like solve at ring radius r from the predicted state; an arithmetic
     failure inside the solver is returned as a ``diverged`` result, never raised."""
-    problem = Problem(mode="area_volume", v=v, ring=float(r))
+    problem = Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge)
     t0 = time.perf_counter()
     try:
         return fast(
@@ -552,7 +531,9 @@ class _Outcome:
     substeps: int
 
 
-def _advance(path: list[_Node], r_target: float, v: float, tol: float, deadline: float):
+def _advance(
+    path: list[_Node], r_target: float, v: float, tol: float, deadline: float, gauge: Gauge
+):
     """Follow the branch from ``path[-1]`` to ``r_target`` by adaptive substeps.
 
     Appends the accepted states to ``path``; returns an :class:`_Outcome` whose result is
@@ -580,7 +561,7 @@ def _advance(path: list[_Node], r_target: float, v: float, tol: float, deadline:
                 substeps,
             )
         rho, z, lam = _predict(path, r)
-        res = _solve(v, r, rho, z, lam, tol, remaining)
+        res = _solve(v, r, rho, z, lam, tol, remaining, gauge)
         substeps += 1
         ok = res.status == "converged"
         dev = _deviation(res, rho, z) if ok else math.inf
@@ -596,7 +577,7 @@ def _advance(path: list[_Node], r_target: float, v: float, tol: float, deadline:
             # the branch ends near r0: one attempt straight at the target, for the record
             remaining = deadline - time.perf_counter()
             rho, z, lam = _predict(path[-1:], r_target)
-            final = _solve(v, r_target, rho, z, lam, tol, max(remaining, 1.0))
+            final = _solve(v, r_target, rho, z, lam, tol, max(remaining, 1.0), gauge)
             if final.status == "converged":
                 status = "branch_lost"
                 why = (
@@ -673,7 +654,7 @@ def relax_ring(
     v = float(problem.v)
     r = check_ring_radius(v, problem.ring)
     deadline = t0 + max_wall
-    free = free_shape(v, init, n, init_v=init_v, tol=tol, max_wall=max_wall)
+    free = free_shape(v, init, n, init_v=init_v, tol=tol, max_wall=max_wall, gauge=problem.gauge)
     if free.status != "converged" or shape_class(free.geometry) != init:
         free.problem = problem
         free.status = "branch_lost" if free.status == "converged" else free.status
@@ -683,7 +664,7 @@ def relax_ring(
         )
         return free
     path = [_Node(free.geometry.equator_radius, free)]
-    out = _advance(path, r, v, tol, deadline)
+    out = _advance(path, r, v, tol, deadline, problem.gauge)
     res = out.result if out.result is not None else path[-1].result
     if method == "explicit" and out.status == "converged":
         res = explicit(
@@ -800,8 +781,12 @@ def ring_branch(
     n: int = 120,
     tol: float = 1e-8,
     max_wall_per_point: float = 60.0,
+    gauge: Gauge = RING_GAUGE,
 ) -> xr.Dataset:
-    """The branch of ``init`` at reduced volume ``v`` over the ring radii ``rs``.
+    """The branch of ``init`` at reduced volume ``v`` over the ring radii ``rs``, its nodes
+    placed by ``gauge`` (equal chords by default: the ring is tied to node N/2, which they
+    keep at mid-arclength for every shape, the mirror-asymmetric perturbations of the
+    stability analysis included).
 
     The branch is followed up and down in r from its force-free shape (module docstring);
     radii outside the geometric limits get status ``infeasible``, a point that fails keeps
@@ -837,7 +822,7 @@ def ring_branch(
     status[~feasible] = "infeasible"
     messages: dict[str, str] = {}
 
-    free = free_shape(v, init, n, tol=tol, max_wall=max_wall_per_point)
+    free = free_shape(v, init, n, tol=tol, max_wall=max_wall_per_point, gauge=gauge)
     free_ok = free.status == "converged" and shape_class(free.geometry) == init
     r0 = free.geometry.equator_radius if free_ok else math.nan
     ends = {"upper": (math.nan, "not followed"), "lower": (math.nan, "not followed")}
@@ -852,7 +837,7 @@ def ring_branch(
                 if lost:
                     continue
                 t0 = time.perf_counter()
-                out = _advance(path, float(rs[i]), v, tol, t0 + max_wall_per_point)
+                out = _advance(path, float(rs[i]), v, tol, t0 + max_wall_per_point, gauge)
                 walls[i] = time.perf_counter() - t0
                 substeps[i] = out.substeps
                 status[i] = out.status

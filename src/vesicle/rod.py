@@ -91,12 +91,16 @@ from scipy.optimize import brentq
 
 from .dynamics import Problem
 from .errors import ParameterError, check_choice, check_finite, check_range
+from .gauge import DEFAULT as DEFAULT_GAUGE
+from .gauge import EQUAL as EQUAL_GAUGE
+from .gauge import POINT_LOAD as POINT_LOAD_GAUGE
+from .gauge import Gauge
 from .geometry import Contour, Geometry
 from .io import provenance, status_attrs, status_code, var
 from .limits import check_rod_length
 from .shapes import INIT_NAMES, check_n, initial_shape, resample
 from .solvers import DEFAULT_TOL, Result, explicit, fast
-from .units import FORCE_UNIT
+from .units import AREA_SPHERE, FORCE_UNIT
 
 __all__ = [
     "BRANCH_INITS",
@@ -425,9 +429,10 @@ def _one_tube_curve(bulb: float, tube: float, ell: float, blend: float = 6.0):
     return curve
 
 
-def bulb_tube_start(n: int, v: float, ell: float) -> Contour:
+def bulb_tube_start(n: int, v: float, ell: float, gauge: Gauge = DEFAULT_GAUGE) -> Contour:
     r"""A one-tube start of area 4π, pole distance ℓ and reduced volume v (Sec. 3): a bulb
-    with a tube of radius 2(1 − v^{2/3})/ℓ′, ℓ′ = ℓ − 2v^{1/3}, on top.
+    with a tube of radius 2(1 − v^{2/3})/ℓ′, ℓ′ = ℓ − 2v^{1/3}, on top, its nodes placed by
+    ``gauge`` on a dense sampling of the curve (so that the thin tube is resolved).
 
     The bulb radius (about v^{1/3}) is adjusted so that the sampled contour has the reduced
     volume v; where that is impossible the closest one is returned.
@@ -438,27 +443,39 @@ def bulb_tube_start(n: int, v: float, ell: float) -> Contour:
     r0 = v ** (1.0 / 3.0)
     tube = min(2.0 * (1.0 - v ** (2.0 / 3.0)) / max(ell - 2.0 * r0, 0.2), 0.5 * r0)
 
-    def shape(bulb: float) -> Contour:
-        # resample() scales to area 4π: find the unscaled length giving pole distance ℓ
-        def miss(length):
-            return resample(_one_tube_curve(bulb, tube, length), n).geometry().pole_distance - ell
+    def sample(curve) -> Contour:
+        if not gauge.adaptive:
+            return resample(curve, n)
+        return refine(resample(curve, _PLACE_DENSE), n, gauge)
+
+    def length(bulb: float, place) -> float:
+        # the sampling scales to area 4π: the unscaled length giving pole distance ℓ
+        def miss(x):
+            return place(_one_tube_curve(bulb, tube, x)).geometry().pole_distance - ell
 
         lo, hi = 2.0 * bulb + tube, 3.0 * max(ell, 2.0 * bulb + tube)
         try:
-            length = brentq(miss, lo, hi, xtol=1e-12 * ell, rtol=1e-12, maxiter=100)
+            return brentq(miss, lo, hi, xtol=1e-12 * ell, rtol=1e-12, maxiter=100)
         except ValueError:
-            length = max(ell, lo)
-        return resample(_one_tube_curve(bulb, tube, length), n)
+            return max(ell, lo)
+
+    def equal_chords(curve) -> Contour:
+        return resample(curve, n)
 
     def v_miss(bulb: float) -> float:
-        return shape(bulb).geometry().reduced_volume - v
+        shape = resample(_one_tube_curve(bulb, tube, length(bulb, equal_chords)), n)
+        return shape.geometry().reduced_volume - v
 
     lo, hi = 0.6 * r0, 1.3 * r0
     try:
         bulb = brentq(v_miss, lo, hi, xtol=1e-6, maxiter=50)
     except ValueError:
         bulb = min((lo, r0, hi), key=lambda b: abs(v_miss(b)))
-    return shape(bulb)
+    return sample(_one_tube_curve(bulb, tube, length(bulb, sample)))
+
+
+#: nodes of the dense sampling on which an adaptive gauge places a one-tube start
+_PLACE_DENSE = 2000
 
 
 # --------------------------------------------------------------------------- continuation
@@ -583,25 +600,15 @@ def _as_rod_result(free: Result, problem: Problem) -> Result:
     return replace(free, problem=problem, multipliers=lam, message=msg)
 
 
-def refine(contour: Contour, n: int) -> Contour:
-    """The contour resampled at ``n`` intervals, equally spaced in arclength (cubic splines
-    in arclength through the nodes and their reflections through the axis at the poles),
-    scaled to area 4π and centred."""
+def refine(contour: Contour, n: int, gauge: Gauge = DEFAULT_GAUGE) -> Contour:
+    """The contour resampled at ``n`` intervals on the cubic spline through its nodes,
+    the nodes placed by ``gauge`` (:meth:`vesicle.gauge.Gauge.place`), scaled to area 4π
+    and centred."""
     n = check_n(n)
-    geo = contour.geometry()
-    s = np.concatenate(([0.0], np.cumsum(geo.chords)))
-    k = 4
-    total = s[-1]
-    s_ext = np.concatenate((-s[k:0:-1], s, 2.0 * total - s[-2 : -k - 2 : -1]))
-    rho_ext = np.concatenate((-geo.rho[k:0:-1], geo.rho, -geo.rho[-2 : -k - 2 : -1]))
-    z_ext = np.concatenate((geo.z[k:0:-1], geo.z, geo.z[-2 : -k - 2 : -1]))
-    rho_s = CubicSpline(s_ext, rho_ext)
-    z_s = CubicSpline(s_ext, z_ext)
-
-    def curve(t):
-        return rho_s(t * total), z_s(t * total)
-
-    return resample(curve, n)
+    rho, z = gauge.place(contour.rho, contour.z, n)
+    scale = math.sqrt(AREA_SPHERE / Geometry(rho, z).area)
+    rho, z = rho * scale, z * scale
+    return Contour(rho, z - 0.5 * (z[0] + z[-1]))
 
 
 #: the one-tube seed is first relaxed at this resolution, then refined to N
@@ -612,24 +619,25 @@ SEED_FORCE_MISMATCH = 0.35
 
 
 def _one_tube(problem: Problem, n: int, v: float, ell: float, tol: float, max_wall: float):
-    """Newton from :func:`bulb_tube_start` at ℓ (relaxed at N = _SEED_N, then refined to
-    N); the state if it is one-tube, else None."""
+    """Newton from :func:`bulb_tube_start` at ℓ (relaxed at N = _SEED_N with equal
+    chords, whose Newton iteration tolerates the rough start, then refined to N with the
+    problem's gauge); the state if it is one-tube, else None."""
     t0 = time.perf_counter()
     n_seed = min(n, _SEED_N)
-    start = bulb_tube_start(n_seed, min(max(v, 0.05), 0.999), ell)
+    start = bulb_tube_start(n_seed, min(max(v, 0.05), 0.999), ell, EQUAL_GAUGE)
     res = _fast(
-        replace(problem, rod=ell),
+        replace(problem, rod=ell, gauge=EQUAL_GAUGE),
         start,
         tol=max(tol, 1e-8),
         max_wall=max_wall,
         max_steps=SEED_MAX_STEPS,
     )
-    while res.converged and res.contour.n < n:
+    while res.converged and (res.contour.n < n or res.problem.gauge != problem.gauge):
         n_next = min(n, 2 * res.contour.n)
         remaining = max_wall - (time.perf_counter() - t0)
         res = _fast(
             replace(problem, rod=ell),
-            refine(res.contour, n_next),
+            refine(res.contour, n_next, problem.gauge),
             tol=tol,
             multipliers=dict(res.multipliers),
             max_wall=max(remaining, 1e-3),
@@ -1005,6 +1013,7 @@ def rod_branch(
     tol: float = DEFAULT_TOL,
     pressure: float | None = None,
     max_wall_per_point: float = 60.0,
+    gauge: Gauge = POINT_LOAD_GAUGE,
 ) -> xr.Dataset:
     """A branch of rod equilibria over the rod lengths ``ells`` (Sec. 3, Figs. 1, 2).
 
@@ -1020,6 +1029,8 @@ def rod_branch(
     tol : steady-state tolerance on max |v_n|.
     pressure : fixed pressure p (only with v = None).
     max_wall_per_point : wall-time budget per point, seconds.
+    gauge : the node placement (:mod:`vesicle.gauge`; by default adaptive and graded toward
+        the loaded poles).
 
     Returns
     -------
@@ -1040,6 +1051,7 @@ def rod_branch(
         tol=tol,
         pressure=pressure,
         max_wall_per_point=max_wall_per_point,
+        gauge=gauge,
     )[init]
 
 
@@ -1051,6 +1063,7 @@ def rod_branches(
     tol: float = DEFAULT_TOL,
     pressure: float | None = None,
     max_wall_per_point: float = 60.0,
+    gauge: Gauge = POINT_LOAD_GAUGE,
 ) -> dict[str, xr.Dataset]:
     """:func:`rod_branch` for several starts at once (the symmetric branch, which the
     asymmetric one falls back on, is computed once); a dict init → Dataset."""
@@ -1065,11 +1078,14 @@ def rod_branches(
     if v is None:
         if pressure is None:
             raise ParameterError("v", v, "give v in (0, 1] or a pressure")
-        problem = Problem(mode="area_pressure", pressure=check_finite("pressure", pressure))
+        problem = Problem(
+            mode="area_pressure", pressure=check_finite("pressure", pressure), gauge=gauge
+        )
     else:
         if pressure is not None:
             raise ParameterError("pressure", pressure, "only with v=None (area and pressure)")
-        problem = Problem(mode="area_volume", v=check_range("v", v, 0.0, 1.0, lo_open=True))
+        v = check_range("v", v, 0.0, 1.0, lo_open=True)
+        problem = Problem(mode="area_volume", v=v, gauge=gauge)
     ells_sorted = sorted(set(ells_in))
 
     def attrs_for(init: str, **extra) -> dict:
@@ -1083,6 +1099,7 @@ def rod_branches(
             method="fast",
             max_wall_per_point=max_wall_per_point,
             eq15_nodes=f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
+            gauge=gauge.label(),
             energy_delta=ENERGY_DELTA,
             max_step=MAX_STEP,
             **extra,

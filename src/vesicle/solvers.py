@@ -10,13 +10,16 @@
 
 ``fast``
     Pseudo-transient continuation: linearly implicit (backward) Euler steps of the same
-    dynamics, projected on the normal, with the node spacing fixed by the algebraic gauge
-    "all chords equal", the constraints imposed exactly and the multipliers solved with the
-    shape.  The step grows as the residual falls (switched evolution relaxation), so the
-    iteration turns into Newton's method on the steady state v_n = 0 and converges
-    quadratically.  The Jacobian is banded (each v_n reaches ±4 nodes) bordered by the
-    multiplier columns and constraint rows; its banded part is built by coloured finite
-    differences (:mod:`vesicle.jacobian`) from 36 residual evaluations, whatever N.
+    dynamics, projected on the normal, with the node spacing fixed by the algebraic rows of
+    the problem's gauge (:mod:`vesicle.gauge`: curvature-adaptive equidistribution by
+    default, or all chords equal), the constraints imposed exactly and the multipliers
+    solved with the shape.  The step grows as the residual falls (switched evolution
+    relaxation), so the iteration turns into Newton's method on the steady state v_n = 0
+    and converges quadratically.  The Jacobian is banded (each v_n reaches ±4 nodes)
+    bordered by the multiplier columns and constraint rows; its banded part is built by
+    coloured finite differences (:mod:`vesicle.jacobian`) from 2 F (2 b + 1) residual
+    evaluations, whatever N (b = 4 the band, F the per-node fields: ρ, z and, for the
+    adaptive gauge, its W; 54 evaluations, 36 with equal chords).
 
 Steady-state criterion (both methods): max_i |v_n,i| ≤ max(``tol``, round-off floor) with
 every constraint met to 1e-10 (relative); the floor, 20 ε (N/π)⁴, is the round-off of the
@@ -46,6 +49,7 @@ from .dynamics import (
     velocity_adjoint,
 )
 from .errors import ParameterError, check_range
+from .gauge import EQUAL, Gauge
 from .geometry import Contour, Geometry
 from .jacobian import banded_fd, colour_groups
 
@@ -58,21 +62,44 @@ STATUSES = ("converged", "not_converged", "diverged", "infeasible", "failed")
 #: half-width, in nodes, of the dependence of v_n_i on the node positions
 BAND = 4
 
+
+def band(problem: Problem) -> int:
+    """Half-width of the local rows of the fast system: v_n's and the gauge's."""
+    return max(BAND, problem.gauge.band)
+
+
 #: default steady-state tolerance on max |v_n|
 DEFAULT_TOL = 1e-8
 
 _CONSTRAINT_RTOL = 1e-10
 
 
-def roundoff_floor(n: int) -> float:
+def roundoff_floor(n: int, chord_min: float | None = None) -> float:
     """The smallest max|v_n| that can be resolved at N intervals: v_n holds fourth
-    differences over Δs⁴ ≈ (π/N)⁴, so its round-off is about 20 ε (N/π)⁴."""
-    return 20.0 * np.finfo(float).eps * (n / math.pi) ** 4
+    differences over Δs⁴, so its round-off is about 20 ε/Δs⁴, with Δs the shorter of π/N
+    (the unit sphere's spacing) and ``chord_min``, the shortest chord of the grid."""
+    inv = n / math.pi if chord_min is None else max(n / math.pi, 1.0 / chord_min)
+    return 20.0 * np.finfo(float).eps * inv**4
 
 
-def effective_tol(tol: float, n: int) -> float:
+def roundoff_noise(sysm: FastSystem, y: np.ndarray, vn: np.ndarray) -> float:
+    """The round-off level of max|v_n| at the state y, measured: the largest change of v_n
+    when every node coordinate is moved by a few units in its last place (a fixed
+    pseudo-random pattern).  On graded grids it can exceed :func:`roundoff_floor`, whose
+    constant is that of equal chords."""
+    lay = sysm.lay
+    k = lay.n_rho + lay.n_z
+    scale = float(np.max(np.abs(y[:k])))
+    pattern = np.random.default_rng(0).uniform(-1.0, 1.0, k)
+    yp = y.copy()
+    yp[:k] += 4.0 * np.finfo(float).eps * scale * pattern
+    _, _, vn_p = sysm.residual(yp, yp, 0.0)
+    return float(np.max(np.abs(vn_p - vn)))
+
+
+def effective_tol(tol: float, n: int, chord_min: float | None = None) -> float:
     """The tolerance actually applied: ``tol``, or the round-off floor if that is larger."""
-    return max(tol, roundoff_floor(n))
+    return max(tol, roundoff_floor(n, chord_min))
 
 
 @dataclass
@@ -180,12 +207,13 @@ def self_intersects(rho: np.ndarray, z: np.ndarray) -> bool:
     return bool(np.any(j_straddles_i & i_straddles_j))
 
 
-def _bad_shape(geo: Geometry) -> str:
-    """Why a contour is no longer usable, or '' if it is."""
+def bad_shape(geo: Geometry, gauge: Gauge = EQUAL) -> str:
+    """Why a contour is no longer usable, or '' if it is: non-finite nodes, a chord far
+    shorter than the ``gauge`` gives it (nodes colliding), a node on or across the axis,
+    a self-intersection."""
     if not (np.all(np.isfinite(geo.rho)) and np.all(np.isfinite(geo.z))):
         return "non-finite node coordinates"
-    c = geo.chords
-    if np.min(c) < 0.2 * np.mean(c):
+    if gauge.collapsed(geo.rho, geo.z):
         return "nodes colliding"
     if np.any(geo.rho[1:-1] <= 0.0):
         return "contour crossed the axis"
@@ -311,7 +339,7 @@ def explicit(
         rho = rho + step_dt * (rdot + gauge[0])
         z = z + step_dt * (zdot + gauge[1])
         t += step_dt
-        bad = _bad_shape(Geometry(rho, z)) if step % check_every == 0 else ""
+        bad = bad_shape(Geometry(rho, z)) if step % check_every == 0 else ""
         if bad:
             status, message = "diverged", bad
             break
@@ -338,50 +366,65 @@ def explicit(
 # --------------------------------------------------------------------------------------
 # fast scheme: pseudo-transient continuation to Newton
 # --------------------------------------------------------------------------------------
-class _Layout:
-    """Unknown vector y = [ρ_1..ρ_{N−1}, z_0..z_N, λ_1..λ_m] and its colouring."""
+class Layout:
+    """Unknown vector y = [ρ_1..ρ_{N−1}, z_0..z_N, W_0..W_{N−1}, λ_1..λ_m] of the fast
+    system (W: the gauge's unknowns, :meth:`vesicle.gauge.Gauge.extra`, none for equal
+    chords) and its rows [normal 0..N, gauge, constraints]."""
 
-    def __init__(self, n: int, names: tuple[str, ...]):
+    def __init__(self, n: int, names: tuple[str, ...], gauge: Gauge):
         self.n = n
         self.names = names
+        self.gauge = gauge
         self.m = len(names)
         self.n_rho = n - 1
         self.n_z = n + 1
-        self.size = self.n_rho + self.n_z + self.m
-        self.n_local = (n + 1) + (n - 1)  # normal rows, gauge rows
+        self.n_w = gauge.extra(n)
+        self.off_w = self.n_rho + self.n_z
+        self.off_lam = self.off_w + self.n_w
+        self.size = self.off_lam + self.m
+        self.n_local = (n + 1) + (n - 1) + self.n_w  # normal rows, gauge rows
 
     def pack(self, rho, z, lam) -> np.ndarray:
-        return np.concatenate((rho[1:-1], z, [lam.get(k, 0.0) for k in self.names]))
+        """y of a contour and its multipliers; the gauge unknowns are those that go with
+        the nodes (:meth:`vesicle.gauge.Gauge.smoothed`)."""
+        w = self.gauge.smoothed(rho, z)
+        return np.concatenate((rho[1:-1], z, w, [lam.get(k, 0.0) for k in self.names]))
 
     def unpack(self, y):
-        """(ρ, z, multipliers) of y; for a batch y (one state per row) ρ and z are 2-D and
-        the multipliers are the first row's (they are never perturbed in a batch)."""
+        """(ρ, z, W, multipliers) of y; for a batch y (one state per row) ρ, z and W are
+        2-D and the multipliers are the first row's (they are never perturbed in a
+        batch)."""
         n = self.n
         rho = np.zeros((*y.shape[:-1], n + 1))
         rho[..., 1:-1] = y[..., : self.n_rho]
-        z = y[..., self.n_rho : self.n_rho + self.n_z]
-        lam_vals = y[self.n_rho + self.n_z :] if y.ndim == 1 else y[0, self.n_rho + self.n_z :]
-        return rho, z, dict(zip(self.names, lam_vals))
+        z = y[..., self.n_rho : self.off_w]
+        w = y[..., self.off_w : self.off_lam]
+        lam_vals = y[self.off_lam :] if y.ndim == 1 else y[0, self.off_lam :]
+        return rho, z, w, dict(zip(self.names, lam_vals))
+
+    def row_nodes(self) -> np.ndarray:
+        """The node each local row is attached to: normal rows 0..N, then the gauge's."""
+        return np.concatenate((np.arange(self.n + 1), self.gauge.row_nodes(self.n)))
+
+    def fields(self) -> tuple[tuple[int, int, int], ...]:
+        """(first node, last node, offset) of each per-node field of y, for the colouring."""
+        out = ((1, self.n - 1, 0), (0, self.n, self.n_rho))
+        return out + (((0, self.n - 1, self.off_w),) if self.n_w else ())
 
 
-class _FastSystem:
+class FastSystem:
     """Residual and Jacobian of one linearly implicit step (or of the steady state)."""
 
     def __init__(self, problem: Problem, n: int):
         self.problem = problem
-        self.lay = _Layout(n, problem.multipliers())
-        self._colour_rows()
-
-    def _colour_rows(self):
-        n = self.lay.n
-        # the node each local row is attached to: normal rows 0..N, gauge rows 1..N-1
-        row_node = np.concatenate((np.arange(n + 1), np.arange(1, n)))
-        self.groups = colour_groups(row_node, ((1, n - 1, 0), (0, n, self.lay.n_rho)), BAND)
+        self.lay = Layout(n, problem.multipliers(), problem.gauge)
+        self.groups = colour_groups(self.lay.row_nodes(), self.lay.fields(), band(problem))
 
     def local(self, y, y_old, inv_dt, vn_extra=None, geo=None):
-        """Normal rows inv_dt n·(r − r_old) − v_n and gauge rows N (c_{i+1/2} − c_{i−1/2});
-        ``geo``, if given, is the Geometry of ``y`` (built once by the caller)."""
-        rho, z, lam = self.lay.unpack(y)
+        """Normal rows inv_dt n·(r − r_old) − v_n and the gauge rows
+        (:meth:`vesicle.gauge.Gauge.rows`); ``geo``, if given, is the Geometry of ``y``
+        (built once by the caller)."""
+        rho, z, w, lam = self.lay.unpack(y)
         if geo is None:
             geo = Geometry(rho, z)
         vn = fixed_fields(geo, self.problem)
@@ -391,12 +434,11 @@ class _FastSystem:
             vn = vn + vn_extra
         n_r, n_z = geo.normal
         if inv_dt:
-            rho_o, z_o, _ = self.lay.unpack(y_old)
+            rho_o, z_o, _, _ = self.lay.unpack(y_old)
             normal = inv_dt * ((rho - rho_o) * n_r + (z - z_o) * n_z) - vn
         else:
             normal = -vn
-        c = geo.chords
-        gauge = self.lay.n * (c[..., 1:] - c[..., :-1])
+        gauge = self.problem.gauge.rows(rho, z, w)
         return np.concatenate((normal, gauge), axis=-1), geo, vn
 
     def residual(self, y, y_old, inv_dt, geo=None):
@@ -405,9 +447,13 @@ class _FastSystem:
         cons = [vals[k] / constraint_scale(self.problem, k) for k in self.lay.names]
         return np.concatenate((loc, cons)), geo, vn
 
-    def jacobian(self, y, y_old, inv_dt, r_local, geo):
+    def jacobian(self, y, y_old, inv_dt, r_local, geo, eps=None):
+        """The sparse Jacobian of :meth:`residual`: the banded local part by coloured
+        central differences of step ``eps`` (default 1e-6 times the shortest chord), the
+        multiplier columns and the constraint rows exactly."""
         lay = self.lay
-        eps = 1e-6 * float(np.mean(geo.chords))
+        if eps is None:
+            eps = 1e-6 * float(np.min(geo.chords))
         r, c, v = banded_fd(
             lambda yp: self.local(yp, y_old, inv_dt)[0],
             y,
@@ -418,13 +464,12 @@ class _FastSystem:
         )
         rows_all, cols_all, vals_all = [r], [c], [v]
         # multiplier columns of the normal rows: −φ_k
-        base = lay.n_rho + lay.n_z
         phis = multiplier_fields(geo, self.problem)
         for a, k in enumerate(lay.names):
             phi = phis[k]
             nz = np.nonzero(phi)[0]
             rows_all.append(nz)
-            cols_all.append(np.full(len(nz), base + a))
+            cols_all.append(np.full(len(nz), lay.off_lam + a))
             vals_all.append(-phi[nz])
         # constraint rows
         grads = constraint_gradients(geo, self.problem)
@@ -481,14 +526,17 @@ def fast(
     ``observer(t, rho, z, multipliers)`` is then called after every step (and at t = 0).
     """
     t0 = time.perf_counter()
-    sysm = _FastSystem(problem, contour.n)
+    sysm = FastSystem(problem, contour.n)
     lay = sysm.lay
+    gauge = problem.gauge
+    if not dt_fixed and gauge.misplaced(contour.rho, contour.z):
+        contour = Contour(*gauge.place(contour.rho, contour.z))
     geo = contour.geometry()
     lam0 = dict(multipliers) if multipliers else _initial_multipliers(problem, geo)
+    dt = dt_fixed if dt_fixed else dt0
     for k in lay.names:
         lam0.setdefault(k, 0.0)
     y = lay.pack(contour.rho, contour.z, lam0)
-    dt = dt_fixed if dt_fixed else dt0
     t = 0.0
     if observer is not None:
         observer(0.0, contour.rho, contour.z, lam0)
@@ -503,7 +551,7 @@ def fast(
     steps = 0
     rejected = 0
     stalled = 0
-    tol_eff = effective_tol(tol, contour.n)
+    tol_eff = effective_tol(tol, contour.n, float(np.min(geo.chords)))
     while steps < max_steps:
         if time.perf_counter() - t0 > max_wall:
             message = "wall-time budget reached"
@@ -516,9 +564,9 @@ def fast(
             dy = np.full_like(y, np.nan)
             message = f"linear solve failed: {exc}"
         y_new = y + dy
-        rho_n, z_n, lam_n = lay.unpack(y_new)
+        rho_n, z_n, _, lam_n = lay.unpack(y_new)
         geo_n = Geometry(rho_n, z_n)
-        bad = "non-finite step" if not np.all(np.isfinite(dy)) else _bad_shape(geo_n)
+        bad = "non-finite step" if not np.all(np.isfinite(dy)) else bad_shape(geo_n, gauge)
         if bad and dt_fixed:
             status, message = "diverged", bad
             break
@@ -550,6 +598,9 @@ def fast(
                 status, message = ("converged" if converged else "not_converged"), ""
                 break
             continue
+        tol_eff = effective_tol(tol, contour.n, float(np.min(geo_n.chords)))
+        if stop_at_tol and tol_eff < residual <= 10.0 * tol_eff:
+            tol_eff = max(tol_eff, 2.0 * roundoff_noise(sysm, y, vn))
         if (
             stop_at_tol
             and residual <= tol_eff
@@ -568,7 +619,7 @@ def fast(
         dt = min(dt_max, dt * min(4.0, max(0.25, (prev_rms / max(rms, 1e-300)) ** 2)))
         prev_rms = rms
         prev = residual
-    rho, z, lam = lay.unpack(y)
+    rho, z, _, lam = lay.unpack(y)
     if problem.rod is not None and not dt_fixed:
         pulled = status == "converged" and lam.get("rod_force", 0.0) < 0.0
         squeezed = status != "converged" and contour.geometry().pole_distance > problem.rod
