@@ -218,9 +218,12 @@ def test_force_estimates_agree_where_poles_are_smooth():
     assert np.all(ax > 0)
     np.testing.assert_allclose(fine["force_energy"].values, ax, rtol=0.08)
     np.testing.assert_allclose(fine["force_eq15"].values, ax, rtol=0.08)
-    np.testing.assert_allclose(fine["force"].values, ax, rtol=0.15)
-    # multiplier (≈ +10 %) against 2 dE/dℓ (a few % low at N = 120): 20 %
-    np.testing.assert_allclose(fine["force"].values, fine["force_energy"].values, rtol=0.2)
+    # the reported force is the axial first integral where the rod pushes
+    np.testing.assert_array_equal(fine["force"].values, ax)
+    np.testing.assert_allclose(fine["force_multiplier"].values, ax, rtol=0.15)
+    # multiplier (≈ +7 %) against 2 dE/dℓ: 20 %
+    mult = fine["force_multiplier"].values
+    np.testing.assert_allclose(mult, fine["force_energy"].values, rtol=0.2)
     err_fine = np.abs(fine["force_energy"] - fine["force_axial"]).values
     err_coarse = np.abs(coarse["force_energy"] - coarse["force_axial"]).values
     assert np.all(err_fine < err_coarse)

@@ -9,9 +9,14 @@ Protocol (the paper's)
     its multipliers start the next, the step is halved when Newton fails (down to
     :data:`MIN_STEP`), and a point that still fails is recorded with its status.
 
-The force, four ways (all as f = F R0/(4πκ))
+The force (all as f = F R0/(4πκ))
     ``force``
-        the Lagrange multiplier, f = F/(4π).
+        the estimate that converges: ``force_axial`` below where the rod pushes, exactly 0
+        where it is released (:func:`converging_force`).
+    ``force_multiplier``
+        the Lagrange multiplier, f = F/(4π).  It carries a bias from spreading the point
+        force over the polar cap of the pole node that shrinks only slowly as the grading
+        of the gauge refines that cap (+7 % at N = 120, +8 % at 480 at v = 0.7, ℓ = 4.6).
     ``force_eq15``
         Eq. 15 from the logarithmic divergence of H at the poles (Eq. 14),
         f = [H(ρ2) − H(ρ1)] / [2 log(ρ1/ρ2)], with ρ1, ρ2 the radii of the nodes
@@ -374,12 +379,24 @@ def tube_measures(result: Result) -> dict[str, float]:
     return out
 
 
+def converging_force(multiplier: float, axial: float) -> float:
+    """The rod force f reported as ``force``: the axial first integral ``axial`` where the
+    rod pushes (it converges with the shape, at the order of the energy; the multiplier
+    carries the lattice bias of the discrete point load), exactly 0 where the rod is
+    released (multiplier 0: the vesicle is longer than the rod)."""
+    if multiplier == 0.0:
+        return 0.0
+    return float(axial)
+
+
 def analyse(result: Result) -> dict:
     """Rod measurements of a state (the command line adds them to its JSON).
 
     Returns
     -------
-    dict with ``force`` (multiplier, f = F/4π), ``force_eq15`` (Eq. 15, mean of the poles)
+    dict with ``force`` (:func:`converging_force`: the axial first integral where the rod
+    pushes, 0 where it is released), ``force_multiplier`` (the Lagrange multiplier,
+    f = F/4π), ``force_eq15`` (Eq. 15, mean of the poles)
     with ``force_eq15_bottom``/``_top`` and the radii ``rho1``, ``rho2`` used,
     ``force_axial`` (first integral on the body) and its ``force_axial_spread``,
     ``pole_separation``, ``rod_length``, ``morphology`` (name) and ``morphology_code``,
@@ -387,11 +404,12 @@ def analyse(result: Result) -> dict:
     :func:`tube_measures`.  Plain Python scalars only.
     """
     geo = result.geometry
-    force = result.multipliers.get("rod_force", 0.0) / FORCE_UNIT
+    multiplier = result.multipliers.get("rod_force", 0.0) / FORCE_UNIT
     morph = classify(result)
     ax, spread = _axial_summary(result)
     out = {
-        "force": float(force),
+        "force": converging_force(multiplier, ax),
+        "force_multiplier": float(multiplier),
         **eq15_force(geo),
         "eq15_nodes": f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
         "force_axial": ax,
@@ -825,7 +843,8 @@ def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy:
         "wall_time": wall,
         "sigma": result.sigma,
         "pressure": result.pressure,
-        "force": result.multipliers.get("rod_force", 0.0) / FORCE_UNIT,
+        "force": math.nan,
+        "force_multiplier": result.multipliers.get("rod_force", 0.0) / FORCE_UNIT,
         "force_energy": f_energy,
         "rho": geo.rho.copy(),
         "z": geo.z.copy(),
@@ -854,6 +873,7 @@ def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy:
             "tube_radius",
             "tube_length",
             "tube_radius_sec3",
+            "force",
         ):
             rec[key] = a[key]
         rec["pole_distance"] = a["pole_separation"]
@@ -900,7 +920,11 @@ def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, der
     the symmetric one) and up through the longer rods (until the continuation fails).
     """
     records = dict(sym)
-    pushed = [ell for ell in ells if sym[ell]["force"] > 0 or sym[ell]["status"] != "converged"]
+    pushed = [
+        ell
+        for ell in ells
+        if sym[ell]["force_multiplier"] > 0 or sym[ell]["status"] != "converged"
+    ]
     seed = None
     for ell in sorted(pushed, reverse=True):
         v = problem.v if problem.v is not None else sym[ell].get("reduced_volume", math.nan)
@@ -938,7 +962,8 @@ def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, der
 _FLOAT_VARS = {
     "energy": ("energy", "bending energy (Eq. 1)"),
     "free_energy": ("energy", "bending energy + p V/(8 pi) at imposed pressure, else = energy"),
-    "force": ("force", "rod force f = F R0/(4 pi kappa), Lagrange multiplier"),
+    "force": ("force", "rod force f = F R0/(4 pi kappa): the axial first integral, 0 if free"),
+    "force_multiplier": ("force", "rod force f = F R0/(4 pi kappa), Lagrange multiplier"),
     "force_eq15": ("force", "rod force from the pole curvature at rho1, rho2, Eq. 15"),
     "force_energy": ("force", "rod force 2 dG/d ell (G = free_energy), central differences"),
     "force_axial": ("force", "axial force across the body, first integral of the shape eq."),
@@ -1034,7 +1059,8 @@ def rod_branch(
 
     Returns
     -------
-    xarray.Dataset with dims ``ell`` and ``s`` (node index): energy, force (multiplier),
+    xarray.Dataset with dims ``ell`` and ``s`` (node index): energy, force (the axial
+    first integral, 0 where the rod is released), force_multiplier,
     force_eq15 with rho1/rho2, force_energy (2 dE/dℓ), force_axial, pole_distance,
     asymmetry, centroid_offset, morphology (int8, flag attrs), status (int8,
     :data:`vesicle.io.STATUS_FLAGS`), residual, steps, wall_time, sigma, pressure,

@@ -106,7 +106,7 @@ FAMILIES: dict[str, Family] = {
 #: leaves one out, so that every variable of a sweep file explains itself
 DEFAULT_ATTRS: dict[str, tuple[str, str]] = {
     "energy": ("8 pi kappa", "bending energy (Eq. 1)"),
-    "force": ("4 pi kappa/R0", "filament force f = F R0/(4 pi kappa), Lagrange multiplier"),
+    "force": ("4 pi kappa/R0", "filament force f = F R0/(4 pi kappa)"),
     "force_eq15": ("4 pi kappa/R0", "rod force from the pole curvature, Eq. 15"),
     "force_ring2": ("4 pi kappa/R0", "ring force from the equator curvature, Eq. (ring2)"),
     "force_energy": ("4 pi kappa/R0", "force from the energy along the branch, 2 dE/dx"),

@@ -34,7 +34,7 @@ log = logging.getLogger("rod_figures")
 CONVERGED = status_code("converged")
 COLOURS = {"symmetric": "#1f78b4", "asymmetric": "#e66101"}
 FORCE_STYLE = {
-    "force": ("o", "multiplier"),
+    "force_multiplier": ("o", "multiplier"),
     "force_axial": ("-", "axial first integral"),
     "force_eq15": ("^", "Eq. 15 (nodes 1, 2)"),
     "force_energy": ("s", "2 dG/dℓ"),
@@ -80,11 +80,11 @@ def fig2c_data(job: dict, out: str) -> None:
         if key in pair["symmetric"].attrs:
             ds.attrs[key] = pair["symmetric"].attrs[key]
     sym = pair["symmetric"]
-    for force in ("force", "force_axial"):
+    for force in ("force_multiplier", "force_axial"):
         for method, value in rod.critical_lengths(sym, force=force).items():
             ds.attrs[f"ell_c_{method}_{force}"] = value
     write_netcdf(ds, out)
-    log.info("fig2c: ell_c (curvature, multiplier) = %s", ds.attrs.get("ell_c_curvature_force"))
+    log.info("fig2c: ell_c (curvature, axial) = %s", ds.attrs.get("ell_c_curvature_force_axial"))
 
 
 def fig2a_data(job: dict, src: str, out: str) -> None:
@@ -252,7 +252,7 @@ def plot_fig2c(ds, insets, png, pdf, dpi):
     for init in ("symmetric", "asymmetric"):
         sel = ds.sel(init=init)
         good = sel["status"].values == CONVERGED
-        f = np.where(good, sel["force"].values, np.nan)
+        f = np.where(good, sel["force_multiplier"].values, np.nan)
         fa = np.where(good, sel["force_axial"].values, np.nan)
         marker = "o" if init == "symmetric" else "D"
         ax.plot(
@@ -267,7 +267,7 @@ def plot_fig2c(ds, insets, png, pdf, dpi):
         )
         ax.plot(ell, fa, "-", color=COLOURS[init], lw=1.0, label=f"{init} start, axial")
         _mark_failed(ax, ell, sel["force"].values, sel["status"].values)
-    lc = ds.attrs.get("ell_c_curvature_force")
+    lc = ds.attrs.get("ell_c_curvature_force_axial")
     if lc is not None and np.isfinite(lc):
         ax.axvline(lc, color="0.3", ls=":", lw=1.0)
         ax.text(lc, ax.get_ylim()[1] * 0.97, f" ℓ_c = {lc:.2f}", fontsize=8, va="top")
