@@ -1,6 +1,11 @@
 """The numbers of docs/rod.md: the rod filament of Sec. 3 at N = 60, 120, 240.
 
     PYTHONPATH=src python bench/rod_convergence.py [--n 60 120 240] [--out DIR]
+    PYTHONPATH=src python bench/rod_convergence.py --table --n 60 120 240 480
+
+``--table`` prints only the convergence table of the README: energy and forces of a set
+of points (v from 0.6 to 0.95, ℓ up to 7, both starts) at each N, with the observed order
+and the Richardson extrapolation from the last three N.
 
 For every N it computes
 
@@ -185,13 +190,102 @@ def markdown(results: dict) -> str:
     return "\n".join(lines)
 
 
+#: (v, ℓ, init) of the convergence table (``--table``)
+TABLE_POINTS = (
+    (0.6, 5.0, "prolate"),
+    (0.7, 4.6, "prolate"),
+    (0.7, 6.0, "asymmetric"),
+    (0.8, 5.5, "prolate"),
+    (0.85, 6.0, "asymmetric"),
+    (0.9, 6.0, "prolate"),
+    (0.9, 6.0, "asymmetric"),
+    (0.95, 7.0, "prolate"),
+)
+TABLE_QUANTITIES = ("energy", "force", "force_multiplier", "force_eq15")
+
+
+def richardson(values) -> tuple[float, float]:
+    """(observed order, extrapolated value) from the last three of values at N doubling:
+    p = log2((x1 − x2)/(x2 − x3)), x∞ = x3 + (x3 − x2)/(2^p − 1) (NaN when the
+    differences do not shrink)."""
+    x1, x2, x3 = values[-3:]
+    d1, d2 = x1 - x2, x2 - x3
+    if not (math.isfinite(d1) and math.isfinite(d2)) or d2 == 0.0 or d1 / d2 <= 1.0:
+        return math.nan, math.nan
+    order = math.log2(d1 / d2)
+    return order, x3 - d2 / (2.0**order - 1.0)
+
+
+def convergence_table(ns) -> tuple[list[dict], str]:
+    """Every point of TABLE_POINTS relaxed from its start at each N (rod.relax_rod), its
+    energy and forces, the observed order, the Richardson extrapolation and the relative
+    distance of N = 120 from it; rows and the Markdown table."""
+    rows = []
+    for v, ell, init in TABLE_POINTS:
+        per_n = {}
+        for n in ns:
+            t0 = time.perf_counter()
+            res = relax_rod(Problem(mode="area_volume", v=v, rod=ell), init=init, n=n)
+            a = analyse(res) if res.converged else {}
+            per_n[n] = {q: float(a.get(q, math.nan)) for q in TABLE_QUANTITIES}
+            per_n[n]["status"] = res.status
+            per_n[n]["morphology"] = a.get("morphology", "")
+            per_n[n]["wall"] = time.perf_counter() - t0
+            print(
+                f"v = {v}, l = {ell}, {init}, N = {n}: {res.status} "
+                f"E = {per_n[n]['energy']:.8f} ({per_n[n]['wall']:.1f} s)",
+                flush=True,
+            )
+        for q in TABLE_QUANTITIES:
+            vals = [per_n[n][q] for n in ns]
+            order, ext = richardson(vals)
+            at120 = per_n[120][q] if 120 in per_n else math.nan
+            rows.append(
+                {
+                    "v": v,
+                    "ell": ell,
+                    "init": init,
+                    "quantity": q,
+                    "values": vals,
+                    "order": order,
+                    "extrapolated": ext,
+                    "rel_err_120": abs(at120 / ext - 1.0) if ext else math.nan,
+                    "morphology": per_n[ns[-1]]["morphology"],
+                }
+            )
+    head = (
+        "| v | ℓ | start | quantity | "
+        + " | ".join(f"N = {n}" for n in ns)
+        + " | order | N → ∞ | rel. err. N = 120 |"
+    )
+    lines = [head, "|---" * (len(ns) + 7) + "|"]
+    for r in rows:
+        cells = " | ".join(f"{x:.7g}" for x in r["values"])
+        lines.append(
+            f"| {r['v']} | {r['ell']} | {r['init']} | {r['quantity']} | {cells} | "
+            f"{r['order']:.2f} | {r['extrapolated']:.8g} | {r['rel_err_120']:.1e} |"
+        )
+    return rows, "\n".join(lines)
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, nargs="+", default=[60, 120, 240])
     p.add_argument("--out", type=Path, default=Path("bench/out"))
     p.add_argument("--skip", nargs="*", default=[], choices=["v07", "p80", "tubes"])
+    p.add_argument(
+        "--table",
+        action="store_true",
+        help="only the convergence table of energy and forces at N = 60, 120, 240, 480",
+    )
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.table:
+        ns = args.n if len(args.n) >= 3 else [60, 120, 240, 480]
+        rows, table = convergence_table(ns)
+        (args.out / "rod_table.json").write_text(json.dumps(rows, indent=1))
+        print(table)
+        return
     results = {}
     for n in args.n:
         t0 = time.perf_counter()

@@ -603,11 +603,21 @@ def _free_problem(problem: Problem) -> Problem:
 
 
 def _free_state(problem: Problem, init: str, n: int, init_v, tol: float, max_wall: float):
-    """The relaxed free vesicle from the named start (Result with rod = None)."""
+    """The relaxed free vesicle from the named start (Result with rod = None).  A start
+    the problem's gauge cannot relax directly (the pear of ``asymmetric`` at large N, whose
+    placed nodes Newton folds) is relaxed with equal chords first and then placed."""
     if init_v is None:
         init_v = problem.v if problem.v is not None else 0.9
     start = initial_shape(init, n, init_v)
-    return _fast(_free_problem(problem), start, tol=tol, max_wall=max_wall)
+    free = _free_problem(problem)
+    res = _fast(free, start, tol=tol, max_wall=max_wall)
+    if res.converged or free.gauge == EQUAL_GAUGE:
+        return res
+    seed = _fast(replace(free, gauge=EQUAL_GAUGE), start, tol=tol, max_wall=max_wall)
+    if not seed.converged:
+        return res
+    placed = refine(seed.contour, n, free.gauge)
+    return _fast(free, placed, tol=tol, multipliers=dict(seed.multipliers), max_wall=max_wall)
 
 
 def _as_rod_result(free: Result, problem: Problem) -> Result:
@@ -921,9 +931,7 @@ def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, der
     """
     records = dict(sym)
     pushed = [
-        ell
-        for ell in ells
-        if sym[ell]["force_multiplier"] > 0 or sym[ell]["status"] != "converged"
+        ell for ell in ells if sym[ell]["force_multiplier"] > 0 or sym[ell]["status"] != "converged"
     ]
     seed = None
     for ell in sorted(pushed, reverse=True):
