@@ -75,7 +75,10 @@ def test_relax_shape_has_the_stored_energy_force_and_status(files):
     ds = viewer.open_result(files["relax_rod"])
     shape = viewer.select_shape(ds)
     assert shape.energy == pytest.approx(float(ds["energy"]))
-    assert shape.force == pytest.approx(float(ds["rod_force"]))
+    # the force the rod family reports (the axial first integral), not the multiplier
+    assert shape.force == pytest.approx(ds.attrs["filament_force"])
+    assert shape.force == pytest.approx(ds.attrs["filament_force_axial"])
+    assert shape.force != pytest.approx(float(ds["rod_force"]), rel=1e-3)
     assert shape.status == ds.attrs["status"] == "converged"
     assert shape.rod == 4.5 and shape.point == {"v": 0.7, "rod": 4.5}
     # the file's H is the mean curvature the viewer computes for a phase point
