@@ -171,6 +171,38 @@ def test_oblate_branch_lower_end(oblate):
     assert np.all(oblate["status"].values[oblate["r"].values < end] != CONVERGED)
 
 
+def test_each_side_of_a_branch_ends_at_its_located_fold(prolate, oblate):
+    """The first pass stops at the fold (located, not the last of a halving cascade), and
+    the grid radii past it are not of the branch."""
+    for ds, side in ((prolate, "upper"), (oblate, "lower")):
+        assert ds.attrs[f"{side}_end_reason"].startswith("fold")
+        assert "continuation" in ds.attrs
+    assert prolate.attrs["upper_end_r"] == pytest.approx(1.1837, abs=1e-3)
+    assert oblate.attrs["lower_end_r"] == pytest.approx(0.5714, abs=1e-3)
+
+
+def test_relax_ring_past_the_fold_is_branch_lost():
+    """A radius past the prolate's fold is not on the prolate branch: relax_ring says so,
+    naming the fold, and stores where a solve there went (the oblate); its path is the
+    continuation from the force-free shape to the fold."""
+    res = relax_ring(Problem(v=V, ring=1.2), "prolate", n=N)
+    assert res.status == "branch_lost"
+    assert "fold" in res.message
+    assert shape_class(res.geometry) == "oblate"
+    path = res.history["ring_path_r"]
+    assert path[0] == pytest.approx(0.425, abs=1e-3)
+    assert path.max() == pytest.approx(1.1837, abs=1e-3)
+    assert res.history["ring_path_energy"].size == path.size
+
+
+def test_relax_ring_reaches_the_radius_exactly():
+    res = relax_ring(Problem(v=V, ring=0.75), "oblate", n=N)
+    assert res.converged
+    assert res.geometry.rho[N // 2] == pytest.approx(0.75, abs=1e-10)
+    assert shape_class(res.geometry) == "oblate"
+    assert res.history["ring_path_r"][-1] == pytest.approx(0.75, abs=1e-12)
+
+
 # ---------------------------------------------------------------------------- forces
 
 

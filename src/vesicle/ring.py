@@ -51,16 +51,34 @@ Branches and their labels
 A shape is labelled ``prolate`` if the principal curvature at its poles exceeds that of
 the unit sphere of the same area, :math:`C_{\rm pole} = (H_0 + H_N)/4 > 1` (sharper poles),
 and ``oblate`` otherwise (flattened or dimpled poles).  A branch is followed from the
-force-free shape of its init (a relaxed spheroid) in both directions of :math:`r`, each
-solution (with a secant predictor from the previous two) starting the next, in substeps
-of at most :data:`STEP_MAX`.  A substep is accepted only if the Newton solve converged and
-no node moved farther than :data:`JUMP_TOL` from the predicted position; a failed
-substep is halved, down to :data:`STEP_MIN`.  Below that the branch has ended (a fold, or
-the solver cannot resolve it): the point gets status ``branch_lost`` if a solve at that
-radius converged elsewhere (the state stored is that one, labelled by its own shape) or
-the solver's status (``not_converged``/``diverged``) otherwise, and the points beyond it
-in that direction are not attempted (``branch_lost``, no state).  The other branch is
-never stored in place of the followed one without that status.
+force-free shape of its init (a relaxed spheroid) in both directions of :math:`r` by
+pseudo-arclength continuation (:mod:`vesicle.continuation`): the unknowns are those of
+:class:`vesicle.solvers.FastSystem` at inv_dt = 0 (the steady problem: nodes, σ, p, the
+ring force), restricted to mirror-symmetric states (:class:`_RingSystem`), and the
+parameter is r.  The arclength is :math:`\sqrt{\Delta r^2 + \overline{|\Delta\vec r_i|^2}}`
+(weight 1/√N on the node coordinates, 0 on the multipliers), in steps of at most
+:data:`STEP_MAX`; a point is accepted if the corrector meets the criterion of
+:func:`vesicle.solvers.fast`, the shape is sound (no crossing of the axis, no
+self-intersection, poles apart) and no node lies farther than :data:`JUMP_TOL` from the
+predicted position; a refused step is halved, down to :data:`STEP_MIN`, below which the
+branch has ended.  Because the corrector is bordered by the arclength condition, the
+branch goes through its folds (where dr/ds = 0 and the Jacobian at fixed r is singular);
+each fold is located to :data:`LOCATE_TOL` in r.
+
+:func:`ring_branch` reports, on a grid of r, the first pass of the branch: each grid
+radius is solved exactly where the continuation first crosses it, and each side stops at
+its first fold.  The first grid radius past the end gets status ``branch_lost`` if a
+solve there from the end of the branch converged (to another shape: the state stored is
+that one, labelled by its own shape) or the solver's status (``not_converged`` /
+``diverged``) otherwise, and the radii beyond it are not attempted (``branch_lost``, no
+state).  The other branch is never stored in place of the followed one without that
+status.  :func:`ring_branch_full` follows each side through :data:`FULL_FOLDS` fold (onto
+the part that turns back, unstable to a mirror-symmetric mode) to the next fold, a bound
+or the end of the shape, along its arclength, with the linear stability at every point and
+the zeros of the test functions :data:`TESTS` located (the largest growth rate of each
+mirror sector: a symmetric zero is a fold, an antisymmetric one a symmetry-breaking
+branch point; the ring force: the force-free states).  :mod:`vesicle.boundaries` reads
+the phase boundaries off these.
 
 Linear stability
 ----------------
@@ -97,15 +115,26 @@ prolate at v = 0.7 this is r = 1.137, the paper's jump at r ≈ 1.14.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 import xarray as xr
 
+from .continuation import (
+    CALLBACK_ERRORS,
+    Point,
+    Settings,
+    SpecialPoint,
+    System,
+    continue_branch,
+)
 from .dynamics import (
     Problem,
 )
@@ -116,12 +145,26 @@ from .geometry import Contour, Geometry
 from .io import provenance, status_attrs, status_code, var
 from .limits import check_ring_radius, ring_limits
 from .shapes import check_n, spheroid
-from .solvers import DEFAULT_TOL, METHODS, FastSystem, Result, explicit, fast
+from .solvers import (
+    DEFAULT_TOL,
+    METHODS,
+    FastSystem,
+    Result,
+    bad_shape,
+    constraint_scale,
+    effective_tol,
+    explicit,
+    fast,
+    roundoff_noise,
+)
 from .units import FORCE_UNIT
 
 __all__ = [
     "BRANCHES",
+    "FULL_FOLDS",
     "JUMP_TOL",
+    "LOCATE_TOL",
+    "MAX_POINTS",
     "RING2_OFFSET",
     "STEP_MAX",
     "STEP_MIN",
@@ -139,7 +182,9 @@ __all__ = [
     "relax_ring",
     "ring2_force",
     "ring_branch",
+    "ring_branch_full",
     "shape_class",
+    "solve_on_branch",
 ]
 
 #: shape branches and their integer codes in datasets
@@ -148,20 +193,30 @@ BRANCHES = ("prolate", "oblate")
 #: nodes between the ring and the point z1 of Eq. (ring2)
 RING2_OFFSET = 3
 
-#: largest substep in r of the continuation (R0)
+#: largest step of the continuation, in its arclength sqrt(dr² + mean node displacement²)
 STEP_MAX = 0.02
 
-#: smallest substep in r before a branch is declared ended (R0)
-STEP_MIN = 2.5e-4
+#: smallest step of the continuation before a branch is declared ended (a refused step
+#: is halved)
+STEP_MIN = 1e-6
 
-#: largest distance (R0) a node may land from its predicted position in one substep
+#: largest distance (R0) a node may land from its predicted position in one step
 JUMP_TOL = 0.05
 
-#: Newton start of every continuation solve: a large pseudo-time step, so that the solve
-#: does not follow the dynamics away from the branch
+#: bound on the error in r of every located point (fold, test-function zero, grid radius)
+LOCATE_TOL = 1e-8
+
+#: continuation points per side of a branch, at most
+MAX_POINTS = 1500
+
+#: corrector iterations before a step is refused
+_MAX_NEWTON = 8
+
+#: Newton start of the record solve past the end of a branch: a large pseudo-time step,
+#: so that the solve does not follow the dynamics away from the branch
 _DT0 = 1e3
 
-#: Newton iterations per solve
+#: Newton iterations of that solve
 _MAX_STEPS = 60
 
 
@@ -402,25 +457,31 @@ def linear_stability(result: Result, eps: float | None = None) -> Stability:
     jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps)
     n = geo.n
     y_to, y_sign, e_to, e_sign = _mirror_maps(problem, n)
-    # equivariance: J P_y = P_e J (and B), checked on the computed matrices
-    p_y = np.zeros_like(jac)
-    p_y[y_to, np.arange(y_to.size)] = y_sign
-    p_e = np.zeros_like(jac)
-    p_e[e_to, np.arange(e_to.size)] = e_sign
+
+    # equivariance: J P_y = P_e J (and B), checked on the computed matrices; the signed
+    # permutations are applied by indexing (no dense products: they would go through a
+    # multithreaded BLAS for nothing)
+    def commutator(a):
+        right = a[:, y_to] * y_sign  # A P_y
+        left = np.empty_like(a)
+        left[e_to] = e_sign[:, None] * a  # P_e A
+        return float(np.max(np.abs(right - left)))
+
     scale = float(np.max(np.abs(jac)))
-    symmetric = (
-        np.max(np.abs(jac @ p_y - p_e @ jac)) <= 1e-6 * scale
-        and np.max(np.abs(b @ p_y - p_e @ b)) <= 1e-9
-    )
+    symmetric = commutator(jac) <= 1e-6 * scale and commutator(b) <= 1e-9
     rates, parity = [], []
     if symmetric:
         for par in (1, -1):
-            qy = _sector_basis(y_to, y_sign, par)
-            qe = _sector_basis(e_to, e_sign, par)
-            if qy.shape[1] != qe.shape[1]:
+            qy = sp.csc_matrix(_sector_basis(y_to, y_sign, par))
+            qe_t = sp.csr_matrix(_sector_basis(e_to, e_sign, par).T)
+            if qy.shape[1] != qe_t.shape[0]:
                 symmetric = False
                 break
-            mu = _finite_eigenvalues(qe.T @ (-jac) @ qy, qe.T @ b @ qy)
+
+            def restrict(a, qy=qy, qe_t=qe_t):
+                return np.asarray((qy.T @ (qe_t @ a).T).T)
+
+            mu = _finite_eigenvalues(restrict(-jac), restrict(b))
             rates.append(mu)
             parity.append(np.full(mu.size, par))
     if not symmetric:
@@ -460,33 +521,447 @@ def free_shape(
     return fast(problem, start, tol=tol, max_wall=max_wall)
 
 
+# ----------------------------------------------------------------------------------------
+# the continuation system: the steady ring problem on mirror-symmetric states
+# ----------------------------------------------------------------------------------------
+#: tolerance of the (scaled) gauge and constraint rows of a continuation point
+_ROW_TOL = 1e-10
+
+#: the names of the test functions of a full branch: the largest growth rate of each
+#: mirror sector, and the ring force
+TESTS = ("growth_symmetric", "growth_antisymmetric", "force")
+
+#: the stability caches kept per system (test functions, reductions and locations reuse them)
+_STABILITY_CACHE = 32
+
+
+class _OutOfTime(RuntimeError):
+    """The wall-time budget of a continuation run is spent (makes every solve fail)."""
+
+
+class _RingSystem:
+    r"""The steady ring problem at reduced volume v and N intervals as a
+    :class:`vesicle.continuation.System` in λ = r, on mirror-symmetric states.
+
+    The unknowns are those of :class:`vesicle.solvers.FastSystem` at inv_dt = 0 (nodes,
+    gauge unknowns, σ, p, the ring force, the drift), restricted to their
+    mirror-symmetric combinations, x = Q_yᵀ y, and the equations to the symmetric
+    combinations of the rows, F_s(x, r) = Q_eᵀ F(Q_y x, r), with Q_y, Q_e the orthonormal
+    bases of the symmetric sectors of :func:`_mirror_maps`.  At a symmetric state F is
+    symmetric, so F_s = 0 is the whole steady problem there; the restriction removes the
+    rigid drift and the antisymmetric directions, so a symmetry-breaking bifurcation is
+    not a singularity of the continuation (it is a zero of the antisymmetric growth rate,
+    a test function) and the branch followed stays symmetric to round-off.  Only the ring
+    row depends on r (ρ_{N/2} − r), so F_r is exact and one system serves every r.
+    """
+
+    def __init__(self, v: float, n: int, tol: float, gauge: Gauge):
+        self.v = float(v)
+        self.n = int(n)
+        self.tol = float(tol)
+        self.gauge = gauge
+        self.r_ref = 1.0
+        self.problem = Problem(mode="area_volume", v=self.v, ring=self.r_ref, gauge=gauge)
+        self.sysm = FastSystem(self.problem, self.n)
+        lay = self.lay = self.sysm.lay
+        y_to, y_sign, e_to, e_sign = _mirror_maps(self.problem, self.n)
+        self.qy = sp.csc_matrix(_sector_basis(y_to, y_sign, 1))
+        self.qe = sp.csc_matrix(_sector_basis(e_to, e_sign, 1))
+        self.qe_t = sp.csr_matrix(self.qe.T)
+        self.i_ring = lay.n_local + lay.names.index("ring_force")
+        self.ring_scale = constraint_scale(self.problem, "ring_force")
+        f_r = np.zeros(lay.size)
+        f_r[self.i_ring] = -1.0 / self.ring_scale
+        self.f_r = self.qe_t @ f_r
+        # the reduced unknowns made of node coordinates: weight 1/√N (an rms displacement)
+        coords = np.asarray(self.qy[: lay.off_w].getnnz(axis=0)).ravel() > 0
+        self.x_weight = np.where(coords, 1.0 / math.sqrt(self.n), 0.0)
+        self.eps = _jacobian_step(self.n)
+        self.deadline = math.inf
+        self.expired = False
+        self.last_reason = ""
+        self.stability_on = False
+        self._state_cache: tuple | None = None
+        self._stab: dict[bytes, Stability | None] = {}
+        self.system = System(self.residual, self.jacobian, self.norm)
+
+    # --- states -------------------------------------------------------------------------
+    def pack(self, rho, z, lam: dict) -> np.ndarray:
+        """x of a contour and its multipliers (the ring force defaults to 0)."""
+        lam = {"ring_force": 0.0, **dict(lam)}
+        return self.qy.T @ self.lay.pack(np.asarray(rho), np.asarray(z), lam)
+
+    def x_of(self, result: Result) -> np.ndarray:
+        return self.pack(result.contour.rho, result.contour.z, result.multipliers)
+
+    def unpack(self, x: np.ndarray):
+        """(ρ, z, multipliers) of x."""
+        rho, z, _, lam = self.lay.unpack(self.qy @ x)
+        rho[0] = rho[-1] = 0.0
+        return rho, z, lam
+
+    def _state(self, x: np.ndarray, r: float):
+        c = self._state_cache
+        if c is not None and c[0] == r and np.array_equal(c[1], x):
+            return c[2:]
+        y = self.qy @ x
+        f, geo, vn = self.sysm.residual(y, y, 0.0)
+        f[self.i_ring] += (self.r_ref - r) / self.ring_scale
+        self._state_cache = (r, x.copy(), y, f, geo, vn)
+        return y, f, geo, vn
+
+    # --- the System callbacks -------------------------------------------------------------
+    def residual(self, x: np.ndarray, r: float) -> np.ndarray:
+        if time.perf_counter() > self.deadline:
+            self.expired = True
+            raise _OutOfTime("wall-time budget reached")
+        return self.qe_t @ self._state(x, r)[1]
+
+    def jacobian(self, x: np.ndarray, r: float):
+        y, f, geo, _ = self._state(x, r)
+        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=self.eps)
+        return self.qe_t @ jac @ self.qy, self.f_r
+
+    def norm(self, f_s: np.ndarray) -> float:
+        """The criterion of :func:`vesicle.solvers.fast` as one number (≤ 1: converged):
+        max|v_n| against the tolerance (or the round-off level, measured as ``fast``
+        does when the residual is within a factor 10 of it), the scaled gauge and
+        constraint rows against 1e-10."""
+        f = self.qe @ f_s
+        nn = self.n + 1
+        vn = float(np.max(np.abs(f[:nn])))
+        rows = float(np.max(np.abs(f[nn:]))) if f.size > nn else 0.0
+        if not (math.isfinite(vn) and math.isfinite(rows)):
+            return math.inf
+        c = self._state_cache
+        chord_min = float(np.min(c[4].chords)) if c is not None else None
+        tol = effective_tol(self.tol, self.n, chord_min)
+        if c is not None and tol < vn <= 10.0 * tol:
+            with contextlib.suppress(*CALLBACK_ERRORS):
+                tol = max(tol, 2.0 * roundoff_noise(self.sysm, c[2], c[5]))
+        return max(vn / tol, rows / _ROW_TOL)
+
+    def check(self, new: Point, prev: Point) -> str | None:
+        """Why a new continuation point is refused (None: accepted): the wall-time budget,
+        a bad shape (:func:`vesicle.solvers.bad_shape`), poles that touch, or a corrector
+        that landed farther than :data:`JUMP_TOL` from the prediction (another branch)."""
+        reason = self._check(new, prev)
+        if reason:
+            self.last_reason = reason
+        return reason
+
+    def _check(self, new: Point, prev: Point) -> str | None:
+        if self.expired:
+            return "wall-time budget reached"
+        try:
+            rho, z, _ = self.unpack(new.x)
+            geo = Geometry(rho, z)
+            bad = bad_shape(geo, self.gauge)
+            if bad:
+                return bad
+            if geo.pole_distance <= 0.0:
+                return "poles in contact"
+            pred = prev.y + (new.s - prev.s) * prev.tangent
+            rho_p, z_p, _ = self.unpack(pred[:-1])
+            jump = float(np.max(np.hypot(rho - rho_p, z - z_p)))
+        except CALLBACK_ERRORS as exc:
+            return f"{type(exc).__name__}: {exc}"
+        if jump > JUMP_TOL:
+            return f"the corrector landed {jump:.3g} R0 from the prediction"
+        return None
+
+    # --- what is stored ---------------------------------------------------------------------
+    def result(self, x: np.ndarray, r: float, steps: int = 0, wall: float = 0.0) -> Result:
+        """The converged state x at ring radius r as a :class:`vesicle.solvers.Result`."""
+        vn = self._state(x, r)[3]
+        rho, z, lam = self.unpack(x)
+        return Result(
+            contour=Contour(rho, z),
+            problem=replace(self.problem, ring=float(r)),
+            multipliers={k: float(val) for k, val in lam.items()},
+            method="fast",
+            status="converged",
+            residual=float(np.max(np.abs(vn))),
+            steps=int(steps),
+            sim_time=0.0,
+            wall_time=wall,
+            tol=self.tol,
+        )
+
+    def stability(self, x: np.ndarray, r: float) -> Stability | None:
+        """:func:`linear_stability` of the state (None if it fails), cached."""
+        key = np.append(x, r).tobytes()
+        if key not in self._stab:
+            try:
+                st = linear_stability(self.result(x, r))
+            except CALLBACK_ERRORS:
+                st = None
+            if len(self._stab) >= _STABILITY_CACHE:
+                self._stab.pop(next(iter(self._stab)))
+            self._stab[key] = st
+        return self._stab[key]
+
+    def tests(self) -> dict:
+        """The test functions of :data:`TESTS` (their zeros: stability changes, the
+        force-free states)."""
+
+        def rate(which):
+            def fn(p: Point) -> float:
+                st = self.stability(p.x, p.lam)
+                return math.nan if st is None else float(getattr(st, which))
+
+            return fn
+
+        def force(p: Point) -> float:
+            return float(self.unpack(p.x)[2]["ring_force"]) / FORCE_UNIT
+
+        return {
+            "growth_symmetric": rate("growth_rate_symmetric"),
+            "growth_antisymmetric": rate("growth_rate_antisymmetric"),
+            "force": force,
+        }
+
+    def reduce(self, x: np.ndarray, r: float) -> dict[str, float]:
+        """The scalars stored per continuation point."""
+        out = {"time": time.perf_counter()}
+        try:
+            rho, z, lam = self.unpack(x)
+            geo = Geometry(rho, z)
+            out.update(
+                energy=geo.energy(self.problem.c0),
+                force=float(lam["ring_force"]) / FORCE_UNIT,
+                sigma=float(lam["sigma"]),
+                pressure=float(lam["pressure"]),
+                pole_distance=geo.pole_distance,
+                pole_curvature=pole_curvature(geo),
+            )
+        except CALLBACK_ERRORS:
+            pass
+        if self.stability_on:
+            st = self.stability(x, r)
+            if st is not None:
+                out.update(
+                    growth_rate=st.growth_rate,
+                    growth_rate_symmetric=st.growth_rate_symmetric,
+                    growth_rate_antisymmetric=st.growth_rate_antisymmetric,
+                    stable=float(st.stable),
+                    stable_symmetric=float(st.stable_symmetric),
+                )
+        return out
+
+    def settings(self, **kw) -> Settings:
+        """The continuation settings of the ring (module docstring), updated by ``kw``."""
+        base = {
+            "mode": "arclength",
+            "newton": "full",
+            "ds": 0.5 * STEP_MAX,
+            "ds_min": STEP_MIN,
+            "ds_max": STEP_MAX,
+            "tol": 1.0,
+            "max_newton": _MAX_NEWTON,
+            "target_newton": 3,
+            "x_weight": self.x_weight,
+            "lam_weight": 1.0,
+            "locate_tol": LOCATE_TOL,
+            "max_steps": MAX_POINTS,
+        }
+        base.update(kw)
+        return Settings(**base)
+
+    def solve_at(self, x: np.ndarray, r: float) -> np.ndarray | None:
+        """The state at exactly r by Newton's method from x (None if it does not
+        converge)."""
+        b = continue_branch(self.system, x, float(r), self.settings(max_steps=0))
+        return None if b.x is None or b.lam.size == 0 else b.x[0]
+
+
+# ----------------------------------------------------------------------------------------
+# following one side of a branch
+# ----------------------------------------------------------------------------------------
 @dataclass
-class _Node:
-    """An accepted state of the continuation."""
+class _Side:
+    """One direction of a branch from its force-free shape, through ``folds`` folds.
 
-    r: float
-    result: Result
+    Points are in the order met, the force-free shape first; ``folds`` per point counts
+    the folds passed to reach it.  ``special`` holds (SpecialPoint, index of the point
+    before it, folds passed).  ``end_r``/``end_reason``: where and why it ended.
+    """
+
+    direction: int
+    r: np.ndarray
+    s: np.ndarray
+    tangent_r: np.ndarray
+    newton: np.ndarray
+    x: np.ndarray
+    folds: np.ndarray
+    reduced: dict[str, np.ndarray]
+    special: list[tuple[SpecialPoint, int, int]]
+    status: str
+    end_r: float
+    end_reason: str
 
 
-def _predict(path: list[_Node], r: float) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Secant predictor from the last two states (the last one alone at the start)."""
-    last = path[-1]
-    rho = last.result.contour.rho.copy()
-    z = last.result.contour.z.copy()
-    lam = dict(last.result.multipliers)
-    lam.setdefault("ring_force", 0.0)
-    if len(path) >= 2 and path[-1].r != path[-2].r:
-        prev = path[-2]
-        a = (r - last.r) / (last.r - prev.r)
-        rho = rho + a * (rho - prev.result.contour.rho)
-        z = z + a * (z - prev.result.contour.z)
-        lam = {k: val + a * (val - prev.result.multipliers.get(k, 0.0)) for k, val in lam.items()}
-    rho[0] = rho[-1] = 0.0
-    return rho, z, lam
+def _follow(
+    sysr: _RingSystem,
+    x0: np.ndarray,
+    r0: float,
+    direction: int,
+    *,
+    folds: int = 0,
+    targets: Sequence[float] = (),
+    lam_min: float = -math.inf,
+    lam_max: float = math.inf,
+    tests: dict | None = None,
+    max_points: int | None = None,
+) -> _Side:
+    """Follow the branch through (x0, r0) in the ``direction`` of r, through ``folds``
+    folds; the run stops at the next fold, at a bound, or where it cannot go on.
+
+    Each fold is located (and the run stopped there) by the engine; the run is then
+    restarted from the fold with its tangent, one step without fold detection (the fold
+    itself is not found twice) and on from there.
+    """
+    base = sysr.settings(
+        direction=direction,
+        targets=tuple(float(t) for t in targets),
+        lam_min=lam_min,
+        lam_max=lam_max,
+        stop_at=("fold",),
+        max_steps=MAX_POINTS if max_points is None else int(max_points),
+    )
+    kw = {"tests": tests, "check": sysr.check, "reduce": sysr.reduce}
+    runs = []
+    passed = 0
+    b = continue_branch(sysr.system, x0, r0, base, **kw)
+    runs.append((b, passed))
+    left = base.max_steps - max(b.lam.size - 1, 0)
+    while b.status == "stopped" and b.special and b.special[-1].kind == "fold" and passed < folds:
+        if left <= 1:
+            break
+        fold = b.last
+        passed += 1
+        bridge = continue_branch(
+            sysr.system,
+            fold.x,
+            fold.lam,
+            replace(base, detect_folds=False, max_steps=1, stop_at=()),
+            tangent=fold.tangent,
+            **kw,
+        )
+        _zeros_at_fold(b, bridge)
+        runs.append((bridge, passed))
+        if bridge.status != "max_steps" or bridge.last is None:
+            b = bridge
+            break
+        b = continue_branch(
+            sysr.system,
+            bridge.last.x,
+            bridge.last.lam,
+            replace(base, max_steps=left - 1),
+            tangent=bridge.last.tangent,
+            **kw,
+        )
+        runs.append((b, passed))
+        left -= max(b.lam.size - 1, 0) + 1
+    return _merge_runs(sysr, runs, direction, b)
+
+
+def _zeros_at_fold(run, bridge) -> None:
+    """A test function that changes sign across a fold without a zero recorded there: its
+    zero was located past the fold point, in the step the run stopped in, and dropped.
+    It is added at the fold (``located`` if the value there is small against the two
+    sides: the symmetric growth rate, which vanishes at the fold itself)."""
+    if run.lam.size < 2 or bridge.lam.size < 2:
+        return
+    fold = run.special[-1]
+    for name, values in run.tests.items():
+        before, after = values[-2], bridge.tests[name][1]
+        last_step = run.lam.size - 2  # the regular point before the fold
+        zeros = [q for q in run.special if q.index >= last_step] + bridge.special
+        zeros = [q for q in zeros if q.kind == "zero" and q.name == name]
+        if not (before * after < 0.0) or len(zeros) % 2:
+            continue
+        small = abs(fold.tests[name]) <= 1e-3 * max(abs(before), abs(after))
+        bridge.special.insert(
+            0,
+            SpecialPoint("zero", "located" if small else "not_located", fold.point, 0, name),
+        )
+
+
+def _merge_runs(sysr: _RingSystem, runs, direction: int, last) -> _Side:
+    """One :class:`_Side` from consecutive runs, each starting where the previous ended
+    (its first point, a repeat, is dropped)."""
+    cols = {k: [] for k in ("r", "s", "tangent_r", "newton", "folds")}
+    xs, reduced, special = [], {}, []
+    offset = 0.0
+    count = 0
+    for b, passed in runs:
+        if b.lam.size == 0:
+            continue
+        first = 0 if count == 0 else 1
+        idx0 = count - first  # merged index of this run's point 0
+        cols["r"].append(b.lam[first:])
+        cols["s"].append(offset + b.s[first:])
+        cols["tangent_r"].append(b.tangent_lam[first:])
+        cols["newton"].append(b.newton[first:])
+        cols["folds"].append(np.full(b.lam.size - first, passed, dtype=int))
+        xs.append(b.x[first:])
+        for key, val in b.reduced.items():
+            reduced.setdefault(key, []).append(val[first:])
+        special += [(q, idx0 + q.index, passed) for q in b.special]
+        offset += float(b.s[-1])
+        count += b.lam.size - first
+    if count == 0:
+        empty = np.zeros(0)
+        return _Side(
+            direction=direction,
+            r=empty,
+            s=empty,
+            tangent_r=empty,
+            newton=np.zeros(0, dtype=int),
+            x=np.zeros((0, sysr.qy.shape[1])),
+            folds=np.zeros(0, dtype=int),
+            reduced={},
+            special=[],
+            status="start_failed",
+            end_r=math.nan,
+            end_reason=last.message,
+        )
+    r = np.concatenate(cols["r"])
+    return _Side(
+        direction=direction,
+        r=r,
+        s=np.concatenate(cols["s"]),
+        tangent_r=np.concatenate(cols["tangent_r"]),
+        newton=np.concatenate(cols["newton"]),
+        x=np.concatenate(xs),
+        folds=np.concatenate(cols["folds"]),
+        reduced={k: np.concatenate(v) for k, v in reduced.items()},
+        special=special,
+        status=last.status,
+        end_r=float(r[-1]),
+        end_reason=_end_reason(sysr, last),
+    )
+
+
+def _end_reason(sysr: _RingSystem, b) -> str:
+    """Why a run ended, in words."""
+    if sysr.expired:
+        return "wall-time budget reached"
+    if b.status == "stopped":
+        q = b.special[-1]
+        what = "fold (the branch turns back)" if q.kind == "fold" else q.kind
+        return f"{what} at r={q.lam:.10g}"
+    if b.status == "bound":
+        return "grid end reached"
+    if b.status == "step_too_small":
+        why = b.message.split(": ", 1)[-1]
+        return f"branch ends near r={b.lam[-1]:.10g}: {why}"
+    return b.message
 
 
 def _solve(v: float, r: float, rho, z, lam, tol: float, max_wall: float, gauge: Gauge) -> Result:
-    """One Newton-like solve at ring radius r from the predicted state; an arithmetic
+    """One Newton-like solve at ring radius r from the given state; an arithmetic
     failure inside the solver is returned as a ``diverged`` result, never raised."""
     problem = Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge)
     t0 = time.perf_counter()
@@ -521,86 +996,28 @@ def _deviation(res: Result, rho: np.ndarray, z: np.ndarray) -> float:
     return float(np.max(np.hypot(c.rho - rho, c.z - z)))
 
 
-@dataclass
-class _Outcome:
-    """How an attempt to reach a target radius ended."""
-
-    status: str
-    result: Result | None
-    message: str
-    substeps: int
-
-
-def _advance(
-    path: list[_Node], r_target: float, v: float, tol: float, deadline: float, gauge: Gauge
-):
-    """Follow the branch from ``path[-1]`` to ``r_target`` by adaptive substeps.
-
-    Appends the accepted states to ``path``; returns an :class:`_Outcome` whose result is
-    the state at ``r_target`` (converged) or the last state tried there (failure).
-    """
-    h = STEP_MAX
-    substeps = 0
-    last_failure = None
-    while True:
-        r0 = path[-1].r
-        gap = r_target - r0
-        if abs(gap) <= 1e-12:
-            return _Outcome("converged", path[-1].result, "", substeps)
-        step = math.copysign(min(h, abs(gap)), gap)
-        # do not leave a sliver to the target
-        if abs(gap - step) < 0.25 * h:
-            step = gap
-        r = r_target if step == gap else r0 + step
-        remaining = deadline - time.perf_counter()
-        if remaining <= 0.0:
-            return _Outcome(
-                "not_converged",
-                last_failure,
-                f"wall-time budget reached at r={r0:.6g} on the way",
-                substeps,
-            )
-        rho, z, lam = _predict(path, r)
-        res = _solve(v, r, rho, z, lam, tol, remaining, gauge)
-        substeps += 1
-        ok = res.status == "converged"
-        dev = _deviation(res, rho, z) if ok else math.inf
-        if ok and dev <= JUMP_TOL:
-            path.append(_Node(r, res))
-            if r == r_target:
-                return _Outcome("converged", res, "", substeps)
-            h = min(1.5 * h, STEP_MAX)
-            continue
-        last_failure = res
-        h *= 0.5
-        if h < STEP_MIN:
-            # the branch ends near r0: one attempt straight at the target, for the record
-            remaining = deadline - time.perf_counter()
-            rho, z, lam = _predict(path[-1:], r_target)
-            final = _solve(v, r_target, rho, z, lam, tol, max(remaining, 1.0), gauge)
-            if final.status == "converged":
-                status = "branch_lost"
-                why = (
-                    f"branch ends near r={r0:.6g}: past it the solve converged only to "
-                    f"another shape ({shape_class(final.geometry)}, node jump "
-                    f"{_deviation(final, rho, z):.3g} R0)"
-                )
-            else:
-                status = final.status if final.status != "failed" else "not_converged"
-                why = f"branch ends near r={r0:.6g}: no converged continuation ({final.message})"
-            final.status = status
-            final.message = why
-            return _Outcome(status, final, why, substeps)
+def _past_the_end(sysr: _RingSystem, side: _Side, r: float, max_wall: float) -> Result:
+    """The record of a radius the branch did not reach: one solve there from the end of
+    the branch; status ``branch_lost`` if it converged (to another shape: the branch does
+    not reach r), else the solver's."""
+    rho, z, lam = sysr.unpack(side.x[-1])
+    final = _solve(sysr.v, r, rho, z, lam, sysr.tol, max_wall, sysr.gauge)
+    where = f"branch ends near r={side.end_r:.6g} ({side.end_reason})"
+    if final.status == "converged":
+        final.status = "branch_lost"
+        final.message = (
+            f"{where}: past it the solve converged only to another shape "
+            f"({shape_class(final.geometry)}, node jump {_deviation(final, rho, z):.3g} R0)"
+        )
+    else:
+        final.status = final.status if final.status != "failed" else "not_converged"
+        final.message = f"{where}: no converged continuation ({final.message})"
+    return final
 
 
-def _path_history(path: list[_Node]) -> dict[str, np.ndarray]:
-    return {
-        "ring_path_r": np.array([p.r for p in path]),
-        "ring_path_energy": np.array([p.result.energy for p in path]),
-        "ring_path_force": np.array(
-            [p.result.multipliers.get("ring_force", 0.0) / (4 * math.pi) for p in path]
-        ),
-    }
+def _at_radius(sysr: _RingSystem, x: np.ndarray, lam: float, r: float) -> np.ndarray | None:
+    """x, or the state at exactly r from it if λ differs from r."""
+    return x if abs(lam - r) <= 1e-12 else sysr.solve_at(x, r)
 
 
 def relax_ring(
@@ -613,7 +1030,7 @@ def relax_ring(
     max_wall: float = 600.0,
 ) -> Result:
     """One ring state: the branch of ``init`` followed from its force-free shape to
-    ``problem.ring`` (module docstring).
+    ``problem.ring`` by pseudo-arclength continuation (module docstring).
 
     Parameters
     ----------
@@ -621,9 +1038,9 @@ def relax_ring(
         limits :func:`vesicle.limits.ring_limits` (two spherical caps, Sec. 4).
     init : ``"prolate"`` or ``"oblate"``: the branch.
     n : grid intervals.
-    method : ``"fast"``; or ``"explicit"``: the path is followed with the fast solver and
-        the final point relaxed by the paper's explicit scheme (which cannot follow a
-        branch in reasonable time), whose result is returned.
+    method : ``"fast"``; or ``"explicit"``: the path is followed by continuation and the
+        final point relaxed by the paper's explicit scheme (which cannot follow a branch
+        in reasonable time), whose result is returned.
     init_v : reduced volume of the start spheroid (default ``problem.v``).
     tol : steady-state tolerance on max |v_n|.
     max_wall : wall-time budget in seconds.
@@ -631,10 +1048,10 @@ def relax_ring(
     Returns
     -------
     Result
-        status ``converged``, ``branch_lost`` (the branch ended before r; the state stored
-        is where a solve at r went, labelled by :func:`analyse`), ``not_converged`` or
-        ``diverged``.  ``history`` holds the path (``ring_path_r``, ``ring_path_energy``,
-        ``ring_path_force``).
+        status ``converged``, ``branch_lost`` (the branch folds, or ends, before r; the
+        state stored is where a solve at r went, labelled by :func:`analyse`),
+        ``not_converged`` or ``diverged``.  ``history`` holds the path (``ring_path_r``,
+        ``ring_path_energy``, ``ring_path_force``).
 
     Raises
     ------
@@ -653,7 +1070,6 @@ def relax_ring(
     n = check_n(n)
     v = float(problem.v)
     r = check_ring_radius(v, problem.ring)
-    deadline = t0 + max_wall
     free = free_shape(v, init, n, init_v=init_v, tol=tol, max_wall=max_wall, gauge=problem.gauge)
     if free.status != "converged" or shape_class(free.geometry) != init:
         free.problem = problem
@@ -663,21 +1079,45 @@ def relax_ring(
             f"{shape_class(free.geometry)}, status {free.status})"
         )
         return free
-    path = [_Node(free.geometry.equator_radius, free)]
-    out = _advance(path, r, v, tol, deadline, problem.gauge)
-    res = out.result if out.result is not None else path[-1].result
-    if method == "explicit" and out.status == "converged":
+    sysr = _RingSystem(v, n, tol, problem.gauge)
+    sysr.deadline = t0 + max_wall
+    r0 = free.geometry.equator_radius
+    x0 = sysr.x_of(free)
+    up = r > r0
+    side = _follow(
+        sysr,
+        x0,
+        r0,
+        1 if up else -1,
+        lam_max=r if up else math.inf,
+        lam_min=-math.inf if up else r,
+    )
+    x = None
+    if side.status == "bound" or abs(r - r0) <= 1e-12:
+        x = _at_radius(sysr, side.x[-1], float(side.r[-1]), r) if side.r.size else None
+    if x is not None:
+        res = sysr.result(x, r, steps=int(side.newton[-1]))
+    elif side.r.size:
+        res = _past_the_end(sysr, side, r, max(t0 + max_wall - time.perf_counter(), 1.0))
+    else:
+        res = free
+        res.problem = problem
+        res.status = "not_converged"
+        res.message = f"the continuation could not start: {side.end_reason}"
+    if method == "explicit" and res.status == "converged":
         res = explicit(
             problem,
             res.contour,
             tol=tol,
-            max_wall=max(deadline - time.perf_counter(), 1.0),
+            max_wall=max(t0 + max_wall - time.perf_counter(), 1.0),
         )
-    res.history = {**res.history, **_path_history(path)}
+    res.history = {
+        **res.history,
+        "ring_path_r": side.r,
+        "ring_path_energy": side.reduced.get("energy", np.zeros(0)),
+        "ring_path_force": side.reduced.get("force", np.zeros(0)),
+    }
     res.wall_time = time.perf_counter() - t0
-    if out.status != "converged":
-        res.status = out.status
-        res.message = out.message
     return res
 
 
@@ -774,6 +1214,95 @@ def energy_force(r: np.ndarray, energy: np.ndarray, segment: np.ndarray) -> np.n
     return out
 
 
+#: how the branches are followed, for the provenance attributes
+_CONTINUATION_NOTE = (
+    "pseudo-arclength continuation in r (vesicle.continuation) of the steady equations of "
+    "FastSystem at inv_dt = 0 restricted to mirror-symmetric states; arclength weight "
+    "1/sqrt(N) on the node coordinates, 0 on the multipliers, 1 on r; folds located where "
+    "dr/ds = 0, test-function zeros by the Illinois method, grid radii solved exactly"
+)
+
+
+def _branch_side(
+    sysr,
+    x0,
+    r0,
+    direction,
+    rs,
+    idx,
+    max_wall_per_point,
+    results,
+    status,
+    substeps,
+    walls,
+    segment,
+    messages,
+) -> tuple[float, str]:
+    """One side of :func:`ring_branch`: the grid radii ``idx`` (in the order met) solved
+    where the branch first passes them; fills the per-point arrays, returns the end."""
+    targets = rs[idx]
+    todo = [i for i in idx if abs(rs[i] - r0) > 1e-12]
+    at_start = [i for i in idx if abs(rs[i] - r0) <= 1e-12]
+    for i in at_start:  # the force-free shape itself
+        results[i] = sysr.result(x0, float(rs[i]))
+        status[i] = "converged"
+        segment[i] = 0
+    if not todo:
+        return r0, "grid end reached"
+    bound = float(rs[todo[-1]])
+    t0 = time.perf_counter()
+    sysr.deadline = t0 + max_wall_per_point * (len(todo) + 1)
+    sysr.expired = False
+    side = _follow(
+        sysr,
+        x0,
+        r0,
+        direction,
+        targets=targets,
+        lam_min=bound if direction < 0 else -math.inf,
+        lam_max=bound if direction > 0 else math.inf,
+    )
+    if side.r.size == 0:  # the continuation could not start from the force-free shape
+        status[todo[0]] = "not_converged"
+        messages[f"{rs[todo[0]]:.10g}"] = f"the continuation could not start: {side.end_reason}"
+        return r0, side.end_reason
+    hits: dict[int, tuple[SpecialPoint, int]] = {}
+    for q, index, _ in side.special:
+        if q.kind not in ("target", "bound") or q.status != "located":
+            continue
+        j = int(np.argmin(np.abs(rs[todo] - q.lam)))
+        if abs(rs[todo[j]] - q.lam) <= 1e-9 and todo[j] not in hits:
+            hits[todo[j]] = (q, index)
+    times = side.reduced.get("time", np.zeros(0))
+    t_prev, i_prev = t0, 0
+    lost = False
+    for i in todo:
+        if i in hits and not lost:
+            q, index = hits[i]
+            x = _at_radius(sysr, q.x, q.lam, float(rs[i]))
+            if x is not None:
+                k = min(index + 1, times.size - 1)
+                t_here = float(times[k]) if times.size else time.perf_counter()
+                results[i] = sysr.result(x, float(rs[i]), steps=q.point.newton)
+                status[i] = "converged"
+                segment[i] = 0
+                substeps[i] = max(index + 1 - i_prev, 1)
+                walls[i] = t_here - t_prev
+                t_prev, i_prev = t_here, index + 1
+                continue
+        if lost:
+            continue
+        # the first radius the branch does not reach: one solve there, for the record
+        lost = True
+        t1 = time.perf_counter()
+        res = _past_the_end(sysr, side, float(rs[i]), max(sysr.deadline - t1, 1.0))
+        results[i] = res
+        status[i] = res.status
+        walls[i] = time.perf_counter() - t1
+        messages[f"{rs[i]:.10g}"] = res.message
+    return side.end_r, side.end_reason
+
+
 def ring_branch(
     v: float,
     rs: Sequence[float] | np.ndarray,
@@ -788,9 +1317,13 @@ def ring_branch(
     keep at mid-arclength for every shape, the mirror-asymmetric perturbations of the
     stability analysis included).
 
-    The branch is followed up and down in r from its force-free shape (module docstring);
-    radii outside the geometric limits get status ``infeasible``, a point that fails keeps
-    its status and its last state, and no point raises.
+    The branch is followed up and down in r from its force-free shape by pseudo-arclength
+    continuation (module docstring), each radius of the grid solved exactly where the
+    branch first passes it; a side stops at its first fold, and the radii beyond it are
+    those of no state of this branch's first pass (the part of the branch past the fold
+    is :func:`ring_branch_full`'s).  Radii outside the geometric limits get status
+    ``infeasible``, a point that fails keeps its status and its last state, and no point
+    raises.
 
     Returns
     -------
@@ -802,7 +1335,8 @@ def ring_branch(
         ``growth_rate``, ``growth_rate_symmetric``, ``status``, ``pole_distance``,
         ``equator_radius``, ``pole_curvature``, ``c2_equator``, ``residual``, ``steps``,
         ``substeps``, ``wall_time``, ``sigma``, ``pressure``, ``rho(r, s)``, ``z(r, s)``;
-        attrs: provenance, the force-free shape, the ends of the branch.
+        attrs: provenance, the force-free shape, the ends of the branch (``upper_end_r``,
+        ``lower_end_r``: the fold, located, or where the side stopped; ``*_end_reason``).
     """
     t_start = time.perf_counter()
     v = check_range("v", v, 0.0, 1.0, lo_open=True)
@@ -827,28 +1361,33 @@ def ring_branch(
     r0 = free.geometry.equator_radius if free_ok else math.nan
     ends = {"upper": (math.nan, "not followed"), "lower": (math.nan, "not followed")}
     if free_ok:
-        up = [i for i in np.flatnonzero(feasible) if rs[i] > r0]
-        down = [i for i in np.flatnonzero(feasible)[::-1] if rs[i] <= r0]
-        for side, order in (("upper", up), ("lower", down)):
-            path = [_Node(r0, free)]
-            lost = False
-            reason = "grid end reached"
-            for i in order:
-                if lost:
-                    continue
-                t0 = time.perf_counter()
-                out = _advance(path, float(rs[i]), v, tol, t0 + max_wall_per_point, gauge)
-                walls[i] = time.perf_counter() - t0
-                substeps[i] = out.substeps
-                status[i] = out.status
-                results[i] = out.result
-                if out.status == "converged":
-                    segment[i] = 0
-                else:
-                    lost = True
-                    reason = out.message
-                    messages[f"{rs[i]:.10g}"] = out.message
-            ends[side] = (path[-1].r, reason)
+        sysr = _RingSystem(v, n, tol, gauge)
+        x0 = sysr.x_of(free)
+        for side_name, direction in (("upper", 1), ("lower", -1)):
+            idx = [
+                int(i)
+                for i in np.flatnonzero(feasible)
+                if (rs[i] > r0 if direction > 0 else rs[i] <= r0)
+            ]
+            idx.sort(key=lambda i: direction * rs[i])
+            if not idx:
+                ends[side_name] = (r0, "grid end reached")
+                continue
+            ends[side_name] = _branch_side(
+                sysr,
+                x0,
+                r0,
+                direction,
+                rs,
+                idx,
+                max_wall_per_point,
+                results,
+                status,
+                substeps,
+                walls,
+                segment,
+                messages,
+            )
     else:
         messages["free"] = (
             f"no force-free {init} at v={v:g}: the start relaxed to a "
@@ -981,9 +1520,13 @@ def ring_branch(
             ),
             "residual": var(num["residual"], dims, "R0 kappa/(eta R0^4)", "final max |v_n|"),
             "steps": var(steps, dims, "1", "Newton iterations of the last solve"),
-            "substeps": var(substeps, dims, "1", "continuation solves to reach the point"),
+            "substeps": var(
+                substeps, dims, "1", "continuation points from the previous grid point to this one"
+            ),
             "wall_time": var(walls, dims, "seconds", "wall-clock time of the point"),
-            "sim_time": var(num["sim_time"], dims, "time", "pseudo-time of the last solve"),
+            "sim_time": var(
+                num["sim_time"], dims, "time", "pseudo-time of the last solve (0: Newton)"
+            ),
             "sigma": var(num["sigma"], dims, "tension", "surface tension (multiplier)"),
             "pressure": var(num["pressure"], dims, "pressure", "pressure (multiplier)"),
             "rho": var(rho, ("r", "s"), "length", "distance from the symmetry axis"),
@@ -1016,10 +1559,11 @@ def ring_branch(
             lower_end_r=ends["lower"][0],
             lower_end_reason=ends["lower"][1],
             branch_criterion="prolate if (H_0 + H_N)/4 > 1 (poles sharper than the unit sphere)",
+            continuation=_CONTINUATION_NOTE,
             jump_criterion=(
-                f"substep accepted if converged and max node distance from the secant "
-                f"prediction <= {JUMP_TOL} R0; halved down to {STEP_MIN} R0 "
-                f"(largest substep {STEP_MAX} R0)"
+                f"a continuation point is accepted if the corrector converged, the shape "
+                f"is sound and no node lies farther than {JUMP_TOL} R0 from the predictor; "
+                f"a refused step is halved, down to {STEP_MIN} (largest step {STEP_MAX})"
             ),
             stability_method=(
                 "finite eigenvalues of -J x = mu B x, J the central-difference Jacobian of "
@@ -1032,6 +1576,381 @@ def ring_branch(
         )
     )
     return ds
+
+
+# ----------------------------------------------------------------------------------------
+# the whole branch, through its folds
+# ----------------------------------------------------------------------------------------
+#: folds a full branch passes on each side of its force-free shape before it stops at the
+#: next one
+FULL_FOLDS = 1
+
+#: smallest ring radius a full branch is followed to (the ring closes as r → 0)
+R_SMALLEST = 0.02
+
+#: two located zeros of one test function closer than this in r are one
+_SAME_R = 1e-6
+
+
+def _special_table(sysr: _RingSystem, sides: list[_Side], r0: float, n_lower: int):
+    """The special points of the two sides, on the merged point index, without repeats:
+    the force zero of the force-free start and a zero found again right after a restart
+    at a fold are dropped."""
+    rows = []
+    for side in sides:
+        lower = side.direction < 0
+        for q, index, passed in side.special:
+            if q.kind == "zero" and q.name == "force" and index == 0 and abs(q.lam - r0) < _SAME_R:
+                continue
+            if any(
+                q.kind == o["kind"] and q.name == o["name"] and abs(q.lam - o["r"]) < _SAME_R
+                for o in rows
+            ):
+                continue
+            point = (n_lower - 1 - index) if lower else (n_lower - 1 + index)
+            red = sysr.reduce(q.x, q.lam)
+            rows.append(
+                {
+                    "kind": q.kind,
+                    "name": q.name or "",
+                    "status": q.status,
+                    "r": float(q.lam),
+                    "segment": -passed if lower else passed,
+                    "point": int(point),
+                    "arclength": -float(side.s[index]) if lower else float(side.s[index]),
+                    "energy": red.get("energy", math.nan),
+                    "force": red.get("force", math.nan),
+                    "growth_rate_symmetric": q.tests.get("growth_symmetric", math.nan),
+                    "growth_rate_antisymmetric": q.tests.get("growth_antisymmetric", math.nan),
+                }
+            )
+    return rows
+
+
+def ring_branch_full(
+    v: float,
+    init: str = "prolate",
+    n: int = 120,
+    *,
+    folds: int = FULL_FOLDS,
+    r_lo: float | None = None,
+    r_hi: float | None = None,
+    tol: float = 1e-8,
+    max_points: int | None = None,
+    max_wall: float = 1800.0,
+    gauge: Gauge = RING_GAUGE,
+) -> xr.Dataset:
+    r"""The whole mirror-symmetric branch of ``init`` at reduced volume ``v``: both
+    directions of r from its force-free shape, each through ``folds`` folds (past the
+    first, the part of the branch that turns back, unstable to a mirror-symmetric mode),
+    stopping at the next fold, at the bounds ``r_lo`` (default max(r_min(v), 0.02)) and
+    ``r_hi`` (default r_max(v)), or where the shape fails (poles in contact, a
+    self-intersection: the reason is in the attributes).
+
+    Along the way the engine locates the folds (dr/ds = 0) and the zeros of the test
+    functions :data:`TESTS`: the largest growth rate of each mirror sector
+    (:func:`linear_stability`; a zero of the symmetric one is a fold, of the
+    antisymmetric one a symmetry-breaking branch point) and the ring force (the
+    force-free states).
+
+    Returns
+    -------
+    xarray.Dataset
+        dim ``point`` in the order of the arclength (from the far end of the lower side,
+        through the force-free shape, to the far end of the upper side) and ``s`` (node
+        index / N): ``r``, ``arclength`` (negative on the lower side), ``segment`` (0 the
+        first pass through the force-free shape, ±k past k folds on the upper/lower side:
+        r is monotone within a segment), ``tangent_r`` (dr/ds), ``energy``, ``force``,
+        ``sigma``, ``pressure``, ``pole_distance``, ``pole_curvature``, ``branch``
+        (label), ``growth_rate``, ``growth_rate_symmetric``,
+        ``growth_rate_antisymmetric``, ``stable``, ``stable_symmetric``, ``newton``,
+        ``rho(point, s)``, ``z(point, s)``; dim ``special``: ``special_kind`` (``fold``,
+        ``zero``, ``bound``, ``branch_point``), ``special_name`` (the test function of a
+        zero), ``special_status``, ``special_r``, ``special_segment``,
+        ``special_point``, ``special_arclength``, ``special_energy``,
+        ``special_force``, ``special_growth_rate_symmetric``,
+        ``special_growth_rate_antisymmetric``; attrs: provenance, the force-free shape,
+        ``lower_end_r``/``upper_end_r`` and their reasons.
+    """
+    t_start = time.perf_counter()
+    v = check_range("v", v, 0.0, 1.0, lo_open=True)
+    init = _check_init(init)
+    n = check_n(n)
+    folds = int(folds)
+    if folds < 0:
+        raise ParameterError("folds", folds, "must be >= 0")
+    r_min, r_max = ring_limits(v)
+    lo = max(r_min, R_SMALLEST) if r_lo is None else float(r_lo)
+    hi = r_max if r_hi is None else float(r_hi)
+    if not 0.0 < lo < hi:
+        raise ParameterError("r_lo", lo, f"need 0 < r_lo < r_hi = {hi:g}")
+    free = free_shape(v, init, n, tol=tol, max_wall=max_wall, gauge=gauge)
+    if free.status != "converged" or shape_class(free.geometry) != init:
+        raise ParameterError(
+            "init",
+            init,
+            f"no force-free {init} at v={v:g} (the start relaxed to a "
+            f"{shape_class(free.geometry)}, status {free.status})",
+        )
+    r0 = free.geometry.equator_radius
+    sysr = _RingSystem(v, n, tol, gauge)
+    sysr.stability_on = True
+    sysr.deadline = t_start + max_wall
+    x0 = sysr.x_of(free)
+    sides = []
+    for direction in (-1, 1):
+        sides.append(
+            _follow(
+                sysr,
+                x0,
+                r0,
+                direction,
+                folds=folds,
+                lam_min=lo,
+                lam_max=hi,
+                tests=sysr.tests(),
+                max_points=max_points,
+            )
+        )
+    lower, upper = sides
+    if lower.r.size == 0 or upper.r.size == 0:
+        raise ParameterError("init", init, f"the continuation could not start at r={r0:.6g}")
+    for side, bound, geom in ((lower, lo, r_min), (upper, hi, r_max)):
+        if side.status == "bound":
+            side.end_reason = (
+                f"geometric limit r={geom:.10g} reached (two spherical caps)"
+                if bound == geom
+                else f"bound of the run r={bound:.10g} reached"
+            )
+    n_lower = lower.r.size
+
+    def joined(a_low, a_up):
+        return np.concatenate((a_low[::-1], a_up[1:]))
+
+    r = joined(lower.r, upper.r)
+    arclength = joined(-lower.s, upper.s)
+    segment = joined(-lower.folds, upper.folds).astype(np.int8)
+    tangent_r = joined(-lower.tangent_r, upper.tangent_r)
+    newton = joined(lower.newton, upper.newton).astype(np.int32)
+    xs = np.concatenate((lower.x[::-1], upper.x[1:]))
+    npt = r.size
+    keys = (
+        "energy",
+        "force",
+        "sigma",
+        "pressure",
+        "pole_distance",
+        "pole_curvature",
+        "growth_rate",
+        "growth_rate_symmetric",
+        "growth_rate_antisymmetric",
+        "stable",
+        "stable_symmetric",
+    )
+    num = {}
+    for k in keys:
+        a = lower.reduced.get(k, np.full(lower.r.size, np.nan))
+        b = upper.reduced.get(k, np.full(upper.r.size, np.nan))
+        num[k] = joined(a, b)
+    rho = np.empty((npt, n + 1))
+    zz = np.empty((npt, n + 1))
+    for i in range(npt):
+        rho[i], zz[i], _ = sysr.unpack(xs[i])
+    label = np.where(num["pole_curvature"] > 1.0, 0, 1).astype(np.int8)
+    label[~np.isfinite(num["pole_curvature"])] = -1
+    flags = {
+        k: np.where(np.isfinite(num[k]), num[k], -1).astype(np.int8)
+        for k in ("stable", "stable_symmetric")
+    }
+    rows = _special_table(sysr, sides, r0, n_lower)
+    rows.sort(key=lambda o: o["arclength"])
+
+    def col(key, dtype=float):
+        return np.array([o[key] for o in rows], dtype=dtype)
+
+    dims = ("point",)
+    sdim = ("special",)
+    ds = xr.Dataset(
+        {
+            "r": var(r, dims, "length", "ring radius (equator radius imposed by the ring)"),
+            "arclength": var(
+                arclength,
+                dims,
+                "1",
+                "continuation arclength from the force-free shape (negative: lower side), "
+                "sqrt(dr^2 + mean node displacement^2)",
+            ),
+            "segment": var(
+                segment,
+                dims,
+                "1",
+                "folds passed from the force-free shape (negative on the lower side)",
+            ),
+            "tangent_r": var(tangent_r, dims, "1", "dr/d(arclength)"),
+            "energy": var(num["energy"], dims, "energy", "bending energy (Eq. 1)"),
+            "force": var(
+                num["force"], dims, "force", "ring force f = F R0/(4 pi kappa), multiplier"
+            ),
+            "sigma": var(num["sigma"], dims, "tension", "surface tension (multiplier)"),
+            "pressure": var(num["pressure"], dims, "pressure", "pressure (multiplier)"),
+            "pole_distance": var(num["pole_distance"], dims, "length", "z_N - z_0"),
+            "pole_curvature": var(
+                num["pole_curvature"], dims, "curvature", "(H_0 + H_N)/4 at the poles"
+            ),
+            "branch": xr.Variable(dims, label, _branch_attrs()),
+            "growth_rate": var(
+                num["growth_rate"], dims, "kappa/(eta R0^4)", "largest growth rate of all modes"
+            ),
+            "growth_rate_symmetric": var(
+                num["growth_rate_symmetric"],
+                dims,
+                "kappa/(eta R0^4)",
+                "largest growth rate of the mirror-symmetric modes",
+            ),
+            "growth_rate_antisymmetric": var(
+                num["growth_rate_antisymmetric"],
+                dims,
+                "kappa/(eta R0^4)",
+                "largest growth rate of the mirror-antisymmetric modes",
+            ),
+            "stable": xr.Variable(
+                dims,
+                flags["stable"],
+                _stability_attrs("linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
+            ),
+            "stable_symmetric": xr.Variable(
+                dims,
+                flags["stable_symmetric"],
+                _stability_attrs("linear stability, mirror-symmetric modes only"),
+            ),
+            "newton": var(newton, dims, "1", "corrector iterations of the point"),
+            "rho": var(rho, ("point", "s"), "length", "distance from the symmetry axis"),
+            "z": var(zz, ("point", "s"), "length", "height along the symmetry axis"),
+            "special_kind": var(
+                col("kind", object), sdim, "1", "fold, zero (of a test function), bound, ..."
+            ),
+            "special_name": var(
+                col("name", object), sdim, "1", "test function of a zero: " + ", ".join(TESTS)
+            ),
+            "special_status": var(
+                col("status", object), sdim, "1", "located, discontinuous or not_located"
+            ),
+            "special_r": var(col("r"), sdim, "length", "ring radius of the special point"),
+            "special_segment": var(
+                col("segment", np.int8), sdim, "1", "segment of the branch it lies on"
+            ),
+            "special_point": var(
+                col("point", np.int32), sdim, "1", "index of the branch point next to it"
+            ),
+            "special_arclength": var(col("arclength"), sdim, "1", "arclength of the point"),
+            "special_energy": var(col("energy"), sdim, "energy", "bending energy there"),
+            "special_force": var(col("force"), sdim, "force", "ring force f there"),
+            "special_growth_rate_symmetric": var(
+                col("growth_rate_symmetric"),
+                sdim,
+                "kappa/(eta R0^4)",
+                "largest mirror-symmetric growth rate there",
+            ),
+            "special_growth_rate_antisymmetric": var(
+                col("growth_rate_antisymmetric"),
+                sdim,
+                "kappa/(eta R0^4)",
+                "largest mirror-antisymmetric growth rate there",
+            ),
+        },
+        coords={
+            "point": var(np.arange(npt), "point", "1", "index along the branch"),
+            "s": var(np.arange(n + 1) / n, "s", "1", "relative arclength s/L (node index / N)"),
+            "special": var(np.arange(len(rows)), "special", "1", "index of the special point"),
+        },
+    )
+    ds.attrs.update(
+        provenance(
+            N=n,
+            tol=tol,
+            v=v,
+            init=init,
+            method="continuation",
+            folds=folds,
+            gauge=gauge.label(),
+            r_lo=lo,
+            r_hi=hi,
+            free_energy=free.energy,
+            free_equator_radius=r0,
+            free_pole_distance=free.geometry.pole_distance,
+            r_min_geom=r_min,
+            r_max_geom=r_max,
+            lower_end_r=lower.end_r,
+            lower_end_reason=lower.end_reason,
+            lower_status=lower.status,
+            upper_end_r=upper.end_r,
+            upper_end_reason=upper.end_reason,
+            upper_status=upper.status,
+            continuation=_CONTINUATION_NOTE,
+            locate_tol=LOCATE_TOL,
+            wall_time_total=time.perf_counter() - t_start,
+        )
+    )
+    return ds
+
+
+@functools.lru_cache(maxsize=8)
+def _system_for(v: float, n: int, tol: float, gauge: Gauge) -> _RingSystem:
+    """A continuation system for the fixed-r solves of :func:`solve_on_branch`."""
+    return _RingSystem(v, n, tol, gauge)
+
+
+def solve_on_branch(
+    ds: xr.Dataset, r: float, segment: int = 0, gauge: Gauge = RING_GAUGE
+) -> Result:
+    """The state at exactly ring radius ``r`` on one segment of a :func:`ring_branch_full`
+    branch: Newton's method at fixed r from the state interpolated linearly between the
+    two points of the segment around r.  ``status`` is ``converged`` or
+    ``not_converged``; ``gauge`` must be the branch's."""
+    sel = np.flatnonzero(ds["segment"].values == int(segment))
+    if sel.size == 0:
+        raise ParameterError("segment", segment, "no point of the branch on this segment")
+    rr = ds["r"].values[sel]
+    if not rr.min() <= r <= rr.max():
+        raise ParameterError(
+            "r", r, f"must lie in [{rr.min():.10g}, {rr.max():.10g}] on segment {segment}"
+        )
+    order = sel[np.argsort(rr)]
+    rs_sorted = ds["r"].values[order]
+    k = int(np.clip(np.searchsorted(rs_sorted, r), 1, order.size - 1)) if order.size > 1 else 0
+    a, b = order[max(k - 1, 0)], order[k]
+    ra, rb = ds["r"].values[a], ds["r"].values[b]
+    theta = 0.0 if rb == ra else (r - ra) / (rb - ra)
+
+    def mix(name):
+        val = ds[name].values
+        return (1 - theta) * val[a] + theta * val[b]
+
+    v, n, tol = float(ds.attrs["v"]), int(ds.attrs["N"]), float(ds.attrs["tol"])
+    sysr = _system_for(v, n, tol, gauge)
+    lam = {
+        "sigma": mix("sigma"),
+        "pressure": mix("pressure"),
+        "ring_force": FORCE_UNIT * mix("force"),
+        "drift": 0.0,
+    }
+    rho, z = mix("rho"), mix("z")
+    x = sysr.solve_at(sysr.pack(rho, z, lam), float(r))
+    if x is not None:
+        return sysr.result(x, float(r))
+    return Result(
+        contour=Contour(rho, z),
+        problem=Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge),
+        multipliers=lam,
+        method="fast",
+        status="not_converged",
+        residual=math.inf,
+        steps=0,
+        sim_time=0.0,
+        wall_time=0.0,
+        tol=tol,
+        message=f"no converged state at r={r:.10g} on segment {segment}",
+    )
 
 
 # ----------------------------------------------------------------------------------------
