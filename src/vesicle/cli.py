@@ -14,6 +14,11 @@ plot       draw a stored shape: a ``relax --out`` file, one point of a phase dat
            surface of revolution, into ``--out F.png`` or ``F.pdf``
 info       what a result file holds: its kind, dims, grid ranges, status counts and
            provenance, in a few lines
+boundaries ``boundaries ring``: the phase boundaries of the ring at one reduced volume,
+           located on the whole branches (r_c, the folds, the zeros of the force, the
+           stability changes; :mod:`vesicle.boundaries`)
+branch     ``branch ring``: the special points along one whole branch (``--out`` stores
+           the branch as netCDF)
 
 Bad input prints one line naming the flag as typed (``--rod``, ``--ring``, ``--v``,
 ``--n``, ...) and its valid range, and exits with status 2.  Where the range depends on
@@ -176,12 +181,21 @@ def _check_plot(args) -> None:
     _int_within("--dpi", args.dpi, 20, 1200)
 
 
+def _check_continuation(args) -> None:
+    _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
+    _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
+    _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
+    _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+
+
 _CHECKS = {
     "relax": _check_relax,
     "limits": _check_limits,
     "stability": _check_stability,
     "impurity": _check_impurity,
     "plot": _check_plot,
+    "boundaries": _check_continuation,
+    "branch": _check_continuation,
 }
 
 #: the flags a library parameter name can come from, per subcommand (several: the one
@@ -221,6 +235,21 @@ _FLAGS = {
         "n_frames": ("--n-frames",),
     },
     "plot": {k: (f"--{k}",) for k in ("v", "ell", "r", "init", "time", "out")},
+    "boundaries": {
+        "v": ("--v",),
+        "N": ("--n",),
+        "n": ("--n",),
+        "tol": ("--tol",),
+        "max_wall": ("--max-wall",),
+    },
+    "branch": {
+        "v": ("--v",),
+        "N": ("--n",),
+        "n": ("--n",),
+        "tol": ("--tol",),
+        "max_wall": ("--max-wall",),
+        "init": ("--init",),
+    },
 }
 
 
@@ -498,7 +527,68 @@ def build_parser() -> argparse.ArgumentParser:
         "provenance attributes in a few lines.",
     )
     info.add_argument("file", metavar="FILE.nc", help="the result file")
+    _add_continuation_parsers(sub, DEFAULT_TOL)
     return p
+
+
+def _add_continuation_parsers(sub, default_tol: float) -> None:
+    """The ``boundaries`` and ``branch`` subcommands (whole branches by continuation)."""
+    common = {
+        "--v": {
+            "type": _float("--v"),
+            "required": True,
+            "metavar": "V",
+            "help": "reduced volume in (0, 1]",
+        },
+        "--n": {"type": _int("--n"), "default": 120, "help": "grid intervals, even (default 120)"},
+        "--tol": {
+            "type": _float("--tol"),
+            "default": default_tol,
+            "help": f"steady-state tolerance on max |v_n| (default {default_tol:g})",
+        },
+        "--max-wall": {
+            "type": _float("--max-wall"),
+            "default": 1800.0,
+            "help": "wall-time budget per branch in seconds (default 1800)",
+        },
+    }
+    bd = sub.add_parser(
+        "boundaries",
+        help="phase boundaries located on whole branches (ring)",
+        description=(
+            "Follow the prolate and oblate ring branches at reduced volume V through their "
+            "folds (pseudo-arclength continuation in r) and print r_c (equal energies, by "
+            "root finding), the folds, the zeros of the ring force and the r where the "
+            "largest growth rate of each mirror sector crosses zero, each located to 1e-8 "
+            "in r at the given N."
+        ),
+    )
+    br = sub.add_parser(
+        "branch",
+        help="special points along one whole branch (ring)",
+        description=(
+            "Follow one ring branch at reduced volume V through its folds and print its "
+            "special points: folds, zeros of the growth rates and of the force, the ends "
+            "and why the branch ends there."
+        ),
+    )
+    for cmd in (bd, br):
+        cmd.add_argument("family", choices=("ring",), help="the filament: ring")
+        for flag, kw in common.items():
+            cmd.add_argument(flag, **kw)
+        cmd.add_argument("--json", action="store_true", help="print one JSON object")
+    br.add_argument(
+        "--init",
+        choices=("prolate", "oblate"),
+        default="prolate",
+        help="the branch (default prolate)",
+    )
+    br.add_argument(
+        "--out",
+        default=None,
+        metavar="F.nc",
+        help="also write the whole branch (ring_branch_full) as netCDF",
+    )
 
 
 def _relax(args) -> dict:
@@ -646,7 +736,48 @@ def _info(args) -> str:
     return viewer.describe(viewer.open_result(args.file), name=str(args.file))
 
 
+def _boundaries(args) -> dict:
+    from .boundaries import ring_boundaries
+
+    return ring_boundaries(args.v, args.n, tol=args.tol, max_wall=args.max_wall)
+
+
+def _branch(args) -> dict:
+    from .boundaries import branch_report
+    from .ring import ring_branch_full
+
+    ds = ring_branch_full(args.v, args.init, args.n, tol=args.tol, max_wall=args.max_wall)
+    out = branch_report(args.v, args.init, args.n, ds=ds)
+    if args.out:
+        from .io import write_netcdf
+
+        write_netcdf(ds, args.out)
+        out["out"] = args.out
+    return out
+
+
+def _print_rows(rows) -> None:
+    for row in rows:
+        print("    " + ", ".join(f"{k} {_fmt(v)}" for k, v in row.items()))
+
+
+def _fmt(v) -> str:
+    return f"{v:.10g}" if isinstance(v, float) else str(v)
+
+
 def _print_human(command: str, out) -> None:
+    if command in ("boundaries", "branch"):
+        for k, v in out.items():
+            if isinstance(v, dict):
+                for name, rows in v.items():
+                    print(f"{k} ({name}):")
+                    _print_rows(rows)
+            elif isinstance(v, list) and v and isinstance(v[0], dict):
+                print(f"{k}:")
+                _print_rows(v)
+            else:
+                print(f"{k:>26s}  {_fmt(v)}")
+        return
     if command == "stability":
         from .stability import format_table
 
@@ -686,6 +817,8 @@ def main(argv=None) -> int:
         "impurity": _impurity,
         "plot": _plot,
         "info": _info,
+        "boundaries": _boundaries,
+        "branch": _branch,
     }
     try:
         _CHECKS.get(args.command, lambda _: None)(args)

@@ -1,0 +1,343 @@
+r"""Where the ring's branches end, cross and change stability, located on whole branches.
+
+Everything here reads the datasets of :func:`vesicle.ring.ring_branch_full` (the
+mirror-symmetric branch of each init followed by pseudo-arclength continuation through its
+folds, with the folds and the zeros of the test functions located by the engine to
+:data:`vesicle.ring.LOCATE_TOL` in r) and returns plain dicts (JSON-ready: floats, strings,
+lists, None), which ``vesicle boundaries ring`` and ``vesicle branch ring`` print.
+
+``r_c``
+    The first-order transition: the ring radius where the prolate and oblate energies are
+    equal, on the first pass of each branch (segment 0).  Bracketed by the sign change of
+    E_prolate − E_oblate interpolated between the continuation points of the two branches,
+    then found by Brent's method on the difference of two Newton solves at fixed r, one on
+    each branch (:func:`vesicle.ring.solve_on_branch`), to :data:`XTOL` in r.
+``*_fold``
+    The first fold on each side of the force-free shape (the end of the first pass; past
+    it the branch turns back, unstable to a mirror-symmetric mode).
+``*_force_zero``
+    The first zero of the ring force past the force-free shape (an energy maximum along
+    the branch: where a ring that can only push, or only pull, lets go).
+stability changes
+    The zeros of the largest growth rate of each mirror sector along the branch; each is
+    reported with the side of r (``above``/``below``) on which the sector is unstable, or
+    ``past the fold`` for a zero at a fold.  A zero in the antisymmetric sector is a
+    symmetry-breaking branch point, one in the symmetric sector a fold.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+from scipy.optimize import brentq
+
+from . import ring
+from .gauge import RING as RING_GAUGE
+from .gauge import Gauge
+
+__all__ = [
+    "XTOL",
+    "branch_report",
+    "energy_crossing",
+    "ring_boundaries",
+    "special_points",
+    "stability_changes",
+]
+
+#: tolerance in r of the root finding for r_c
+XTOL = 1e-10
+
+#: a shape whose poles are closer than this (R0) when the branch ends has them in contact
+POLE_CONTACT = 1e-2
+
+#: sectors of the growth-rate test functions
+_SECTORS = {"growth_symmetric": "symmetric", "growth_antisymmetric": "antisymmetric"}
+
+
+def _num(x) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def special_points(ds: xr.Dataset) -> list[dict]:
+    """The special points of a :func:`vesicle.ring.ring_branch_full` dataset, in the
+    order of the arclength: kind, test-function name, locating status, r, segment,
+    side of the force-free shape, energy, force and the two largest growth rates."""
+    out = []
+    for i in range(ds.sizes.get("special", 0)):
+        s = float(ds["special_arclength"].values[i])
+        out.append(
+            {
+                "kind": str(ds["special_kind"].values[i]),
+                "name": str(ds["special_name"].values[i]) or None,
+                "status": str(ds["special_status"].values[i]),
+                "r": _num(ds["special_r"].values[i]),
+                "segment": int(ds["special_segment"].values[i]),
+                "side": "upper" if s > 0 else "lower" if s < 0 else "start",
+                "energy": _num(ds["special_energy"].values[i]),
+                "force": _num(ds["special_force"].values[i]),
+                "growth_rate_symmetric": _num(ds["special_growth_rate_symmetric"].values[i]),
+                "growth_rate_antisymmetric": _num(
+                    ds["special_growth_rate_antisymmetric"].values[i]
+                ),
+            }
+        )
+    return out
+
+
+def _neighbours(ds: xr.Dataset, s: float) -> tuple[int | None, int | None]:
+    """The branch points just before and just after arclength s."""
+    a = ds["arclength"].values
+    before = np.flatnonzero(a < s)
+    after = np.flatnonzero(a > s)
+    return (int(before[-1]) if before.size else None, int(after[0]) if after.size else None)
+
+
+def stability_changes(ds: xr.Dataset) -> list[dict]:
+    """The zeros of the largest growth rate of each mirror sector along a full branch,
+    each with the side of r where the sector is unstable (module docstring)."""
+    out = []
+    for i in range(ds.sizes.get("special", 0)):
+        name = str(ds["special_name"].values[i])
+        if str(ds["special_kind"].values[i]) != "zero" or name not in _SECTORS:
+            continue
+        r0 = float(ds["special_r"].values[i])
+        s0 = float(ds["special_arclength"].values[i])
+        key = f"growth_rate_{_SECTORS[name]}"
+        a, b = _neighbours(ds, s0)
+        unstable = None
+        if a is not None and b is not None:
+            ra, rb = float(ds["r"].values[a]), float(ds["r"].values[b])
+            ma, mb = float(ds[key].values[a]), float(ds[key].values[b])
+            if (ra - r0) * (rb - r0) > 0:  # both on one side in r: the zero is at a fold
+                unstable = "past the fold"
+            elif math.isfinite(ma) and math.isfinite(mb) and ra != rb:
+                unstable = "above" if (mb - ma) * (rb - ra) > 0 else "below"
+        out.append(
+            {
+                "sector": _SECTORS[name],
+                "r": _num(r0),
+                "segment": int(ds["special_segment"].values[i]),
+                "side": "upper" if s0 > 0 else "lower",
+                "unstable": unstable,
+                "status": str(ds["special_status"].values[i]),
+            }
+        )
+    return out
+
+
+def _first(ds: xr.Dataset, kind: str, side: str, name: str | None = None) -> float | None:
+    """r of the special point of ``kind`` (and test ``name``) on segment 0 nearest to the
+    force-free shape on ``side``."""
+    best = None
+    for i in range(ds.sizes.get("special", 0)):
+        if str(ds["special_kind"].values[i]) != kind or int(ds["special_segment"].values[i]):
+            continue
+        if name is not None and str(ds["special_name"].values[i]) != name:
+            continue
+        s = float(ds["special_arclength"].values[i])
+        if (s > 0) != (side == "upper") or s == 0:
+            continue
+        if best is None or abs(s) < abs(best[0]):
+            best = (s, float(ds["special_r"].values[i]))
+    return None if best is None else best[1]
+
+
+def _end(ds: xr.Dataset, side: str) -> tuple[float | None, str]:
+    """Where one side of a full branch ends and why (``pole contact`` when the poles
+    meet)."""
+    r = _num(ds.attrs[f"{side}_end_r"])
+    reason = str(ds.attrs[f"{side}_end_reason"])
+    end = 0 if side == "lower" else -1
+    pd = float(ds["pole_distance"].values[end])
+    contact = "self-intersection" in reason or "poles in contact" in reason
+    if contact and math.isfinite(pd) and pd < POLE_CONTACT:
+        reason = f"pole contact (pole distance {pd:.3g} at the last point; {reason})"
+    return r, reason
+
+
+def _segment0(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
+    sel = ds["segment"].values == 0
+    r = ds["r"].values[sel]
+    e = ds["energy"].values[sel]
+    order = np.argsort(r)
+    return r[order], e[order]
+
+
+def energy_crossing(
+    ds_prolate: xr.Dataset,
+    ds_oblate: xr.Dataset,
+    gauge: Gauge = RING_GAUGE,
+    xtol: float = XTOL,
+) -> dict:
+    """r_c, where the prolate and oblate energies are equal on the first pass of each
+    branch (module docstring).
+
+    Returns ``{"r_c", "energy", "bracket", "evaluations"}``; ``r_c`` is None where the two
+    energies do not cross (prolate lower below, higher above) where both branches exist.
+    """
+    rp, ep = _segment0(ds_prolate)
+    ro, eo = _segment0(ds_oblate)
+    none = {"r_c": None, "energy": None, "bracket": None, "evaluations": 0}
+    if rp.size < 2 or ro.size < 2:
+        return none
+    lo, hi = max(rp[0], ro[0]), min(rp[-1], ro[-1])
+    x = np.unique(np.concatenate((rp, ro)))
+    x = x[(x >= lo) & (x <= hi)]
+    if x.size < 2:
+        return none
+    d = np.interp(x, rp, ep) - np.interp(x, ro, eo)
+    k = next((i for i in range(x.size - 1) if d[i] < 0.0 <= d[i + 1]), None)
+    if k is None:
+        lower = "prolate" if d[0] < 0 else "oblate"
+        return {
+            **none,
+            "note": f"no crossing on [{lo:.6g}, {hi:.6g}], where both first passes exist: "
+            f"the {lower} is lower at its start",
+        }
+    count = 0
+    energies: dict[float, tuple[float, float]] = {}
+
+    def gap(r: float) -> float:
+        nonlocal count
+        count += 1
+        pro = ring.solve_on_branch(ds_prolate, r, 0, gauge)
+        obl = ring.solve_on_branch(ds_oblate, r, 0, gauge)
+        if not (pro.converged and obl.converged):
+            raise ArithmeticError(f"no converged state on both branches at r={r:.10g}")
+        energies[r] = (pro.energy, obl.energy)
+        return pro.energy - obl.energy
+
+    a, b = float(x[k]), float(x[k + 1])
+    ga, gb = gap(a), gap(b)
+    # the interpolated sign change brackets the root unless it lies within the
+    # interpolation error of a point: then widen by one point on each side
+    i, j = k, k + 1
+    while ga * gb > 0 and (i > 0 or j < x.size - 1):
+        i, j = max(i - 1, 0), min(j + 1, x.size - 1)
+        a, b = float(x[i]), float(x[j])
+        ga, gb = gap(a), gap(b)
+    if ga * gb > 0:
+        return {**none, "evaluations": count}
+    r_c = float(brentq(gap, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
+    if r_c not in energies:
+        gap(r_c)
+    e_p, e_o = energies[r_c]
+    return {
+        "r_c": r_c,
+        "energy": float(0.5 * (e_p + e_o)),
+        "bracket": [a, b],
+        "evaluations": count,
+    }
+
+
+def _full(v, init, n, tol, gauge, max_wall) -> xr.Dataset:
+    return ring.ring_branch_full(v, init, n, tol=tol, gauge=gauge, max_wall=max_wall)
+
+
+def branch_report(
+    v: float,
+    init: str = "prolate",
+    n: int = 120,
+    *,
+    tol: float = 1e-8,
+    gauge: Gauge = RING_GAUGE,
+    max_wall: float = 1800.0,
+    ds: xr.Dataset | None = None,
+) -> dict:
+    """The special points along one whole branch (``vesicle branch ring``): the
+    force-free shape, both ends with their reasons, every located special point and the
+    stability changes.  ``ds``: an already computed :func:`vesicle.ring.ring_branch_full`
+    dataset of this branch."""
+    if ds is None:
+        ds = _full(v, init, n, tol, gauge, max_wall)
+    lower_r, lower_reason = _end(ds, "lower")
+    upper_r, upper_reason = _end(ds, "upper")
+    return {
+        "family": "ring",
+        "v": float(ds.attrs["v"]),
+        "init": str(ds.attrs["init"]),
+        "N": int(ds.attrs["N"]),
+        "free_r": _num(ds.attrs["free_equator_radius"]),
+        "free_energy": _num(ds.attrs["free_energy"]),
+        "points": int(ds.sizes["point"]),
+        "r_range": [_num(ds["r"].min()), _num(ds["r"].max())],
+        "lower_end": lower_r,
+        "lower_end_reason": lower_reason,
+        "upper_end": upper_r,
+        "upper_end_reason": upper_reason,
+        "upper_fold": _first(ds, "fold", "upper"),
+        "lower_fold": _first(ds, "fold", "lower"),
+        "upper_force_zero": _first(ds, "zero", "upper", "force"),
+        "lower_force_zero": _first(ds, "zero", "lower", "force"),
+        "special_points": special_points(ds),
+        "stability_changes": stability_changes(ds),
+        "wall_time": _num(ds.attrs.get("wall_time_total", math.nan)),
+    }
+
+
+def ring_boundaries(
+    v: float = 0.7,
+    n: int = 120,
+    *,
+    tol: float = 1e-8,
+    gauge: Gauge = RING_GAUGE,
+    max_wall: float = 1800.0,
+    branches: dict[str, xr.Dataset] | None = None,
+) -> dict:
+    """The boundaries of the ring's phase diagram at reduced volume ``v`` and N intervals
+    (``vesicle boundaries ring``), from the two whole branches (module docstring).
+
+    Returns a dict with ``r_c`` (and ``energy_at_r_c``), ``prolate_fold``,
+    ``prolate_force_zero``, ``oblate_fold`` (None if the lower side of the oblate ends
+    otherwise), ``oblate_end`` and ``oblate_end_reason`` (where and why the first pass of
+    the oblate ends toward small r: its fold, or e.g. pole contact), ``oblate_force_zero``,
+    the free radii, the other ends of the two first passes and ``stability_changes``
+    (per branch, :func:`stability_changes`).  ``branches``: already computed
+    :func:`vesicle.ring.ring_branch_full` datasets by init.
+    """
+    t = {} if branches is None else dict(branches)
+    for init in ring.BRANCHES:
+        if init not in t:
+            t[init] = _full(v, init, n, tol, gauge, max_wall)
+    pro, obl = t["prolate"], t["oblate"]
+    cross = energy_crossing(pro, obl, gauge)
+    oblate_fold = _first(obl, "fold", "lower")
+    if oblate_fold is not None:
+        oblate_end, oblate_reason = oblate_fold, "fold"
+    else:
+        oblate_end, oblate_reason = _end(obl, "lower")
+    prolate_fold = _first(pro, "fold", "upper")
+    p_up = (prolate_fold, "fold") if prolate_fold is not None else _end(pro, "upper")
+    p_low = _end(pro, "lower")
+    o_up = _end(obl, "upper")
+    return {
+        "family": "ring",
+        "v": float(pro.attrs["v"]),
+        "N": int(pro.attrs["N"]),
+        "r_c": cross["r_c"],
+        "energy_at_r_c": cross["energy"],
+        **({"r_c_note": cross["note"]} if "note" in cross else {}),
+        "prolate_fold": prolate_fold,
+        "prolate_force_zero": _first(pro, "zero", "upper", "force"),
+        "oblate_fold": oblate_fold,
+        "oblate_end": oblate_end,
+        "oblate_end_reason": oblate_reason,
+        "oblate_force_zero": _first(obl, "zero", "lower", "force"),
+        "prolate_free_r": _num(pro.attrs["free_equator_radius"]),
+        "oblate_free_r": _num(obl.attrs["free_equator_radius"]),
+        "prolate_upper_end": p_up[0],
+        "prolate_upper_end_reason": p_up[1],
+        "prolate_lower_end": p_low[0],
+        "prolate_lower_end_reason": p_low[1],
+        "oblate_upper_end": o_up[0],
+        "oblate_upper_end_reason": o_up[1],
+        "stability_changes": {
+            "prolate": stability_changes(pro),
+            "oblate": stability_changes(obl),
+        },
+        "locate_tol": ring.LOCATE_TOL,
+        "r_c_xtol": XTOL,
+    }
