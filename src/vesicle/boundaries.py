@@ -52,6 +52,9 @@ XTOL = 1e-10
 #: a shape whose poles are closer than this (R0) when the branch ends has them in contact
 POLE_CONTACT = 1e-2
 
+#: a zero of a growth rate this close in r to a fold is at the fold
+_AT_FOLD = 1e-6
+
 #: sectors of the growth-rate test functions
 _SECTORS = {"growth_symmetric": "symmetric", "growth_antisymmetric": "antisymmetric"}
 
@@ -99,16 +102,20 @@ def stability_changes(ds: xr.Dataset) -> list[dict]:
     """The zeros of the largest growth rate of each mirror sector along a full branch,
     each with the side of r where the sector is unstable (module docstring)."""
     out = []
+    kinds = ds["special_kind"].values
+    folds = ds["special_r"].values[kinds == "fold"]
     for i in range(ds.sizes.get("special", 0)):
         name = str(ds["special_name"].values[i])
-        if str(ds["special_kind"].values[i]) != "zero" or name not in _SECTORS:
+        if str(kinds[i]) != "zero" or name not in _SECTORS:
             continue
         r0 = float(ds["special_r"].values[i])
         s0 = float(ds["special_arclength"].values[i])
         key = f"growth_rate_{_SECTORS[name]}"
         a, b = _neighbours(ds, s0)
         unstable = None
-        if a is not None and b is not None:
+        if np.any(np.abs(folds - r0) < _AT_FOLD):
+            unstable = "past the fold"
+        elif a is not None and b is not None:
             ra, rb = float(ds["r"].values[a]), float(ds["r"].values[b])
             ma, mb = float(ds[key].values[a]), float(ds[key].values[b])
             if (ra - r0) * (rb - r0) > 0:  # both on one side in r: the zero is at a fold
