@@ -156,6 +156,7 @@ from .solvers import (
     explicit,
     fast,
     roundoff_noise,
+    unsolved,
 )
 from .units import FORCE_UNIT
 
@@ -976,18 +977,15 @@ def _solve(v: float, r: float, rho, z, lam, tol: float, max_wall: float, gauge: 
             max_wall=max(max_wall, 0.1),
         )
     except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
-        return Result(
-            contour=Contour(rho, z),
-            problem=problem,
-            multipliers=dict(lam),
-            method="fast",
-            status="diverged",
+        return unsolved(
+            problem,
+            Contour(rho, z),
+            "diverged",
+            f"{type(exc).__name__}: {exc}",
+            multipliers=lam,
             residual=math.inf,
-            steps=0,
-            sim_time=0.0,
-            wall_time=time.perf_counter() - t0,
             tol=tol,
-            message=f"{type(exc).__name__}: {exc}",
+            wall_time=time.perf_counter() - t0,
         )
 
 
@@ -1938,18 +1936,14 @@ def solve_on_branch(
     x = sysr.solve_at(sysr.pack(rho, z, lam), float(r))
     if x is not None:
         return sysr.result(x, float(r))
-    return Result(
-        contour=Contour(rho, z),
-        problem=Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge),
+    return unsolved(
+        Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge),
+        Contour(rho, z),
+        "not_converged",
+        f"no converged state at r={r:.10g} on segment {segment}",
         multipliers=lam,
-        method="fast",
-        status="not_converged",
         residual=math.inf,
-        steps=0,
-        sim_time=0.0,
-        wall_time=0.0,
         tol=tol,
-        message=f"no converged state at r={r:.10g} on segment {segment}",
     )
 
 

@@ -104,7 +104,7 @@ from .geometry import Contour, Geometry
 from .io import provenance, status_attrs, status_code, var
 from .limits import check_rod_length
 from .shapes import INIT_NAMES, check_n, initial_shape, resample
-from .solvers import DEFAULT_TOL, Result, explicit, fast
+from .solvers import DEFAULT_TOL, Result, explicit, fast, unsolved
 from .units import AREA_SPHERE, FORCE_UNIT
 
 __all__ = [
@@ -477,11 +477,9 @@ def bulb_tube_start(n: int, v: float, ell: float, gauge: Gauge = DEFAULT_GAUGE) 
         except ValueError:
             return max(ell, lo)
 
-    def equal_chords(curve) -> Contour:
-        return resample(curve, n)
-
     def v_miss(bulb: float) -> float:
-        shape = resample(_one_tube_curve(bulb, tube, length(bulb, equal_chords)), n)
+        curve = _one_tube_curve(bulb, tube, length(bulb, lambda c: resample(c, n)))
+        shape = resample(curve, n)
         return shape.geometry().reduced_volume - v
 
     lo, hi = 0.6 * r0, 1.3 * r0
@@ -522,19 +520,7 @@ def _valid(result: Result, ell: float) -> bool:
 
 def _failed(problem: Problem, contour: Contour, exc: Exception) -> Result:
     """A Result recording that a solve raised (the branch goes on)."""
-    return Result(
-        contour=contour,
-        problem=problem,
-        multipliers={},
-        method="fast",
-        status="failed",
-        residual=math.nan,
-        steps=0,
-        sim_time=0.0,
-        wall_time=0.0,
-        tol=math.nan,
-        message=f"{type(exc).__name__}: {exc}",
-    )
+    return unsolved(problem, contour, "failed", f"{type(exc).__name__}: {exc}")
 
 
 def _fast(problem: Problem, contour: Contour, **kw) -> Result:

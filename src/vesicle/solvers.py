@@ -158,6 +158,34 @@ def _result(method, problem, rho, z, lam, status, residual, steps, t, t0, tol, h
     )
 
 
+def unsolved(
+    problem: Problem,
+    contour: Contour,
+    status: str,
+    message: str,
+    *,
+    multipliers: dict[str, float] | None = None,
+    residual: float = math.nan,
+    tol: float = math.nan,
+    wall_time: float = 0.0,
+) -> Result:
+    """A :class:`Result` for a state no solve converged to (a solve that raised, a radius a
+    branch did not reach): the contour and multipliers given, no steps taken."""
+    return Result(
+        contour=contour,
+        problem=problem,
+        multipliers=dict(multipliers or {}),
+        method="fast",
+        status=status,
+        residual=residual,
+        steps=0,
+        sim_time=0.0,
+        wall_time=wall_time,
+        tol=tol,
+        message=message,
+    )
+
+
 def constraint_scale(problem: Problem, name: str) -> float:
     """The size a constraint residual is divided by: A for the area, V for the volume."""
     if name == "sigma":
