@@ -82,21 +82,9 @@ the phase boundaries off these.
 
 Linear stability
 ----------------
-:func:`linear_stability` linearises the constrained dynamics at a converged point.  The
-unknowns are those of the steady problem, :math:`y = (\rho_1..\rho_{N-1}, z_0..z_N,
-\lambda)`, and the equations are :math:`n\cdot\dot{\vec r}_i = v_{n,i}` at every node,
-the gauge (equal chords) and the constraints, all algebraic but the first.  Linearising,
-:math:`B\,\dot y = -J\,y` with :math:`J` the Jacobian of the steady residual
-:math:`(-v_n, {\rm gauge}, {\rm constraints})` (central coloured differences) and
-:math:`B` the rows :math:`(n_\rho, n_z)` of the normal displacement; the finite
-eigenvalues μ of the pencil :math:`-J x = \mu B x` are the growth rates (the infinite ones
-are the algebraic rows).  On the sphere at fixed area and pressure this gives Eq. 25,
-:math:`\mu_l = -(l+2)(l-1)(l(l+1) - p/2)`, to the discretisation error.  At a
-mirror-symmetric state the pencil commutes with the mirror z → −z and is solved in its
-symmetric and antisymmetric halves, which gives each mode its parity.  ``stable`` uses
-every mode, ``stable_symmetric`` only the mirror-symmetric ones (what a mirror-symmetric
-simulation, like the paper's, can see).  A fold of the branch (in r) is where a symmetric
-eigenvalue reaches zero.
+:func:`linear_stability` (:mod:`vesicle.mirror`) linearises the constrained dynamics at
+a converged point and splits it into its mirror sectors at a symmetric state.  A fold of
+the branch (in r) is where a symmetric eigenvalue reaches zero.
 
 The ring sits at mid-arclength.  A ring that could slide along the membrane has one more
 degree of freedom; at a symmetric state the tie's multiplier vanishes (the tangent is
@@ -115,7 +103,6 @@ prolate at v = 0.7 this is r = 1.137, the paper's jump at r ≈ 1.14.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
 import time
@@ -123,8 +110,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sp
 import xarray as xr
 
 from .continuation import (
@@ -132,7 +117,6 @@ from .continuation import (
     Point,
     Settings,
     SpecialPoint,
-    System,
     continue_branch,
 )
 from .dynamics import (
@@ -144,18 +128,19 @@ from .gauge import Gauge
 from .geometry import Contour, Geometry
 from .io import provenance, status_attrs, status_code, var
 from .limits import check_ring_radius, ring_limits
+from .mirror import (
+    FilamentSystem,
+    Stability,
+    linear_stability,
+    stability_attrs,
+)
 from .shapes import check_n, spheroid
 from .solvers import (
     DEFAULT_TOL,
     METHODS,
-    FastSystem,
     Result,
-    bad_shape,
-    constraint_scale,
-    effective_tol,
     explicit,
     fast,
-    roundoff_noise,
     unsolved,
 )
 from .units import FORCE_UNIT
@@ -292,211 +277,6 @@ def ring2_force(geo: Geometry, r: float, k: int = RING2_OFFSET) -> tuple[float, 
 
 
 # ----------------------------------------------------------------------------------------
-# linear stability of the constrained dynamics
-# ----------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Stability:
-    """Growth rates of the linearised constrained dynamics at an equilibrium.
-
-    Attributes
-    ----------
-    rates : finite eigenvalues μ (1/time, real parts), in decreasing order.
-    parity : +1 mirror-symmetric, −1 antisymmetric, 0 unknown (asymmetric base shape).
-    margin : |μ| below this is undecided.
-    """
-
-    rates: np.ndarray
-    parity: np.ndarray
-    margin: float
-
-    def _largest(self, sel) -> float:
-        r = self.rates[sel]
-        return float(r[0]) if r.size else math.nan
-
-    @property
-    def growth_rate(self) -> float:
-        """Largest growth rate of all modes."""
-        return self._largest(np.ones(self.rates.shape, bool))
-
-    @property
-    def growth_rate_symmetric(self) -> float:
-        """Largest growth rate of the mirror-symmetric modes."""
-        return self._largest(self.parity > 0)
-
-    @property
-    def growth_rate_antisymmetric(self) -> float:
-        """Largest growth rate of the mirror-antisymmetric modes."""
-        return self._largest(self.parity < 0)
-
-    def _flag(self, mu: float) -> int:
-        if not math.isfinite(mu):
-            return -1
-        if mu < -self.margin:
-            return 1
-        if mu > self.margin:
-            return 0
-        return -1
-
-    @property
-    def stable(self) -> int:
-        """1 stable, 0 unstable, −1 undecided (every mode)."""
-        return self._flag(self.growth_rate)
-
-    @property
-    def stable_symmetric(self) -> int:
-        """1 stable, 0 unstable, −1 undecided (mirror-symmetric modes only)."""
-        return self._flag(self.growth_rate_symmetric)
-
-
-def _stability_attrs(long_name: str) -> dict:
-    """Attributes of a stability flag variable (1 stable, 0 unstable, -1 unknown)."""
-    return {
-        "units": "1",
-        "long_name": long_name,
-        "flag_values": np.array([-1, 0, 1], np.int8),
-        "flag_meanings": "unknown unstable stable",
-    }
-
-
-def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float):
-    """(J, B) of the linearised constrained dynamics B ẏ = −J y (module docstring), with
-    the unknowns and rows of :class:`vesicle.solvers.FastSystem` (the gauge's included)."""
-    sysm = FastSystem(problem, contour.n)
-    lay = sysm.lay
-    y = lay.pack(contour.rho, contour.z, lam)
-    r, geo, _ = sysm.residual(y, y, 0.0)
-    jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps).toarray()
-    n = contour.n
-    b = np.zeros_like(jac)
-    n_r, n_z = geo.normal
-    i = np.arange(1, n)
-    b[i, i - 1] = n_r[1:-1]
-    b[np.arange(n + 1), lay.n_rho + np.arange(n + 1)] = n_z
-    return jac, b, geo
-
-
-def _mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The mirror z → −z as signed permutations of the unknowns and of the equations.
-
-    Unknowns: ρ_i ↔ ρ_{N−i} (+), z_i ↔ z_{N−i} (−), the gauge's W_j ↔ W_{N−1−j} (+), the
-    multipliers (+) but the rigid drift (−).  Equations: the normal rows i ↔ N−i (+), the
-    gauge rows i ↔ N−i (−; a difference of chord terms changes sign), the smoothing rows
-    j ↔ N−1−j (+), the constraints (+) but the drift's (−).
-    Returns (target, sign) of each unknown and of each equation.
-    """
-    names = problem.multipliers()
-    m = len(names)
-    n_w = problem.gauge.extra(n)
-    lam_sign = np.array([-1.0 if k == "drift" else 1.0 for k in names])
-    i = np.arange(1, n)
-    k = np.arange(n + 1)
-    j = np.arange(n_w)
-    off_w = 2 * n
-    off_lam = off_w + n_w
-    y_to = np.concatenate(
-        (n - i - 1, n - 1 + (n - k), off_w + (n_w - 1 - j), off_lam + np.arange(m))
-    )
-    y_sign = np.concatenate((np.ones(n - 1), -np.ones(n + 1), np.ones(n_w), lam_sign))
-    e_to = np.concatenate(
-        (n - k, n + 1 + (n - i - 1), off_w + (n_w - 1 - j), off_lam + np.arange(m))
-    )
-    e_sign = np.concatenate((np.ones(n + 1), -np.ones(n - 1), np.ones(n_w), lam_sign))
-    return y_to, y_sign, e_to, e_sign
-
-
-def _sector_basis(to: np.ndarray, sign: np.ndarray, parity: int) -> np.ndarray:
-    """Orthonormal basis (columns) of the vectors x with x[to] * sign = parity * x."""
-    size = to.size
-    cols = []
-    for a in range(size):
-        b = int(to[a])
-        if b < a:
-            continue
-        col = np.zeros(size)
-        if b == a:
-            if sign[a] == parity:
-                col[a] = 1.0
-                cols.append(col)
-            continue
-        col[a] = 1.0 / math.sqrt(2.0)
-        col[b] = parity * sign[a] / math.sqrt(2.0)
-        cols.append(col)
-    return np.array(cols).T
-
-
-def _finite_eigenvalues(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    alpha, beta = sla.eig(a, b, right=False, homogeneous_eigvals=True)
-    finite = np.abs(beta) > 1e-9 * np.abs(alpha)
-    return (alpha[finite] / beta[finite]).real
-
-
-def _jacobian_step(n: int) -> float:
-    """Step of the central differences.  v_n is a fourth difference, so the relative
-    truncation error of a quotient grows like (ε/Δs²)² and its round-off like
-    ε_mach/(ε Δs⁴); 1e-8 (240/N)² keeps both small (tested against other steps for
-    40 ≤ N ≤ 240)."""
-    return min(max(1e-8 * (240.0 / n) ** 2, 1e-9), 1e-6)
-
-
-def linear_stability(result: Result, eps: float | None = None) -> Stability:
-    """Eigenvalues of the linearised constrained dynamics at ``result`` (module docstring).
-
-    At a mirror-symmetric state the pencil commutes with the mirror, so it is split into
-    its symmetric and antisymmetric halves (the parity of each eigenvalue is that of its
-    half, and the cost is a quarter); otherwise the whole pencil is solved and the parity
-    left unknown (0).
-
-    Parameters
-    ----------
-    result : a converged state (any problem: free, rod or ring).
-    eps : step of the central differences of the Jacobian (default
-        :func:`_jacobian_step`).
-    """
-    problem = result.problem
-    if eps is None:
-        eps = _jacobian_step(result.contour.n)
-    jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps)
-    n = geo.n
-    y_to, y_sign, e_to, e_sign = _mirror_maps(problem, n)
-
-    # equivariance: J P_y = P_e J (and B), checked on the computed matrices; the signed
-    # permutations are applied by indexing (no dense products: they would go through a
-    # multithreaded BLAS for nothing)
-    def commutator(a):
-        right = a[:, y_to] * y_sign  # A P_y
-        left = np.empty_like(a)
-        left[e_to] = e_sign[:, None] * a  # P_e A
-        return float(np.max(np.abs(right - left)))
-
-    scale = float(np.max(np.abs(jac)))
-    symmetric = commutator(jac) <= 1e-6 * scale and commutator(b) <= 1e-9
-    rates, parity = [], []
-    if symmetric:
-        for par in (1, -1):
-            qy = sp.csc_matrix(_sector_basis(y_to, y_sign, par))
-            qe_t = sp.csr_matrix(_sector_basis(e_to, e_sign, par).T)
-            if qy.shape[1] != qe_t.shape[0]:
-                symmetric = False
-                break
-
-            def restrict(a, qy=qy, qe_t=qe_t):
-                return np.asarray((qy.T @ (qe_t @ a).T).T)
-
-            mu = _finite_eigenvalues(restrict(-jac), restrict(b))
-            rates.append(mu)
-            parity.append(np.full(mu.size, par))
-    if not symmetric:
-        rates = [_finite_eigenvalues(-jac, b)]
-        parity = [np.zeros(rates[0].size, dtype=int)]
-    mu = np.concatenate(rates)
-    par = np.concatenate(parity).astype(int)
-    order = np.argsort(-mu)
-    mu, par = mu[order], par[order]
-    margin = 1e-8 * float(np.max(np.abs(mu))) if mu.size else 0.0
-    return Stability(rates=mu, parity=par, margin=max(margin, 1e-6))
-
-
-# ----------------------------------------------------------------------------------------
 # continuation
 # ----------------------------------------------------------------------------------------
 def _check_init(init: str) -> str:
@@ -525,200 +305,31 @@ def free_shape(
 # ----------------------------------------------------------------------------------------
 # the continuation system: the steady ring problem on mirror-symmetric states
 # ----------------------------------------------------------------------------------------
-#: tolerance of the (scaled) gauge and constraint rows of a continuation point
-_ROW_TOL = 1e-10
-
 #: the names of the test functions of a full branch: the largest growth rate of each
 #: mirror sector, and the ring force
 TESTS = ("growth_symmetric", "growth_antisymmetric", "force")
 
-#: the stability caches kept per system (test functions, reductions and locations reuse them)
-_STABILITY_CACHE = 32
 
-
-class _OutOfTime(RuntimeError):
-    """The wall-time budget of a continuation run is spent (makes every solve fail)."""
-
-
-class _RingSystem:
+class _RingSystem(FilamentSystem):
     r"""The steady ring problem at reduced volume v and N intervals as a
-    :class:`vesicle.continuation.System` in λ = r, on mirror-symmetric states.
-
-    The unknowns are those of :class:`vesicle.solvers.FastSystem` at inv_dt = 0 (nodes,
-    gauge unknowns, σ, p, the ring force, the drift), restricted to their
-    mirror-symmetric combinations, x = Q_yᵀ y, and the equations to the symmetric
-    combinations of the rows, F_s(x, r) = Q_eᵀ F(Q_y x, r), with Q_y, Q_e the orthonormal
-    bases of the symmetric sectors of :func:`_mirror_maps`.  At a symmetric state F is
-    symmetric, so F_s = 0 is the whole steady problem there; the restriction removes the
-    rigid drift and the antisymmetric directions, so a symmetry-breaking bifurcation is
-    not a singularity of the continuation (it is a zero of the antisymmetric growth rate,
-    a test function) and the branch followed stays symmetric to round-off.  Only the ring
-    row depends on r (ρ_{N/2} − r), so F_r is exact and one system serves every r.
-    """
+    :class:`vesicle.continuation.System` in λ = r, on mirror-symmetric states
+    (:class:`vesicle.mirror.FilamentSystem`; the ring row is ρ_{N/2} − r)."""
 
     def __init__(self, v: float, n: int, tol: float, gauge: Gauge):
         self.v = float(v)
-        self.n = int(n)
-        self.tol = float(tol)
-        self.gauge = gauge
-        self.r_ref = 1.0
-        self.problem = Problem(mode="area_volume", v=self.v, ring=self.r_ref, gauge=gauge)
-        self.sysm = FastSystem(self.problem, self.n)
-        lay = self.lay = self.sysm.lay
-        y_to, y_sign, e_to, e_sign = _mirror_maps(self.problem, self.n)
-        self.qy = sp.csc_matrix(_sector_basis(y_to, y_sign, 1))
-        self.qe = sp.csc_matrix(_sector_basis(e_to, e_sign, 1))
-        self.qe_t = sp.csr_matrix(self.qe.T)
-        self.i_ring = lay.n_local + lay.names.index("ring_force")
-        self.ring_scale = constraint_scale(self.problem, "ring_force")
-        f_r = np.zeros(lay.size)
-        f_r[self.i_ring] = -1.0 / self.ring_scale
-        self.f_r = self.qe_t @ f_r
-        # the reduced unknowns made of node coordinates: weight 1/√N (an rms displacement)
-        coords = np.asarray(self.qy[: lay.off_w].getnnz(axis=0)).ravel() > 0
-        self.x_weight = np.where(coords, 1.0 / math.sqrt(self.n), 0.0)
-        self.eps = _jacobian_step(self.n)
-        self.deadline = math.inf
-        self.expired = False
-        self.last_reason = ""
-        self.stability_on = False
-        self._state_cache: tuple | None = None
-        self._stab: dict[bytes, Stability | None] = {}
-        self.system = System(self.residual, self.jacobian, self.norm)
-
-    # --- states -------------------------------------------------------------------------
-    def pack(self, rho, z, lam: dict) -> np.ndarray:
-        """x of a contour and its multipliers (the ring force defaults to 0)."""
-        lam = {"ring_force": 0.0, **dict(lam)}
-        return self.qy.T @ self.lay.pack(np.asarray(rho), np.asarray(z), lam)
-
-    def x_of(self, result: Result) -> np.ndarray:
-        return self.pack(result.contour.rho, result.contour.z, result.multipliers)
-
-    def unpack(self, x: np.ndarray):
-        """(ρ, z, multipliers) of x."""
-        rho, z, _, lam = self.lay.unpack(self.qy @ x)
-        rho[0] = rho[-1] = 0.0
-        return rho, z, lam
-
-    def _state(self, x: np.ndarray, r: float):
-        c = self._state_cache
-        if c is not None and c[0] == r and np.array_equal(c[1], x):
-            return c[2:]
-        y = self.qy @ x
-        f, geo, vn = self.sysm.residual(y, y, 0.0)
-        f[self.i_ring] += (self.r_ref - r) / self.ring_scale
-        self._state_cache = (r, x.copy(), y, f, geo, vn)
-        return y, f, geo, vn
-
-    # --- the System callbacks -------------------------------------------------------------
-    def residual(self, x: np.ndarray, r: float) -> np.ndarray:
-        if time.perf_counter() > self.deadline:
-            self.expired = True
-            raise _OutOfTime("wall-time budget reached")
-        return self.qe_t @ self._state(x, r)[1]
-
-    def jacobian(self, x: np.ndarray, r: float):
-        y, f, geo, _ = self._state(x, r)
-        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=self.eps)
-        return self.qe_t @ jac @ self.qy, self.f_r
-
-    def norm(self, f_s: np.ndarray) -> float:
-        """The criterion of :func:`vesicle.solvers.fast` as one number (≤ 1: converged):
-        max|v_n| against the tolerance (or the round-off level, measured as ``fast``
-        does when the residual is within a factor 10 of it), the scaled gauge and
-        constraint rows against 1e-10."""
-        f = self.qe @ f_s
-        nn = self.n + 1
-        vn = float(np.max(np.abs(f[:nn])))
-        rows = float(np.max(np.abs(f[nn:]))) if f.size > nn else 0.0
-        if not (math.isfinite(vn) and math.isfinite(rows)):
-            return math.inf
-        c = self._state_cache
-        chord_min = float(np.min(c[4].chords)) if c is not None else None
-        tol = effective_tol(self.tol, self.n, chord_min)
-        if c is not None and tol < vn <= 10.0 * tol:
-            with contextlib.suppress(*CALLBACK_ERRORS):
-                tol = max(tol, 2.0 * roundoff_noise(self.sysm, c[2], c[5]))
-        return max(vn / tol, rows / _ROW_TOL)
-
-    def check(self, new: Point, prev: Point) -> str | None:
-        """Why a new continuation point is refused (None: accepted): the wall-time budget,
-        a bad shape (:func:`vesicle.solvers.bad_shape`), poles that touch, or a corrector
-        that landed farther than :data:`JUMP_TOL` from the prediction (another branch)."""
-        reason = self._check(new, prev)
-        if reason:
-            self.last_reason = reason
-        return reason
-
-    def _check(self, new: Point, prev: Point) -> str | None:
-        if self.expired:
-            return "wall-time budget reached"
-        try:
-            rho, z, _ = self.unpack(new.x)
-            geo = Geometry(rho, z)
-            bad = bad_shape(geo, self.gauge)
-            if bad:
-                return bad
-            if geo.pole_distance <= 0.0:
-                return "poles in contact"
-            pred = prev.y + (new.s - prev.s) * prev.tangent
-            rho_p, z_p, _ = self.unpack(pred[:-1])
-            jump = float(np.max(np.hypot(rho - rho_p, z - z_p)))
-        except CALLBACK_ERRORS as exc:
-            return f"{type(exc).__name__}: {exc}"
-        if jump > JUMP_TOL:
-            return f"the corrector landed {jump:.3g} R0 from the prediction"
-        return None
-
-    # --- what is stored ---------------------------------------------------------------------
-    def result(self, x: np.ndarray, r: float, steps: int = 0, wall: float = 0.0) -> Result:
-        """The converged state x at ring radius r as a :class:`vesicle.solvers.Result`."""
-        vn = self._state(x, r)[3]
-        rho, z, lam = self.unpack(x)
-        return Result(
-            contour=Contour(rho, z),
-            problem=replace(self.problem, ring=float(r)),
-            multipliers={k: float(val) for k, val in lam.items()},
-            method="fast",
-            status="converged",
-            residual=float(np.max(np.abs(vn))),
-            steps=int(steps),
-            sim_time=0.0,
-            wall_time=wall,
-            tol=self.tol,
-        )
-
-    def stability(self, x: np.ndarray, r: float) -> Stability | None:
-        """:func:`linear_stability` of the state (None if it fails), cached."""
-        key = np.append(x, r).tobytes()
-        if key not in self._stab:
-            try:
-                st = linear_stability(self.result(x, r))
-            except CALLBACK_ERRORS:
-                st = None
-            if len(self._stab) >= _STABILITY_CACHE:
-                self._stab.pop(next(iter(self._stab)))
-            self._stab[key] = st
-        return self._stab[key]
+        problem = Problem(mode="area_volume", v=self.v, ring=1.0, gauge=gauge)
+        super().__init__(problem, n, tol, param="ring", load="ring_force", jump_tol=JUMP_TOL)
 
     def tests(self) -> dict:
         """The test functions of :data:`TESTS` (their zeros: stability changes, the
         force-free states)."""
 
-        def rate(which):
-            def fn(p: Point) -> float:
-                st = self.stability(p.x, p.lam)
-                return math.nan if st is None else float(getattr(st, which))
-
-            return fn
-
         def force(p: Point) -> float:
             return float(self.unpack(p.x)[2]["ring_force"]) / FORCE_UNIT
 
         return {
-            "growth_symmetric": rate("growth_rate_symmetric"),
-            "growth_antisymmetric": rate("growth_rate_antisymmetric"),
+            "growth_symmetric": self.rate_test("growth_rate_symmetric"),
+            "growth_antisymmetric": self.rate_test("growth_rate_antisymmetric"),
             "force": force,
         }
 
@@ -738,42 +349,22 @@ class _RingSystem:
             )
         except CALLBACK_ERRORS:
             pass
-        if self.stability_on:
-            st = self.stability(x, r)
-            if st is not None:
-                out.update(
-                    growth_rate=st.growth_rate,
-                    growth_rate_symmetric=st.growth_rate_symmetric,
-                    growth_rate_antisymmetric=st.growth_rate_antisymmetric,
-                    stable=float(st.stable),
-                    stable_symmetric=float(st.stable_symmetric),
-                )
+        out.update(self.stability_reduction(x, r))
         return out
 
     def settings(self, **kw) -> Settings:
         """The continuation settings of the ring (module docstring), updated by ``kw``."""
         base = {
-            "mode": "arclength",
-            "newton": "full",
             "ds": 0.5 * STEP_MAX,
             "ds_min": STEP_MIN,
             "ds_max": STEP_MAX,
-            "tol": 1.0,
             "max_newton": _MAX_NEWTON,
             "target_newton": 3,
-            "x_weight": self.x_weight,
-            "lam_weight": 1.0,
             "locate_tol": LOCATE_TOL,
             "max_steps": MAX_POINTS,
         }
         base.update(kw)
-        return Settings(**base)
-
-    def solve_at(self, x: np.ndarray, r: float) -> np.ndarray | None:
-        """The state at exactly r by Newton's method from x (None if it does not
-        converge)."""
-        b = continue_branch(self.system, x, float(r), self.settings(max_steps=0))
-        return None if b.x is None or b.lam.size == 0 else b.x[0]
+        return super().settings(**base)
 
 
 # ----------------------------------------------------------------------------------------
@@ -1489,12 +1080,12 @@ def ring_branch(
             "stable": xr.Variable(
                 dims,
                 ints["stable"],
-                _stability_attrs("linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
+                stability_attrs("linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
             ),
             "stable_symmetric": xr.Variable(
                 dims,
                 ints["stable_symmetric"],
-                _stability_attrs("linear stability, mirror-symmetric modes only"),
+                stability_attrs("linear stability, mirror-symmetric modes only"),
             ),
             "growth_rate": var(
                 num["growth_rate"], dims, "1/time", "largest growth rate of all modes"
@@ -1814,12 +1405,12 @@ def ring_branch_full(
             "stable": xr.Variable(
                 dims,
                 flags["stable"],
-                _stability_attrs("linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
+                stability_attrs("linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
             ),
             "stable_symmetric": xr.Variable(
                 dims,
                 flags["stable_symmetric"],
-                _stability_attrs("linear stability, mirror-symmetric modes only"),
+                stability_attrs("linear stability, mirror-symmetric modes only"),
             ),
             "newton": var(newton, dims, "1", "corrector iterations of the point"),
             "rho": var(rho, ("point", "s"), "length", "distance from the symmetry axis"),

@@ -1,0 +1,523 @@
+r"""Linear stability of the constrained dynamics at an equilibrium, in its mirror sectors.
+
+Linearisation: :func:`linear_stability` linearises the constrained dynamics at a converged
+point.  The unknowns are those of the steady problem, :math:`y = (\rho_1..\rho_{N-1}, z_0..z_N,
+\lambda)`, and the equations are :math:`n\cdot\dot{\vec r}_i = v_{n,i}` at every node,
+the gauge (equal chords) and the constraints, all algebraic but the first.  Linearising,
+:math:`B\,\dot y = -J\,y` with :math:`J` the Jacobian of the steady residual
+:math:`(-v_n, {\rm gauge}, {\rm constraints})` (central coloured differences) and
+:math:`B` the rows :math:`(n_\rho, n_z)` of the normal displacement; the finite
+eigenvalues μ of the pencil :math:`-J x = \mu B x` are the growth rates (the infinite ones
+are the algebraic rows).  On the sphere at fixed area and pressure this gives Eq. 25,
+:math:`\mu_l = -(l+2)(l-1)(l(l+1) - p/2)`, to the discretisation error.  At a
+mirror-symmetric state the pencil commutes with the mirror z → −z and is solved in its
+symmetric and antisymmetric halves, which gives each mode its parity.  ``stable`` uses
+every mode, ``stable_symmetric`` only the mirror-symmetric ones (what a mirror-symmetric
+simulation, like the paper's, can see).  A fold of a branch of symmetric states is where a
+symmetric eigenvalue reaches zero, a symmetry-breaking branch point where an
+antisymmetric one does.
+
+The rod (Sec. 3) and the ring (Sec. 4) both use it: the mirror z → −z maps the unknowns
+and the equations of :class:`vesicle.solvers.FastSystem` onto themselves
+(:func:`mirror_maps`), and :func:`sector_basis` spans a sector, for the continuation
+systems restricted to symmetric states and for branch switching along an
+antisymmetric null vector.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from .continuation import CALLBACK_ERRORS, Point, Settings, System, continue_branch
+from .dynamics import Problem
+from .geometry import Contour, Geometry
+from .solvers import (
+    FastSystem,
+    Result,
+    bad_shape,
+    constraint_scale,
+    effective_tol,
+    roundoff_noise,
+)
+
+__all__ = [
+    "FilamentSystem",
+    "OutOfTime",
+    "Stability",
+    "jacobian_step",
+    "linear_stability",
+    "mirror_maps",
+    "sector_basis",
+    "stability_attrs",
+]
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Growth rates of the linearised constrained dynamics at an equilibrium.
+
+    Attributes
+    ----------
+    rates : finite eigenvalues μ (1/time, real parts), in decreasing order.
+    parity : +1 mirror-symmetric, −1 antisymmetric, 0 unknown (asymmetric base shape).
+    margin : |μ| below this is undecided.
+    """
+
+    rates: np.ndarray
+    parity: np.ndarray
+    margin: float
+
+    def _largest(self, sel) -> float:
+        r = self.rates[sel]
+        return float(r[0]) if r.size else math.nan
+
+    @property
+    def growth_rate(self) -> float:
+        """Largest growth rate of all modes."""
+        return self._largest(np.ones(self.rates.shape, bool))
+
+    @property
+    def growth_rate_symmetric(self) -> float:
+        """Largest growth rate of the mirror-symmetric modes."""
+        return self._largest(self.parity > 0)
+
+    @property
+    def growth_rate_antisymmetric(self) -> float:
+        """Largest growth rate of the mirror-antisymmetric modes."""
+        return self._largest(self.parity < 0)
+
+    def _flag(self, mu: float) -> int:
+        if not math.isfinite(mu):
+            return -1
+        if mu < -self.margin:
+            return 1
+        if mu > self.margin:
+            return 0
+        return -1
+
+    @property
+    def stable(self) -> int:
+        """1 stable, 0 unstable, −1 undecided (every mode)."""
+        return self._flag(self.growth_rate)
+
+    @property
+    def stable_symmetric(self) -> int:
+        """1 stable, 0 unstable, −1 undecided (mirror-symmetric modes only)."""
+        return self._flag(self.growth_rate_symmetric)
+
+
+def stability_attrs(long_name: str) -> dict:
+    """Attributes of a stability flag variable (1 stable, 0 unstable, -1 unknown)."""
+    return {
+        "units": "1",
+        "long_name": long_name,
+        "flag_values": np.array([-1, 0, 1], np.int8),
+        "flag_meanings": "unknown unstable stable",
+    }
+
+
+def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float):
+    """(J, B) of the linearised constrained dynamics B ẏ = −J y (module docstring), with
+    the unknowns and rows of :class:`vesicle.solvers.FastSystem` (the gauge's included)."""
+    sysm = FastSystem(problem, contour.n)
+    lay = sysm.lay
+    y = lay.pack(contour.rho, contour.z, lam)
+    r, geo, _ = sysm.residual(y, y, 0.0)
+    jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps).toarray()
+    n = contour.n
+    b = np.zeros_like(jac)
+    n_r, n_z = geo.normal
+    i = np.arange(1, n)
+    b[i, i - 1] = n_r[1:-1]
+    b[np.arange(n + 1), lay.n_rho + np.arange(n + 1)] = n_z
+    return jac, b, geo
+
+
+def mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The mirror z → −z as signed permutations of the unknowns and of the equations.
+
+    Unknowns: ρ_i ↔ ρ_{N−i} (+), z_i ↔ z_{N−i} (−), the gauge's W_j ↔ W_{N−1−j} (+), the
+    multipliers (+) but the rigid drift (−).  Equations: the normal rows i ↔ N−i (+), the
+    gauge rows i ↔ N−i (−; a difference of chord terms changes sign), the smoothing rows
+    j ↔ N−1−j (+), the constraints (+) but the drift's (−).
+    Returns (target, sign) of each unknown and of each equation.
+    """
+    names = problem.multipliers()
+    m = len(names)
+    n_w = problem.gauge.extra(n)
+    lam_sign = np.array([-1.0 if k == "drift" else 1.0 for k in names])
+    i = np.arange(1, n)
+    k = np.arange(n + 1)
+    j = np.arange(n_w)
+    off_w = 2 * n
+    off_lam = off_w + n_w
+    y_to = np.concatenate(
+        (n - i - 1, n - 1 + (n - k), off_w + (n_w - 1 - j), off_lam + np.arange(m))
+    )
+    y_sign = np.concatenate((np.ones(n - 1), -np.ones(n + 1), np.ones(n_w), lam_sign))
+    e_to = np.concatenate(
+        (n - k, n + 1 + (n - i - 1), off_w + (n_w - 1 - j), off_lam + np.arange(m))
+    )
+    e_sign = np.concatenate((np.ones(n + 1), -np.ones(n - 1), np.ones(n_w), lam_sign))
+    return y_to, y_sign, e_to, e_sign
+
+
+def sector_basis(to: np.ndarray, sign: np.ndarray, parity: int) -> np.ndarray:
+    """Orthonormal basis (columns) of the vectors x with x[to] * sign = parity * x."""
+    size = to.size
+    cols = []
+    for a in range(size):
+        b = int(to[a])
+        if b < a:
+            continue
+        col = np.zeros(size)
+        if b == a:
+            if sign[a] == parity:
+                col[a] = 1.0
+                cols.append(col)
+            continue
+        col[a] = 1.0 / math.sqrt(2.0)
+        col[b] = parity * sign[a] / math.sqrt(2.0)
+        cols.append(col)
+    return np.array(cols).T
+
+
+def _finite_eigenvalues(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    alpha, beta = sla.eig(a, b, right=False, homogeneous_eigvals=True)
+    finite = np.abs(beta) > 1e-9 * np.abs(alpha)
+    return (alpha[finite] / beta[finite]).real
+
+
+def jacobian_step(n: int) -> float:
+    """Step of the central differences.  v_n is a fourth difference, so the relative
+    truncation error of a quotient grows like (ε/Δs²)² and its round-off like
+    ε_mach/(ε Δs⁴); 1e-8 (240/N)² keeps both small (tested against other steps for
+    40 ≤ N ≤ 240)."""
+    return min(max(1e-8 * (240.0 / n) ** 2, 1e-9), 1e-6)
+
+
+def linear_stability(result: Result, eps: float | None = None) -> Stability:
+    """Eigenvalues of the linearised constrained dynamics at ``result`` (module docstring).
+
+    At a mirror-symmetric state the pencil commutes with the mirror, so it is split into
+    its symmetric and antisymmetric halves (the parity of each eigenvalue is that of its
+    half, and the cost is a quarter); otherwise the whole pencil is solved and the parity
+    left unknown (0).
+
+    Parameters
+    ----------
+    result : a converged state (any problem: free, rod or ring).
+    eps : step of the central differences of the Jacobian (default
+        :func:`jacobian_step`).
+    """
+    problem = result.problem
+    if eps is None:
+        eps = jacobian_step(result.contour.n)
+    jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps)
+    n = geo.n
+    y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
+
+    # equivariance: J P_y = P_e J (and B), checked on the computed matrices; the signed
+    # permutations are applied by indexing (no dense products: they would go through a
+    # multithreaded BLAS for nothing)
+    def commutator(a):
+        right = a[:, y_to] * y_sign  # A P_y
+        left = np.empty_like(a)
+        left[e_to] = e_sign[:, None] * a  # P_e A
+        return float(np.max(np.abs(right - left)))
+
+    scale = float(np.max(np.abs(jac)))
+    symmetric = commutator(jac) <= 1e-6 * scale and commutator(b) <= 1e-9
+    rates, parity = [], []
+    if symmetric:
+        for par in (1, -1):
+            qy = sp.csc_matrix(sector_basis(y_to, y_sign, par))
+            qe_t = sp.csr_matrix(sector_basis(e_to, e_sign, par).T)
+            if qy.shape[1] != qe_t.shape[0]:
+                symmetric = False
+                break
+
+            def restrict(a, qy=qy, qe_t=qe_t):
+                return np.asarray((qy.T @ (qe_t @ a).T).T)
+
+            mu = _finite_eigenvalues(restrict(-jac), restrict(b))
+            rates.append(mu)
+            parity.append(np.full(mu.size, par))
+    if not symmetric:
+        rates = [_finite_eigenvalues(-jac, b)]
+        parity = [np.zeros(rates[0].size, dtype=int)]
+    mu = np.concatenate(rates)
+    par = np.concatenate(parity).astype(int)
+    order = np.argsort(-mu)
+    mu, par = mu[order], par[order]
+    margin = 1e-8 * float(np.max(np.abs(mu))) if mu.size else 0.0
+    return Stability(rates=mu, parity=par, margin=max(margin, 1e-6))
+
+
+# ----------------------------------------------------------------------------------------
+# a filament problem as a continuation system, in one mirror sector or in the whole space
+# ----------------------------------------------------------------------------------------
+#: tolerance of the (scaled) gauge and constraint rows of a continuation point
+ROW_TOL = 1e-10
+
+#: the stability results kept per system (test functions, reductions and locations reuse
+#: them)
+STABILITY_CACHE = 32
+
+
+class OutOfTime(RuntimeError):
+    """The wall-time budget of a continuation run is spent (makes every solve fail)."""
+
+
+class FilamentSystem:
+    r"""The steady problem of a vesicle held by a filament (the rod's pole separation or
+    the ring's equator radius, λ) as a :class:`vesicle.continuation.System` in λ.
+
+    The unknowns are those of :class:`vesicle.solvers.FastSystem` at inv_dt = 0 (nodes,
+    gauge unknowns, σ, p, the filament force, the drift).  With ``sector="symmetric"`` they
+    are restricted to their mirror-symmetric combinations, x = Q_yᵀ y, and the equations
+    to the symmetric combinations of the rows, F_s(x, λ) = Q_eᵀ F(Q_y x, λ), Q_y, Q_e the
+    orthonormal bases of the symmetric sectors of :func:`mirror_maps`.  At a symmetric
+    state F is symmetric, so F_s = 0 is the whole steady problem there; the restriction
+    removes the rigid drift and the antisymmetric directions, so a symmetry-breaking
+    bifurcation is not a singularity of the continuation (it is a zero of the
+    antisymmetric growth rate, a test function) and the branch followed stays symmetric to
+    round-off.  With ``sector="full"`` x = y (asymmetric states; the drift multiplier
+    fixes the translation).  Only the filament's constraint row depends on λ
+    (``geometry − λ``), so F_λ is exact and one system serves every λ.
+
+    Parameters
+    ----------
+    problem : the problem at a reference λ (``problem.<param>`` set).
+    n : grid intervals N.
+    tol : steady-state tolerance on max |v_n|.
+    param : the Problem field λ sets (``rod`` or ``ring``).
+    load : the multiplier of its constraint (``rod_force`` or ``ring_force``).
+    sector : ``symmetric`` or ``full``.
+    jump_tol : largest distance (R0) a node may land from its predicted position.
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        n: int,
+        tol: float,
+        *,
+        param: str,
+        load: str,
+        sector: str = "symmetric",
+        jump_tol: float = 0.05,
+    ):
+        self.n = int(n)
+        self.tol = float(tol)
+        self.param = param
+        self.load = load
+        self.sector = sector
+        self.jump_tol = float(jump_tol)
+        self.problem = problem
+        self.gauge = problem.gauge
+        self.lam_ref = float(getattr(problem, param))
+        self.sysm = FastSystem(self.problem, self.n)
+        lay = self.lay = self.sysm.lay
+        y_to, y_sign, e_to, e_sign = mirror_maps(self.problem, self.n)
+        if sector == "symmetric":
+            self.qy = sp.csc_matrix(sector_basis(y_to, y_sign, 1))
+            self.qe = sp.csc_matrix(sector_basis(e_to, e_sign, 1))
+        else:
+            self.qy = sp.identity(lay.size, format="csc")
+            self.qe = sp.identity(lay.size, format="csc")
+        self.qe_t = sp.csr_matrix(self.qe.T)
+        # the antisymmetric sectors (null vectors of symmetry-breaking branch points)
+        self.qy_anti = sp.csc_matrix(sector_basis(y_to, y_sign, -1))
+        self.qe_anti = sp.csc_matrix(sector_basis(e_to, e_sign, -1))
+        self.i_load = lay.n_local + lay.names.index(load)
+        self.load_scale = constraint_scale(self.problem, load)
+        f_lam = np.zeros(lay.size)
+        f_lam[self.i_load] = -1.0 / self.load_scale
+        self.f_lam = self.qe_t @ f_lam
+        # the reduced unknowns made of node coordinates: weight 1/√N (an rms displacement)
+        coords = np.asarray(self.qy[: lay.off_w].getnnz(axis=0)).ravel() > 0
+        self.x_weight = np.where(coords, 1.0 / math.sqrt(self.n), 0.0)
+        self.eps = jacobian_step(self.n)
+        self.deadline = math.inf
+        self.expired = False
+        self.last_reason = ""
+        self.stability_on = False
+        self._state_cache: tuple | None = None
+        self._stab: dict[bytes, Stability | None] = {}
+        self.system = System(self.residual, self.jacobian, self.norm)
+
+    # --- states -------------------------------------------------------------------------
+    def pack(self, rho, z, lam: dict) -> np.ndarray:
+        """x of a contour and its multipliers (the filament force defaults to 0)."""
+        lam = {self.load: 0.0, "drift": 0.0, **dict(lam)}
+        lam = {k: lam[k] for k in self.lay.names}
+        return self.qy.T @ self.lay.pack(np.asarray(rho), np.asarray(z), lam)
+
+    def x_of(self, result: Result) -> np.ndarray:
+        return self.pack(result.contour.rho, result.contour.z, result.multipliers)
+
+    def unpack(self, x: np.ndarray):
+        """(ρ, z, multipliers) of x."""
+        rho, z, _, lam = self.lay.unpack(self.qy @ x)
+        rho[0] = rho[-1] = 0.0
+        return rho, z, lam
+
+    def lift(self, x: np.ndarray) -> np.ndarray:
+        """The unknowns y of the whole space for x."""
+        return np.asarray(self.qy @ x).ravel()
+
+    def _state(self, x: np.ndarray, lam: float):
+        c = self._state_cache
+        if c is not None and c[0] == lam and np.array_equal(c[1], x):
+            return c[2:]
+        y = self.qy @ x
+        f, geo, vn = self.sysm.residual(y, y, 0.0)
+        f[self.i_load] += (self.lam_ref - lam) / self.load_scale
+        self._state_cache = (lam, x.copy(), y, f, geo, vn)
+        return y, f, geo, vn
+
+    # --- the System callbacks -------------------------------------------------------------
+    def residual(self, x: np.ndarray, lam: float) -> np.ndarray:
+        if time.perf_counter() > self.deadline:
+            self.expired = True
+            raise OutOfTime("wall-time budget reached")
+        return self.qe_t @ self._state(x, lam)[1]
+
+    def full_jacobian(self, x: np.ndarray, lam: float):
+        """F_y of the whole space at x (sparse)."""
+        y, f, geo, _ = self._state(x, lam)
+        return self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=self.eps)
+
+    def jacobian(self, x: np.ndarray, lam: float):
+        return self.qe_t @ self.full_jacobian(x, lam) @ self.qy, self.f_lam
+
+    def norm(self, f_s: np.ndarray) -> float:
+        """The criterion of :func:`vesicle.solvers.fast` as one number (≤ 1: converged):
+        max|v_n| against the tolerance (or the round-off level, measured as ``fast``
+        does when the residual is within a factor 10 of it), the scaled gauge and
+        constraint rows against :data:`ROW_TOL`."""
+        f = self.qe @ f_s
+        nn = self.n + 1
+        vn = float(np.max(np.abs(f[:nn])))
+        rows = float(np.max(np.abs(f[nn:]))) if f.size > nn else 0.0
+        if not (math.isfinite(vn) and math.isfinite(rows)):
+            return math.inf
+        c = self._state_cache
+        chord_min = float(np.min(c[4].chords)) if c is not None else None
+        tol = effective_tol(self.tol, self.n, chord_min)
+        if c is not None and tol < vn <= 10.0 * tol:
+            with contextlib.suppress(*CALLBACK_ERRORS):
+                tol = max(tol, 2.0 * roundoff_noise(self.sysm, c[2], c[5]))
+        return max(vn / tol, rows / ROW_TOL)
+
+    def check(self, new: Point, prev: Point) -> str | None:
+        """Why a new continuation point is refused (None: accepted): the wall-time budget,
+        a bad shape (:func:`vesicle.solvers.bad_shape`), poles that touch, or a corrector
+        that landed farther than ``jump_tol`` from the prediction (another branch)."""
+        reason = self._check(new, prev)
+        if reason:
+            self.last_reason = reason
+        return reason
+
+    def _check(self, new: Point, prev: Point) -> str | None:
+        if self.expired:
+            return "wall-time budget reached"
+        try:
+            rho, z, _ = self.unpack(new.x)
+            geo = Geometry(rho, z)
+            bad = bad_shape(geo, self.gauge)
+            if bad:
+                return bad
+            if geo.pole_distance <= 0.0:
+                return "poles in contact"
+            pred = prev.y + (new.s - prev.s) * prev.tangent
+            rho_p, z_p, _ = self.unpack(pred[:-1])
+            jump = float(np.max(np.hypot(rho - rho_p, z - z_p)))
+        except CALLBACK_ERRORS as exc:
+            return f"{type(exc).__name__}: {exc}"
+        if jump > self.jump_tol:
+            return f"the corrector landed {jump:.3g} R0 from the prediction"
+        return None
+
+    # --- what is stored ---------------------------------------------------------------------
+    def result(self, x: np.ndarray, lam: float, steps: int = 0, wall: float = 0.0) -> Result:
+        """The converged state x at λ as a :class:`vesicle.solvers.Result`."""
+        vn = self._state(x, lam)[3]
+        rho, z, mult = self.unpack(x)
+        return Result(
+            contour=Contour(rho, z),
+            problem=replace(self.problem, **{self.param: float(lam)}),
+            multipliers={k: float(val) for k, val in mult.items()},
+            method="fast",
+            status="converged",
+            residual=float(np.max(np.abs(vn))),
+            steps=int(steps),
+            sim_time=0.0,
+            wall_time=wall,
+            tol=self.tol,
+        )
+
+    def stability(self, x: np.ndarray, lam: float) -> Stability | None:
+        """:func:`linear_stability` of the state (None if it fails), cached."""
+        key = np.append(x, lam).tobytes()
+        if key not in self._stab:
+            try:
+                st = linear_stability(self.result(x, lam))
+            except CALLBACK_ERRORS:
+                st = None
+            if len(self._stab) >= STABILITY_CACHE:
+                self._stab.pop(next(iter(self._stab)))
+            self._stab[key] = st
+        return self._stab[key]
+
+    def rate_test(self, which: str):
+        """A test function: the growth rate ``which`` (a :class:`Stability` property)."""
+
+        def fn(p: Point) -> float:
+            st = self.stability(p.x, p.lam)
+            return math.nan if st is None else float(getattr(st, which))
+
+        return fn
+
+    def stability_reduction(self, x: np.ndarray, lam: float) -> dict[str, float]:
+        """The growth rates and stability flags of x, for a reduction (empty if the
+        stability is off or fails)."""
+        if not self.stability_on:
+            return {}
+        st = self.stability(x, lam)
+        if st is None:
+            return {}
+        return {
+            "growth_rate": st.growth_rate,
+            "growth_rate_symmetric": st.growth_rate_symmetric,
+            "growth_rate_antisymmetric": st.growth_rate_antisymmetric,
+            "stable": float(st.stable),
+            "stable_symmetric": float(st.stable_symmetric),
+        }
+
+    def settings(self, **kw) -> Settings:
+        """Continuation settings on this system's weights and tolerance (``kw`` must give
+        the steps)."""
+        base = {
+            "mode": "arclength",
+            "newton": "full",
+            "tol": 1.0,
+            "x_weight": self.x_weight,
+            "lam_weight": 1.0,
+        }
+        base.update(kw)
+        return Settings(**base)
+
+    def solve_at(self, x: np.ndarray, lam: float, **kw) -> np.ndarray | None:
+        """The state at exactly λ by Newton's method from x (None if it does not
+        converge)."""
+        b = continue_branch(self.system, x, float(lam), self.settings(max_steps=0, **kw))
+        return None if b.x is None or b.lam.size == 0 else b.x[0]
