@@ -27,7 +27,9 @@ stability changes
 
 from __future__ import annotations
 
+import itertools
 import math
+import time
 
 import numpy as np
 import xarray as xr
@@ -42,6 +44,8 @@ __all__ = [
     "branch_report",
     "energy_crossing",
     "ring_boundaries",
+    "rod_boundaries",
+    "rod_stability_changes",
     "special_points",
     "stability_changes",
 ]
@@ -348,3 +352,256 @@ def ring_boundaries(
         "locate_tol": ring.LOCATE_TOL,
         "r_c_xtol": XTOL,
     }
+
+
+# ----------------------------------------------------------------------------------------
+# the rod (Sec. 3)
+# ----------------------------------------------------------------------------------------
+#: the rod's growth-rate test functions and their sectors
+_ROD_SECTORS = {"growth_symmetric": "symmetric", "growth_antisymmetric": "antisymmetric"}
+
+#: amplitude of the first step off the symmetric branch at its branch point (W-norm)
+ROD_SWITCH_AMPLITUDE = 0.02
+
+#: how far past the branch point the one-tube branch is followed by ``rod_boundaries``
+ROD_ONE_TUBE_REACH = 0.6
+
+
+def _point_dict(q, reduce) -> dict:
+    """A special point of a rod run as a JSON row."""
+    red = reduce(q.point.x, q.point.lam)
+    return {
+        "kind": q.kind,
+        "name": q.name,
+        "status": q.status,
+        "ell": _num(q.lam),
+        "energy": _num(red.get("energy", math.nan)),
+        "force_multiplier": _num(red.get("force_multiplier", math.nan)),
+        "asymmetry": _num(red.get("asymmetry", math.nan)),
+        "growth_rate_symmetric": _num(q.tests.get("growth_symmetric", math.nan)),
+        "growth_rate_antisymmetric": _num(q.tests.get("growth_antisymmetric", math.nan)),
+    }
+
+
+def rod_stability_changes(branch) -> list[dict]:
+    """The zeros of the largest growth rate of each mirror sector along a rod run, each
+    with the side of ℓ (``above``/``below``) on which the sector is unstable."""
+    out = []
+    for q in branch.special:
+        if q.kind != "zero" or q.name not in _ROD_SECTORS:
+            continue
+        i = q.index
+        unstable = None
+        if i + 1 < branch.lam.size:
+            la, lb = float(branch.lam[i]), float(branch.lam[i + 1])
+            ma, mb = float(branch.tests[q.name][i]), float(branch.tests[q.name][i + 1])
+            if la != lb and ma * mb < 0:
+                unstable = "above" if (mb > 0) == (lb > la) else "below"
+        out.append(
+            {
+                "sector": _ROD_SECTORS[q.name],
+                "ell": _num(q.lam),
+                "status": q.status,
+                "unstable": unstable,
+            }
+        )
+    return out
+
+
+def _first_zero(branch, name: str, rising: bool | None = None) -> float | None:
+    """ℓ of the first located zero of the test ``name`` (rising: the value turns
+    positive along the branch)."""
+    for q in branch.specials("zero", name):
+        if q.status != "located":
+            continue
+        i = q.index
+        after = branch.tests[name][i + 1] if i + 1 < branch.lam.size else math.nan
+        if rising is not None and math.isfinite(after) and (after > 0) != rising:
+            continue
+        return float(q.lam)
+    return None
+
+
+def _stable_ranges(branch, ell_lo: float, ell_hi: float) -> list[list[float]]:
+    """The ℓ intervals of a run (monotone in ℓ) on which every growth rate is negative,
+    with the ends at the located zeros."""
+    cuts = sorted(
+        float(q.lam)
+        for q in branch.special
+        if q.kind == "zero" and q.name in _ROD_SECTORS and q.status == "located"
+    )
+    edges = [ell_lo, *[c for c in cuts if ell_lo < c < ell_hi], ell_hi]
+    out = []
+    lam = branch.lam
+    gs, ga = branch.tests["growth_symmetric"], branch.tests["growth_antisymmetric"]
+    for a, b in itertools.pairwise(edges):
+        mid = np.flatnonzero((lam > a) & (lam < b))
+        if mid.size and np.all(gs[mid] < 0) and np.all(ga[mid] < 0):
+            if out and out[-1][1] == a:
+                out[-1][1] = b
+            else:
+                out.append([a, b])
+    return out
+
+
+def _rod_energy_gap(sym_sys, sym, full_sys, one):
+    """E_symmetric − E_one-tube at ℓ by two Newton solves (from the nearest point of each
+    run); raises ArithmeticError where one does not converge."""
+    from .geometry import Geometry
+
+    def energy(sysr, branch, ell):
+        i = int(np.argmin(np.abs(branch.lam - ell)))
+        x = sysr.solve_at(branch.x[i], ell)
+        if x is None:
+            raise ArithmeticError(f"no converged state at ell={ell:.10g}")
+        return Geometry(*sysr.unpack(x)[:2]).energy(0.0)
+
+    def gap(ell: float) -> float:
+        return energy(sym_sys, sym, ell) - energy(full_sys, one, ell)
+
+    return gap
+
+
+def rod_boundaries(
+    v: float = 0.7,
+    n: int = 120,
+    *,
+    tol: float = 1e-8,
+    max_wall: float = 1800.0,
+    gauge: Gauge | None = None,
+) -> dict:
+    """The rod's boundaries at reduced volume ``v`` and N intervals (``vesicle boundaries
+    rod``), located on whole branches by the continuation engine (each to
+    :data:`vesicle.rod.LOCATE_TOL` in ℓ at the given N; ``ell_energy_crossing`` by Brent's
+    method to :data:`XTOL`).
+
+    The symmetric branch is followed in ℓ (pseudo-arclength, through folds) from just
+    below the free pole distance (the rod pulling) to :data:`vesicle.rod.ELL_MAX`, with
+    the growth rates of both mirror sectors at every point; the one-tube branch is
+    reached by switching at its branch point along the antisymmetric null vector.
+
+    Returns a dict (floats, strings, lists, None) with
+    ``ell_free``
+        the zero of the rod force on the symmetric branch: the free shape's pole
+        distance, where the rod starts to push;
+    ``ell_protrusion``
+        the paper's ℓ_c, by :data:`vesicle.rod.PROTRUSION_CRITERION` (stated in
+        ``ell_protrusion_criterion``);
+    ``ell_branch_point``
+        the first zero of the antisymmetric growth rate of the symmetric branch, where the
+        symmetric shape loses stability to a one-tube mode;
+    ``ell_energy_crossing``
+        where the symmetric and the one-tube energies are equal: Brent on E_sym − E_one
+        from two Newton solves if they cross on the one-tube branch; if the one-tube
+        energy is below the symmetric one on the whole branch followed (a supercritical
+        branch point: the difference vanishes quadratically there), the branch point
+        (``energy_crossing_method`` says which);
+    ``ell_metastable_end``
+        subcritical: the fold of the one-tube branch (below it only the symmetric shape
+        exists); supercritical: the upper end of the first range above the energy
+        crossing on which the symmetric shape is linearly stable again although the
+        one-tube shape is lower (None if there is none);
+    ``branch_point_type``
+        ``subcritical`` if the one-tube branch leaves the branch point toward shorter
+        rods, ``supercritical`` toward longer ones;
+    ``symmetric_stable_ranges``, ``stability_changes`` (symmetric and one-tube runs),
+    ``special_points`` and the wall time.
+    """
+    from . import rod
+    from .gauge import POINT_LOAD
+
+    gauge = POINT_LOAD if gauge is None else gauge
+    t0 = time.perf_counter()
+    sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall)
+    ell_free = _first_zero(sym, "force")
+    ell_prot = _first_zero(sym, "protrusion", rising=False)
+    bps = [
+        q
+        for q in sym.specials("zero", "growth_antisymmetric")
+        if q.status == "located" and sym.tests["growth_antisymmetric"][q.index + 1] > 0
+    ]
+    out = {
+        "family": "rod",
+        "v": float(v),
+        "N": int(n),
+        "ell_free": ell_free,
+        "free_pole_distance": float(free.geometry.pole_distance),
+        "ell_protrusion": ell_prot,
+        "ell_protrusion_criterion": rod.PROTRUSION_CRITERION,
+        "ell_branch_point": None,
+        "ell_energy_crossing": None,
+        "energy_crossing_method": None,
+        "ell_metastable_end": None,
+        "ell_metastable_end_criterion": None,
+        "branch_point_type": None,
+        "one_tube_fold": None,
+        "symmetric_end": _num(sym.lam[-1]),
+        "symmetric_end_reason": sym.message,
+    }
+    hi = float(sym.lam.max())
+    lo = ell_free if ell_free is not None else float(sym.lam.min())
+    out["symmetric_stable_ranges"] = _stable_ranges(sym, lo, hi)
+    changes = {"symmetric": rod_stability_changes(sym), "one_tube": []}
+    specials = {"symmetric": [_point_dict(q, sym_sys.reduce) for q in sym.special]}
+    if bps:
+        bp = bps[0]
+        ell_bp = float(bp.lam)
+        out["ell_branch_point"] = ell_bp
+        remaining = max(max_wall - (time.perf_counter() - t0), 1.0)
+        full, one = rod.one_tube_run(
+            sym_sys,
+            bp,
+            amplitude=ROD_SWITCH_AMPLITUDE,
+            ell_min=lo,
+            ell_max=min(hi, ell_bp + ROD_ONE_TUBE_REACH),
+            max_wall=remaining,
+        )
+        changes["one_tube"] = rod_stability_changes(one)
+        specials["one_tube"] = [_point_dict(q, full.reduce) for q in one.special]
+        folds = [float(q.lam) for q in one.specials("fold") if q.status == "located"]
+        out["one_tube_fold"] = folds[0] if folds else None
+        out["one_tube_end"] = _num(one.lam[-1]) if one.lam.size else None
+        out["one_tube_end_reason"] = one.message
+        if one.lam.size > 1:
+            sub = float(one.lam[1]) < ell_bp
+            out["branch_point_type"] = "subcritical" if sub else "supercritical"
+            gap = _rod_energy_gap(sym_sys, sym, full, one)
+            # the first pass of the one-tube branch beyond the branch point
+            ells = [float(e) for e in one.lam[1:] if abs(e - ell_bp) > 1e-3]
+            values = []
+            for e in ells[: min(len(ells), 12)]:
+                try:
+                    values.append((e, gap(e)))
+                except ArithmeticError:
+                    continue
+            cross = next(
+                ((a, b) for (a, ga), (b, gb) in itertools.pairwise(values) if ga * gb < 0.0),
+                None,
+            )
+            if cross is not None:
+                a, b = sorted(cross)
+                out["ell_energy_crossing"] = float(brentq(gap, a, b, xtol=XTOL))
+                out["energy_crossing_method"] = "Brent on E_sym - E_one_tube (Newton solves)"
+            elif values and all(g > 0 for _, g in values):
+                out["ell_energy_crossing"] = ell_bp
+                out["energy_crossing_method"] = (
+                    "branch point: the one-tube energy is below the symmetric one at every "
+                    "point of the one-tube branch followed (differences "
+                    f"{min(g for _, g in values):.3g}..{max(g for _, g in values):.3g})"
+                )
+            if sub:
+                out["ell_metastable_end"] = out["one_tube_fold"]
+                out["ell_metastable_end_criterion"] = "fold of the one-tube branch"
+            else:
+                cross_at = out["ell_energy_crossing"] or ell_bp
+                later = [r for r in out["symmetric_stable_ranges"] if r[0] >= cross_at]
+                out["ell_metastable_end"] = later[0][1] if later else None
+                out["ell_metastable_end_criterion"] = (
+                    "upper end of the first range above the energy crossing on which the "
+                    "symmetric shape is linearly stable (metastable: the one-tube is lower)"
+                )
+    out["stability_changes"] = changes
+    out["special_points"] = specials
+    out["locate_tol"] = rod.LOCATE_TOL
+    out["wall_time"] = time.perf_counter() - t0
+    return out

@@ -94,6 +94,15 @@ import xarray as xr
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
+from .continuation import (
+    CALLBACK_ERRORS,
+    Point,
+    Settings,
+    SpecialPoint,
+    continue_branch,
+    null_vector,
+    switch_branch,
+)
 from .dynamics import Problem
 from .errors import ParameterError, check_choice, check_finite, check_range
 from .gauge import DEFAULT as DEFAULT_GAUGE
@@ -103,6 +112,7 @@ from .gauge import Gauge
 from .geometry import Contour, Geometry
 from .io import provenance, status_attrs, status_code, var
 from .limits import check_rod_length
+from .mirror import FilamentSystem
 from .shapes import INIT_NAMES, check_n, initial_shape, resample
 from .solvers import DEFAULT_TOL, Result, explicit, fast, unsolved
 from .units import AREA_SPHERE, FORCE_UNIT
@@ -1282,3 +1292,214 @@ def critical_length(
     x1, y1 = fine[i_steep], float(spline(fine[i_steep]))
     x2, y2 = fine[i_mild], float(spline(fine[i_mild]))
     return float((y2 - y1 + s1 * x1 - s2 * x2) / (s1 - s2))
+
+
+# --------------------------------------------------------------------------- continuation
+# in ℓ by the engine (vesicle.continuation) on the filament system (vesicle.mirror)
+
+#: the names of the test functions along a rod branch: the largest growth rate of each
+#: mirror sector, the rod force (its zero: the free shape's pole distance, where the rod
+#: starts to push) and :func:`protrusion_measure` (its zero: :data:`PROTRUSION_CRITERION`)
+TESTS = ("growth_symmetric", "growth_antisymmetric", "force", "protrusion")
+
+#: steps of the rod continuation in its arclength (ℓ and the rms node displacement)
+STEP_MAX = 0.05
+STEP_MIN = 1e-6
+#: bound on the error in ℓ of every located point
+LOCATE_TOL = 1e-7
+#: continuation points per run, at most
+MAX_POINTS = 600
+#: corrector iterations before a step is refused
+_MAX_NEWTON = 8
+#: the longest rod followed by the whole-branch runs
+ELL_MAX = 6.0
+
+
+class _RodSystem(FilamentSystem):
+    r"""The steady rod problem at reduced volume v and N intervals as a
+    :class:`vesicle.continuation.System` in λ = ℓ (:class:`vesicle.mirror.FilamentSystem`;
+    the rod row is z_N − z_0 − ℓ), on mirror-symmetric states (``sector="symmetric"``)
+    or on all states (``"full"``, the one-tube branch).  The multiplier takes either sign:
+    a rod that only pushes is released where it turns negative (:func:`rod_branch`)."""
+
+    def __init__(self, v: float, n: int, tol: float, gauge: Gauge, sector: str = "symmetric"):
+        self.v = float(v)
+        problem = Problem(mode="area_volume", v=self.v, rod=2.0, gauge=gauge)
+        super().__init__(problem, n, tol, param="rod", load="rod_force", sector=sector)
+
+    def force(self, x: np.ndarray) -> float:
+        return float(self.unpack(x)[2]["rod_force"]) / FORCE_UNIT
+
+    def tests(self, stability: bool = True) -> dict:
+        """The test functions of :data:`TESTS` (without the growth rates if not
+        ``stability``)."""
+        out = {
+            "force": lambda p: self.force(p.x),
+            "protrusion": lambda p: protrusion_measure(Geometry(*self.unpack(p.x)[:2])),
+        }
+        if stability:
+            out["growth_symmetric"] = self.rate_test("growth_rate_symmetric")
+            out["growth_antisymmetric"] = self.rate_test("growth_rate_antisymmetric")
+        return out
+
+    def reduce(self, x: np.ndarray, ell: float) -> dict[str, float]:
+        """The scalars stored per continuation point."""
+        out = {"time": time.perf_counter()}
+        try:
+            rho, z, lam = self.unpack(x)
+            geo = Geometry(rho, z)
+            out.update(
+                energy=geo.energy(self.problem.c0),
+                force_multiplier=float(lam["rod_force"]) / FORCE_UNIT,
+                sigma=float(lam["sigma"]),
+                pressure=float(lam["pressure"]),
+                pole_distance=geo.pole_distance,
+                protrusion=protrusion_measure(geo),
+                asymmetry=asymmetry(geo),
+            )
+        except CALLBACK_ERRORS:
+            pass
+        out.update(self.stability_reduction(x, ell))
+        return out
+
+    def settings(self, **kw) -> Settings:
+        base = {
+            "ds": 0.5 * STEP_MAX,
+            "ds_min": STEP_MIN,
+            "ds_max": STEP_MAX,
+            "max_newton": _MAX_NEWTON,
+            "target_newton": 3,
+            "locate_tol": LOCATE_TOL,
+            "max_steps": MAX_POINTS,
+        }
+        base.update(kw)
+        return super().settings(**base)
+
+
+def _lobe_c2(rho: np.ndarray, c2: np.ndarray) -> float:
+    """min C2 over the nodes 3..i of one side, i the first local maximum of ρ from the
+    pole (the widest parallel of the pole's lobe); NaN if that lobe has no such node."""
+    half = len(rho) // 2
+    drop = np.flatnonzero(np.diff(rho[: half + 1]) < 0.0)
+    i_max = int(drop[0]) if drop.size else half
+    return float(np.min(c2[3 : i_max + 1])) if i_max > 3 else math.nan
+
+
+def protrusion_measure(geo: Geometry) -> float:
+    """The test function of :data:`PROTRUSION_CRITERION`: the smaller over the two poles
+    of min C2 between the pole (from node 3) and the widest parallel of its lobe.
+
+    Positive while the meridian is convex from the pole to the lobe's widest parallel; it
+    turns negative where a concave foot appears there, the foot of a tube (the neck of
+    :func:`protrusions` with threshold 0, without the shape conditions)."""
+    a = _lobe_c2(geo.rho, geo.c2)
+    b = _lobe_c2(geo.rho[::-1], geo.c2[::-1])
+    return float(min(a, b))
+
+
+#: how ``ell_protrusion`` is defined (stated in the output of ``vesicle boundaries rod``)
+PROTRUSION_CRITERION = (
+    "the first rod length on the symmetric branch at which the meridian between a pole and "
+    "the widest parallel of its lobe becomes concave (min of the meridional curvature C2 "
+    "over the nodes from 3 to that parallel crosses zero: the foot of a tube appears), "
+    "located as a zero of that minimum by the continuation"
+)
+
+#: the pulling start of the symmetric run: this far below the free pole distance, so that
+#: the force zero (the free shape) is located on the branch, not assumed
+PULL_START = 0.05
+
+
+def _rod_settings(sysr: _RodSystem, **kw) -> Settings:
+    return sysr.settings(**kw)
+
+
+def _free_for(v: float, n: int, tol: float, gauge: Gauge, max_wall: float) -> Result:
+    problem = Problem(mode="area_volume", v=v, gauge=gauge)
+    return _free_state(problem, "prolate", n, None, tol, max_wall)
+
+
+def symmetric_run(
+    v: float,
+    n: int = 120,
+    *,
+    tol: float = DEFAULT_TOL,
+    gauge: Gauge = POINT_LOAD_GAUGE,
+    ell_max: float = ELL_MAX,
+    max_wall: float = 1800.0,
+    stability: bool = True,
+):
+    """The symmetric branch in ℓ by pseudo-arclength continuation (through its folds) from
+    just below the free pole distance (the rod pulling, :data:`PULL_START`) to ``ell_max``,
+    with the test functions :data:`TESTS` located.
+
+    Returns (system, free Result, :class:`vesicle.continuation.Branch`)."""
+    t0 = time.perf_counter()
+    free = _free_for(v, n, tol, gauge, max_wall)
+    sysr = _RodSystem(v, n, tol, gauge)
+    if not free.converged:
+        raise ArithmeticError(f"free shape not found: {free.message}")
+    sysr.stability_on = stability
+    sysr.deadline = t0 + max_wall
+    ell0 = free.geometry.pole_distance - PULL_START
+    branch = continue_branch(
+        sysr.system,
+        sysr.x_of(free),
+        ell0,
+        _rod_settings(sysr, direction=1, lam_min=ell0 - 1e-9, lam_max=float(ell_max)),
+        tests=sysr.tests(stability),
+        check=sysr.check,
+        reduce=sysr.reduce,
+    )
+    return sysr, free, branch
+
+
+def _full_point(sym: _RodSystem, full: _RodSystem, p: Point) -> Point:
+    """A point of the symmetric system lifted into the whole space (x, tangent, F_x)."""
+    x = full.pack(*sym.unpack(p.x))
+    t_x = sym.lift(p.tangent[:-1])
+    tangent = np.append(t_x, p.tangent[-1])
+    jac, f_lam = full.system.linearise(x, p.lam)
+    return Point(
+        x=x,
+        lam=p.lam,
+        tangent=tangent,
+        row=np.append(full.x_weight**2 * t_x, tangent[-1]),
+        jac=jac,
+        f_lam=f_lam,
+        orientation=p.orientation,
+        newton=0,
+        s=0.0,
+    )
+
+
+def one_tube_run(
+    sym: _RodSystem,
+    at: SpecialPoint,
+    *,
+    amplitude: float = 0.05,
+    ell_min: float = 0.0,
+    ell_max: float = ELL_MAX,
+    max_wall: float = 1800.0,
+    stability: bool = True,
+):
+    """The one-tube branch from the symmetric branch point ``at`` (a zero of the
+    antisymmetric growth rate): :func:`vesicle.continuation.switch_branch` along the null
+    vector of F_x in the mirror-antisymmetric sector, on the whole space, through its
+    folds to ``ell_min`` or ``ell_max``.  Returns (full system, Branch)."""
+    full = _RodSystem(sym.v, sym.n, sym.tol, sym.gauge, sector="full")
+    full.stability_on = stability
+    full.deadline = time.perf_counter() + max_wall
+    p = _full_point(sym, full, at.point)
+    phi = null_vector(p.jac, full.qy_anti, full.qe_anti)
+    branch = switch_branch(
+        full.system,
+        p,
+        _rod_settings(full, lam_min=float(ell_min), lam_max=float(ell_max)),
+        amplitude=amplitude,
+        phi=phi,
+        tests=full.tests(stability),
+        check=full.check,
+        reduce=full.reduce,
+    )
+    return full, branch
