@@ -45,6 +45,7 @@ __all__ = [
     "energy_crossing",
     "ring_boundaries",
     "rod_boundaries",
+    "rod_branch_report",
     "rod_stability_changes",
     "special_points",
     "stability_changes",
@@ -605,3 +606,95 @@ def rod_boundaries(
     out["locate_tol"] = rod.LOCATE_TOL
     out["wall_time"] = time.perf_counter() - t0
     return out
+
+
+def _rod_dataset(branch, sysr, family_init: str, v: float, n: int, extra: dict) -> xr.Dataset:
+    """A rod run as a Dataset (:meth:`vesicle.continuation.Branch.to_xarray`, the node
+    coordinates instead of the raw unknowns, units and provenance)."""
+    from .io import provenance
+
+    ds = branch.to_xarray()
+    if "x" in ds:
+        ds = ds.drop_vars("x")
+    if branch.x is not None and branch.x.size:
+        rho, z = zip(*[sysr.unpack(x)[:2] for x in branch.x])
+        ds["rho"] = (("point", "node"), np.array(rho))
+        ds["z"] = (("point", "node"), np.array(z))
+    ds = ds.rename({"lam": "ell"})
+    units = {
+        "ell": ("length", "rod length (pole separation held by the rod)"),
+        "energy": ("energy", "bending energy (Eq. 1), 8 pi kappa"),
+        "force_multiplier": ("force", "rod force f = F R0/(4 pi kappa), Lagrange multiplier"),
+        "growth_rate_symmetric": ("1/time", "largest growth rate, mirror-symmetric modes"),
+        "growth_rate_antisymmetric": ("1/time", "largest growth rate, antisymmetric modes"),
+        "growth_rate": ("1/time", "largest growth rate, every mode"),
+        "asymmetry": ("1", "mirror asymmetry: rms node-to-mirror-node distance / ell"),
+        "protrusion": ("1/length", "min C2 from the pole to its lobe's widest parallel"),
+        "pole_distance": ("length", "distance between the poles"),
+    }
+    for k, (u, ln) in units.items():
+        if k in ds:
+            ds[k].attrs.update(units=u, long_name=ln)
+    ds.attrs.update(provenance(family="rod", init=family_init, v=float(v), N=int(n), **extra))
+    return ds
+
+
+def rod_branch_report(
+    v: float,
+    init: str = "symmetric",
+    n: int = 120,
+    *,
+    tol: float = 1e-8,
+    gauge: Gauge | None = None,
+    max_wall: float = 1800.0,
+) -> tuple[dict, xr.Dataset]:
+    """The special points along one whole rod branch (``vesicle branch rod``):
+    ``symmetric`` (the continuation in ℓ from just below the free shape) or ``asymmetric``
+    (the one-tube branch, switched onto at the symmetric branch point and followed to
+    :data:`vesicle.rod.ELL_MAX`).  Returns (report, the branch as a Dataset)."""
+    from . import rod
+    from .errors import check_choice
+    from .gauge import POINT_LOAD
+
+    check_choice("init", init, rod.BRANCH_INITS)
+    gauge = POINT_LOAD if gauge is None else gauge
+    t0 = time.perf_counter()
+    sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall)
+    sysr, branch = sym_sys, sym
+    if init == "asymmetric":
+        bps = [
+            q
+            for q in sym.specials("zero", "growth_antisymmetric")
+            if q.status == "located" and sym.tests["growth_antisymmetric"][q.index + 1] > 0
+        ]
+        if not bps:
+            raise ArithmeticError("no branch point on the symmetric branch: no one-tube branch")
+        remaining = max(max_wall - (time.perf_counter() - t0), 1.0)
+        sysr, branch = rod.one_tube_run(
+            sym_sys,
+            bps[0],
+            amplitude=ROD_SWITCH_AMPLITUDE,
+            ell_min=float(free.geometry.pole_distance),
+            ell_max=float(sym.lam.max()),
+            max_wall=remaining,
+        )
+    wall = time.perf_counter() - t0
+    report = {
+        "family": "rod",
+        "v": float(v),
+        "init": init,
+        "N": int(n),
+        "free_pole_distance": float(free.geometry.pole_distance),
+        "points": int(branch.lam.size),
+        "ell_range": [_num(branch.lam.min()), _num(branch.lam.max())] if branch.lam.size else None,
+        "end": _num(branch.lam[-1]) if branch.lam.size else None,
+        "end_reason": branch.message,
+        "folds": [float(q.lam) for q in branch.specials("fold")],
+        "force_zero": _first_zero(branch, "force"),
+        "protrusion": _first_zero(branch, "protrusion", rising=False),
+        "special_points": [_point_dict(q, sysr.reduce) for q in branch.special],
+        "stability_changes": rod_stability_changes(branch),
+        "wall_time": wall,
+    }
+    ds = _rod_dataset(branch, sysr, init, v, n, {"wall_time_total": wall, "status": branch.status})
+    return report, ds

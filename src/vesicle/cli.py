@@ -186,6 +186,17 @@ def _check_continuation(args) -> None:
     _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+    init = getattr(args, "init", None)
+    if init is not None:
+        inits = _BRANCH_INITS[args.family]
+        if init not in inits:
+            raise ParameterError(
+                "--init", init, f"must be {' or '.join(inits)} for the {args.family} branches"
+            )
+
+
+#: the branches ``vesicle branch FAMILY --init`` accepts (the first is the default)
+_BRANCH_INITS = {"ring": ("prolate", "oblate"), "rod": ("symmetric", "asymmetric")}
 
 
 _CHECKS = {
@@ -554,40 +565,43 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
     }
     bd = sub.add_parser(
         "boundaries",
-        help="phase boundaries located on whole branches (ring)",
+        help="phase boundaries located on whole branches (ring, rod)",
         description=(
-            "Follow the prolate and oblate ring branches at reduced volume V through their "
-            "folds (pseudo-arclength continuation in r) and print r_c (equal energies, by "
-            "root finding), the folds, the zeros of the ring force and the r where the "
-            "largest growth rate of each mirror sector crosses zero, each located to 1e-8 "
-            "in r at the given N."
+            "ring: follow the prolate and oblate ring branches at reduced volume V through "
+            "their folds (pseudo-arclength continuation in r) and print r_c (equal "
+            "energies, by root finding), the folds, the zeros of the ring force and the r "
+            "where the largest growth rate of each mirror sector crosses zero, each located "
+            "to 1e-8 in r at the given N.  rod: follow the symmetric rod branch in ell and "
+            "the one-tube branch switched onto at its branch point, and print ell_free, "
+            "ell_protrusion, ell_branch_point, ell_energy_crossing, ell_metastable_end and "
+            "the stability changes, each located to 1e-7 in ell at the given N."
         ),
     )
     br = sub.add_parser(
         "branch",
-        help="special points along one whole branch (ring)",
+        help="special points along one whole branch (ring, rod)",
         description=(
-            "Follow one ring branch at reduced volume V through its folds and print its "
-            "special points: folds, zeros of the growth rates and of the force, the ends "
-            "and why the branch ends there."
+            "Follow one ring or rod branch at reduced volume V through its folds and print "
+            "its special points: folds, zeros of the growth rates and of the force, the "
+            "ends and why the branch ends there."
         ),
     )
     for cmd in (bd, br):
-        cmd.add_argument("family", choices=("ring",), help="the filament: ring")
+        cmd.add_argument("family", choices=("ring", "rod"), help="the filament: ring or rod")
         for flag, kw in common.items():
             cmd.add_argument(flag, **kw)
         cmd.add_argument("--json", action="store_true", help="print one JSON object")
     br.add_argument(
         "--init",
-        choices=("prolate", "oblate"),
-        default="prolate",
-        help="the branch (default prolate)",
+        default=None,
+        help="the branch: prolate or oblate (ring, default prolate), symmetric or "
+        "asymmetric (rod, default symmetric)",
     )
     br.add_argument(
         "--out",
         default=None,
         metavar="F.nc",
-        help="also write the whole branch (ring_branch_full) as netCDF",
+        help="also write the whole branch (ring_branch_full, rod_branch_full) as netCDF",
     )
 
 
@@ -737,17 +751,24 @@ def _info(args) -> str:
 
 
 def _boundaries(args) -> dict:
-    from .boundaries import ring_boundaries
+    from .boundaries import ring_boundaries, rod_boundaries
 
-    return ring_boundaries(args.v, args.n, tol=args.tol, max_wall=args.max_wall)
+    family = rod_boundaries if args.family == "rod" else ring_boundaries
+    return family(args.v, args.n, tol=args.tol, max_wall=args.max_wall)
 
 
 def _branch(args) -> dict:
-    from .boundaries import branch_report
-    from .ring import ring_branch_full
+    init = args.init or _BRANCH_INITS[args.family][0]
+    if args.family == "rod":
+        from .boundaries import rod_branch_report
 
-    ds = ring_branch_full(args.v, args.init, args.n, tol=args.tol, max_wall=args.max_wall)
-    out = branch_report(args.v, args.init, args.n, ds=ds)
+        out, ds = rod_branch_report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
+    else:
+        from .boundaries import branch_report
+        from .ring import ring_branch_full
+
+        ds = ring_branch_full(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
+        out = branch_report(args.v, init, args.n, ds=ds)
     if args.out:
         from .io import write_netcdf
 
