@@ -348,14 +348,23 @@ def test_branch_roundtrips_through_netcdf(tmp_path, branch60):
 
 
 def test_failed_point_is_recorded_and_branch_goes_on(monkeypatch):
-    """A solver failure at ℓ = 4.2 is stored with its status; 4.0 and 4.4 still converge."""
+    """A solver failure at ℓ = 4.2 (in the continuation's equations and in the solver) is
+    stored with its status; 4.0 and 4.4 still converge."""
 
     def failing_fast(problem, contour, **kw):
         if problem.rod is not None and 4.19 <= problem.rod <= 4.21:
             raise FloatingPointError("injected failure")
         return fast(problem, contour, **kw)
 
+    residual = rod._RodSystem.residual
+
+    def failing_residual(self, x, ell):
+        if 4.19 <= ell <= 4.21:
+            raise FloatingPointError("injected failure")
+        return residual(self, x, ell)
+
     monkeypatch.setattr(rod, "fast", failing_fast)
+    monkeypatch.setattr(rod._RodSystem, "residual", failing_residual)
     ds = rod.rod_branch(V, [4.0, 4.2, 4.4], n=40, max_wall_per_point=20)
     status = ds["status"].values
     assert status[0] == CONVERGED and status[2] == CONVERGED

@@ -534,14 +534,128 @@ def _failed(problem: Problem, contour: Contour, exc: Exception) -> Result:
 
 
 def _fast(problem: Problem, contour: Contour, **kw) -> Result:
-    """:func:`vesicle.solvers.fast`, with an exception turned into a ``failed`` Result."""
+    """:func:`vesicle.solvers.fast` with a rod that only pushes (:func:`_pushing`), an
+    exception turned into a ``failed`` Result."""
     try:
-        return fast(problem, contour, **kw)
+        return _pushing(problem, contour, fast(problem, contour, **kw), **kw)
     except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
         return _failed(problem, contour, exc)
 
 
+def _pushing(problem: Problem, contour: Contour, res: Result, **kw) -> Result:
+    """The rod only pushes: a solve that converged with a pulling multiplier, or failed
+    from a start longer than the rod, is replaced by the free vesicle (:func:`_release`)
+    if that is longer than the rod."""
+    if problem.rod is None or kw.get("dt_fixed"):
+        return res
+    pulled = res.converged and res.multipliers.get("rod_force", 0.0) < 0.0
+    squeezed = not res.converged and contour.geometry().pole_distance > problem.rod
+    if not (pulled or squeezed):
+        return res
+    released = _release(problem, contour, tol=kw.get("tol", DEFAULT_TOL), **_budget(kw))
+    released.wall_time += res.wall_time
+    return released if (pulled or released.converged) else res
+
+
+def _budget(kw: dict) -> dict:
+    return {k: kw[k] for k in ("max_steps",) if k in kw}
+
+
+def _release(problem: Problem, contour: Contour, *, tol: float, **kw) -> Result:
+    """The free vesicle, for a rod shorter than its free pole distance (force 0); status
+    ``failed`` if the free vesicle found is shorter than the rod."""
+    free = fast(replace(problem, rod=None), contour, tol=tol, **kw)
+    free.problem = problem
+    free.multipliers["rod_force"] = 0.0
+    free.message = "rod shorter than the free vesicle: no force"
+    if free.converged and free.geometry.pole_distance < problem.rod * (1.0 - 1e-9):
+        free.status = "failed"
+        free.message = (
+            f"the pulling force was negative but the free vesicle found is shorter "
+            f"({free.geometry.pole_distance:.6g}) than the rod ({problem.rod:.6g})"
+        )
+    return free
+
+
+def _follow(
+    problem: Problem,
+    state: _State,
+    targets: Sequence[float],
+    *,
+    symmetric: bool,
+    tol: float,
+    max_wall: float,
+) -> tuple[dict[float, tuple[_State, int]], Result | None]:
+    """Continue from ``state`` through the rod lengths ``targets`` (all on one side of
+    ``state.ell``) by the continuation engine (pseudo-arclength, each target solved
+    exactly where the branch crosses it), on mirror-symmetric states if ``symmetric``
+    (the contour is projected on them), else on all states.
+
+    Returns ({ℓ: (state, corrector iterations)} of the targets reached, the failed last
+    attempt or None); the run ends at the farthest target, or where it cannot go on.
+    A held state whose force has turned negative is returned as it is (the caller
+    releases the rod)."""
+    targets = sorted({float(t) for t in targets})
+    if not targets:
+        return {}, None
+    t0 = time.perf_counter()
+    n = state.contour.n
+    sysr = _RodSystem(problem, n, tol, problem.gauge, "symmetric" if symmetric else "full")
+    sysr.deadline = t0 + max_wall
+    contour = _symmetrised(state.contour) if symmetric else state.contour
+    # the start through the pseudo-transient solver: a shape relaxed for free poles has its
+    # nodes placed for them, which Newton alone may not move to a loaded pole's grading
+    start = fast(
+        replace(problem, rod=state.ell),
+        contour,
+        tol=tol,
+        multipliers=dict(state.multipliers),
+        max_wall=max_wall,
+        max_steps=CONTINUATION_MAX_STEPS,
+    )
+    if not start.converged:
+        return {}, replace(start, problem=replace(problem, rod=targets[0]))
+    x0 = sysr.x_of(start)
+    out: dict[float, tuple[_State, int]] = {}
+    here = [t for t in targets if abs(t - state.ell) <= 1e-12 * max(1.0, t)]
+    for t in here:
+        out[t] = (_State(sysr.result(x0, state.ell, start.steps), t), start.steps)
+    rest = [t for t in targets if t not in here]
+    if not rest:
+        return out, None
+    up = rest[-1] > state.ell
+    bound = rest[-1] if up else rest[0]
+    settings = sysr.settings(
+        direction=1 if up else -1,
+        targets=tuple(rest),
+        lam_min=-math.inf if up else bound,
+        lam_max=bound if up else math.inf,
+        detect_branch_points=False,
+        max_steps=MAX_POINTS,
+    )
+    branch = continue_branch(sysr.system, x0, state.ell, settings, check=sysr.check)
+    for q in branch.special:
+        if q.kind in ("target", "bound") and q.status == "located":
+            t = min(rest, key=lambda e, q=q: abs(e - q.lam))
+            if abs(t - q.lam) <= 1e-9 * max(1.0, t) and t not in out:
+                res = sysr.result(q.x, t, q.point.newton, time.perf_counter() - t0)
+                out[t] = (_State(res, t), q.point.newton)
+    if len(out) == len(targets):
+        return out, None
+    last = branch.last
+    if last is None:
+        failed = replace(start, status="not_converged", message=branch.message)
+    else:
+        failed = sysr.result(last.x, last.lam)
+        failed.status = "not_converged"
+        failed.message = f"continuation ended: {branch.message}"
+    missing = next(t for t in (targets if up else targets[::-1]) if t not in out)
+    failed.problem = replace(problem, rod=missing)
+    return out, failed
+
+
 def _solve(problem: Problem, state: _State, ell: float, symmetric: bool, tol: float, wall):
+    """One solve at ℓ from a neighbouring state (:func:`_fast`, the rod only pushing)."""
     contour = _symmetrised(state.contour) if symmetric else state.contour
     return _fast(
         replace(problem, rod=ell),
@@ -561,37 +675,15 @@ def _advance(
     symmetric: bool,
     tol: float,
     max_wall: float,
-    max_step: float = MAX_STEP,
-) -> tuple[_State, Result | None, int, float]:
-    """Continue from ``state`` to ``target``; steps adapt between MIN_STEP and max_step.
-
-    Returns (new state, failed last attempt or None, solves, wall time).  On failure the
-    state returned is the last good one, short of the target.
-    """
-    t0 = time.perf_counter()
-    step = max_step
-    solves = 0
-    while True:
-        gap = target - state.ell
-        if abs(gap) <= 1e-12 * max(1.0, abs(target)):
-            return state, None, solves, time.perf_counter() - t0
-        remaining = max_wall - (time.perf_counter() - t0)
-        if remaining <= 0:
-            last = state.result
-            failed = replace(last, status="not_converged", message="wall-time budget reached")
-            return state, failed, solves, time.perf_counter() - t0
-        ell = target if abs(gap) <= step else state.ell + math.copysign(step, gap)
-        res = _solve(problem, state, ell, symmetric, tol, remaining)
-        solves += 1
-        if _valid(res, ell):
-            state = _State(res, ell)
-            step = min(max_step, 1.5 * step)
-            continue
-        step *= 0.5
-        if step < MIN_STEP:
-            if res.converged:  # released although the free shape is shorter than the rod
-                res = replace(res, status="failed", message="rod released below its length")
-            return state, res, solves, time.perf_counter() - t0
+) -> tuple[_State, Result | None]:
+    """:func:`_follow` to one rod length: (the state there, or the last good one, and the
+    failed attempt or None)."""
+    reached, failed = _follow(
+        problem, state, [target], symmetric=symmetric, tol=tol, max_wall=max_wall
+    )
+    if target in reached:
+        return reached[target][0], None
+    return state, failed
 
 
 def _free_problem(problem: Problem) -> Problem:
@@ -732,10 +824,10 @@ def relax_rod(
         return _as_rod_result(free, problem)
     remaining = max_wall - (time.perf_counter() - t0)
     start = _State(_as_rod_result(free, problem), free_len)
-    state, failed, _, _ = _advance(
+    state, failed = _advance(
         problem, start, ell, symmetric=True, tol=tol, max_wall=max(remaining, 1e-3)
     )
-    out = failed if failed is not None else state.result
+    out = failed if failed is not None else _pushed(problem, state.result, tol)
     if init == "asymmetric":
         v = problem.v if problem.v is not None else out.geometry.reduced_volume
         remaining = max_wall - (time.perf_counter() - t0)
@@ -761,7 +853,7 @@ def _relax_one_tube(problem, n, v, ell, free_len, tol, max_wall) -> Result | Non
         if res is None:
             continue
         remaining = max_wall - (time.perf_counter() - t0)
-        state, failed, _, _ = _advance(
+        state, failed = _advance(
             problem, _State(res, seed_ell), ell, symmetric=False, tol=tol, max_wall=remaining
         )
         if failed is None and asymmetry(state.result.geometry) > ASYMMETRY_THRESHOLD:
@@ -889,32 +981,67 @@ def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy:
     return rec
 
 
+def _pushed(problem: Problem, result: Result, tol: float) -> Result:
+    """A held state whose rod would pull (f < 0) replaced by the free vesicle (the rod
+    only pushes, :func:`_release`)."""
+    if result.converged and result.multipliers.get("rod_force", 0.0) < 0.0:
+        return _release(replace(problem, rod=result.problem.rod), result.contour, tol=tol)
+    return result
+
+
 def _symmetric_branch(problem, free: Result, ells, tol, max_wall_per_point, derivative=True):
-    """Records of the symmetric branch at sorted ``ells`` (free below the free length)."""
+    """Records of the symmetric branch at sorted ``ells`` (free below the free length),
+    by one continuation run from the free shape (:func:`_follow`)."""
     free_len = free.geometry.pole_distance
     records = {}
     state = _State(_as_rod_result(free, problem), free_len)
+    held = [ell for ell in ells if ell > free_len]
     for ell in ells:
-        t0 = time.perf_counter()
         if ell <= free_len:
+            t0 = time.perf_counter()
             res = _as_rod_result(free, replace(problem, rod=ell))
             records[ell] = _point_record(res, ell, time.perf_counter() - t0, 0, 0.0)
             records[ell]["_state"] = _State(res, ell)
-            continue
-        new, failed, solves, _ = _advance(
-            problem, state, ell, symmetric=True, tol=tol, max_wall=max_wall_per_point
+    last = time.perf_counter()
+    remaining = list(held)
+    while remaining:
+        reached, _ = _follow(
+            problem,
+            state,
+            remaining,
+            symmetric=True,
+            tol=tol,
+            max_wall=max_wall_per_point * len(remaining),
         )
-        if failed is not None:
-            records[ell] = _point_record(failed, ell, time.perf_counter() - t0, solves, math.nan)
-            continue
-        state = new
-        fe = math.nan
-        if derivative:
-            fe = _energy_force(problem, state, True, tol, max_wall_per_point)
-        records[ell] = _point_record(
-            state.result, ell, time.perf_counter() - t0, state.result.steps, fe
-        )
-        records[ell]["_state"] = state
+        before = state
+        for ell in remaining:
+            if ell not in reached:
+                # passed by the continuation but not solved there: one solve from the
+                # last good state; else recorded with the solver's status and last state
+                res = _solve(problem, before, ell, True, tol, max_wall_per_point)
+                if not _valid(res, ell) and res.converged:
+                    res = replace(res, status="failed", message="rod released below its length")
+                if ell < max(reached, default=-math.inf) or not res.converged:
+                    now = time.perf_counter()
+                    records[ell] = _point_record(res, ell, now - last, res.steps, math.nan)
+                    last = now
+                    continue
+                reached[ell] = (_State(res, ell), res.steps)
+            new, newton = reached[ell]
+            result = _pushed(problem, new.result, tol)
+            fe = math.nan
+            if derivative and result is new.result:
+                fe = _energy_force(problem, new, True, tol, max_wall_per_point)
+            now = time.perf_counter()
+            records[ell] = _point_record(result, ell, now - last, newton, fe)
+            records[ell]["_state"] = _State(result, ell)
+            before, last = new, now
+        done = [ell for ell in remaining if ell in records]
+        if not done or done[-1] == remaining[-1]:
+            break
+        # the continuation ended short: it goes on from the last point reached
+        state = before
+        remaining = [ell for ell in remaining if ell > done[-1]]
     return records
 
 
@@ -923,7 +1050,8 @@ def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, der
 
     A seed is tried at the largest pushed ℓ, then at shorter ones until one gives a
     one-tube state; the branch is followed from there down (until it ends or merges with
-    the symmetric one) and up through the longer rods (until the continuation fails).
+    the symmetric one) and up through the longer rods (until the continuation fails), by
+    :func:`_follow` on all states.
     """
     records = dict(sym)
     pushed = [
@@ -945,21 +1073,30 @@ def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, der
     down = [e for e in sorted(pushed, reverse=True) if e <= start.ell]
     up = [e for e in sorted(pushed) if e > start.ell]
     for path in (down, up):
-        state = start
-        for ell in path:
-            t0 = time.perf_counter()
-            new, failed, _, _ = _advance(
-                problem, state, ell, symmetric=False, tol=tol, max_wall=max_wall_per_point
-            )
-            if failed is not None or asymmetry(new.result.geometry) <= ASYMMETRY_THRESHOLD:
-                break  # the one-tube branch ends, merges with the symmetric one, or is lost
-            state = new
+        t0 = time.perf_counter()
+        reached, _ = _follow(
+            problem,
+            start,
+            path,
+            symmetric=False,
+            tol=tol,
+            max_wall=max_wall_per_point * max(len(path), 1),
+        )
+        last = t0
+        for ell in path:  # in the order met, away from the seed
+            if ell not in reached:
+                break  # the one-tube branch ends or is lost
+            state, newton = reached[ell]
+            if asymmetry(state.result.geometry) <= ASYMMETRY_THRESHOLD:
+                break  # it merges with the symmetric one
             fe = math.nan
             if derivative:
                 fe = _energy_force(problem, state, False, tol, max_wall_per_point)
-            wall = time.perf_counter() - t0 + (seed_wall if ell == start.ell else 0.0)
-            records[ell] = _point_record(state.result, ell, wall, state.result.steps, fe)
+            now = time.perf_counter()
+            wall = now - last + (seed_wall if ell == start.ell else 0.0)
+            records[ell] = _point_record(state.result, ell, wall, newton, fe)
             records[ell]["on_one_tube_branch"] = 1
+            last = now
     return records
 
 
@@ -1322,9 +1459,10 @@ class _RodSystem(FilamentSystem):
     or on all states (``"full"``, the one-tube branch).  The multiplier takes either sign:
     a rod that only pushes is released where it turns negative (:func:`rod_branch`)."""
 
-    def __init__(self, v: float, n: int, tol: float, gauge: Gauge, sector: str = "symmetric"):
-        self.v = float(v)
-        problem = Problem(mode="area_volume", v=self.v, rod=2.0, gauge=gauge)
+    def __init__(
+        self, problem: Problem, n: int, tol: float, gauge: Gauge, sector: str = "symmetric"
+    ):
+        problem = replace(problem, rod=2.0, gauge=gauge)
         super().__init__(problem, n, tol, param="rod", load="rod_force", sector=sector)
 
     def force(self, x: np.ndarray) -> float:
@@ -1436,15 +1574,21 @@ def symmetric_run(
     Returns (system, free Result, :class:`vesicle.continuation.Branch`)."""
     t0 = time.perf_counter()
     free = _free_for(v, n, tol, gauge, max_wall)
-    sysr = _RodSystem(v, n, tol, gauge)
+    sysr = _RodSystem(Problem(mode="area_volume", v=v, gauge=gauge), n, tol, gauge)
     if not free.converged:
         raise ArithmeticError(f"free shape not found: {free.message}")
     sysr.stability_on = stability
     sysr.deadline = t0 + max_wall
     ell0 = free.geometry.pole_distance - PULL_START
+    # the pulling start by the pseudo-transient solver (the free shape's nodes are placed
+    # for free poles; Newton alone may not reach the graded placement of a loaded pole)
+    lam0 = {**free.multipliers, "rod_force": 0.0}
+    start = fast(replace(sysr.problem, rod=ell0), free.contour, tol=tol, multipliers=lam0)
+    if not start.converged:
+        raise ArithmeticError(f"no converged start at ell={ell0:.10g}: {start.message}")
     branch = continue_branch(
         sysr.system,
-        sysr.x_of(free),
+        sysr.x_of(start),
         ell0,
         _rod_settings(sysr, direction=1, lam_min=ell0 - 1e-9, lam_max=float(ell_max)),
         tests=sysr.tests(stability),
@@ -1487,7 +1631,7 @@ def one_tube_run(
     antisymmetric growth rate): :func:`vesicle.continuation.switch_branch` along the null
     vector of F_x in the mirror-antisymmetric sector, on the whole space, through its
     folds to ``ell_min`` or ``ell_max``.  Returns (full system, Branch)."""
-    full = _RodSystem(sym.v, sym.n, sym.tol, sym.gauge, sector="full")
+    full = _RodSystem(sym.problem, sym.n, sym.tol, sym.gauge, sector="full")
     full.stability_on = stability
     full.deadline = time.perf_counter() + max_wall
     p = _full_point(sym, full, at.point)

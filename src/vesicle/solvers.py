@@ -648,34 +648,7 @@ def fast(
         prev_rms = rms
         prev = residual
     rho, z, _, lam = lay.unpack(y)
-    if problem.rod is not None and not dt_fixed:
-        pulled = status == "converged" and lam.get("rod_force", 0.0) < 0.0
-        squeezed = status != "converged" and contour.geometry().pole_distance > problem.rod
-        if pulled or squeezed:
-            # the rod only pushes: a vesicle longer than the rod may be free
-            released = _release_rod(problem, contour, tol=tol, max_steps=max_steps, t0=t0)
-            if pulled or released.converged:
-                return released
     return _result("fast", problem, rho, z, lam, status, residual, steps, t, t0, tol, hist, message)
-
-
-def _release_rod(problem, contour, *, tol, max_steps, t0):
-    """The free vesicle, for a rod shorter than its free pole distance (force 0)."""
-    from dataclasses import replace
-
-    free = fast(replace(problem, rod=None), contour, tol=tol, max_steps=max_steps)
-    free.problem = problem
-    free.multipliers["rod_force"] = 0.0
-    free.wall_time = time.perf_counter() - t0
-    free.message = "rod shorter than the free vesicle: no force"
-    if free.converged and free.geometry.pole_distance < problem.rod * (1.0 - 1e-9):
-        # the free vesicle found is shorter than the rod: not a valid released state
-        free.status = "failed"
-        free.message = (
-            f"the pulling force was negative but the free vesicle found is shorter "
-            f"({free.geometry.pole_distance:.6g}) than the rod ({problem.rod:.6g})"
-        )
-    return free
 
 
 def relax(
