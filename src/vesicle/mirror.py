@@ -302,6 +302,7 @@ class FilamentSystem:
     load : the multiplier of its constraint (``rod_force`` or ``ring_force``).
     sector : ``symmetric`` or ``full``.
     jump_tol : largest distance (R0) a node may land from its predicted position.
+    gauge_tol : tolerance of the gauge rows (the constraint rows keep :data:`ROW_TOL`).
     """
 
     def __init__(
@@ -314,6 +315,7 @@ class FilamentSystem:
         load: str,
         sector: str = "symmetric",
         jump_tol: float = 0.05,
+        gauge_tol: float = ROW_TOL,
     ):
         self.n = int(n)
         self.tol = float(tol)
@@ -321,6 +323,7 @@ class FilamentSystem:
         self.load = load
         self.sector = sector
         self.jump_tol = float(jump_tol)
+        self.gauge_tol = float(gauge_tol)
         self.problem = problem
         self.gauge = problem.gauge
         self.lam_ref = float(getattr(problem, param))
@@ -402,13 +405,15 @@ class FilamentSystem:
     def norm(self, f_s: np.ndarray) -> float:
         """The criterion of :func:`vesicle.solvers.fast` as one number (≤ 1: converged):
         max|v_n| against the tolerance (or the round-off level, measured as ``fast``
-        does when the residual is within a factor 10 of it), the scaled gauge and
-        constraint rows against :data:`ROW_TOL`."""
+        does when the residual is within a factor 10 of it), the gauge rows against
+        ``gauge_tol`` and the scaled constraint rows against :data:`ROW_TOL`."""
         f = self.qe @ f_s
         nn = self.n + 1
+        nl = self.lay.n_local
         vn = float(np.max(np.abs(f[:nn])))
-        rows = float(np.max(np.abs(f[nn:]))) if f.size > nn else 0.0
-        if not (math.isfinite(vn) and math.isfinite(rows)):
+        gauge = float(np.max(np.abs(f[nn:nl]))) if nl > nn else 0.0
+        cons = float(np.max(np.abs(f[nl:]))) if f.size > nl else 0.0
+        if not (math.isfinite(vn) and math.isfinite(gauge) and math.isfinite(cons)):
             return math.inf
         c = self._state_cache
         chord_min = float(np.min(c[4].chords)) if c is not None else None
@@ -416,7 +421,7 @@ class FilamentSystem:
         if c is not None and tol < vn <= 10.0 * tol:
             with contextlib.suppress(*CALLBACK_ERRORS):
                 tol = max(tol, 2.0 * roundoff_noise(self.sysm, c[2], c[5]))
-        return max(vn / tol, rows / ROW_TOL)
+        return max(vn / tol, gauge / self.gauge_tol, cons / ROW_TOL)
 
     def check(self, new: Point, prev: Point) -> str | None:
         """Why a new continuation point is refused (None: accepted): the wall-time budget,

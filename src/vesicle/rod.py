@@ -112,7 +112,7 @@ from .gauge import Gauge
 from .geometry import Contour, Geometry
 from .io import provenance, status_attrs, status_code, var
 from .limits import check_rod_length
-from .mirror import FilamentSystem
+from .mirror import FilamentSystem, linear_stability, stability_attrs
 from .shapes import INIT_NAMES, check_n, initial_shape, resample
 from .solvers import DEFAULT_TOL, Result, explicit, fast, unsolved
 from .units import AREA_SPHERE, FORCE_UNIT
@@ -138,6 +138,7 @@ __all__ = [
     "relax_rod",
     "rod_branch",
     "rod_branches",
+    "stability_record",
     "tube_measures",
 ]
 
@@ -978,7 +979,32 @@ def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy:
         if result.status != "converged":
             rec["morphology_code"] = -1  # the last state of a failed point is not classified
         rec["reduced_volume"] = geo.reduced_volume
+    if result.status == "converged" and ok:
+        rec.update(stability_record(result))
     return rec
+
+
+def stability_record(result: Result) -> dict:
+    """Growth rates of a converged rod state (:func:`vesicle.mirror.linear_stability`),
+    both mirror sectors: ``growth_rate``, ``growth_rate_symmetric``,
+    ``growth_rate_antisymmetric`` (NaN at a mirror-asymmetric state, whose modes have no
+    parity) and ``stable`` (1, 0, −1 undecided).  A released rod (f = 0) is analysed as
+    the free vesicle: its poles are not held."""
+    problem = result.problem
+    if _is_free(result):
+        problem = replace(problem, rod=None)
+        lam = {k: v for k, v in result.multipliers.items() if k != "rod_force"}
+        result = replace(result, problem=problem, multipliers=lam)
+    try:
+        st = linear_stability(result)
+    except CALLBACK_ERRORS:
+        return {"stable": -1}
+    return {
+        "growth_rate": st.growth_rate,
+        "growth_rate_symmetric": st.growth_rate_symmetric,
+        "growth_rate_antisymmetric": st.growth_rate_antisymmetric,
+        "stable": st.stable,
+    }
 
 
 def _pushed(problem: Problem, result: Result, tol: float) -> Result:
@@ -1123,6 +1149,15 @@ _FLOAT_VARS = {
     "tube_radius": ("length", "median radius of the tube(s), caps excluded"),
     "tube_length": ("length", "summed axial length of the thin part(s), rho < max rho / 2"),
     "tube_radius_sec3": ("length", "Sec. 3 tube radius 2(1 - v^(2/3))/(ell - 2 v^(1/3))"),
+    "growth_rate": ("kappa/(eta R0^4)", "largest growth rate of all modes"),
+    "growth_rate_symmetric": (
+        "kappa/(eta R0^4)",
+        "largest growth rate of the mirror-symmetric modes (NaN: asymmetric state)",
+    ),
+    "growth_rate_antisymmetric": (
+        "kappa/(eta R0^4)",
+        "largest growth rate of the mirror-antisymmetric modes (NaN: asymmetric state)",
+    ),
 }
 
 
@@ -1137,6 +1172,10 @@ def _records_to_dataset(ells_out, records, n, attrs) -> xr.Dataset:
     data["morphology"].attrs["_FillValue"] = np.int8(-1)
     status = np.array([status_code(records[e]["status"]) for e in ells_out], np.int8)
     data["status"] = xr.Variable("ell", status, status_attrs())
+    stable = np.array([int(records[e].get("stable", -1)) for e in ells_out], np.int8)
+    data["stable"] = xr.Variable(
+        "ell", stable, stability_attrs("linear stability, every mode (1 stable, 0 unstable)")
+    )
     steps = np.array([int(records[e].get("steps", -1)) for e in ells_out], np.int32)
     data["steps"] = var(steps, "ell", "dimensionless", "Newton iterations of the last solve")
     prot = np.array([int(records[e].get("n_protrusions", -1)) for e in ells_out], np.int8)
@@ -1448,6 +1487,10 @@ LOCATE_TOL = 1e-7
 MAX_POINTS = 600
 #: corrector iterations before a step is refused
 _MAX_NEWTON = 8
+#: tolerance of the gauge rows of a continuation point: the graded placement of the
+#: adaptive gauge holds its rows only to round-off of a few 1e-10 at N = 240 (a row's
+#: error moves nodes along the contour, not the shape)
+GAUGE_ROW_TOL = 1e-8
 #: the longest rod followed by the whole-branch runs
 ELL_MAX = 6.0
 
@@ -1463,7 +1506,15 @@ class _RodSystem(FilamentSystem):
         self, problem: Problem, n: int, tol: float, gauge: Gauge, sector: str = "symmetric"
     ):
         problem = replace(problem, rod=2.0, gauge=gauge)
-        super().__init__(problem, n, tol, param="rod", load="rod_force", sector=sector)
+        super().__init__(
+            problem,
+            n,
+            tol,
+            param="rod",
+            load="rod_force",
+            sector=sector,
+            gauge_tol=GAUGE_ROW_TOL,
+        )
 
     def force(self, x: np.ndarray) -> float:
         return float(self.unpack(x)[2]["rod_force"]) / FORCE_UNIT
