@@ -359,7 +359,11 @@ def ring_boundaries(
 # the rod (Sec. 3)
 # ----------------------------------------------------------------------------------------
 #: the rod's growth-rate test functions and their sectors
-_ROD_SECTORS = {"growth_symmetric": "symmetric", "growth_antisymmetric": "antisymmetric"}
+_ROD_SECTORS = {
+    "growth_symmetric": "symmetric",
+    "growth_antisymmetric": "antisymmetric",
+    "growth": "all",
+}
 
 #: amplitude of the first step off the symmetric branch at its branch point (W-norm)
 ROD_SWITCH_AMPLITUDE = 0.02
@@ -381,6 +385,7 @@ def _point_dict(q, reduce) -> dict:
         "asymmetry": _num(red.get("asymmetry", math.nan)),
         "growth_rate_symmetric": _num(q.tests.get("growth_symmetric", math.nan)),
         "growth_rate_antisymmetric": _num(q.tests.get("growth_antisymmetric", math.nan)),
+        "growth_rate": _num(red.get("growth_rate", math.nan)),
     }
 
 
@@ -505,7 +510,9 @@ def rod_boundaries(
     ``branch_point_type``
         ``subcritical`` if the one-tube branch leaves the branch point toward shorter
         rods, ``supercritical`` toward longer ones;
-    ``symmetric_stable_ranges``, ``stability_changes`` (symmetric and one-tube runs),
+    ``one_tube_max_growth_rate`` (the largest growth rate met on the one-tube run: < 0,
+    stable), ``symmetric_stable_ranges``, ``stability_changes`` (symmetric and one-tube
+    runs),
     ``special_points`` and the wall time.
     """
     from . import rod
@@ -514,6 +521,8 @@ def rod_boundaries(
     gauge = POINT_LOAD if gauge is None else gauge
     t0 = time.perf_counter()
     sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall)
+    if sym.lam.size == 0:
+        raise ArithmeticError(f"the symmetric rod branch did not start: {sym.message}")
     ell_free = _first_zero(sym, "force")
     ell_prot = _first_zero(sym, "protrusion", rising=False)
     bps = [
@@ -563,6 +572,9 @@ def rod_boundaries(
         out["one_tube_fold"] = folds[0] if folds else None
         out["one_tube_end"] = _num(one.lam[-1]) if one.lam.size else None
         out["one_tube_end_reason"] = one.message
+        rates = one.tests.get("growth", np.zeros(0))
+        rates = rates[np.isfinite(rates)]
+        out["one_tube_max_growth_rate"] = _num(rates.max()) if rates.size else None
         if one.lam.size > 1:
             sub = float(one.lam[1]) < ell_bp
             out["branch_point_type"] = "subcritical" if sub else "supercritical"

@@ -1521,12 +1521,16 @@ class _RodSystem(FilamentSystem):
 
     def tests(self, stability: bool = True) -> dict:
         """The test functions of :data:`TESTS` (without the growth rates if not
-        ``stability``)."""
+        ``stability``; on all states ``growth``, the largest growth rate of every mode,
+        instead of the two sectors')."""
         out = {
             "force": lambda p: self.force(p.x),
             "protrusion": lambda p: protrusion_measure(Geometry(*self.unpack(p.x)[:2])),
         }
-        if stability:
+        if stability and self.sector == "full":
+            # an asymmetric state's modes have no parity: the largest growth rate of all
+            out["growth"] = self.rate_test("growth_rate")
+        elif stability:
             out["growth_symmetric"] = self.rate_test("growth_rate_symmetric")
             out["growth_antisymmetric"] = self.rate_test("growth_rate_antisymmetric")
         return out
