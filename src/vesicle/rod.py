@@ -4,10 +4,21 @@ Protocol (the paper's)
     The rod pushes the two poles outward with equal point forces F δ0 (Eq. 12) until their
     separation z_N − z_0 reaches ℓ; a vesicle longer than the rod feels no force (f ≥ 0).
     In :class:`vesicle.dynamics.Problem` the separation is held by the multiplier
-    ``rod_force`` (F in κ/R0); the solvers release the rod (F = 0) when it would have to
-    pull.  Equilibria are found by continuation in ℓ from the free shape: each solution and
-    its multipliers start the next, the step is halved when Newton fails (down to
-    :data:`MIN_STEP`), and a point that still fails is recorded with its status.
+    ``rod_force`` (F in κ/R0); this module releases the rod (F = 0, the free vesicle) where
+    it would have to pull (:func:`_pushing`; the generic solvers know nothing of it).
+    Equilibria are found by pseudo-arclength continuation in ℓ from the free shape
+    (:mod:`vesicle.continuation` on :class:`_RodSystem`, a
+    :class:`vesicle.mirror.FilamentSystem`), each requested ℓ solved exactly where the
+    branch crosses it; a point the continuation does not reach is solved from the last
+    good state, and one that still fails is recorded with its status.  Every converged
+    point carries its growth rates in both mirror sectors (:func:`stability_record`).
+
+Whole branches (:func:`symmetric_run`, :func:`one_tube_run`)
+    The symmetric branch is followed on the mirror-symmetric states from just below the
+    free pole distance (the rod pulling) to :data:`ELL_MAX`, with the test functions
+    :data:`TESTS` located; the one-tube branch is switched onto at the branch point (the
+    zero of the antisymmetric growth rate) along the antisymmetric null vector.
+    :func:`vesicle.boundaries.rod_boundaries` reads the boundaries off these.
 
 The force (all as f = F R0/(4πκ))
     ``force``
@@ -157,9 +168,6 @@ EQ15_NODES = (1, 2)
 #: half-width of the central difference for 2 dE/dℓ
 ENERGY_DELTA = 0.01
 
-#: largest and smallest continuation steps in ℓ
-MAX_STEP = 0.1
-MIN_STEP = 2e-3
 #: iteration budgets of one continuation step and of a one-tube seed (Newton from a
 #: neighbouring state needs 10–30; a step that has not converged by then is halved)
 CONTINUATION_MAX_STEPS = 150
@@ -1307,7 +1315,7 @@ def rod_branches(
             eq15_nodes=f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
             gauge=gauge.label(),
             energy_delta=ENERGY_DELTA,
-            max_step=MAX_STEP,
+            max_step=STEP_MAX,
             **extra,
         )
 
