@@ -127,3 +127,23 @@ def test_bad_input_is_one_line_naming_the_flag(args, flag, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and flag in err, err
+
+
+def test_branch_asymmetric_is_the_switched_one_tube_branch(tmp_path, capsys):
+    """``vesicle branch rod --init asymmetric`` starts at the symmetric branch point and
+    follows a mirror-asymmetric branch that is lower in energy than the symmetric one."""
+    import xarray as xr
+
+    out = tmp_path / "one.nc"
+    args = ["branch", "rod", "--v", str(V), "--n", str(N), "--init", "asymmetric"]
+    assert main([*args, "--json", "--out", str(out)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["init"] == "asymmetric" and report["points"] > 5
+    with xr.open_dataset(out) as ds:
+        ell = ds["ell"].values
+        assert np.all(ds["asymmetry"].values[1:] > 1e-3)
+        assert ds["ell"].attrs["units"] and ds["energy"].attrs["long_name"]
+        k = int(np.argmin(np.abs(ell - 4.8)))
+        e_one = float(ds["energy"].values[k])
+    sym = rod.rod_branch(V, [float(ell[k])], n=N)
+    assert e_one < float(sym["energy"].values[0]) - 1e-4
