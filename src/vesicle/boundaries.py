@@ -482,7 +482,8 @@ def rod_boundaries(
     method to :data:`XTOL`).
 
     The symmetric branch is followed in ℓ (pseudo-arclength, through folds) from just
-    below the free pole distance (the rod pulling) to :data:`vesicle.rod.ELL_MAX`, with
+    below the free pole distance (the rod pulling) to :data:`vesicle.rod.ELL_MAX` (or
+    :data:`vesicle.rod.ELL_REACH` past the free pole distance, if longer), with
     the growth rates of both mirror sectors at every point; the one-tube branch is
     reached by switching at its branch point along the antisymmetric null vector.
 
@@ -506,7 +507,8 @@ def rod_boundaries(
         subcritical: the fold of the one-tube branch (below it only the symmetric shape
         exists); supercritical: the upper end of the first range above the energy
         crossing on which the symmetric shape is linearly stable again although the
-        one-tube shape is lower (None if there is none);
+        one-tube shape is lower (None if there is none, or if it reaches the end of the
+        run);
     ``branch_point_type``
         ``subcritical`` if the one-tube branch leaves the branch point toward shorter
         rods, ``supercritical`` toward longer ones;
@@ -608,7 +610,9 @@ def rod_boundaries(
             else:
                 cross_at = out["ell_energy_crossing"] or ell_bp
                 later = [r for r in out["symmetric_stable_ranges"] if r[0] >= cross_at]
-                out["ell_metastable_end"] = later[0][1] if later else None
+                # a range that reaches the end of the run has no located end
+                ends = [r[1] for r in later[:1] if r[1] < hi]
+                out["ell_metastable_end"] = ends[0] if ends else None
                 out["ell_metastable_end_criterion"] = (
                     "upper end of the first range above the energy crossing on which the "
                     "symmetric shape is linearly stable (metastable: the one-tube is lower)"

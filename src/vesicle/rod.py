@@ -1501,6 +1501,9 @@ _MAX_NEWTON = 8
 GAUGE_ROW_TOL = 1e-8
 #: the longest rod followed by the whole-branch runs
 ELL_MAX = 6.0
+#: ... or this far past the free pole distance, whichever is longer (small v: long
+#: vesicles)
+ELL_REACH = 2.2
 
 
 class _RodSystem(FilamentSystem):
@@ -1626,12 +1629,13 @@ def symmetric_run(
     *,
     tol: float = DEFAULT_TOL,
     gauge: Gauge = POINT_LOAD_GAUGE,
-    ell_max: float = ELL_MAX,
+    ell_max: float | None = None,
     max_wall: float = 1800.0,
     stability: bool = True,
 ):
     """The symmetric branch in ℓ by pseudo-arclength continuation (through its folds) from
-    just below the free pole distance (the rod pulling, :data:`PULL_START`) to ``ell_max``,
+    just below the free pole distance (the rod pulling, :data:`PULL_START`) to ``ell_max``
+    (default the longer of :data:`ELL_MAX` and the free pole distance + :data:`ELL_REACH`),
     with the test functions :data:`TESTS` located.
 
     Returns (system, free Result, :class:`vesicle.continuation.Branch`)."""
@@ -1643,6 +1647,8 @@ def symmetric_run(
     sysr.stability_on = stability
     sysr.deadline = t0 + max_wall
     ell0 = free.geometry.pole_distance - PULL_START
+    if ell_max is None:
+        ell_max = max(ELL_MAX, free.geometry.pole_distance + ELL_REACH)
     # the pulling start by the pseudo-transient solver (the free shape's nodes are placed
     # for free poles; Newton alone may not reach the graded placement of a loaded pole)
     lam0 = {**free.multipliers, "rod_force": 0.0}
