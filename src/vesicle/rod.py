@@ -4,10 +4,21 @@ Protocol (the paper's)
     The rod pushes the two poles outward with equal point forces F δ0 (Eq. 12) until their
     separation z_N − z_0 reaches ℓ; a vesicle longer than the rod feels no force (f ≥ 0).
     In :class:`vesicle.dynamics.Problem` the separation is held by the multiplier
-    ``rod_force`` (F in κ/R0); the solvers release the rod (F = 0) when it would have to
-    pull.  Equilibria are found by continuation in ℓ from the free shape: each solution and
-    its multipliers start the next, the step is halved when Newton fails (down to
-    :data:`MIN_STEP`), and a point that still fails is recorded with its status.
+    ``rod_force`` (F in κ/R0); this module releases the rod (F = 0, the free vesicle) where
+    it would have to pull (:func:`_pushing`; the generic solvers know nothing of it).
+    Equilibria are found by pseudo-arclength continuation in ℓ from the free shape
+    (:mod:`vesicle.continuation` on :class:`_RodSystem`, a
+    :class:`vesicle.mirror.FilamentSystem`), each requested ℓ solved exactly where the
+    branch crosses it; a point the continuation does not reach is solved from the last
+    good state, and one that still fails is recorded with its status.  Every converged
+    point carries its growth rates in both mirror sectors (:func:`stability_record`).
+
+Whole branches (:func:`symmetric_run`, :func:`one_tube_run`)
+    The symmetric branch is followed on the mirror-symmetric states from just below the
+    free pole distance (the rod pulling) to :data:`ELL_MAX`, with the test functions
+    :data:`TESTS` located; the one-tube branch is switched onto at the branch point (the
+    zero of the antisymmetric growth rate) along the antisymmetric null vector.
+    :func:`vesicle.boundaries.rod_boundaries` reads the boundaries off these.
 
 The force (all as f = F R0/(4πκ))
     ``force``
@@ -94,6 +105,15 @@ import xarray as xr
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
+from .continuation import (
+    CALLBACK_ERRORS,
+    Point,
+    Settings,
+    SpecialPoint,
+    continue_branch,
+    null_vector,
+    switch_branch,
+)
 from .dynamics import Problem
 from .errors import ParameterError, check_choice, check_finite, check_range
 from .gauge import DEFAULT as DEFAULT_GAUGE
@@ -103,6 +123,7 @@ from .gauge import Gauge
 from .geometry import Contour, Geometry
 from .io import provenance, status_attrs, status_code, var
 from .limits import check_rod_length
+from .mirror import FilamentSystem, linear_stability, stability_attrs
 from .shapes import INIT_NAMES, check_n, initial_shape, resample
 from .solvers import DEFAULT_TOL, Result, explicit, fast, unsolved
 from .units import AREA_SPHERE, FORCE_UNIT
@@ -128,6 +149,7 @@ __all__ = [
     "relax_rod",
     "rod_branch",
     "rod_branches",
+    "stability_record",
     "tube_measures",
 ]
 
@@ -146,9 +168,6 @@ EQ15_NODES = (1, 2)
 #: half-width of the central difference for 2 dE/dℓ
 ENERGY_DELTA = 0.01
 
-#: largest and smallest continuation steps in ℓ
-MAX_STEP = 0.1
-MIN_STEP = 2e-3
 #: iteration budgets of one continuation step and of a one-tube seed (Newton from a
 #: neighbouring state needs 10–30; a step that has not converged by then is halved)
 CONTINUATION_MAX_STEPS = 150
@@ -524,14 +543,128 @@ def _failed(problem: Problem, contour: Contour, exc: Exception) -> Result:
 
 
 def _fast(problem: Problem, contour: Contour, **kw) -> Result:
-    """:func:`vesicle.solvers.fast`, with an exception turned into a ``failed`` Result."""
+    """:func:`vesicle.solvers.fast` with a rod that only pushes (:func:`_pushing`), an
+    exception turned into a ``failed`` Result."""
     try:
-        return fast(problem, contour, **kw)
+        return _pushing(problem, contour, fast(problem, contour, **kw), **kw)
     except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
         return _failed(problem, contour, exc)
 
 
+def _pushing(problem: Problem, contour: Contour, res: Result, **kw) -> Result:
+    """The rod only pushes: a solve that converged with a pulling multiplier, or failed
+    from a start longer than the rod, is replaced by the free vesicle (:func:`_release`)
+    if that is longer than the rod."""
+    if problem.rod is None or kw.get("dt_fixed"):
+        return res
+    pulled = res.converged and res.multipliers.get("rod_force", 0.0) < 0.0
+    squeezed = not res.converged and contour.geometry().pole_distance > problem.rod
+    if not (pulled or squeezed):
+        return res
+    released = _release(problem, contour, tol=kw.get("tol", DEFAULT_TOL), **_budget(kw))
+    released.wall_time += res.wall_time
+    return released if (pulled or released.converged) else res
+
+
+def _budget(kw: dict) -> dict:
+    return {k: kw[k] for k in ("max_steps",) if k in kw}
+
+
+def _release(problem: Problem, contour: Contour, *, tol: float, **kw) -> Result:
+    """The free vesicle, for a rod shorter than its free pole distance (force 0); status
+    ``failed`` if the free vesicle found is shorter than the rod."""
+    free = fast(replace(problem, rod=None), contour, tol=tol, **kw)
+    free.problem = problem
+    free.multipliers["rod_force"] = 0.0
+    free.message = "rod shorter than the free vesicle: no force"
+    if free.converged and free.geometry.pole_distance < problem.rod * (1.0 - 1e-9):
+        free.status = "failed"
+        free.message = (
+            f"the pulling force was negative but the free vesicle found is shorter "
+            f"({free.geometry.pole_distance:.6g}) than the rod ({problem.rod:.6g})"
+        )
+    return free
+
+
+def _follow(
+    problem: Problem,
+    state: _State,
+    targets: Sequence[float],
+    *,
+    symmetric: bool,
+    tol: float,
+    max_wall: float,
+) -> tuple[dict[float, tuple[_State, int]], Result | None]:
+    """Continue from ``state`` through the rod lengths ``targets`` (all on one side of
+    ``state.ell``) by the continuation engine (pseudo-arclength, each target solved
+    exactly where the branch crosses it), on mirror-symmetric states if ``symmetric``
+    (the contour is projected on them), else on all states.
+
+    Returns ({ℓ: (state, corrector iterations)} of the targets reached, the failed last
+    attempt or None); the run ends at the farthest target, or where it cannot go on.
+    A held state whose force has turned negative is returned as it is (the caller
+    releases the rod)."""
+    targets = sorted({float(t) for t in targets})
+    if not targets:
+        return {}, None
+    t0 = time.perf_counter()
+    n = state.contour.n
+    sysr = _RodSystem(problem, n, tol, problem.gauge, "symmetric" if symmetric else "full")
+    sysr.deadline = t0 + max_wall
+    contour = _symmetrised(state.contour) if symmetric else state.contour
+    # the start through the pseudo-transient solver: a shape relaxed for free poles has its
+    # nodes placed for them, which Newton alone may not move to a loaded pole's grading
+    start = fast(
+        replace(problem, rod=state.ell),
+        contour,
+        tol=tol,
+        multipliers=dict(state.multipliers),
+        max_wall=max_wall,
+        max_steps=CONTINUATION_MAX_STEPS,
+    )
+    if not start.converged:
+        return {}, replace(start, problem=replace(problem, rod=targets[0]))
+    x0 = sysr.x_of(start)
+    out: dict[float, tuple[_State, int]] = {}
+    here = [t for t in targets if abs(t - state.ell) <= 1e-12 * max(1.0, t)]
+    for t in here:
+        out[t] = (_State(sysr.result(x0, state.ell, start.steps), t), start.steps)
+    rest = [t for t in targets if t not in here]
+    if not rest:
+        return out, None
+    up = rest[-1] > state.ell
+    bound = rest[-1] if up else rest[0]
+    settings = sysr.settings(
+        direction=1 if up else -1,
+        targets=tuple(rest),
+        lam_min=-math.inf if up else bound,
+        lam_max=bound if up else math.inf,
+        detect_branch_points=False,
+        max_steps=MAX_POINTS,
+    )
+    branch = continue_branch(sysr.system, x0, state.ell, settings, check=sysr.check)
+    for q in branch.special:
+        if q.kind in ("target", "bound") and q.status == "located":
+            t = min(rest, key=lambda e, q=q: abs(e - q.lam))
+            if abs(t - q.lam) <= 1e-9 * max(1.0, t) and t not in out:
+                res = sysr.result(q.x, t, q.point.newton, time.perf_counter() - t0)
+                out[t] = (_State(res, t), q.point.newton)
+    if len(out) == len(targets):
+        return out, None
+    last = branch.last
+    if last is None:
+        failed = replace(start, status="not_converged", message=branch.message)
+    else:
+        failed = sysr.result(last.x, last.lam)
+        failed.status = "not_converged"
+        failed.message = f"continuation ended: {branch.message}"
+    missing = next(t for t in (targets if up else targets[::-1]) if t not in out)
+    failed.problem = replace(problem, rod=missing)
+    return out, failed
+
+
 def _solve(problem: Problem, state: _State, ell: float, symmetric: bool, tol: float, wall):
+    """One solve at ℓ from a neighbouring state (:func:`_fast`, the rod only pushing)."""
     contour = _symmetrised(state.contour) if symmetric else state.contour
     return _fast(
         replace(problem, rod=ell),
@@ -551,37 +684,15 @@ def _advance(
     symmetric: bool,
     tol: float,
     max_wall: float,
-    max_step: float = MAX_STEP,
-) -> tuple[_State, Result | None, int, float]:
-    """Continue from ``state`` to ``target``; steps adapt between MIN_STEP and max_step.
-
-    Returns (new state, failed last attempt or None, solves, wall time).  On failure the
-    state returned is the last good one, short of the target.
-    """
-    t0 = time.perf_counter()
-    step = max_step
-    solves = 0
-    while True:
-        gap = target - state.ell
-        if abs(gap) <= 1e-12 * max(1.0, abs(target)):
-            return state, None, solves, time.perf_counter() - t0
-        remaining = max_wall - (time.perf_counter() - t0)
-        if remaining <= 0:
-            last = state.result
-            failed = replace(last, status="not_converged", message="wall-time budget reached")
-            return state, failed, solves, time.perf_counter() - t0
-        ell = target if abs(gap) <= step else state.ell + math.copysign(step, gap)
-        res = _solve(problem, state, ell, symmetric, tol, remaining)
-        solves += 1
-        if _valid(res, ell):
-            state = _State(res, ell)
-            step = min(max_step, 1.5 * step)
-            continue
-        step *= 0.5
-        if step < MIN_STEP:
-            if res.converged:  # released although the free shape is shorter than the rod
-                res = replace(res, status="failed", message="rod released below its length")
-            return state, res, solves, time.perf_counter() - t0
+) -> tuple[_State, Result | None]:
+    """:func:`_follow` to one rod length: (the state there, or the last good one, and the
+    failed attempt or None)."""
+    reached, failed = _follow(
+        problem, state, [target], symmetric=symmetric, tol=tol, max_wall=max_wall
+    )
+    if target in reached:
+        return reached[target][0], None
+    return state, failed
 
 
 def _free_problem(problem: Problem) -> Problem:
@@ -722,10 +833,10 @@ def relax_rod(
         return _as_rod_result(free, problem)
     remaining = max_wall - (time.perf_counter() - t0)
     start = _State(_as_rod_result(free, problem), free_len)
-    state, failed, _, _ = _advance(
+    state, failed = _advance(
         problem, start, ell, symmetric=True, tol=tol, max_wall=max(remaining, 1e-3)
     )
-    out = failed if failed is not None else state.result
+    out = failed if failed is not None else _pushed(problem, state.result, tol)
     if init == "asymmetric":
         v = problem.v if problem.v is not None else out.geometry.reduced_volume
         remaining = max_wall - (time.perf_counter() - t0)
@@ -751,7 +862,7 @@ def _relax_one_tube(problem, n, v, ell, free_len, tol, max_wall) -> Result | Non
         if res is None:
             continue
         remaining = max_wall - (time.perf_counter() - t0)
-        state, failed, _, _ = _advance(
+        state, failed = _advance(
             problem, _State(res, seed_ell), ell, symmetric=False, tol=tol, max_wall=remaining
         )
         if failed is None and asymmetry(state.result.geometry) > ASYMMETRY_THRESHOLD:
@@ -876,35 +987,95 @@ def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy:
         if result.status != "converged":
             rec["morphology_code"] = -1  # the last state of a failed point is not classified
         rec["reduced_volume"] = geo.reduced_volume
+    if result.status == "converged" and ok:
+        rec.update(stability_record(result))
     return rec
 
 
+def stability_record(result: Result) -> dict:
+    """Growth rates of a converged rod state (:func:`vesicle.mirror.linear_stability`),
+    both mirror sectors: ``growth_rate``, ``growth_rate_symmetric``,
+    ``growth_rate_antisymmetric`` (NaN at a mirror-asymmetric state, whose modes have no
+    parity) and ``stable`` (1, 0, −1 undecided).  A released rod (f = 0) is analysed as
+    the free vesicle: its poles are not held."""
+    problem = result.problem
+    if _is_free(result):
+        problem = replace(problem, rod=None)
+        lam = {k: v for k, v in result.multipliers.items() if k != "rod_force"}
+        result = replace(result, problem=problem, multipliers=lam)
+    try:
+        st = linear_stability(result)
+    except CALLBACK_ERRORS:
+        return {"stable": -1}
+    return {
+        "growth_rate": st.growth_rate,
+        "growth_rate_symmetric": st.growth_rate_symmetric,
+        "growth_rate_antisymmetric": st.growth_rate_antisymmetric,
+        "stable": st.stable,
+    }
+
+
+def _pushed(problem: Problem, result: Result, tol: float) -> Result:
+    """A held state whose rod would pull (f < 0) replaced by the free vesicle (the rod
+    only pushes, :func:`_release`)."""
+    if result.converged and result.multipliers.get("rod_force", 0.0) < 0.0:
+        return _release(replace(problem, rod=result.problem.rod), result.contour, tol=tol)
+    return result
+
+
 def _symmetric_branch(problem, free: Result, ells, tol, max_wall_per_point, derivative=True):
-    """Records of the symmetric branch at sorted ``ells`` (free below the free length)."""
+    """Records of the symmetric branch at sorted ``ells`` (free below the free length),
+    by one continuation run from the free shape (:func:`_follow`)."""
     free_len = free.geometry.pole_distance
     records = {}
     state = _State(_as_rod_result(free, problem), free_len)
+    held = [ell for ell in ells if ell > free_len]
     for ell in ells:
-        t0 = time.perf_counter()
         if ell <= free_len:
+            t0 = time.perf_counter()
             res = _as_rod_result(free, replace(problem, rod=ell))
             records[ell] = _point_record(res, ell, time.perf_counter() - t0, 0, 0.0)
             records[ell]["_state"] = _State(res, ell)
-            continue
-        new, failed, solves, _ = _advance(
-            problem, state, ell, symmetric=True, tol=tol, max_wall=max_wall_per_point
+    last = time.perf_counter()
+    remaining = list(held)
+    while remaining:
+        reached, _ = _follow(
+            problem,
+            state,
+            remaining,
+            symmetric=True,
+            tol=tol,
+            max_wall=max_wall_per_point * len(remaining),
         )
-        if failed is not None:
-            records[ell] = _point_record(failed, ell, time.perf_counter() - t0, solves, math.nan)
-            continue
-        state = new
-        fe = math.nan
-        if derivative:
-            fe = _energy_force(problem, state, True, tol, max_wall_per_point)
-        records[ell] = _point_record(
-            state.result, ell, time.perf_counter() - t0, state.result.steps, fe
-        )
-        records[ell]["_state"] = state
+        before = state
+        for ell in remaining:
+            if ell not in reached:
+                # passed by the continuation but not solved there: one solve from the
+                # last good state; else recorded with the solver's status and last state
+                res = _solve(problem, before, ell, True, tol, max_wall_per_point)
+                if not _valid(res, ell) and res.converged:
+                    res = replace(res, status="failed", message="rod released below its length")
+                if ell < max(reached, default=-math.inf) or not res.converged:
+                    now = time.perf_counter()
+                    records[ell] = _point_record(res, ell, now - last, res.steps, math.nan)
+                    last = now
+                    continue
+                reached[ell] = (_State(res, ell), res.steps)
+            new, newton = reached[ell]
+            result = _pushed(problem, new.result, tol)
+            fe = math.nan
+            if derivative and result is new.result:
+                fe = _energy_force(problem, new, True, tol, max_wall_per_point)
+            now = time.perf_counter()
+            records[ell] = _point_record(result, ell, now - last, newton, fe)
+            records[ell]["_state"] = _State(result, ell)
+            before, last = new, now
+        done = [ell for ell in remaining if ell in records]
+        if not done or done[-1] == remaining[-1]:
+            break
+        # the continuation ended short: it goes on from the last point reached
+        state = before
+        remaining = [ell for ell in remaining if ell > done[-1]]
     return records
 
 
@@ -913,7 +1084,8 @@ def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, der
 
     A seed is tried at the largest pushed ℓ, then at shorter ones until one gives a
     one-tube state; the branch is followed from there down (until it ends or merges with
-    the symmetric one) and up through the longer rods (until the continuation fails).
+    the symmetric one) and up through the longer rods (until the continuation fails), by
+    :func:`_follow` on all states.
     """
     records = dict(sym)
     pushed = [
@@ -935,21 +1107,30 @@ def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, der
     down = [e for e in sorted(pushed, reverse=True) if e <= start.ell]
     up = [e for e in sorted(pushed) if e > start.ell]
     for path in (down, up):
-        state = start
-        for ell in path:
-            t0 = time.perf_counter()
-            new, failed, _, _ = _advance(
-                problem, state, ell, symmetric=False, tol=tol, max_wall=max_wall_per_point
-            )
-            if failed is not None or asymmetry(new.result.geometry) <= ASYMMETRY_THRESHOLD:
-                break  # the one-tube branch ends, merges with the symmetric one, or is lost
-            state = new
+        t0 = time.perf_counter()
+        reached, _ = _follow(
+            problem,
+            start,
+            path,
+            symmetric=False,
+            tol=tol,
+            max_wall=max_wall_per_point * max(len(path), 1),
+        )
+        last = t0
+        for ell in path:  # in the order met, away from the seed
+            if ell not in reached:
+                break  # the one-tube branch ends or is lost
+            state, newton = reached[ell]
+            if asymmetry(state.result.geometry) <= ASYMMETRY_THRESHOLD:
+                break  # it merges with the symmetric one
             fe = math.nan
             if derivative:
                 fe = _energy_force(problem, state, False, tol, max_wall_per_point)
-            wall = time.perf_counter() - t0 + (seed_wall if ell == start.ell else 0.0)
-            records[ell] = _point_record(state.result, ell, wall, state.result.steps, fe)
+            now = time.perf_counter()
+            wall = now - last + (seed_wall if ell == start.ell else 0.0)
+            records[ell] = _point_record(state.result, ell, wall, newton, fe)
             records[ell]["on_one_tube_branch"] = 1
+            last = now
     return records
 
 
@@ -976,6 +1157,15 @@ _FLOAT_VARS = {
     "tube_radius": ("length", "median radius of the tube(s), caps excluded"),
     "tube_length": ("length", "summed axial length of the thin part(s), rho < max rho / 2"),
     "tube_radius_sec3": ("length", "Sec. 3 tube radius 2(1 - v^(2/3))/(ell - 2 v^(1/3))"),
+    "growth_rate": ("kappa/(eta R0^4)", "largest growth rate of all modes"),
+    "growth_rate_symmetric": (
+        "kappa/(eta R0^4)",
+        "largest growth rate of the mirror-symmetric modes (NaN: asymmetric state)",
+    ),
+    "growth_rate_antisymmetric": (
+        "kappa/(eta R0^4)",
+        "largest growth rate of the mirror-antisymmetric modes (NaN: asymmetric state)",
+    ),
 }
 
 
@@ -990,6 +1180,10 @@ def _records_to_dataset(ells_out, records, n, attrs) -> xr.Dataset:
     data["morphology"].attrs["_FillValue"] = np.int8(-1)
     status = np.array([status_code(records[e]["status"]) for e in ells_out], np.int8)
     data["status"] = xr.Variable("ell", status, status_attrs())
+    stable = np.array([int(records[e].get("stable", -1)) for e in ells_out], np.int8)
+    data["stable"] = xr.Variable(
+        "ell", stable, stability_attrs("linear stability, every mode (1 stable, 0 unstable)")
+    )
     steps = np.array([int(records[e].get("steps", -1)) for e in ells_out], np.int32)
     data["steps"] = var(steps, "ell", "dimensionless", "Newton iterations of the last solve")
     prot = np.array([int(records[e].get("n_protrusions", -1)) for e in ells_out], np.int8)
@@ -1121,7 +1315,7 @@ def rod_branches(
             eq15_nodes=f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
             gauge=gauge.label(),
             energy_delta=ENERGY_DELTA,
-            max_step=MAX_STEP,
+            max_step=STEP_MAX,
             **extra,
         )
 
@@ -1282,3 +1476,243 @@ def critical_length(
     x1, y1 = fine[i_steep], float(spline(fine[i_steep]))
     x2, y2 = fine[i_mild], float(spline(fine[i_mild]))
     return float((y2 - y1 + s1 * x1 - s2 * x2) / (s1 - s2))
+
+
+# --------------------------------------------------------------------------- continuation
+# in ℓ by the engine (vesicle.continuation) on the filament system (vesicle.mirror)
+
+#: the names of the test functions along a rod branch: the largest growth rate of each
+#: mirror sector, the rod force (its zero: the free shape's pole distance, where the rod
+#: starts to push) and :func:`protrusion_measure` (its zero: :data:`PROTRUSION_CRITERION`)
+TESTS = ("growth_symmetric", "growth_antisymmetric", "force", "protrusion")
+
+#: steps of the rod continuation in its arclength (ℓ and the rms node displacement)
+STEP_MAX = 0.05
+STEP_MIN = 1e-6
+#: bound on the error in ℓ of every located point
+LOCATE_TOL = 1e-7
+#: continuation points per run, at most
+MAX_POINTS = 600
+#: corrector iterations before a step is refused
+_MAX_NEWTON = 8
+#: tolerance of the gauge rows of a continuation point: the graded placement of the
+#: adaptive gauge holds its rows only to round-off of a few 1e-10 at N = 240 (a row's
+#: error moves nodes along the contour, not the shape)
+GAUGE_ROW_TOL = 1e-8
+#: the longest rod followed by the whole-branch runs
+ELL_MAX = 6.0
+#: ... or this far past the free pole distance, whichever is longer (small v: long
+#: vesicles)
+ELL_REACH = 2.2
+
+
+class _RodSystem(FilamentSystem):
+    r"""The steady rod problem at reduced volume v and N intervals as a
+    :class:`vesicle.continuation.System` in λ = ℓ (:class:`vesicle.mirror.FilamentSystem`;
+    the rod row is z_N − z_0 − ℓ), on mirror-symmetric states (``sector="symmetric"``)
+    or on all states (``"full"``, the one-tube branch).  The multiplier takes either sign:
+    a rod that only pushes is released where it turns negative (:func:`rod_branch`)."""
+
+    def __init__(
+        self, problem: Problem, n: int, tol: float, gauge: Gauge, sector: str = "symmetric"
+    ):
+        problem = replace(problem, rod=2.0, gauge=gauge)
+        super().__init__(
+            problem,
+            n,
+            tol,
+            param="rod",
+            load="rod_force",
+            sector=sector,
+            gauge_tol=GAUGE_ROW_TOL,
+        )
+
+    def force(self, x: np.ndarray) -> float:
+        return float(self.unpack(x)[2]["rod_force"]) / FORCE_UNIT
+
+    def tests(self, stability: bool = True) -> dict:
+        """The test functions of :data:`TESTS` (without the growth rates if not
+        ``stability``; on all states ``growth``, the largest growth rate of every mode,
+        instead of the two sectors')."""
+        out = {
+            "force": lambda p: self.force(p.x),
+            "protrusion": lambda p: protrusion_measure(Geometry(*self.unpack(p.x)[:2])),
+        }
+        if stability and self.sector == "full":
+            # an asymmetric state's modes have no parity: the largest growth rate of all
+            out["growth"] = self.rate_test("growth_rate")
+        elif stability:
+            out["growth_symmetric"] = self.rate_test("growth_rate_symmetric")
+            out["growth_antisymmetric"] = self.rate_test("growth_rate_antisymmetric")
+        return out
+
+    def reduce(self, x: np.ndarray, ell: float) -> dict[str, float]:
+        """The scalars stored per continuation point."""
+        out = {"time": time.perf_counter()}
+        try:
+            rho, z, lam = self.unpack(x)
+            geo = Geometry(rho, z)
+            out.update(
+                energy=geo.energy(self.problem.c0),
+                force_multiplier=float(lam["rod_force"]) / FORCE_UNIT,
+                sigma=float(lam["sigma"]),
+                pressure=float(lam["pressure"]),
+                pole_distance=geo.pole_distance,
+                protrusion=protrusion_measure(geo),
+                asymmetry=asymmetry(geo),
+            )
+        except CALLBACK_ERRORS:
+            pass
+        out.update(self.stability_reduction(x, ell))
+        return out
+
+    def settings(self, **kw) -> Settings:
+        base = {
+            "ds": 0.5 * STEP_MAX,
+            "ds_min": STEP_MIN,
+            "ds_max": STEP_MAX,
+            "max_newton": _MAX_NEWTON,
+            "target_newton": 3,
+            "locate_tol": LOCATE_TOL,
+            "max_steps": MAX_POINTS,
+        }
+        base.update(kw)
+        return super().settings(**base)
+
+
+def _lobe_c2(rho: np.ndarray, c2: np.ndarray) -> float:
+    """min C2 over the nodes 3..i of one side, i the first local maximum of ρ from the
+    pole (the widest parallel of the pole's lobe); NaN if that lobe has no such node."""
+    half = len(rho) // 2
+    drop = np.flatnonzero(np.diff(rho[: half + 1]) < 0.0)
+    i_max = int(drop[0]) if drop.size else half
+    return float(np.min(c2[3 : i_max + 1])) if i_max > 3 else math.nan
+
+
+def protrusion_measure(geo: Geometry) -> float:
+    """The test function of :data:`PROTRUSION_CRITERION`: the smaller over the two poles
+    of min C2 between the pole (from node 3) and the widest parallel of its lobe.
+
+    Positive while the meridian is convex from the pole to the lobe's widest parallel; it
+    turns negative where a concave foot appears there, the foot of a tube (the neck of
+    :func:`protrusions` with threshold 0, without the shape conditions)."""
+    a = _lobe_c2(geo.rho, geo.c2)
+    b = _lobe_c2(geo.rho[::-1], geo.c2[::-1])
+    return float(min(a, b))
+
+
+#: how ``ell_protrusion`` is defined (stated in the output of ``vesicle boundaries rod``)
+PROTRUSION_CRITERION = (
+    "the first rod length on the symmetric branch at which the meridian between a pole and "
+    "the widest parallel of its lobe becomes concave (min of the meridional curvature C2 "
+    "over the nodes from 3 to that parallel crosses zero: the foot of a tube appears), "
+    "located as a zero of that minimum by the continuation"
+)
+
+#: the pulling start of the symmetric run: this far below the free pole distance, so that
+#: the force zero (the free shape) is located on the branch, not assumed
+PULL_START = 0.05
+
+
+def _rod_settings(sysr: _RodSystem, **kw) -> Settings:
+    return sysr.settings(**kw)
+
+
+def _free_for(v: float, n: int, tol: float, gauge: Gauge, max_wall: float) -> Result:
+    problem = Problem(mode="area_volume", v=v, gauge=gauge)
+    return _free_state(problem, "prolate", n, None, tol, max_wall)
+
+
+def symmetric_run(
+    v: float,
+    n: int = 120,
+    *,
+    tol: float = DEFAULT_TOL,
+    gauge: Gauge = POINT_LOAD_GAUGE,
+    ell_max: float | None = None,
+    max_wall: float = 1800.0,
+    stability: bool = True,
+):
+    """The symmetric branch in ℓ by pseudo-arclength continuation (through its folds) from
+    just below the free pole distance (the rod pulling, :data:`PULL_START`) to ``ell_max``
+    (default the longer of :data:`ELL_MAX` and the free pole distance + :data:`ELL_REACH`),
+    with the test functions :data:`TESTS` located.
+
+    Returns (system, free Result, :class:`vesicle.continuation.Branch`)."""
+    t0 = time.perf_counter()
+    free = _free_for(v, n, tol, gauge, max_wall)
+    sysr = _RodSystem(Problem(mode="area_volume", v=v, gauge=gauge), n, tol, gauge)
+    if not free.converged:
+        raise ArithmeticError(f"free shape not found: {free.message}")
+    sysr.stability_on = stability
+    sysr.deadline = t0 + max_wall
+    ell0 = free.geometry.pole_distance - PULL_START
+    if ell_max is None:
+        ell_max = max(ELL_MAX, free.geometry.pole_distance + ELL_REACH)
+    # the pulling start by the pseudo-transient solver (the free shape's nodes are placed
+    # for free poles; Newton alone may not reach the graded placement of a loaded pole)
+    lam0 = {**free.multipliers, "rod_force": 0.0}
+    start = fast(replace(sysr.problem, rod=ell0), free.contour, tol=tol, multipliers=lam0)
+    if not start.converged:
+        raise ArithmeticError(f"no converged start at ell={ell0:.10g}: {start.message}")
+    branch = continue_branch(
+        sysr.system,
+        sysr.x_of(start),
+        ell0,
+        _rod_settings(sysr, direction=1, lam_min=ell0 - 1e-9, lam_max=float(ell_max)),
+        tests=sysr.tests(stability),
+        check=sysr.check,
+        reduce=sysr.reduce,
+    )
+    return sysr, free, branch
+
+
+def _full_point(sym: _RodSystem, full: _RodSystem, p: Point) -> Point:
+    """A point of the symmetric system lifted into the whole space (x, tangent, F_x)."""
+    x = full.pack(*sym.unpack(p.x))
+    t_x = sym.lift(p.tangent[:-1])
+    tangent = np.append(t_x, p.tangent[-1])
+    jac, f_lam = full.system.linearise(x, p.lam)
+    return Point(
+        x=x,
+        lam=p.lam,
+        tangent=tangent,
+        row=np.append(full.x_weight**2 * t_x, tangent[-1]),
+        jac=jac,
+        f_lam=f_lam,
+        orientation=p.orientation,
+        newton=0,
+        s=0.0,
+    )
+
+
+def one_tube_run(
+    sym: _RodSystem,
+    at: SpecialPoint,
+    *,
+    amplitude: float = 0.05,
+    ell_min: float = 0.0,
+    ell_max: float = ELL_MAX,
+    max_wall: float = 1800.0,
+    stability: bool = True,
+):
+    """The one-tube branch from the symmetric branch point ``at`` (a zero of the
+    antisymmetric growth rate): :func:`vesicle.continuation.switch_branch` along the null
+    vector of F_x in the mirror-antisymmetric sector, on the whole space, through its
+    folds to ``ell_min`` or ``ell_max``.  Returns (full system, Branch)."""
+    full = _RodSystem(sym.problem, sym.n, sym.tol, sym.gauge, sector="full")
+    full.stability_on = stability
+    full.deadline = time.perf_counter() + max_wall
+    p = _full_point(sym, full, at.point)
+    phi = null_vector(p.jac, full.qy_anti, full.qe_anti)
+    branch = switch_branch(
+        full.system,
+        p,
+        _rod_settings(full, lam_min=float(ell_min), lam_max=float(ell_max)),
+        amplitude=amplitude,
+        phi=phi,
+        tests=full.tests(stability),
+        check=full.check,
+        reduce=full.reduce,
+    )
+    return full, branch
