@@ -14,6 +14,16 @@ ring:
   r: {start: 0.05, stop: 1.4, step: 0.05}
   inits: [prolate, oblate]
 
+# phase boundaries located by continuation at each v, drawn as curves on Figs. 2b and 3c
+# (null: the sweep's v, the top-level N and tol)
+boundaries:
+  rod: {v: null, N: null, tol: null, max_wall: 120.0}
+  ring:
+    v: [0.6, 0.625, 0.65, 0.675, 0.7, 0.725, 0.75, 0.775, 0.8, 0.825, 0.85, 0.875, 0.9, 0.925, 0.95]
+    N: null
+    tol: null
+    max_wall: 120.0
+
 phase:
   force_zero_tol: 1.0e-4
 

@@ -16,6 +16,11 @@ ring:
   r: {start: 0.02, stop: 1.4, step: 0.02}
   inits: [prolate, oblate]
 
+# phase boundaries located by continuation at each of the sweep's v, at the sweep's N = 120
+boundaries:
+  rod: {v: null, N: null, tol: null, max_wall: 600.0}
+  ring: {v: null, N: null, tol: null, max_wall: 600.0}
+
 phase:
   force_zero_tol: 1.0e-4
 

@@ -13,6 +13,11 @@ ring:
   r: {start: 0.4, stop: 1.2, step: 0.4}
   inits: [prolate, oblate]
 
+# located boundaries at the sweep's two volumes (keys: workflow/rules/boundaries.smk)
+boundaries:
+  rod: {v: null, N: null, tol: null, max_wall: 60.0}
+  ring: {v: null, N: null, tol: null, max_wall: 60.0}
+
 phase:
   force_zero_tol: 1.0e-4
 

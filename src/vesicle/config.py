@@ -14,7 +14,9 @@ config stops the run at parse time, before any job starts:
 * reduced volumes lie in (0, 1] and are not repeated;
 * the initial shapes belong to the family: ``symmetric``/``asymmetric`` for a rod,
   ``prolate``/``oblate`` for a ring;
-* every N is an even integer >= 16.
+* every N is an even integer >= 16;
+* the located boundaries (``boundaries.rod``, ``boundaries.ring``): their reduced volumes
+  as those of a sweep, their N as any N, a positive ``tol`` and ``max_wall``.
 
 Every problem is reported with its key path (``ring.r.stop``, ``rod.v[1]``,
 ``typical_shapes.ring[0].init``) and the reason.  The module imports nothing heavy, so
@@ -248,9 +250,10 @@ def validate_config(cfg: Mapping) -> None:
     """Refuse a workflow configuration that cannot be run as meant.
 
     Checks the grids, the reduced volumes, the initial shapes and the values of N of the
-    sweeps (``rod``, ``ring``), the typical shapes, and the rod, ring and impurity figure
-    settings (see the module docstring).  Keys absent from ``cfg`` are not checked, so it
-    can be given a config before or after the schema has filled in the defaults.
+    sweeps (``rod``, ``ring``), the located boundaries (``boundaries``), the typical
+    shapes, and the rod, ring and impurity figure settings (see the module docstring).
+    Keys absent from ``cfg`` are not checked, so it can be given a config before or after
+    the schema has filled in the defaults.
 
     Parameters
     ----------
@@ -318,6 +321,25 @@ def validate_config(cfg: Mapping) -> None:
             check.init(f"{path}.init", inset["init"], "ring")
         if "r" in inset:
             check.length(f"{path}.r", inset["r"], "ring")
+
+    located = _section(cfg, "boundaries")
+    for family in FAMILY_GRID:
+        section = located.get(family)
+        if section is None:
+            continue
+        path = f"boundaries.{family}"
+        if not isinstance(section, Mapping):
+            check.fail(path, f"must be a mapping {{v, N, tol, max_wall}}, got {section!r}")
+            continue
+        if section.get("v") is not None:
+            check.volumes(f"{path}.v", section["v"])
+        if "N" in section:
+            check.grid_n(f"{path}.N", section["N"], optional=True)
+        for key in ("tol", "max_wall"):
+            if section.get(key) is not None:
+                x = check.number(f"{path}.{key}", section[key])
+                if x is not None and x <= 0.0:
+                    check.fail(f"{path}.{key}", f"{key} = {section[key]!r} must be > 0")
 
     impurity = _section(cfg, "impurity")
     if "n" in impurity:

@@ -29,6 +29,36 @@ $defs:
     minItems: 1
     uniqueItems: true
 
+  boundaries:
+    type: object
+    additionalProperties: false
+    description: Where and how the boundaries of one family are located.
+    properties:
+      v:
+        description: >-
+          Reduced volumes, one job (one file) each; null: the v of the family's sweep.
+        oneOf:
+          - {type: "null"}
+          - {$ref: "#/$defs/volumes"}
+        default: null
+      N:
+        type: [integer, "null"]
+        minimum: 16
+        multipleOf: 2
+        default: null
+        description: Grid intervals of the branches (null - the top-level N).
+      tol:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        maximum: 1.0e-3
+        default: null
+        description: Tolerance of the branch points (null - the top-level tol).
+      max_wall:
+        type: number
+        exclusiveMinimum: 0
+        default: 300.0
+        description: Wall-clock budget of the continuation of one branch, in seconds.
+
 properties:
   N:
     type: integer
@@ -94,6 +124,17 @@ properties:
         uniqueItems: true
         default: [prolate, oblate]
         description: Initial shapes; each branch is followed up and down in r.
+
+  boundaries:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >-
+      Phase boundaries located at each v by continuation on whole branches
+      (vesicle.boundary_curves), drawn as curves on Figs. 2b and 3c; one job per (family, v).
+    properties:
+      rod: {$ref: "#/$defs/boundaries", default: {}}
+      ring: {$ref: "#/$defs/boundaries", default: {}}
 
   phase:
     type: object
