@@ -1,6 +1,7 @@
 # Phase diagrams of Secs. 3-4: the rod sweep in (v, ell) (Fig. 2b) and the ring sweep in
 # (v, r) (Fig. 3c). One job per (family, v) computes every init's branch of that v; the
-# pieces are assembled into one file per family, and the figures are drawn from it.
+# pieces are assembled into one file per family, and the figures are drawn from it with
+# the boundaries located by continuation (boundaries.smk) as curves.
 
 
 rule phase_branch:
@@ -41,7 +42,8 @@ rule phase_assemble:
 
 rule phase_figure_rod:
     input:
-        "results/rod_phase.nc",
+        phase="results/rod_phase.nc",
+        boundaries="results/rod_boundaries.nc",
     output:
         png=report(
             "results/figures/fig2b_rod_phase.png",
@@ -64,7 +66,8 @@ rule phase_figure_rod:
 
 rule phase_figure_ring:
     input:
-        "results/ring_phase.nc",
+        phase="results/ring_phase.nc",
+        boundaries="results/ring_boundaries.nc",
     output:
         png=report(
             "results/figures/fig3c_ring_phase.png",

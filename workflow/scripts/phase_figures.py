@@ -10,8 +10,14 @@ state, the radius where the two energies cross, where each branch stops existing
 stability, the geometric limits r_min(v), r_max(v) (dashed), typical shapes and failed
 points.
 
+Both are drawn over the region fill with the boundaries located by continuation at each v
+(``results/<family>_boundaries.nc`` of :mod:`vesicle.boundary_curves`): a smooth curve
+(monotone cubic in v) through the located points of each boundary, the points marked,
+each labelled in the legend; a v whose locating failed is left out (and logged).  The
+boundaries read from the grid are then drawn as open markers only.
+
 Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring} in.nc out.png
-out.pdf``.
+out.pdf [boundaries.nc]``.
 """
 
 import logging
@@ -27,6 +33,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
+from scipy.interpolate import PchipInterpolator
 
 from vesicle import limits, sweep
 from vesicle.io import STATUS_FLAGS, status_code
@@ -159,7 +166,62 @@ def _limits(ax, ds, grid):
     ax.set_ylim(*edges(ds["v"].values))
 
 
-def rod_figure(ds: xr.Dataset, opts: dict):
+#: how each located boundary is drawn, and its legend label
+_LOCATED_STYLE = {
+    "ell_free": ("k", "-", "o", "f = 0 (free prolate length)"),
+    "ell_protrusion": ("tab:red", "-", "s", r"protrusion $\ell_c$"),
+    "ell_branch_point": ("tab:purple", "--", "D", "symmetry-breaking branch point"),
+    "ell_energy_crossing": ("tab:green", "-", "^", "asymmetric = symmetric energy"),
+    "ell_metastable_end": ("tab:brown", ":", "v", "metastable symmetric shape ends"),
+    "r_c": ("k", "-", "o", r"prolate = oblate energy $r_c$"),
+    "prolate_fold": ("tab:blue", "-", "^", "prolate fold (ends)"),
+    "prolate_force_zero": ("tab:blue", ":", "1", "prolate force zero"),
+    "oblate_end": ("tab:orange", "-", "v", "oblate ends (fold or pole contact)"),
+    "oblate_force_zero": ("tab:orange", ":", "2", "oblate force zero"),
+}
+
+
+def _runs(ok):
+    """Index arrays of the contiguous runs of True in ``ok``."""
+    idx = np.flatnonzero(ok)
+    return np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if idx.size else []
+
+
+def located_curves(ax, bds: xr.Dataset | None):
+    """Draw each located boundary as a smooth curve x(v) through its located points (a
+    monotone cubic over each run of consecutive volumes where it exists); returns the legend
+    handles.  ``bds``: a :func:`vesicle.boundary_curves.boundary_curves` Dataset, or None."""
+    if bds is None:
+        return []
+    handles = []
+    v = bds["v"].values
+    located = bds["status"].values == 0
+    for name in bds["boundary"].values:
+        name = str(name)
+        if name not in _LOCATED_STYLE:
+            continue
+        colour, ls, marker, label = _LOCATED_STYLE[name]
+        x = bds["location"].sel(boundary=name).values
+        ok = located & np.isfinite(x)
+        if not ok.any():
+            continue
+        for run in _runs(ok):
+            if run.size >= 3:
+                vv = np.linspace(v[run[0]], v[run[-1]], 20 * run.size)
+                ax.plot(PchipInterpolator(v[run], x[run])(vv), vv, color=colour, ls=ls, lw=1.3)
+            elif run.size == 2:
+                ax.plot(x[run], v[run], color=colour, ls=ls, lw=1.3)
+        ax.plot(x[ok], v[ok], ls="none", marker=marker, ms=4, color=colour)
+        handles.append(
+            plt.Line2D([], [], color=colour, ls=ls, lw=1.3, marker=marker, ms=4, label=label)
+        )
+    failed = np.flatnonzero(~located)
+    for i in failed:
+        log.warning("boundaries at v=%g not located: %s", v[i], str(bds["message"].values[i]))
+    return handles
+
+
+def rod_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
     fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
     ell, v = ds["ell"].values, ds["v"].values
     names = str(ds["morphology"].attrs.get("flag_meanings", "")).split()
@@ -167,10 +229,22 @@ def rod_figure(ds: xr.Dataset, opts: dict):
         ax, ell, v, ds["morphology_min"].transpose("v", "ell").values, names, _ROD_COLOURS
     )
     _limits(ax, ds, "ell")
+    curves = located_curves(ax, bds)
     ell_free = ds["ell_free"].values
     ok = np.isfinite(ell_free)
-    (line,) = ax.plot(ell_free[ok], v[ok], "k-o", ms=3, lw=1.2, label="f = 0 (first grid f > 0)")
+    grid_style = {"ls": "none", "mfc": "none"} if curves else {"ls": "-"}
+    (line,) = ax.plot(
+        ell_free[ok],
+        v[ok],
+        color="k",
+        marker="o",
+        ms=3,
+        lw=1.2,
+        label="f = 0 (first grid f > 0)",
+        **grid_style,
+    )
     handles.append(line)
+    handles += curves
     free = ds["free_pole_distance"].values
     ok = np.isfinite(free)
     if ok.any():
@@ -205,13 +279,14 @@ def rod_figure(ds: xr.Dataset, opts: dict):
     return fig
 
 
-def ring_figure(ds: xr.Dataset, opts: dict):
+def ring_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
     fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
     r, v = ds["r"].values, ds["v"].values
     handles = _region_map(
         ax, r, v, ds["branch_min"].transpose("v", "r").values, ["prolate", "oblate"], _RING_COLOURS
     )
     _limits(ax, ds, "r")
+    curves = located_curves(ax, bds)
     lines = (
         ("r_cross", {"ls": "-", "marker": "o", "color": "k"}, "prolate = oblate energy"),
         ("r_prolate_end", {"ls": ":", "marker": "^", "color": "tab:blue"}, "prolate ends"),
@@ -232,9 +307,13 @@ def ring_figure(ds: xr.Dataset, opts: dict):
             continue
         y = ds[name].values
         ok = np.isfinite(y)
+        if curves:  # the grid's reading as open markers under the located curves
+            style = {**style, "ls": "none", "mfc": "none"}
+            label = f"{label} (grid)"
         if ok.any():
             (h,) = ax.plot(y[ok], v[ok], ms=5, lw=1.0, label=label, **style)
             handles.append(h)
+    handles += curves
     vv = np.linspace(max(1e-3, ax.get_ylim()[0]), min(1.0, ax.get_ylim()[1]), 300)
     lims = np.array([limits.ring_limits(x) for x in vv])
     (h,) = ax.plot(lims[:, 0], vv, "k--", lw=1.0, label=r"geometric limits $r_{min}, r_{max}$")
@@ -250,10 +329,16 @@ def ring_figure(ds: xr.Dataset, opts: dict):
     return fig
 
 
-def draw(family: str, path_in: str, png: str, pdf: str, opts: dict) -> None:
+def draw(
+    family: str, path_in: str, png: str, pdf: str, opts: dict, boundaries: str | None = None
+) -> None:
     with xr.open_dataset(path_in) as ds:
         ds = ds.load()
-    fig = (rod_figure if family == "rod" else ring_figure)(ds, opts)
+    bds = None
+    if boundaries:
+        with xr.open_dataset(boundaries) as b:
+            bds = b.load()
+    fig = (rod_figure if family == "rod" else ring_figure)(ds, opts, bds)
     meta = {"Title": f"vesicle {family} phase diagram", "Subject": ds.attrs.get("git_commit", "")}
     fig.savefig(png, dpi=opts["dpi"], metadata={k: v for k, v in meta.items() if k == "Title"})
     fig.savefig(pdf, metadata=meta)
@@ -276,6 +361,7 @@ if __name__ == "__main__":
                     smk.output.png,
                     smk.output.pdf,
                     dict(smk.params.figure),
+                    smk.input.get("boundaries"),
                 )
             except Exception:
                 log.exception("figure failed")
@@ -283,4 +369,5 @@ if __name__ == "__main__":
     else:
         logging.basicConfig(level=logging.INFO)
         fam, src, out_png, out_pdf = sys.argv[1:5]
-        draw(fam, src, out_png, out_pdf, {"typical_shapes": [], "dpi": 150, "shape_size": 0.09})
+        opts = {"typical_shapes": [], "dpi": 150, "shape_size": 0.09}
+        draw(fam, src, out_png, out_pdf, opts, sys.argv[5] if len(sys.argv) > 5 else None)
