@@ -113,7 +113,7 @@ def test_ring_dataset_dims_and_attributes(ring_pair, tmp_path):
     assert ds["v"].attrs["units"] == UNITS["reduced_volume"]
     assert ds["wall_time"].attrs["units"] == UNITS["seconds"]
     for name in ds.variables:
-        assert "long_name" in ds[name].attrs, name
+        assert "long_name" in ds[name].attrs and "units" in ds[name].attrs, name
     assert len(set(ds["boundary_long_name"].values)) == len(names)
     assert ds.attrs["N"] == N and ds.attrs["family"] == "ring"
     details = json.loads(str(ds["details"].values[0]))
@@ -335,3 +335,53 @@ def test_new_boundary_v_reruns_only_its_own_job(tmp_path):
         assert (pieces / name).stat().st_mtime_ns == mtime, name
     ds = xr.load_dataset(tmp_path / target)
     assert list(ds["v"].values) == [0.7, 0.775, 0.85]
+
+
+# --------------------------------------------------------------------------- Figs. 2a, 3a
+
+
+def _script(name):
+    spec = importlib.util.spec_from_file_location(
+        name, ROOT / "workflow" / "scripts" / f"{name}.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("name", ["ring_figures", "rod_figures"])
+def test_unstable_parts_are_dashed_and_stable_ones_solid(name):
+    import matplotlib.pyplot as plt
+
+    figures = _script(name)
+    fig, ax = plt.subplots()
+    x = np.linspace(0.0, 1.0, 6)
+    dashed = figures.stability_segments(ax, x, x**2, np.array([1, 1, 1, 0, 0, 1]), "k")
+    styles = [line.get_linestyle() for line in ax.lines]
+    assert dashed == 3 and styles == ["-", "-", "--", "--", "--"]
+    ax.clear()
+    assert figures.stability_segments(ax, x, x**2, None, "k") == 0  # no information
+    assert [line.get_linestyle() for line in ax.lines] == ["-"]
+    plt.close(fig)
+
+
+def test_fig2a_is_dashed_only_where_the_dataset_has_stability(tmp_path):
+    figures = _script("rod_figures")
+    ell = np.array([4.0, 4.5, 5.0, 5.5])
+    ds = xr.Dataset(
+        {
+            "energy_difference": ("ell", np.array([0.01, 0.0, -0.01, -0.02])),
+            "one_tube_branch": ("ell", np.array([0, 1, 1, 1])),
+            "status": (("init", "ell"), np.zeros((2, 4), np.int8)),
+            "rho": (("init", "ell", "s"), np.ones((2, 4, 3))),
+            "z": (("init", "ell", "s"), np.ones((2, 4, 3))),
+        },
+        coords={"ell": ell, "init": ["symmetric", "asymmetric"]},
+        attrs={"figure": "2a", "v": 0.7, "ell_branch_point": 4.7},
+    )
+    assert figures._unstable_either(ds) is None
+    ds["stable_symmetric"] = ("ell", np.array([1, 1, 0, 0]))
+    ds["stable_asymmetric"] = ("ell", np.array([-1, 1, 1, 1]))
+    np.testing.assert_array_equal(figures._unstable_either(ds), [-1, 1, 0, 0])
+    figures.plot_fig2a(ds, [], str(tmp_path / "a.png"), str(tmp_path / "a.pdf"), 50)
+    assert (tmp_path / "a.png").stat().st_size > 0

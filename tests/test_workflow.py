@@ -338,6 +338,13 @@ def test_real_run_files_explain_themselves(run_dir):
             assert stored["N"] == config["N"]
             for key in ("vesicle_version", "git_commit", "N", "tol", "max_wall_per_point"):
                 assert key in nc.ncattrs(), key
+    for family in ("rod", "ring"):  # the located boundaries, one entry per v
+        path = run_dir / "results" / f"{family}_boundaries.nc"
+        with netCDF4.Dataset(path) as nc:
+            for name, variable in nc.variables.items():
+                attrs = variable.ncattrs()
+                assert "units" in attrs and "long_name" in attrs, (family, name)
+            assert len(nc.dimensions["v"]) == len(config[family]["v"])
     figures = run_dir / "results" / "figures"
     for name in ("fig2b_rod_phase", "fig3c_ring_phase"):
         for ext in ("png", "pdf"):

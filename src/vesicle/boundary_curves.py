@@ -143,12 +143,18 @@ def _dataset(family, vs, locations, status, messages, details, walls) -> xr.Data
             "message": xr.Variable(
                 "v",
                 np.array(messages, dtype=object),
-                {"long_name": "error of a failed v, or the notes of the locating function"},
+                {
+                    "units": UNITS["dimensionless"],
+                    "long_name": "error of a failed v, or the notes of the locating function",
+                },
             ),
             "details": xr.Variable(
                 "v",
                 np.array(details, dtype=object),
-                {"long_name": "answer of the locating function at v (JSON)"},
+                {
+                    "units": UNITS["dimensionless"],
+                    "long_name": "answer of the locating function at v (JSON)",
+                },
             ),
             "wall_time": xr.Variable(
                 "v",
@@ -158,7 +164,7 @@ def _dataset(family, vs, locations, status, messages, details, walls) -> xr.Data
             "boundary_long_name": xr.Variable(
                 "boundary",
                 np.array(long_names, dtype=object),
-                {"long_name": "what each boundary is"},
+                {"units": UNITS["dimensionless"], "long_name": "what each boundary is"},
             ),
         },
         coords={
@@ -174,8 +180,9 @@ def _dataset(family, vs, locations, status, messages, details, walls) -> xr.Data
                 "boundary",
                 np.array(names, dtype=object),
                 {
+                    "units": UNITS["dimensionless"],
                     "long_name": f"boundary of the {family} phase diagram (Fig. "
-                    f"{'2b' if family == 'rod' else '3c'})"
+                    f"{'2b' if family == 'rod' else '3c'})",
                 },
             ),
         },

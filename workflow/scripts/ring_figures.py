@@ -8,8 +8,10 @@ to one netCDF file.
 ``figures`` mode draws from that file
 
 * Fig. 3a: the bending energy E(r) on the prolate (circles) and oblate (triangles)
-  branches; filled symbols are linearly stable states, open ones are unstable (to a
-  mirror-antisymmetric mode); the crossing radius r_c and the geometric limits.
+  branches; filled symbols and solid lines are linearly stable states, open symbols and
+  dashed lines unstable ones (to a mirror-antisymmetric mode); the ends of the branches
+  (folds, X) and their first losses of stability (branch points, stars) marked; the
+  crossing radius r_c and the geometric limits.
 * Fig. 3b: the ring force f(r) (the Lagrange multiplier, solid), 2 dE/dr along the
   branch (dashed) and twice Eq. (ring2) as printed (dotted; the printed formula counts one
   side of the ring, so it estimates f/2).
@@ -236,15 +238,69 @@ def _limits_and_footer(ax, ds):
     )
 
 
+def stability_segments(ax, x, y, stable, color, lw=0.8):
+    """Draw y(x) solid between neighbouring points that are both linearly stable and
+    dashed wherever a point is unstable (``stable``: 1 stable, 0 unstable, -1 unknown,
+    or None: no stability information, all solid).  Returns the number of dashed
+    segments."""
+    if stable is None or len(x) < 2:
+        ax.plot(x, y, color=color, lw=lw)
+        return 0
+    stable = np.asarray(stable)
+    dashed = 0
+    for i in range(len(x) - 1):
+        unstable = stable[i] == 0 or stable[i + 1] == 0
+        dashed += bool(unstable)
+        ax.plot(x[i : i + 2], y[i : i + 2], color=color, lw=lw, ls="--" if unstable else "-")
+    return dashed
+
+
+#: the special points of a branch drawn on Fig. 3a: variable, marker, legend label
+_SPECIAL = (
+    ("upper_end_r", "X", "end of a branch (fold)"),
+    ("lower_end_r", "X", "end of a branch (fold)"),
+    ("upper_stable_r", "*", "first loss of stability (branch point)"),
+    ("lower_stable_r", "*", "first loss of stability (branch point)"),
+)
+
+
+def _special_points(ax, ds, init, r, e, style, labelled):
+    """Mark the ends and the first losses of stability of a branch on its E(r) curve;
+    ``labelled``: the legend labels already given (each is given once)."""
+    for name, marker, label in _SPECIAL:
+        if name not in ds or r.size < 2:
+            continue
+        x = float(ds[name].sel(init=init))
+        if not (np.isfinite(x) and r.min() <= x <= r.max()):
+            continue
+        ax.plot(
+            [x],
+            [np.interp(x, r, e)],
+            ls="",
+            marker=marker,
+            ms=8,
+            mfc=style["color"],
+            mec="k",
+            mew=0.6,
+            zorder=6,
+            label=None if label in labelled else label,
+        )
+        labelled.add(label)
+
+
 def energy_figure(ds: xr.Dataset, opts: dict):
-    """Fig. 3a: E(r) on both branches."""
+    """Fig. 3a: E(r) on both branches, dashed where unstable, ends and losses of
+    stability marked."""
     fig, ax, drawn = _layout(ds, opts["insets"])
+    labelled = set()
     for init in ring.BRANCHES:
         one, ok = _branch_points(ds, init)
         r, e = one["r"].values[ok], one["energy"].values[ok]
         stable = one["stable"].values[ok] == 1
         style = _STYLE[init]
-        ax.plot(r, e, color=style["color"], lw=0.8)
+        info = one["stable"].values[ok] if "stable" in one else None
+        stability_segments(ax, r, e, info, style["color"])
+        _special_points(ax, ds, init, r, e, style, labelled)
         ax.plot(r[stable], e[stable], ls="", ms=3.5, label=f"{init}, stable", **style)
         ax.plot(
             r[~stable],

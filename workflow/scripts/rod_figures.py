@@ -6,7 +6,9 @@ argument)
 ``fig1_data``   the symmetric branch at fixed area and pressure (p = −80), ``fig1.nc``
 ``fig2c_data``  the symmetric and asymmetric branches at v = 0.7 (dim ``init``) with the
                 critical length ℓ_c by every criterion, ``fig2c.nc``
-``fig2a_data``  E_asym − E_sym from ``fig2c.nc``, ``fig2a.nc``
+``fig2a_data``  E_asym − E_sym from ``fig2c.nc``, ``fig2a.nc`` (with the linear stability
+                of both states when the branches carry ``stable``; the curve is drawn
+                dashed where either is unstable, and the special lengths marked)
 ``plot``        the figure of an input file (fig1, fig2a or fig2c), PNG and PDF
 
 Command line: ``python workflow/scripts/rod_figures.py fig1_data OUT.nc '<job json>'``,
@@ -111,8 +113,11 @@ def fig2a_data(job: dict, src: str, out: str) -> None:
             "status": both["status"],
         }
     )
+    if "stable" in both:  # linear stability of each state, where the branches carry it
+        for init in ("symmetric", "asymmetric"):
+            ds[f"stable_{init}"] = both["stable"].sel(init=init, drop=True)
     ds.attrs.update(provenance(figure="2a", job=job, source=src))
-    for key in ("v", "N", "tol"):
+    for key in ("v", "N", "tol", *(k for k in both.attrs if k in SPECIAL_ELL)):
         if key in both.attrs:
             ds.attrs[key] = both.attrs[key]
     write_netcdf(ds, out)
@@ -204,6 +209,41 @@ def plot_fig1(ds, insets, png, pdf, dpi):
     plt.close(fig)
 
 
+#: special rod lengths marked on Fig. 2a when the dataset carries them (attributes): label
+SPECIAL_ELL = {
+    "ell_c_curvature_force_axial": "protrusion ℓ_c",
+    "ell_branch_point": "branch point",
+    "ell_energy_crossing": "equal energies",
+    "ell_metastable_end": "metastable end",
+}
+
+
+def stability_segments(ax, x, y, stable, color, lw=0.8):
+    """Draw y(x) solid between neighbouring points that are both stable and dashed where
+    a point is unstable (``stable``: 1 stable, 0 unstable, -1 unknown; None: no stability
+    information, all solid).  Returns the number of dashed segments."""
+    if stable is None or len(x) < 2:
+        ax.plot(x, y, color=color, lw=lw)
+        return 0
+    stable = np.asarray(stable)
+    dashed = 0
+    for i in range(len(x) - 1):
+        unstable = stable[i] == 0 or stable[i + 1] == 0
+        dashed += bool(unstable)
+        ax.plot(x[i : i + 2], y[i : i + 2], color=color, lw=lw, ls="--" if unstable else "-")
+    return dashed
+
+
+def _unstable_either(ds):
+    """0 where either state is linearly unstable, 1 where both are stable, -1 unknown;
+    None if the dataset has no stability information."""
+    names = [f"stable_{init}" for init in ("symmetric", "asymmetric")]
+    if not all(name in ds for name in names):
+        return None
+    s, a = (ds[name].values for name in names)
+    return np.where((s == 0) | (a == 0), 0, np.where((s == 1) & (a == 1), 1, -1))
+
+
 def plot_fig2a(ds, insets, png, pdf, dpi):
     fig, ax = plt.subplots(figsize=(6.0, 5.0))
     fig.subplots_adjust(top=0.74, bottom=0.11, left=0.15, right=0.97)
@@ -211,7 +251,13 @@ def plot_fig2a(ds, insets, png, pdf, dpi):
     de = ds["energy_difference"].values
     one = ds["one_tube_branch"].values == 1
     ax.axhline(0.0, color="0.6", lw=0.8)
-    ax.plot(ell, de, "-", color="k", lw=0.8)
+    stability = _unstable_either(ds)
+    if stability_segments(ax, ell, de, stability, "k"):
+        ax.plot([], [], "k--", lw=0.8, label="dashed: a state linearly unstable")
+    for k, (key, label) in enumerate(SPECIAL_ELL.items()):
+        x = ds.attrs.get(key)
+        if x is not None and np.isfinite(float(x)):
+            ax.axvline(float(x), color=f"C{k + 2}", ls=":", lw=1.0, label=f"{label} = {x:.3g}")
     ax.plot(ell[one], de[one], "o", color=COLOURS["asymmetric"], ms=4, label="one tube found")
     ax.plot(
         ell[~one],
