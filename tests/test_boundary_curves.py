@@ -385,3 +385,29 @@ def test_fig2a_is_dashed_only_where_the_dataset_has_stability(tmp_path):
     np.testing.assert_array_equal(figures._unstable_either(ds), [-1, 1, 0, 0])
     figures.plot_fig2a(ds, [], str(tmp_path / "a.png"), str(tmp_path / "a.pdf"), 50)
     assert (tmp_path / "a.png").stat().st_size > 0
+
+
+def test_the_oblate_end_is_drawn_as_its_fold_and_its_pole_contact():
+    import matplotlib.pyplot as plt
+
+    figures = _script("phase_figures")
+    names = [name for name, _ in boundary_curves.BOUNDARIES["ring"]]
+    vs = [0.6, 0.65, 0.7, 0.75]
+    rows = []
+    for fold in [math.nan, math.nan, 0.57, 0.62]:
+        end = 1.15 if math.isnan(fold) else fold
+        values = {"r_c": 0.96, "oblate_end": end, "oblate_fold": fold}
+        rows.append([values.get(name, math.nan) for name in names])
+    bds = boundary_curves._dataset("ring", vs, rows, [0] * 4, [""] * 4, ["{}"] * 4, [0.0] * 4)
+    fig, ax = plt.subplots()
+    labels = [h.get_label() for h in figures.located_curves(ax, bds)]
+    assert labels == [
+        r"prolate = oblate energy $r_c$",
+        "oblate fold (ends)",
+        "oblate ends at pole contact",
+    ]
+    # no curve joins a fold to a pole contact
+    for line in ax.lines:
+        x = np.asarray(line.get_xdata())
+        assert not ((x < 0.7).any() and (x > 1.0).any())
+    plt.close(fig)

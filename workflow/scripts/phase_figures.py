@@ -13,8 +13,9 @@ points.
 Both are drawn over the region fill with the boundaries located by continuation at each v
 (``results/<family>_boundaries.nc`` of :mod:`vesicle.boundary_curves`): a smooth curve
 (monotone cubic in v) through the located points of each boundary, the points marked,
-each labelled in the legend; a v whose locating failed is left out (and logged).  The
-boundaries read from the grid are then drawn as open markers only.
+each labelled in the legend (the end of the oblate is drawn as two curves: its fold, and
+the pole contact where it ends without one); a v whose locating failed is left out (and
+logged).  The boundaries read from the grid are then drawn as open markers only.
 
 Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring} in.nc out.png
 out.pdf [boundaries.nc]``.
@@ -176,7 +177,8 @@ _LOCATED_STYLE = {
     "r_c": ("k", "-", "o", r"prolate = oblate energy $r_c$"),
     "prolate_fold": ("tab:blue", "-", "^", "prolate fold (ends)"),
     "prolate_force_zero": ("tab:blue", ":", "1", "prolate force zero"),
-    "oblate_end": ("tab:orange", "-", "v", "oblate ends (fold or pole contact)"),
+    "oblate_fold": ("tab:orange", "-", "v", "oblate fold (ends)"),
+    "oblate_contact": ("tab:orange", "-.", "x", "oblate ends at pole contact"),
     "oblate_force_zero": ("tab:orange", ":", "2", "oblate force zero"),
 }
 
@@ -196,12 +198,17 @@ def located_curves(ax, bds: xr.Dataset | None):
     handles = []
     v = bds["v"].values
     located = bds["status"].values == 0
-    for name in bds["boundary"].values:
-        name = str(name)
+    names = [str(name) for name in bds["boundary"].values]
+    series = {name: bds["location"].sel(boundary=name).values for name in names}
+    if "oblate_end" in series and "oblate_fold" in series:
+        # the oblate's end is its fold or a pole contact: two boundaries, two curves
+        series["oblate_contact"] = np.where(
+            np.isnan(series["oblate_fold"]), series["oblate_end"], np.nan
+        )
+    for name, x in series.items():
         if name not in _LOCATED_STYLE:
             continue
         colour, ls, marker, label = _LOCATED_STYLE[name]
-        x = bds["location"].sel(boundary=name).values
         ok = located & np.isfinite(x)
         if not ok.any():
             continue
