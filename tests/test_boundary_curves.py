@@ -4,7 +4,8 @@ The ring side runs the real continuation: on a small dedicated grid sweep, every
 the lowest-energy shape between neighbouring radii lies within one grid step of the
 located boundary of that v (r_c where both shapes exist on both sides, else the end of a
 branch), and every located r_c inside the grid has such a change next to it.  The rod side
-runs against a stand-in ``rod_boundaries`` with the interface of the real one.  Then: dims
+runs against a stand-in ``rod_boundaries`` with the interface of the real one (and the
+same check of the grid's changes against the real one, once it exists).  Then: dims
 and attributes, a failing v recorded while the others succeed, the config checks, the
 figures drawing the curves, and the workflow: a new boundary v reruns only its own job.
 """
@@ -121,6 +122,47 @@ def test_ring_dataset_dims_and_attributes(ring_pair, tmp_path):
     # the oblate branch at these volumes ends at its fold
     loc = ds["location"]
     np.testing.assert_allclose(loc.sel(boundary="oblate_end"), loc.sel(boundary="oblate_fold"))
+
+
+# --------------------------------------------------------------------------- rod, real
+
+#: which located boundary each change of the lowest-energy rod morphology is
+ROD_CHANGES = {
+    ("free", "elongated"): ("ell_free",),
+    ("elongated", "symmetric_protrusions"): ("ell_protrusion",),
+    ("elongated", "asymmetric_protrusion"): ("ell_protrusion", "ell_energy_crossing"),
+    ("symmetric_protrusions", "asymmetric_protrusion"): ("ell_energy_crossing",),
+}
+ROD_V = [0.7]
+ROD_ELL = {"start": 2.75, "stop": 5.75, "step": 0.25}
+
+
+def test_rod_grid_changes_lie_within_one_step_of_the_located_curves():
+    """Every change of the lowest-energy morphology along ell lies within one grid step of
+    the located boundary it is (runs once vesicle.boundaries.rod_boundaries exists)."""
+    if not hasattr(boundaries, "rod_boundaries"):
+        pytest.skip("vesicle.boundaries.rod_boundaries is not available")
+    grid = sweep.sweep("rod", ROD_V, ROD_ELL, n=N, tol=TOL, max_wall_per_point=10.0)
+    located = boundary_curves.boundary_curves("rod", ROD_V, N, tol=TOL, max_wall=300.0)
+    assert (located["status"].values == 0).all(), located["message"].values
+    names = str(grid["morphology"].attrs["flag_meanings"]).split()
+    ell = grid["ell"].values
+    step = ROD_ELL["step"]
+    seen = 0
+    for v in ROD_V:
+        codes = grid["morphology_min"].sel(v=v).values
+        for i in range(ell.size - 1):
+            a, b = int(codes[i]), int(codes[i + 1])
+            if a < 0 or b < 0 or a == b:
+                continue
+            keys = ROD_CHANGES.get((names[a], names[b]))
+            assert keys, (v, names[a], names[b])
+            xs = [float(located["location"].sel(v=v, boundary=k)) for k in keys]
+            xs = [x for x in xs if math.isfinite(x)]
+            assert xs, (v, keys)
+            assert min(_distance(x, ell[i], ell[i + 1]) for x in xs) <= step + 1e-9, (v, i, xs)
+            seen += 1
+    assert seen >= 2  # at least the f = 0 and the protrusion boundaries
 
 
 # --------------------------------------------------------------------------- rod, stand-in
