@@ -240,8 +240,7 @@ def assemble(pieces: Sequence[xr.Dataset], family: str | None = None) -> xr.Data
     ds = ds.sortby("v")
     if np.unique(ds["v"].values).size != ds.sizes["v"]:
         raise ValueError("repeated v among the boundary pieces")
-    for name in ("boundary_long_name",):
-        ds[name] = pieces[0][name]
+    ds["boundary_long_name"] = pieces[0]["boundary_long_name"]
     ds.attrs["family"] = family
     return ds
 
