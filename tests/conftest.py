@@ -1,3 +1,10 @@
+import os
+
+# one BLAS thread per test process: the dense eigenvalue problems of the stability are small
+# and many, and a shared machine oversubscribed by threaded BLAS runs them 30 times slower
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import matplotlib
 import numpy as np
 import pytest

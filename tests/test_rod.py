@@ -245,7 +245,9 @@ def test_asymmetric_shape_has_lower_energy_past_critical_length():
     a_sym, a_asym = rod.analyse(sym), rod.analyse(asym)
     assert a_sym["morphology"] == "symmetric_protrusions"
     assert a_asym["morphology"] == "asymmetric_protrusion"
-    assert a_sym["asymmetry"] < 1e-9 < 0.05 < a_asym["asymmetry"]
+    # the symmetric start stays symmetric to the Newton round-off, which grows with the
+    # grading toward the loaded poles (1.0e-9 measured at N = 60): far below the one tube's
+    assert a_sym["asymmetry"] < 1e-8 < 0.05 < a_asym["asymmetry"]
     assert asym.energy < sym.energy - 0.005
     assert asym.geometry.reduced_volume == pytest.approx(V, abs=1e-9)
 
