@@ -333,19 +333,22 @@ def morphology_attrs() -> dict:
 def tube_measures(result: Result) -> dict[str, float]:
     r"""Bulb radius, tube radius and tube length of a protruded shape (NaN if none).
 
-    ``bulb_radius``: ρ_max.  For each pole with a protrusion the thin run of nodes from
-    the pole with ρ < ρ_max/2 is the tube; nodes closer to the pole than twice its median
-    radius (the cap) are dropped and ``tube_radius`` is the median ρ of the rest (mean of
-    the tubes).  ``tube_length``: the summed axial extent of the thin runs.  The Sec. 3
-    prediction, ``tube_radius_sec3`` = 2(1 − v^{2/3})/ℓ′ with ℓ′ = ℓ − 2 v^{1/3} (the
-    total tube length beside a bulb of radius v^{1/3}), and ``bulb_radius_sec3`` = v^{1/3}
+    ``bulb_radius``: ρ_max, the peak of the parabola in the node index through the
+    largest node value of ρ and its two neighbours (ρ is smooth in the index; the largest
+    node value alone misses the peak by up to h²κ/8, 1e-3 at N = 120).  For each pole
+    with a protrusion the thin run of nodes from the pole with ρ < ρ_max/2 is the tube;
+    nodes closer to the pole than twice its median radius (the cap) are dropped and
+    ``tube_radius`` is the median ρ of the rest (mean of the tubes).  ``tube_length``:
+    the summed axial extent of the thin runs.  The Sec. 3 prediction,
+    ``tube_radius_sec3`` = 2(1 − v^{2/3})/ℓ′ with ℓ′ = ℓ − 2 v^{1/3} (the total tube
+    length beside a bulb of radius v^{1/3}), and ``bulb_radius_sec3`` = v^{1/3}
     use the vesicle's reduced volume v.
     """
     geo = result.geometry
     v = geo.reduced_volume
     rmax = float(np.max(geo.rho))
     out = {
-        "bulb_radius": rmax,
+        "bulb_radius": _peak(geo.rho),
         "bulb_radius_sec3": v ** (1.0 / 3.0),
         "tube_radius": math.nan,
         "tube_length": math.nan,
@@ -377,6 +380,19 @@ def tube_measures(result: Result) -> dict[str, float]:
         out["tube_radius"] = float(np.mean(radii))
         out["tube_length"] = length
     return out
+
+
+def _peak(y: np.ndarray) -> float:
+    """The maximum of the parabola through the largest of y and its two neighbours (the
+    largest value itself at an end)."""
+    k = int(np.argmax(y))
+    if k == 0 or k == len(y) - 1:
+        return float(y[k])
+    lo, mid, hi = float(y[k - 1]), float(y[k]), float(y[k + 1])
+    curv = hi - 2.0 * mid + lo
+    if curv >= 0.0:
+        return mid
+    return mid - (hi - lo) ** 2 / (8.0 * curv)
 
 
 def converging_force(multiplier: float, axial: float) -> float:
