@@ -196,10 +196,12 @@ TABLE_POINTS = (
     (0.7, 4.6, "prolate"),
     (0.7, 6.0, "asymmetric"),
     (0.8, 5.5, "prolate"),
+    (0.85, 6.0, "prolate"),
     (0.85, 6.0, "asymmetric"),
     (0.9, 6.0, "prolate"),
     (0.9, 6.0, "asymmetric"),
     (0.95, 7.0, "prolate"),
+    (0.95, 7.0, "asymmetric"),
 )
 TABLE_QUANTITIES = ("energy", "force", "force_multiplier", "force_eq15")
 

@@ -274,7 +274,8 @@ def test_fixed_pressure_force_rises_to_a_maximum_then_falls():
 def test_long_rod_bulb_and_tube_radii_approach_sec3():
     """One tube at v = 0.7, N = 60: bulb radius → v^(1/3), tube radius →
     2(1 − v^(2/3))/ℓ′ with ℓ′ = ℓ − 2 v^(1/3), both errors shrinking with ℓ (≈ 1/ℓ′),
-    within 10 % and 15 % at ℓ = 8."""
+    within 11 % and 15 % at ℓ = 8 (the bulb radius converged in N is 10.0 % short of
+    v^(1/3) there, N = 240: the tube's volume, tests/test_rod_tubes.py)."""
     bulb_err, tube_err = [], []
     for ell in (6.0, 7.0, 8.0):
         r = rod.relax_rod(av(ell), init="asymmetric", n=60)
@@ -285,7 +286,7 @@ def test_long_rod_bulb_and_tube_radii_approach_sec3():
         tube_err.append(abs(a["tube_radius"] / tube - 1))
     assert bulb_err[0] > bulb_err[1] > bulb_err[2]
     assert tube_err[0] > tube_err[1] > tube_err[2]
-    assert bulb_err[2] < 0.10 and tube_err[2] < 0.15
+    assert bulb_err[2] < 0.11 and tube_err[2] < 0.15
 
 
 def test_explicit_scheme_reaches_the_same_state():

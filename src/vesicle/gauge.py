@@ -18,7 +18,7 @@ u and, continued through the axis, odd about each pole (ρ odd, z even).  Two ga
 
     so the chords are c ∝ 1/m, with
 
-    .. math::  m = \sqrt{e^{2W} + b^2/(\bar\rho^2 + \varepsilon^2)},
+    .. math::  m = \sqrt{e^{2W} + b^2 \cos^2\theta/(\bar\rho^2 + \varepsilon^2)},
 
     W the smoothed log of the curvature weight μ = √(1 + (a R0 κ)²), κ the curvature of
     the meridian (C2 of Eq. 8) from the polygon (turning angle over the mean of the two
@@ -27,6 +27,10 @@ u and, continued through the axis, odd about each pole (ρ odd, z even).  Two ga
     as log ρ (Eq. 14): there the spacing shrinks in proportion to ρ (a geometric grading,
     smooth in u) down to ρ ~ ε = (π/N)^{3/2} (:func:`axis_floor`), so the chord at a
     loaded pole, over which the discrete point load is spread, shrinks faster than 1/N.
+    θ is the angle of the chord to the radial direction (cos θ = Δρ/c): the grading acts
+    where the meridian runs toward the axis, at the poles, and not along a thin tube of
+    radius R_t, whose straight wall (cos θ ≈ 0) would otherwise take a share b L/R_t of the
+    monitor length, most of the nodes at N = 120 for v ≥ 0.9, and one that shrinks as 1/N.
     A thin tube of radius R_t gets a share a π/2 of the monitor length at its tip and at
     its neck whatever R_t (κ ~ 1/R_t over an arc of length ~R_t).
 
@@ -70,8 +74,10 @@ DEFAULT_STRENGTH = 1.0
 #: default grading b toward the axis
 DEFAULT_AXIS = 0.0
 
-#: the grading b toward the axis of the gauge for poles under a point force
-POINT_LOAD_AXIS = 6.0
+#: the grading b toward the axis of the gauge for poles under a point force (energies at
+#: N = 120 within 1e-4 of their limit from v = 0.6 to 0.9 with b = 10; 6 left v = 0.9,
+#: ℓ = 6 at 2e-4, 15 at 6e-4)
+POINT_LOAD_AXIS = 10.0
 
 #: default smoothing width w, in chords, of log m
 DEFAULT_WIDTH = 6.0
@@ -135,18 +141,20 @@ class Gauge:
         kappa, _ = _chord_curvature(rho, z)
         return 0.5 * np.log1p((self.strength * kappa) ** 2)
 
-    def axis_weight(self, rho: np.ndarray) -> np.ndarray:
-        """b²/(ρ̄² + ε²) on each chord, b = π B/N (B = ``axis``), ρ̄ the mean of the chord's
-        two ρ and ε = :func:`axis_floor`."""
+    def axis_weight(self, rho: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """b² cos²θ/(ρ̄² + ε²) on each chord, b = π B/N (B = ``axis``), ρ̄ the mean of the
+        chord's two ρ, cos θ = Δρ/c its radial direction cosine and ε = :func:`axis_floor`."""
         n = rho.shape[-1] - 1
         rho_bar = 0.5 * (rho[..., 1:] + rho[..., :-1])
-        return (np.pi * self.axis / n) ** 2 / (rho_bar**2 + axis_floor(n) ** 2)
+        dr = np.diff(rho, axis=-1)
+        cos2 = dr**2 / (dr**2 + np.diff(z, axis=-1) ** 2)
+        return (np.pi * self.axis / n) ** 2 * cos2 / (rho_bar**2 + axis_floor(n) ** 2)
 
-    def combine(self, rho: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """m = √(exp(2W) + b²/(ρ̄² + ε²)) on each chord from the smoothed W."""
+    def combine(self, rho: np.ndarray, z: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """m = √(exp(2W) + b² cos²θ/(ρ̄² + ε²)) on each chord from the smoothed W."""
         if not self.axis:
             return np.exp(w)
-        return np.sqrt(np.exp(2.0 * w) + self.axis_weight(rho))
+        return np.sqrt(np.exp(2.0 * w) + self.axis_weight(rho, z))
 
     def smoothed(self, rho: np.ndarray, z: np.ndarray) -> np.ndarray:
         """W of one contour, the solution of the smoothing rows (empty for ``equal``): the
@@ -160,7 +168,9 @@ class Gauge:
         """m on each chord (ones for ``equal``)."""
         if not self.adaptive:
             return np.ones(len(rho) - 1)
-        return self.combine(np.asarray(rho, dtype=float), self.smoothed(rho, z))
+        return self.combine(
+            np.asarray(rho, dtype=float), np.asarray(z, dtype=float), self.smoothed(rho, z)
+        )
 
     # --- the rows -------------------------------------------------------------------------
     def rows(self, rho: np.ndarray, z: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
@@ -173,7 +183,7 @@ class Gauge:
         c = np.hypot(np.diff(rho, axis=-1), np.diff(z, axis=-1))
         if not self.adaptive:
             return n * (c[..., 1:] - c[..., :-1])
-        mc = self.combine(rho, w) * c
+        mc = self.combine(rho, z, w) * c
         w_ext = np.concatenate((w[..., :1], w, w[..., -1:]), axis=-1)
         lap = w_ext[..., 2:] - 2.0 * w + w_ext[..., :-2]
         smooth = w - self.width**2 * lap - self.log_raw(rho, z)
