@@ -225,13 +225,13 @@ def located_curves(ax, bds: xr.Dataset | None):
     failed = np.flatnonzero(~located)
     for i in failed:
         log.warning("boundaries at v=%g not located: %s", v[i], str(bds["message"].values[i]))
-    ax.text(
-        1.0,
-        -0.13,
+    ax.text(  # the line below the sweep's footer (:func:`_footer`), which can be long
+        0.0,
+        -0.17,
         f"boundaries located by continuation at {int(located.sum())} of {v.size} v"
         f" (N = {bds.attrs.get('N', '?')})",
         transform=ax.transAxes,
-        ha="right",
+        ha="left",
         va="top",
         fontsize=6.5,
         color="0.3",
