@@ -133,6 +133,8 @@ __all__ = [
     "CRITERIA",
     "EQ15_NODES",
     "MORPHOLOGIES",
+    "ONE_TUBE_METHODS",
+    "ONE_TUBE_SOURCES",
     "analyse",
     "asymmetry",
     "axial_force",
@@ -189,6 +191,16 @@ EXPLICIT_KICK = 0.1
 
 #: where a one-tube seed is tried, relative to the requested rod length
 _ONE_TUBE_SEED_OFFSETS = (0.0, -0.5, -1.0, 0.5)
+
+#: how :func:`rod_branches` obtains the one-tube branch: ``switch`` (at the symmetric
+#: branch point, the seeded start where the switched branch is not followed) or ``seed``
+#: (the seeded start only)
+ONE_TUBE_METHODS = ("switch", "seed")
+#: where the state of an asymmetric point comes from (the values of ``one_tube_source``)
+ONE_TUBE_SOURCES = ("symmetric_state", "switched_branch", "seeded_start")
+#: the switch onto the one-tube branch: the W-distance of its first point from the branch
+#: point along the antisymmetric null vector (``vesicle.boundaries.ROD_SWITCH_AMPLITUDE``)
+SWITCH_AMPLITUDE = 0.02
 
 
 # --------------------------------------------------------------------------- validation
@@ -602,6 +614,24 @@ def _release(problem: Problem, contour: Contour, *, tol: float, **kw) -> Result:
     return free
 
 
+def _start(
+    sysr: _RodSystem, problem: Problem, state: _State, tol: float, max_wall: float
+) -> Result:
+    """The state held at ``state.ell`` by the pseudo-transient solver, as a start of a
+    continuation on ``sysr`` (the contour symmetrised on the symmetric sector): a shape
+    relaxed for free poles has its nodes placed for them, which Newton alone may not move
+    to a loaded pole's grading."""
+    contour = _symmetrised(state.contour) if sysr.sector == "symmetric" else state.contour
+    return fast(
+        replace(problem, rod=state.ell),
+        contour,
+        tol=tol,
+        multipliers=dict(state.multipliers),
+        max_wall=max_wall,
+        max_steps=CONTINUATION_MAX_STEPS,
+    )
+
+
 def _follow(
     problem: Problem,
     state: _State,
@@ -627,17 +657,7 @@ def _follow(
     n = state.contour.n
     sysr = _RodSystem(problem, n, tol, problem.gauge, "symmetric" if symmetric else "full")
     sysr.deadline = t0 + max_wall
-    contour = _symmetrised(state.contour) if symmetric else state.contour
-    # the start through the pseudo-transient solver: a shape relaxed for free poles has its
-    # nodes placed for them, which Newton alone may not move to a loaded pole's grading
-    start = fast(
-        replace(problem, rod=state.ell),
-        contour,
-        tol=tol,
-        multipliers=dict(state.multipliers),
-        max_wall=max_wall,
-        max_steps=CONTINUATION_MAX_STEPS,
-    )
+    start = _start(sysr, problem, state, tol, max_wall)
     if not start.converged:
         return {}, replace(start, problem=replace(problem, rod=targets[0]))
     x0 = sysr.x_of(start)
@@ -1095,15 +1115,16 @@ def _symmetric_branch(problem, free: Result, ells, tol, max_wall_per_point, deri
     return records
 
 
-def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, derivative=True):
-    """Records of the one-tube branch; the symmetric records where it is not found.
+def _seeded_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, derivative=True):
+    """Records of the one-tube states found from :func:`bulb_tube_start` at the pushed
+    rod lengths of ``ells`` (only where one is found; the others are left out).
 
     A seed is tried at the largest pushed ℓ, then at shorter ones until one gives a
     one-tube state; the branch is followed from there down (until it ends or merges with
     the symmetric one) and up through the longer rods (until the continuation fails), by
     :func:`_follow` on all states.
     """
-    records = dict(sym)
+    records = {}
     pushed = [
         ell for ell in ells if sym[ell]["force_multiplier"] > 0 or sym[ell]["status"] != "converged"
     ]
@@ -1146,8 +1167,157 @@ def _asymmetric_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, der
             wall = now - last + (seed_wall if ell == start.ell else 0.0)
             records[ell] = _point_record(state.result, ell, wall, newton, fe)
             records[ell]["on_one_tube_branch"] = 1
+            records[ell]["one_tube_source"] = ONE_TUBE_SOURCES.index("seeded_start")
             last = now
     return records
+
+
+def _branch_point(problem, free: Result, ells, sym: dict, n, tol, max_wall_per_point):
+    """The first zero of the antisymmetric growth rate on the symmetric branch below the
+    longest rod of ``ells``: (symmetric system, its located special point), or None.
+
+    The symmetric records bracket it: the first pushed rod length whose antisymmetric
+    growth rate is positive, and the last one before it where the rate is negative (or
+    the free shape).  Between the two the symmetric branch is followed again with that
+    rate as a test function, stopping at its first zero, located to :data:`LOCATE_TOL`
+    in ℓ (as :func:`vesicle.boundaries.rod_boundaries` locates ``ell_branch_point``)."""
+    t0 = time.perf_counter()
+    free_len = free.geometry.pole_distance
+    pushed = [
+        e
+        for e in ells
+        if e > free_len
+        and sym[e]["status"] == "converged"
+        and sym[e]["force_multiplier"] > 0
+        and "_state" in sym[e]
+    ]
+    rate = {e: float(sym[e].get("growth_rate_antisymmetric", math.nan)) for e in pushed}
+    above = next((e for e in pushed if rate[e] > 0.0), None)
+    if above is None:
+        return None
+    below = [e for e in pushed if e < above and rate[e] < 0.0]
+    if below:
+        state = sym[below[-1]]["_state"]
+        spanned = 1
+    else:
+        state = _State(_as_rod_result(free, problem), free_len)
+        spanned = 1 + sum(e <= above for e in pushed)
+    budget = max_wall_per_point * (spanned + 1)
+    sysr = _RodSystem(problem, n, tol, problem.gauge)
+    start = _start(sysr, problem, state, tol, budget)
+    if not start.converged:
+        return None
+    sysr.deadline = t0 + budget
+    name = "growth_antisymmetric"
+    branch = continue_branch(
+        sysr.system,
+        sysr.x_of(start),
+        state.ell,
+        sysr.settings(
+            direction=1,
+            lam_min=state.ell - 1e-9,
+            lam_max=above,
+            stop_at=(name,),
+            detect_branch_points=False,
+        ),
+        tests={name: sysr.rate_test("growth_rate_antisymmetric")},
+        check=sysr.check,
+    )
+    zeros = branch.specials("zero", name)
+    if not zeros or zeros[0].status != "located" or not branch.tests[name][0] < 0.0:
+        return None
+    return sysr, zeros[0]
+
+
+def _mirrored(result: Result) -> Result:
+    """The mirror image of a state about its mid-plane (node i ↔ N − i, z → −z)."""
+    c = result.contour
+    contour = Contour(c.rho[::-1].copy(), -c.z[::-1])
+    lam = dict(result.multipliers)
+    if "drift" in lam:
+        lam["drift"] = -lam["drift"]
+    return replace(result, contour=contour, multipliers=lam)
+
+
+def _switched_branch(
+    problem, free: Result, ells, sym: dict, n, tol, max_wall_per_point, derivative=True
+):
+    """Records of the one-tube branch switched onto at the symmetric branch point
+    (:func:`_branch_point`, :func:`one_tube_run`) at the rod lengths of ``ells`` above it,
+    each solved where the branch first crosses it, the bulb put at the bottom (mirrored
+    if needed, as :func:`bulb_tube_start` has it); and the branch point's ℓ (NaN if
+    there is none) with the run's message.  Rod lengths the run does not reach, or
+    reaches with a state that is not held by a pushing rod, are left out."""
+    t0 = time.perf_counter()
+    found = _branch_point(problem, free, ells, sym, n, tol, max_wall_per_point)
+    if found is None:
+        return {}, math.nan, "no branch point on the symmetric branch"
+    sysr, bp = found
+    ell_bp = float(bp.lam)
+    targets = [e for e in ells if e > ell_bp]
+    if not targets:
+        return {}, ell_bp, "no rod length above the branch point"
+    full, one = one_tube_run(
+        sysr,
+        bp,
+        amplitude=SWITCH_AMPLITUDE,
+        ell_min=free.geometry.pole_distance,
+        ell_max=max(targets),
+        max_wall=max_wall_per_point * (len(targets) + 1),
+        stability=False,
+        targets=targets,
+        specials=False,
+    )
+    times = one.reduced.get("time", np.zeros(0))
+    records: dict = {}
+    last = t0
+    for q in one.special:
+        if q.kind not in ("target", "bound") or q.status != "located":
+            continue
+        t = min(targets, key=lambda e, q=q: abs(e - q.lam))
+        if abs(t - q.lam) > 1e-9 * max(1.0, t) or t in records:
+            continue
+        res = full.result(q.x, t, q.point.newton)
+        if not _valid(res, t) or res.multipliers.get("rod_force", 0.0) <= 0.0:
+            continue
+        if centroid_offset(res.geometry) > 0.0:
+            res = _mirrored(res)
+        state = _State(res, t)
+        fe = math.nan
+        if derivative:
+            fe = _energy_force(problem, state, False, tol, max_wall_per_point)
+        found_at = float(times[q.index + 1]) if q.index + 1 < times.size else time.perf_counter()
+        now = max(found_at, last)
+        records[t] = _point_record(res, t, now - last, q.point.newton, fe)
+        records[t]["on_one_tube_branch"] = 1
+        records[t]["one_tube_source"] = ONE_TUBE_SOURCES.index("switched_branch")
+        last = now
+    return records, ell_bp, one.message
+
+
+def _asymmetric_branch(problem, free, ells, sym: dict, n, tol, max_wall_per_point, derivative=True):
+    """Records of the one-tube branch; the symmetric records where it is not found; the
+    branch point's ℓ (NaN if none) and how the branch was obtained.
+
+    Above the symmetric branch point the one-tube branch switched onto there
+    (:func:`_switched_branch`); the rod lengths it does not reach from the separately
+    seeded start (:func:`_seeded_branch`), as everywhere if the symmetric branch has no
+    branch point below the longest rod; below the branch point the symmetric state.
+    """
+    records = dict(sym)
+    switched, ell_bp, message = _switched_branch(
+        problem, free, ells, sym, n, tol, max_wall_per_point, derivative
+    )
+    records.update(switched)
+    if math.isfinite(ell_bp):
+        missing = [e for e in ells if e > ell_bp and e not in switched]
+    else:
+        missing = list(ells)
+    if missing:
+        records.update(
+            _seeded_branch(problem, missing, sym, n, tol, max_wall_per_point, derivative)
+        )
+    return records, ell_bp, message
 
 
 _FLOAT_VARS = {
@@ -1204,6 +1374,17 @@ def _records_to_dataset(ells_out, records, n, attrs) -> xr.Dataset:
     data["steps"] = var(steps, "ell", "dimensionless", "Newton iterations of the last solve")
     prot = np.array([int(records[e].get("n_protrusions", -1)) for e in ells_out], np.int8)
     data["n_protrusions"] = var(prot, "ell", "dimensionless", "number of tubes (-1: unknown)")
+    source = np.array([int(records[e].get("one_tube_source", 0)) for e in ells_out], np.int8)
+    data["one_tube_source"] = var(
+        source,
+        "ell",
+        "dimensionless",
+        "where the state comes from: 0 the symmetric state (init symmetric; below the "
+        "branch point; no one-tube state found), 1 the one-tube branch switched onto at "
+        "the symmetric branch point, 2 the separately seeded one-tube start",
+        flag_values=np.arange(len(ONE_TUBE_SOURCES), dtype=np.int8),
+        flag_meanings=" ".join(ONE_TUBE_SOURCES),
+    )
     one = np.array([int(records[e].get("on_one_tube_branch", 0)) for e in ells_out], np.int8)
     data["one_tube_branch"] = var(
         one,
@@ -1294,11 +1475,24 @@ def rod_branches(
     pressure: float | None = None,
     max_wall_per_point: float = 60.0,
     gauge: Gauge = POINT_LOAD_GAUGE,
+    one_tube: str = "switch",
 ) -> dict[str, xr.Dataset]:
     """:func:`rod_branch` for several starts at once (the symmetric branch, which the
-    asymmetric one falls back on, is computed once); a dict init → Dataset."""
+    asymmetric one falls back on, is computed once); a dict init → Dataset.
+
+    ``one_tube`` says how the asymmetric branch is obtained (:data:`ONE_TUBE_METHODS`):
+    ``switch`` (default) switches onto the one-tube branch at the symmetric branch point,
+    the first zero of the antisymmetric growth rate, and follows it by continuation over
+    the requested ℓ above it, each solved where the branch first crosses it; a point the
+    switched branch does not reach (its run ends short or runs out of time) is taken from
+    the separately seeded start, as every point is where the symmetric branch has no
+    branch point below the longest rod; below the branch point the asymmetric init gives
+    the symmetric state.  ``seed`` uses the seeded start only.  The variable
+    ``one_tube_source`` records which (:data:`ONE_TUBE_SOURCES`), the attribute
+    ``ell_branch_point`` where the switch was made."""
     for init in inits:
         check_choice("init", init, BRANCH_INITS)
+    check_choice("one_tube", one_tube, ONE_TUBE_METHODS)
     n = check_n(n)
     tol = _check_tol(tol)
     max_wall_per_point = _check_wall("max_wall_per_point", max_wall_per_point)
@@ -1355,12 +1549,26 @@ def rod_branches(
     out = {}
     for init in inits:
         t1 = time.perf_counter()
-        records = sym
-        if init == "asymmetric":
-            records = _asymmetric_branch(problem, ells_sorted, sym, n, tol, max_wall_per_point)
+        records, info = sym, {}
+        if init == "asymmetric" and one_tube == "seed":
+            records = {
+                **sym,
+                **_seeded_branch(problem, ells_sorted, sym, n, tol, max_wall_per_point),
+            }
+            info = {"one_tube_method": "seeded start"}
+        elif init == "asymmetric":
+            records, ell_bp, message = _asymmetric_branch(
+                problem, free, ells_sorted, sym, n, tol, max_wall_per_point
+            )
+            info = {
+                "one_tube_method": "switched at the symmetric branch point, seeded start "
+                "where not reached",
+                "ell_branch_point": ell_bp,
+                "one_tube_run": message,
+            }
         wall = sym_wall + time.perf_counter() - t1
         out[init] = _records_to_dataset(
-            ells_in, records, n, attrs_for(init, branch_wall_time=wall, **extra)
+            ells_in, records, n, attrs_for(init, branch_wall_time=wall, **extra, **info)
         )
     return out
 
@@ -1711,24 +1919,43 @@ def one_tube_run(
     ell_max: float = ELL_MAX,
     max_wall: float = 1800.0,
     stability: bool = True,
+    targets: Sequence[float] = (),
+    specials: bool = True,
 ):
     """The one-tube branch from the symmetric branch point ``at`` (a zero of the
     antisymmetric growth rate): :func:`vesicle.continuation.switch_branch` along the null
     vector of F_x in the mirror-antisymmetric sector, on the whole space, through its
-    folds to ``ell_min`` or ``ell_max``.  Returns (full system, Branch)."""
+    folds to ``ell_min`` or ``ell_max``, a point solved at every rod length of
+    ``targets`` the branch crosses.  With ``specials`` the folds, the branch points and
+    the zeros of the test functions (:meth:`_RodSystem.tests`) are located on the way;
+    without, only the targets are solved (and the stored scalars are the times of the
+    points).  Returns (full system, Branch)."""
     full = _RodSystem(sym.problem, sym.n, sym.tol, sym.gauge, sector="full")
-    full.stability_on = stability
+    full.stability_on = stability and specials
     full.deadline = time.perf_counter() + max_wall
     p = _full_point(sym, full, at.point)
     phi = null_vector(p.jac, full.qy_anti, full.qe_anti)
+    settings = _rod_settings(
+        full,
+        lam_min=float(ell_min),
+        lam_max=float(ell_max),
+        targets=tuple(float(t) for t in targets),
+        detect_folds=specials,
+        detect_branch_points=specials,
+    )
     branch = switch_branch(
         full.system,
         p,
-        _rod_settings(full, lam_min=float(ell_min), lam_max=float(ell_max)),
+        settings,
         amplitude=amplitude,
         phi=phi,
-        tests=full.tests(stability),
+        tests=full.tests(stability) if specials else None,
         check=full.check,
-        reduce=full.reduce,
+        reduce=full.reduce if specials else _clock,
     )
     return full, branch
+
+
+def _clock(x: np.ndarray, ell: float) -> dict[str, float]:
+    """The reduction of a run that stores only when each point was accepted."""
+    return {"time": time.perf_counter()}
