@@ -1173,35 +1173,28 @@ def _seeded_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, derivat
 
 
 def _branch_point(problem, free: Result, ells, sym: dict, n, tol, max_wall_per_point):
-    """The first zero of the antisymmetric growth rate on the symmetric branch below the
-    longest rod of ``ells``: (symmetric system, its located special point), or None.
+    """The first zero of the antisymmetric growth rate on the symmetric branch: (symmetric
+    system, its located special point), or None.
 
-    The symmetric records bracket it: the first pushed rod length whose antisymmetric
-    growth rate is positive, and the last one before it where the rate is negative (or
-    the free shape).  Between the two the symmetric branch is followed again with that
-    rate as a test function, stopping at its first zero, located to :data:`LOCATE_TOL`
-    in ℓ (as :func:`vesicle.boundaries.rod_boundaries` locates ``ell_branch_point``)."""
+    Looked for only if the rate is positive at one of the symmetric records.  The
+    symmetric branch is then followed again from the free shape with that rate as a test
+    function, up to the first record where it is positive, stopping at its first zero,
+    located to :data:`LOCATE_TOL` in ℓ (as :func:`vesicle.boundaries.rod_boundaries`
+    locates ``ell_branch_point``; the rate may turn negative again between the records,
+    so they do not bracket the first zero)."""
     t0 = time.perf_counter()
     free_len = free.geometry.pole_distance
     pushed = [
         e
         for e in ells
-        if e > free_len
-        and sym[e]["status"] == "converged"
-        and sym[e]["force_multiplier"] > 0
-        and "_state" in sym[e]
+        if e > free_len and sym[e]["status"] == "converged" and sym[e]["force_multiplier"] > 0
     ]
     rate = {e: float(sym[e].get("growth_rate_antisymmetric", math.nan)) for e in pushed}
     above = next((e for e in pushed if rate[e] > 0.0), None)
     if above is None:
         return None
-    below = [e for e in pushed if e < above and rate[e] < 0.0]
-    if below:
-        state = sym[below[-1]]["_state"]
-        spanned = 1
-    else:
-        state = _State(_as_rod_result(free, problem), free_len)
-        spanned = 1 + sum(e <= above for e in pushed)
+    state = _State(_as_rod_result(free, problem), free_len)
+    spanned = sum(e <= above for e in pushed)
     budget = max_wall_per_point * (spanned + 1)
     sysr = _RodSystem(problem, n, tol, problem.gauge)
     start = _start(sysr, problem, state, tol, budget)
