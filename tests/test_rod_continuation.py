@@ -61,11 +61,12 @@ def test_ell_free_is_the_free_prolate_pole_distance(boundaries):
 
 
 def test_branch_point_matches_the_two_separate_starts(boundaries):
-    """Where the separately seeded one-tube branch (rod_branches) first has the lower
-    energy, the symmetric branch's located branch point lies within one grid step."""
+    """Where the separately seeded one-tube branch (rod_branches, one_tube="seed") first
+    has the lower energy, the symmetric branch's located branch point lies within one grid
+    step."""
     step = 0.05
     ells = np.round(np.arange(4.4, 4.85, step), 10)
-    b = rod.rod_branches(V, ells, n=N)
+    b = rod.rod_branches(V, ells, n=N, one_tube="seed")
     sym, asym = b["symmetric"], b["asymmetric"]
     lower = (asym["one_tube_branch"].values == 1) & (
         asym["energy"].values < sym["energy"].values - 1e-9

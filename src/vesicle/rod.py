@@ -76,16 +76,24 @@ Morphology (:data:`MORPHOLOGIES`)
 
 Asymmetric (one-tube) branch
     The fast path does not integrate the dynamics with unequal pole forces; it builds the
-    state they lead to.  A one-tube start (:func:`bulb_tube_start`: a bulb holding the
-    volume joined smoothly to a capped tube of radius 2(1 − v^{2/3})/ℓ′, Sec. 3, with area,
-    volume and ℓ exact) is relaxed by Newton at N = 60 and refined to N (:func:`refine`,
-    Newton again at each doubling).  It is kept if it is mirror-asymmetric and its axial
-    force matches the multiplier to :data:`SEED_FORCE_MISMATCH` (an unresolved tube
-    violates the first integral).  A branch seeds at its longest pushed rod (then shorter
-    ones until a seed is kept) and follows the one-tube state down in ℓ, without
-    symmetrisation, until it merges with the symmetric one, and up through the longer rods.
-    Where no one-tube state is found the result is the symmetric state, which short rods
-    give from any start (Sec. 3).  The symmetric branch is followed with the contour
+    state they lead to.  :func:`rod_branches` switches onto the one-tube branch at the
+    symmetric branch's branch point (the first zero of its antisymmetric growth rate,
+    located by continuation from the free shape) along the antisymmetric null vector, and
+    follows it over the requested ℓ above it, each solved where the branch first crosses
+    it; below the branch point the asymmetric init gives the symmetric state, which short
+    rods give from any start (Sec. 3).  Where the switched branch is not followed (its
+    run ends short or out of time), and everywhere if no symmetric record is unstable,
+    the one-tube state comes from a separately seeded start (:func:`relax_rod` uses it
+    too): :func:`bulb_tube_start`, a bulb holding the volume joined smoothly to a capped
+    tube of radius 2(1 − v^{2/3})/ℓ′, Sec. 3, with area, volume and ℓ exact, relaxed by
+    Newton at N = 60 and refined to N (:func:`refine`, Newton again at each doubling).
+    It is kept if it is mirror-asymmetric and its axial force matches the multiplier to
+    :data:`SEED_FORCE_MISMATCH` (an unresolved tube violates the first integral).  A
+    seeded branch starts at its longest pushed rod (then shorter ones until a seed is
+    kept) and follows the one-tube state down in ℓ, without symmetrisation, until it
+    merges with the symmetric one, and up through the longer rods.  Where no one-tube
+    state is found the result is the symmetric state.  ``one_tube_source`` records which
+    (:data:`ONE_TUBE_SOURCES`).  The symmetric branch is followed with the contour
     symmetrised before every step, so round-off cannot break the mirror symmetry.
     ``method="explicit"`` instead runs the paper's explicit scheme, pushing the poles out
     in steps of :data:`EXPLICIT_RAMP` in ℓ and, for the asymmetric start, with pole forces
@@ -1426,8 +1434,8 @@ def rod_branch(
         pressure fixed, Fig. 1).
     ells : rod lengths ℓ > 0 (any order; computed in increasing order by continuation).
     init : ``symmetric`` (the mirror-symmetric branch from the free prolate, or sphere under
-        pressure) or ``asymmetric`` (the one-tube branch where it is found, else the
-        symmetric state).
+        pressure) or ``asymmetric`` (the one-tube branch above the symmetric branch point,
+        switched onto there, :func:`rod_branches`; else the symmetric state).
     n : grid intervals N.
     tol : steady-state tolerance on max |v_n|.
     pressure : fixed pressure p (only with v = None).
