@@ -1,8 +1,11 @@
 # The ring filament (Sec. 4): Figs. 3a (bending energy against the ring radius) and 3b
 # (ring force against the radius, with the force from dE/dr dashed) at one reduced volume,
 # from the prolate and the oblate branches, each followed up and down in r from its
-# force-free shape. One job computes both branches into results/ring/fig3ab.nc; one job
-# draws the two figures from it. Fig. 3c is the (v, r) phase diagram of phase.smk.
+# force-free shape. One job computes both branches on the grid of radii into
+# results/ring/fig3ab.nc; one job follows both whole branches through their folds by
+# pseudo-arclength continuation, with their located special points and r_c, into
+# results/ring/fig3a_full.nc; one job draws the two figures from them (Fig. 3a: the whole
+# branches). Fig. 3c is the (v, r) phase diagram of phase.smk.
 #
 # Settings: config["ring_figures"] (all optional; defaults below):
 #   v            reduced volume (default 0.7, the paper's)
@@ -11,7 +14,9 @@
 #                1.315, 1.318); radii outside [r_min(v), r_max(v)] are recorded infeasible
 #   N            grid intervals (default: config["N"])
 #   insets       shapes drawn above the plots, [{init, r}] (default: six states)
-#   energy_ylim  [lo, hi] of Fig. 3a (default [1.5, 3.1]; E diverges at the limits)
+#   energy_ylim  [lo, hi] of Fig. 3a (default [1.5, 4.6]: the parts past the folds; E
+#                diverges at the limits)
+# The whole branches use boundaries.ring.max_wall as the wall budget of one branch.
 #   force_ylim   [lo, hi] of Fig. 3b (default [-10, 12]; f diverges at the limits)
 #   dpi          resolution of the PNGs (default: config["figures"]["dpi"])
 
@@ -34,9 +39,26 @@ rule ring_fig3_data:
         "../scripts/ring_figures.py"
 
 
+rule ring_fig3a_full:
+    output:
+        "results/ring/fig3a_full.nc",
+    log:
+        "logs/ring/fig3a_full.log",
+    benchmark:
+        "benchmarks/ring/fig3a_full.tsv"
+    params:
+        mode="full",
+        job=ring_fig_full_params(),
+    conda:
+        "../envs/vesicle.yaml"
+    script:
+        "../scripts/ring_figures.py"
+
+
 rule ring_fig3_figures:
     input:
-        "results/ring/fig3ab.nc",
+        grid="results/ring/fig3ab.nc",
+        full="results/ring/fig3a_full.nc",
     output:
         a_png=report(
             "results/figures/fig3a.png",
@@ -65,6 +87,7 @@ rule ring_fig3_figures:
 
 TARGETS += [
     "results/ring/fig3ab.nc",
+    "results/ring/fig3a_full.nc",
     "results/figures/fig3a.png",
     "results/figures/fig3a.pdf",
     "results/figures/fig3b.png",

@@ -17,7 +17,7 @@ RING_FIG_DEFAULTS = {
         {"init": "oblate", "r": 1.22},
         {"init": "oblate", "r": 1.3},
     ],
-    "energy_ylim": [1.5, 3.1],
+    "energy_ylim": [1.5, 4.6],
     "force_ylim": [-10.0, 12.0],
     "dpi": None,
 }
@@ -48,4 +48,16 @@ def ring_fig_draw_params():
         "energy_ylim": ring_fig_setting("energy_ylim"),
         "force_ylim": ring_fig_setting("force_ylim"),
         "dpi": int(config["figures"]["dpi"] if dpi is None else dpi),
+    }
+
+
+def ring_fig_full_params():
+    """What the whole branches of Fig. 3a depend on: v, N, tol and the wall budget of one
+    branch (the continuation budget of the located boundaries)."""
+    data = ring_fig_data_params()
+    return {
+        "v": data["v"],
+        "n": data["n"],
+        "tol": data["tol"],
+        "max_wall": float(boundary_setting("ring", "max_wall")),
     }

@@ -5,13 +5,20 @@
 summary numbers (the crossing radius, the ends of the branches, the force-free shapes),
 to one netCDF file.
 
-``figures`` mode draws from that file
+``full`` mode follows each branch whole, through its folds, by pseudo-arclength
+continuation (:func:`vesicle.ring.ring_branch_full`), with its located special points
+(folds, branch points, force zeros) and the located r_c
+(:func:`vesicle.boundaries.ring_boundaries`), dims ``(init, point, s)`` and
+``(init, special)``, into a second file (``results/ring/fig3a_full.nc``).
+
+``figures`` mode draws from the two files
 
 * Fig. 3a: the bending energy E(r) on the prolate (circles) and oblate (triangles)
-  branches; filled symbols and solid lines are linearly stable states, open symbols and
-  dashed lines unstable ones (to a mirror-antisymmetric mode); the ends of the branches
-  (folds, X) and their first losses of stability (branch points, stars) marked; the
-  crossing radius r_c and the geometric limits.
+  branches at the grid radii (filled: linearly stable, open: unstable to a
+  mirror-antisymmetric mode), the whole branches as lines through their folds (solid
+  stable; dashed unstable to an antisymmetric mode; dash-dotted unstable to a symmetric
+  mode, past a fold), every located special point (folds X, branch points stars, force
+  zeros diamonds, r_c a circle) and the geometric limits.
 * Fig. 3b: the ring force f(r) (the Lagrange multiplier, solid), 2 dE/dr along the
   branch (dashed) and twice Eq. (ring2) as printed (dotted; the printed formula counts one
   side of the ring, so it estimates f/2).
@@ -21,10 +28,13 @@ Both with the computed meridian shapes of chosen states drawn above the plot.
 Usable from Snakemake (``script:``, ``snakemake.params.mode``) or as::
 
     python ring_figures.py data out.nc [--v 0.7] [--n 60]
-    python ring_figures.py figures in.nc fig3a.png fig3a.pdf fig3b.png fig3b.pdf
+    python ring_figures.py full fig3a_full.nc [--v 0.7] [--n 60]
+    python ring_figures.py figures in.nc fig3a.png fig3a.pdf fig3b.png fig3b.pdf \
+        [--full fig3a_full.nc]
 """
 
 import argparse
+import json
 import logging
 import string
 import sys
@@ -38,7 +48,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.gridspec import GridSpec
 
-from vesicle import limits, ring
+from vesicle import boundaries, limits, ring
 from vesicle.io import STATUS_FLAGS, logged, provenance, status_code, write_netcdf
 from vesicle.sweep import grid_from_spec
 
@@ -68,7 +78,7 @@ DRAW_DEFAULTS = {
         {"init": "oblate", "r": 1.22},
         {"init": "oblate", "r": 1.3},
     ],
-    "energy_ylim": [1.5, 3.1],
+    "energy_ylim": [1.5, 4.6],
     "force_ylim": [-10.0, 12.0],
     "dpi": 150,
 }
@@ -151,6 +161,87 @@ def compute(job: dict) -> xr.Dataset:
         tol=float(job["tol"]),
         max_wall_per_point=float(job["max_wall_per_point"]),
         method="fast",
+        job=job,
+        **keep,
+    )
+    return ds
+
+
+def compute_full(job: dict) -> xr.Dataset:
+    """Both whole branches at ``job["v"]`` (:func:`vesicle.ring.ring_branch_full`: each
+    followed through its folds by pseudo-arclength continuation), dims (init, point, s)
+    and (init, special), with the located r_c and the boundaries of
+    :func:`vesicle.boundaries.ring_boundaries` (JSON in the ``boundaries`` attribute).
+
+    The two branches have different numbers of points: the shorter one is padded with
+    NaN (``point_count`` says how many points each holds)."""
+    v, n = float(job["v"]), int(job["n"])
+    tol, wall = float(job["tol"]), float(job["max_wall"])
+    pieces = {}
+    for init in ring.BRANCHES:
+        pieces[init] = ring.ring_branch_full(v, init, n, tol=tol, max_wall=wall)
+        log.info(
+            "whole %s branch at v=%g: %d points, r in [%.4f, %.4f], %d special points",
+            init,
+            v,
+            pieces[init].sizes["point"],
+            float(pieces[init]["r"].min()),
+            float(pieces[init]["r"].max()),
+            pieces[init].sizes["special"],
+        )
+    located = boundaries.ring_boundaries(v, n, tol=tol, max_wall=wall, branches=pieces)
+    strings = [k for k, da in pieces["prolate"].data_vars.items() if da.dtype.kind == "U"]
+    ds = xr.concat(
+        [pieces[i] for i in ring.BRANCHES],
+        dim="init",
+        join="outer",
+        data_vars="all",
+        fill_value={**dict.fromkeys(pieces["prolate"], np.nan), **dict.fromkeys(strings, "")},
+        combine_attrs="drop_conflicts",
+    )
+    ds = ds.assign_coords(
+        init=("init", list(ring.BRANCHES), {"units": "1", "long_name": "branch followed"})
+    )
+    ds["point_count"] = xr.DataArray(
+        [pieces[i].sizes["point"] for i in ring.BRANCHES],
+        dims="init",
+        attrs={"units": "1", "long_name": "points of the branch (the rest is NaN padding)"},
+    )
+    ds["special_count"] = xr.DataArray(
+        [pieces[i].sizes["special"] for i in ring.BRANCHES],
+        dims="init",
+        attrs={"units": "1", "long_name": "special points of the branch (the rest padding)"},
+    )
+    for side in ("lower", "upper"):
+        ds[f"{side}_end_r"] = xr.DataArray(
+            [float(pieces[i].attrs[f"{side}_end_r"]) for i in ring.BRANCHES],
+            dims="init",
+            attrs={"units": "R0", "long_name": f"{side} end of the whole branch in r"},
+        )
+    ds["r_c"] = xr.DataArray(
+        np.nan if located["r_c"] is None else located["r_c"],
+        attrs={
+            "units": "R0",
+            "long_name": "located r_c: prolate and oblate energies equal (Brent on two "
+            "Newton solves, first passes)",
+        },
+    )
+    ds["energy_at_r_c"] = xr.DataArray(
+        np.nan if located["energy_at_r_c"] is None else located["energy_at_r_c"],
+        attrs={"units": "8 pi kappa", "long_name": "bending energy at r_c"},
+    )
+    r_min, r_max = limits.ring_limits(v)
+    ds["r_min_geom"] = xr.DataArray(r_min, attrs={"units": "R0", "long_name": "geometric r_min"})
+    ds["r_max_geom"] = xr.DataArray(r_max, attrs={"units": "R0", "long_name": "geometric r_max"})
+    keep = {k: ds.attrs[k] for k in ("continuation", "gauge", "folds") if k in ds.attrs}
+    ds.attrs = provenance(
+        figure="3a (whole branches)",
+        v=v,
+        N=n,
+        tol=tol,
+        max_wall=wall,
+        method="vesicle.ring.ring_branch_full, vesicle.boundaries.ring_boundaries",
+        boundaries=json.dumps(located, sort_keys=True, default=str),
         job=job,
         **keep,
     )
@@ -288,19 +379,116 @@ def _special_points(ax, ds, init, r, e, style, labelled):
         labelled.add(label)
 
 
-def energy_figure(ds: xr.Dataset, opts: dict):
-    """Fig. 3a: E(r) on both branches, dashed where unstable, ends and losses of
-    stability marked."""
+#: line style of a piece of a whole branch by its stability: legend label, dashes
+_KIND_STYLE = {
+    "stable": ("stable", "-"),
+    "antisymmetric": ("unstable, antisymmetric mode", "--"),
+    "symmetric": ("unstable, symmetric mode (past a fold)", (0, (5, 1.5, 1, 1.5))),
+}
+
+#: located special points drawn on Fig. 3a: (kind, test name) -> marker, legend label
+_LOCATED = {
+    ("fold", ""): ("X", "fold (located)"),
+    ("zero", "growth_antisymmetric"): ("*", "branch point (antisym. growth rate 0)"),
+    ("zero", "force"): ("D", "ring force f = 0"),
+}
+
+
+def stability_kind(stable, stable_symmetric) -> np.ndarray:
+    """Per point of a whole branch: ``stable`` (every mode), ``symmetric`` (unstable to a
+    mirror-symmetric mode: past a fold), ``antisymmetric`` (stable to symmetric modes,
+    unstable to an antisymmetric one) or ``unknown``."""
+    stable = np.asarray(stable, dtype=float)
+    sym = np.asarray(stable_symmetric, dtype=float)
+    return np.where(
+        sym == 0,
+        "symmetric",
+        np.where(stable == 1, "stable", np.where(stable == 0, "antisymmetric", "unknown")),
+    )
+
+
+def whole_branch(full: xr.Dataset, init: str) -> xr.Dataset:
+    """One branch of the whole-branch dataset, without its padding."""
+    one = full.sel(init=init)
+    k = int(one["point_count"])
+    m = int(one["special_count"])
+    return one.isel(point=slice(0, k), special=slice(0, m))
+
+
+def draw_whole_branch(ax, one: xr.Dataset, color, kinds_seen: set) -> dict:
+    """E(r) along a whole branch in the order of the arclength, each piece between two
+    points styled by the worse stability of the two (:data:`_KIND_STYLE`).  Returns the
+    number of pieces of each kind."""
+    r, e = one["r"].values, one["energy"].values
+    kind = stability_kind(one["stable"].values, one["stable_symmetric"].values)
+    rank = {"stable": 0, "unknown": 1, "antisymmetric": 2, "symmetric": 3}
+    counts: dict[str, int] = {}
+    i = 0
+    while i < r.size - 1:
+        worst = max(kind[i], kind[i + 1], key=rank.get)
+        j = i + 1
+        while j < r.size - 1 and max(kind[j], kind[j + 1], key=rank.get) == worst:
+            j += 1
+        style = _KIND_STYLE.get(worst, _KIND_STYLE["stable"])[1]
+        ax.plot(r[i : j + 1], e[i : j + 1], color=color, lw=1.0, ls=style)
+        counts[worst] = counts.get(worst, 0) + 1
+        kinds_seen.add(worst)
+        i = j
+    return counts
+
+
+def draw_located(ax, one: xr.Dataset, color, labelled: set) -> list[tuple[str, float]]:
+    """Mark the located special points of a whole branch (:data:`_LOCATED`; the zero of
+    the symmetric growth rate at a fold is the fold itself).  Returns (kind, r) drawn."""
+    drawn = []
+    for i in range(one.sizes["special"]):
+        kind = str(one["special_kind"].values[i])
+        name = str(one["special_name"].values[i]) if kind == "zero" else ""
+        if (kind, name) not in _LOCATED:
+            continue
+        x, y = float(one["special_r"].values[i]), float(one["special_energy"].values[i])
+        if not (np.isfinite(x) and np.isfinite(y)):
+            continue
+        marker, label = _LOCATED[(kind, name)]
+        ax.plot(
+            [x],
+            [y],
+            ls="",
+            marker=marker,
+            ms=8 if marker != "D" else 5,
+            mfc=color,
+            mec="k",
+            mew=0.6,
+            zorder=7,
+            label=None if label in labelled else label,
+        )
+        labelled.add(label)
+        drawn.append((label, x))
+    return drawn
+
+
+def energy_figure(ds: xr.Dataset, opts: dict, full: xr.Dataset | None = None):
+    """Fig. 3a: E(r) on both branches, dashed where unstable.  With ``full`` (the
+    whole-branch dataset of :func:`compute_full`) the lines are the whole branches,
+    through their folds, styled by the kind of instability, with every located special
+    point and the located r_c; without it the first pass of each branch on the grid, its
+    ends and first losses of stability."""
     fig, ax, drawn = _layout(ds, opts["insets"])
     labelled = set()
+    kinds_seen: set = set()
     for init in ring.BRANCHES:
         one, ok = _branch_points(ds, init)
         r, e = one["r"].values[ok], one["energy"].values[ok]
         stable = one["stable"].values[ok] == 1
         style = _STYLE[init]
-        info = one["stable"].values[ok] if "stable" in one else None
-        stability_segments(ax, r, e, info, style["color"])
-        _special_points(ax, ds, init, r, e, style, labelled)
+        if full is not None and init in full["init"].values:
+            branch = whole_branch(full, init)
+            draw_whole_branch(ax, branch, style["color"], kinds_seen)
+            draw_located(ax, branch, style["color"], labelled)
+        else:
+            info = one["stable"].values[ok] if "stable" in one else None
+            stability_segments(ax, r, e, info, style["color"])
+            _special_points(ax, ds, init, r, e, style, labelled)
         ax.plot(r[stable], e[stable], ls="", ms=3.5, label=f"{init}, stable", **style)
         ax.plot(
             r[~stable],
@@ -311,17 +499,44 @@ def energy_figure(ds: xr.Dataset, opts: dict):
             label=f"{init}, unstable (antisymmetric mode)",
             **style,
         )
-    rc = float(ds["r_cross"])
+    for kind in ("stable", "antisymmetric", "symmetric"):
+        if kind in kinds_seen:
+            label, dashes = _KIND_STYLE[kind]
+            ax.plot([], [], color="0.2", lw=1.0, ls=dashes, label=f"line: {label}")
+    if full is not None and np.isfinite(float(full["r_c"])):
+        rc, ec = float(full["r_c"]), float(full["energy_at_r_c"])
+        ax.plot(
+            [rc],
+            [ec],
+            ls="",
+            marker="o",
+            ms=6,
+            mfc="none",
+            mec="k",
+            mew=1.0,
+            zorder=8,
+            label="$r_c$: equal energies (located)",
+        )
+        what = "located"
+    else:
+        rc, what = float(ds["r_cross"]), "grid"
     if np.isfinite(rc):
         ax.axvline(rc, color="k", lw=0.7, ls=":")
-        ax.text(rc, 0.95, f" $r_c$ = {rc:.3f}", transform=ax.get_xaxis_transform(), fontsize=7)
+        ax.text(
+            rc,
+            0.02,
+            f" $r_c$ = {rc:.4f} ({what})",
+            transform=ax.get_xaxis_transform(),
+            fontsize=7,
+            va="bottom",
+        )
     ax.axhline(2.0, color="0.6", lw=0.6, ls="-.")
     ax.text(0.01, 2.0, "two spheres, E = 2", fontsize=6, color="0.4", va="bottom")
     _label_points(ax, ds, drawn, "energy")
     if opts.get("energy_ylim"):
         ax.set_ylim(*opts["energy_ylim"])
     ax.set_ylabel(r"bending energy $E$ [$8\pi\kappa$]")
-    ax.legend(fontsize=6, loc="upper left")
+    ax.legend(fontsize=5.5, loc="upper left", framealpha=0.9)
     fig.suptitle(f"Fig. 3a: energy against ring radius, v = {ds.attrs.get('v')}", fontsize=9)
     _limits_and_footer(ax, ds)
     return fig
@@ -361,12 +576,18 @@ def force_figure(ds: xr.Dataset, opts: dict):
     return fig
 
 
-def draw(path_in: str, outputs: dict, opts: dict) -> None:
+def draw(path_in: str, outputs: dict, opts: dict, path_full: str | None = None) -> None:
+    """Figs. 3a and 3b from the grid dataset ``path_in`` and, for Fig. 3a, the
+    whole-branch dataset ``path_full`` (None: the first passes only)."""
     with xr.open_dataset(path_in) as ds:
         ds = ds.load()
+    full = None
+    if path_full is not None:
+        with xr.open_dataset(path_full) as f:
+            full = f.load()
     meta = {"Title": "vesicle ring filament", "Subject": ds.attrs.get("git_commit", "")}
     for key, fn in (("a", energy_figure), ("b", force_figure)):
-        fig = fn(ds, opts)
+        fig = fn(ds, opts, full) if key == "a" else fn(ds, opts)
         fig.savefig(outputs[f"{key}_png"], dpi=opts["dpi"], metadata={"Title": meta["Title"]})
         fig.savefig(outputs[f"{key}_pdf"], metadata=meta)
         plt.close(fig)
@@ -380,10 +601,12 @@ def _run_snakemake(smk) -> None:
     if smk.params.mode == "data":
         job = {**DATA_DEFAULTS, **dict(smk.params.job)}
         write_netcdf(compute(job), smk.output[0])
+    elif smk.params.mode == "full":
+        write_netcdf(compute_full(dict(smk.params.job)), smk.output[0])
     else:
         opts = {**DRAW_DEFAULTS, **dict(smk.params.figure)}
         outputs = {k: getattr(smk.output, k) for k in ("a_png", "a_pdf", "b_png", "b_pdf")}
-        draw(smk.input[0], outputs, opts)
+        draw(smk.input.grid, outputs, opts, smk.input.get("full"))
 
 
 def main(argv=None) -> int:
@@ -393,16 +616,24 @@ def main(argv=None) -> int:
     d.add_argument("out")
     d.add_argument("--v", type=float, default=DATA_DEFAULTS["v"])
     d.add_argument("--n", type=int, default=DATA_DEFAULTS["n"])
+    w = sub.add_parser("full")
+    w.add_argument("out")
+    w.add_argument("--v", type=float, default=DATA_DEFAULTS["v"])
+    w.add_argument("--n", type=int, default=DATA_DEFAULTS["n"])
     f = sub.add_parser("figures")
     f.add_argument("inp")
     f.add_argument("outputs", nargs=4, metavar="OUT")
+    f.add_argument("--full", help="the whole-branch dataset (mode full) for Fig. 3a")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO)
     if args.mode == "data":
         write_netcdf(compute({**DATA_DEFAULTS, "v": args.v, "n": args.n}), args.out)
+    elif args.mode == "full":
+        job = {"v": args.v, "n": args.n, "tol": DATA_DEFAULTS["tol"], "max_wall": 600.0}
+        write_netcdf(compute_full(job), args.out)
     else:
         outputs = dict(zip(("a_png", "a_pdf", "b_png", "b_pdf"), args.outputs))
-        draw(args.inp, outputs, dict(DRAW_DEFAULTS))
+        draw(args.inp, outputs, dict(DRAW_DEFAULTS), args.full)
     return 0
 
 
