@@ -1,6 +1,7 @@
 # Rod filament figures of Sec. 3: Fig. 1 (ell against f at fixed pressure p = -80,
-# symmetric shapes), Fig. 2a (E_asym - E_sym against ell at v = 0.7) and Fig. 2c (f against
-# ell at v = 0.7, symmetric and asymmetric starts), each with shape insets.
+# symmetric shapes), Fig. 2a (E_asym - E_sym against ell at v = 0.7, with the special
+# lengths located by continuation: from results/rod_boundaries.nc, see below) and Fig. 2c
+# (f against ell at v = 0.7, symmetric and asymmetric starts), each with shape insets.
 #
 # Settings, all optional, under config["rod_figures"] (defaults below):
 #   N                   grid intervals (default: max(config N, 48); tubes need N >= 48)
@@ -31,6 +32,21 @@ ROD_FIG = {
         "insets": [float(x) for x in _ROD_FIG2.get("insets", [4.2, 5.0, 6.0, 7.0])],
     },
     "dpi": int(config.get("figures", {}).get("dpi", 150)),
+}
+# The located special lengths of Fig. 2a (vesicle.boundaries.rod_boundaries): read from
+# the v row of results/rod_boundaries.nc (boundaries.smk) when the figure's v and N are
+# those of a boundaries job, else located in the Fig. 2a data job itself.
+_ROD_BOUNDARY_V = [float(x) for x in boundary_setting("rod", "v")]
+ROD_FIG2A_BOUNDARIES = {
+    "source": (
+        "file"
+        if any(abs(x - ROD_FIG["fig2"]["v"]) < 1e-12 for x in _ROD_BOUNDARY_V)
+        and int(boundary_setting("rod", "N")) == ROD_FIG["n"]
+        else "compute"
+    ),
+    "n": ROD_FIG["n"],
+    "tol": float(boundary_setting("rod", "tol")),
+    "max_wall": float(boundary_setting("rod", "max_wall")),
 }
 # what a data job depends on: the figure's own settings and the numerics
 ROD_JOBS = {
@@ -77,14 +93,17 @@ rule rod_fig2c_data:
 
 rule rod_fig2a_data:
     input:
-        "results/rod/fig2c.nc",
+        branches="results/rod/fig2c.nc",
+        boundaries=(
+            ["results/rod_boundaries.nc"] if ROD_FIG2A_BOUNDARIES["source"] == "file" else []
+        ),
     output:
         "results/rod/fig2a.nc",
     log:
         "logs/rod/fig2a_data.log",
     params:
         task="fig2a_data",
-        job=ROD_JOBS["fig2"],
+        job={**ROD_JOBS["fig2"], "boundaries": ROD_FIG2A_BOUNDARIES},
     conda:
         "../envs/vesicle.yaml"
     script:

@@ -28,7 +28,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from vesicle import rod
+from vesicle import boundaries, rod
+from vesicle.boundary_curves import BOUNDARIES
 from vesicle.io import logged, provenance, status_code, write_netcdf
 
 log = logging.getLogger("rod_figures")
@@ -89,7 +90,36 @@ def fig2c_data(job: dict, out: str) -> None:
     log.info("fig2c: ell_c (curvature, axial) = %s", ds.attrs.get("ell_c_curvature_force_axial"))
 
 
-def fig2a_data(job: dict, src: str, out: str) -> None:
+def located_lengths(v: float, spec: dict, path: str | None = None) -> dict:
+    """The special lengths of :func:`vesicle.boundaries.rod_boundaries` at ``v``: the v row
+    of the located-boundaries file ``path`` (``results/rod_boundaries.nc``) if given, else
+    located here at ``spec["n"]``, ``spec["tol"]``, ``spec["max_wall"]``.  Returns
+    ``{"values": {name: ell or None}, "details": the JSON-ready answer, "source": ...}``."""
+    names = [name for name, _ in BOUNDARIES["rod"]]
+    if path is not None:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+        near = np.flatnonzero(np.abs(ds["v"].values - v) < 1e-9)
+        if near.size == 0:
+            raise ValueError(f"v = {v} is not among the v of {path}: {ds['v'].values}")
+        row = ds.isel(v=int(near[0]))
+        if int(row["status"]) != 0:
+            raise ArithmeticError(f"the boundaries at v = {v} failed: {row['message'].values}")
+        details = json.loads(str(row["details"].values))
+        source = f"{path} (v = {v}, N = {ds.attrs.get('N')})"
+    else:
+        details = boundaries.rod_boundaries(
+            float(v), int(spec["n"]), tol=float(spec["tol"]), max_wall=float(spec["max_wall"])
+        )
+        source = f"vesicle.boundaries.rod_boundaries (v = {v}, N = {spec['n']})"
+    values = {}
+    for name in names:
+        x = details.get(name)
+        values[name] = None if x is None or not np.isfinite(float(x)) else float(x)
+    return {"values": values, "details": details, "source": source}
+
+
+def fig2a_data(job: dict, src: str, out: str, boundaries_path: str | None = None) -> None:
     with xr.open_dataset(src) as both:
         both = both.load()
     sym = both.sel(init="symmetric", drop=True)
@@ -116,6 +146,34 @@ def fig2a_data(job: dict, src: str, out: str) -> None:
     if "stable" in both:  # linear stability of each state, where the branches carry it
         for init in ("symmetric", "asymmetric"):
             ds[f"stable_{init}"] = both["stable"].sel(init=init, drop=True)
+    spec = job.get("boundaries")
+    if spec is not None:
+        got = located_lengths(float(both.attrs["v"]), spec, boundaries_path)
+        names = [name for name, _ in BOUNDARIES["rod"]]
+        ds["located_ell"] = xr.DataArray(
+            [np.nan if got["values"][k] is None else got["values"][k] for k in names],
+            dims="special_length",
+            attrs={
+                "units": "R0",
+                "long_name": "rod length of each special length located by continuation "
+                "(vesicle.boundaries.rod_boundaries; NaN: none)",
+            },
+        )
+        ds = ds.assign_coords(
+            special_length=(
+                "special_length",
+                names,
+                {"units": "1", "long_name": "special length of the symmetric branch"},
+            )
+        )
+        ds["located_ell_long_name"] = xr.DataArray(
+            [text for _, text in BOUNDARIES["rod"]],
+            dims="special_length",
+            attrs={"units": "1", "long_name": "what each special length is"},
+        )
+        ds.attrs["branch_point_type"] = str(got["details"].get("branch_point_type"))
+        ds.attrs["located_source"] = got["source"]
+        ds.attrs["located_details"] = json.dumps(got["details"], sort_keys=True, default=str)
     ds.attrs.update(provenance(figure="2a", job=job, source=src))
     for key in ("v", "N", "tol", *(k for k in both.attrs if k in SPECIAL_ELL)):
         if key in both.attrs:
@@ -211,11 +269,53 @@ def plot_fig1(ds, insets, png, pdf, dpi):
 
 #: special rod lengths marked on Fig. 2a when the dataset carries them (attributes): label
 SPECIAL_ELL = {
-    "ell_c_curvature_force_axial": "protrusion ℓ_c",
+    "ell_c_curvature_force_axial": "protrusion ℓ_c (grid)",
     "ell_branch_point": "branch point",
     "ell_energy_crossing": "equal energies",
     "ell_metastable_end": "metastable end",
 }
+
+#: the located special lengths (variable ``located_ell``): colour, line style, marker, label
+LOCATED_STYLE = {
+    "ell_free": ("0.35", "-", "o", "located: free shape f = 0"),
+    "ell_protrusion": ("C2", "-", "^", "protrusion ℓ_c"),
+    "ell_branch_point": ("C3", "-", "*", "branch point"),
+    "ell_energy_crossing": ("C4", "--", "D", "equal energies"),
+    "ell_metastable_end": ("C5", "-", "v", "metastable end"),
+}
+
+
+def draw_located(ax, ds) -> list[str]:
+    """Vertical lines and markers on E = 0 at the located special lengths (``located_ell``,
+    from :func:`located_lengths`); returns the names drawn.  A supercritical branch point
+    is labelled as the start of the one-tube branch; an energy crossing at the branch
+    point is drawn there with its own label."""
+    if "located_ell" not in ds:
+        return []
+    kind = str(ds.attrs.get("branch_point_type", ""))
+    drawn = []
+    for name, x in zip(ds["special_length"].values, ds["located_ell"].values):
+        name = str(name)
+        if not np.isfinite(x) or name not in LOCATED_STYLE:
+            continue
+        colour, ls, marker, label = LOCATED_STYLE[name]
+        if name == "ell_branch_point" and kind in ("supercritical", "subcritical"):
+            label = f"{label}, {kind} (one-tube branch starts)"
+        ax.axvline(float(x), color=colour, ls=ls, lw=0.9, alpha=0.8)
+        ax.plot(
+            [float(x)],
+            [0.0],
+            marker=marker,
+            ls="",
+            ms=13 if marker == "*" else 6,
+            mfc=colour,
+            mec="k",
+            mew=0.5,
+            zorder=7 if marker == "*" else 8,
+            label=f"{label} = {float(x):.4f}",
+        )
+        drawn.append(name)
+    return drawn
 
 
 def stability_segments(ax, x, y, stable, color, lw=0.8):
@@ -254,8 +354,11 @@ def plot_fig2a(ds, insets, png, pdf, dpi):
     stability = _unstable_either(ds)
     if stability_segments(ax, ell, de, stability, "k"):
         ax.plot([], [], "k--", lw=0.8, label="dashed: a state linearly unstable")
+    located = draw_located(ax, ds)
     for k, (key, label) in enumerate(SPECIAL_ELL.items()):
         x = ds.attrs.get(key)
+        if key in located:  # located: drawn above
+            continue
         if x is not None and np.isfinite(float(x)):
             ax.axvline(float(x), color=f"C{k + 2}", ls=":", lw=1.0, label=f"{label} = {x:.3g}")
     ax.plot(ell[one], de[one], "o", color=COLOURS["asymmetric"], ms=4, label="one tube found")
@@ -279,12 +382,14 @@ def plot_fig2a(ds, insets, png, pdf, dpi):
             s=20,
             label="not converged / failed",
         )
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, max(hi, 0.0) + 0.06 * (hi - lo))  # the marks on E = 0 in full
     ax.set_xlabel("rod length ℓ / R0")
     ax.set_ylabel("E_asym − E_sym  [8πκ]")
     ax.set_title(
         f"Fig. 2a: v = {ds.attrs.get('v', '')}, N = {ds.attrs.get('N', '')}", fontsize=9, pad=62
     )
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=6, loc="upper right", framealpha=0.9)
     _inset_row(fig, ax, ds, insets, ["symmetric", "asymmetric"])
     fig.savefig(png, dpi=dpi)
     fig.savefig(pdf)
@@ -344,7 +449,7 @@ def run(task: str, inputs, outputs, job=None, insets=(), dpi=150) -> None:
     elif task == "fig2c_data":
         fig2c_data(job, outputs[0])
     elif task == "fig2a_data":
-        fig2a_data(job or {}, inputs[0], outputs[0])
+        fig2a_data(job or {}, inputs[0], outputs[0], inputs[1] if len(inputs) > 1 else None)
     elif task == "plot":
         plot(inputs[0], outputs[0], outputs[1], insets, dpi)
     else:
