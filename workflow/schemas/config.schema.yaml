@@ -285,7 +285,12 @@ properties:
           properties:
             init: {enum: [prolate, oblate]}
             r: {type: number}
-      energy_ylim: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+      energy_ylim:
+        type: array
+        items: {type: number}
+        minItems: 2
+        maxItems: 2
+        description: "[lo, hi] of Fig. 3a (default [1.5, 4.6]: the parts past the folds)"
       force_ylim: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
       dpi: {type: [integer, "null"], minimum: 10, description: PNG resolution}
   impurity:
