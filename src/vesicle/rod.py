@@ -181,6 +181,9 @@ ENERGY_DELTA = 0.01
 #: iteration budgets of one continuation step and of a one-tube seed (Newton from a
 #: neighbouring state needs 10–30; a step that has not converged by then is halved)
 CONTINUATION_MAX_STEPS = 150
+#: halvings of the step toward a rod length the continuation could not reach, in the
+#: fallback solve (:func:`_solve_stepped`): steps down to 1/16 of the gap
+FALLBACK_HALVINGS = 4
 SEED_MAX_STEPS = 400
 
 #: neck criterion: C2 below −NECK_C2 (1/R0) on at least two consecutive nodes
@@ -720,6 +723,34 @@ def _solve(problem: Problem, state: _State, ell: float, symmetric: bool, tol: fl
     )
 
 
+def _solve_stepped(
+    problem: Problem, state: _State, ell: float, symmetric: bool, tol: float, wall: float
+) -> Result:
+    """:func:`_solve` from ``state`` to ℓ; if that fails, by halving the step from
+    ``state`` toward ℓ (at most :data:`FALLBACK_HALVINGS` times), each converged
+    intermediate state the start of the next solve.  The fallback for a rod length the
+    continuation could not reach (a failure on its way there): a long direct jump can
+    diverge where short steps across the failing stretch converge."""
+    t0 = time.perf_counter()
+    res = _solve(problem, state, ell, symmetric, tol, wall)
+    depth = 0
+    while not _valid(res, ell) and depth < FALLBACK_HALVINGS:
+        remaining = wall - (time.perf_counter() - t0)
+        if remaining <= 0:
+            break
+        depth += 1
+        mid = state.ell + 0.5**depth * (ell - state.ell)
+        step = _solve(problem, state, mid, symmetric, tol, remaining)
+        if not _valid(step, mid):
+            continue
+        state = _State(step, mid)
+        depth = 0
+        res = _solve(
+            problem, state, ell, symmetric, tol, max(wall - (time.perf_counter() - t0), 1e-3)
+        )
+    return res
+
+
 def _advance(
     problem: Problem,
     state: _State,
@@ -1096,7 +1127,7 @@ def _symmetric_branch(problem, free: Result, ells, tol, max_wall_per_point, deri
             if ell not in reached:
                 # passed by the continuation but not solved there: one solve from the
                 # last good state; else recorded with the solver's status and last state
-                res = _solve(problem, before, ell, True, tol, max_wall_per_point)
+                res = _solve_stepped(problem, before, ell, True, tol, max_wall_per_point)
                 if not _valid(res, ell) and res.converged:
                     res = replace(res, status="failed", message="rod released below its length")
                 if ell < max(reached, default=-math.inf) or not res.converged:
