@@ -508,6 +508,54 @@ class FilamentSystem:
             "stable_symmetric": float(st.stable_symmetric),
         }
 
+    def scalars(self, geo: Geometry, lam: dict) -> dict[str, float]:
+        """The family's own scalars of a continuation point (the filament's force and
+        shape measures), added by :meth:`reduce`; none here."""
+        return {}
+
+    def reduce(self, x: np.ndarray, lam_value: float) -> dict[str, float]:
+        """The scalars stored per continuation point: the energy, σ, p and the pole
+        distance, the family's :meth:`scalars` and the growth rates."""
+        out = {"time": time.perf_counter()}
+        try:
+            rho, z, lam = self.unpack(x)
+            geo = Geometry(rho, z)
+            out.update(
+                energy=geo.energy(self.problem.c0),
+                sigma=float(lam["sigma"]),
+                pressure=float(lam["pressure"]),
+                pole_distance=geo.pole_distance,
+            )
+            out.update(self.scalars(geo, lam))
+        except CALLBACK_ERRORS:
+            pass
+        out.update(self.stability_reduction(x, lam_value))
+        return out
+
+    def stepped_settings(
+        self,
+        step_max: float,
+        step_min: float,
+        locate_tol: float,
+        max_points: int,
+        max_newton: int,
+        **kw,
+    ) -> Settings:
+        """:meth:`settings` with the family's step bounds (first step half the largest),
+        Newton budget (3 iterations the step control's target), location tolerance and
+        point budget, updated by ``kw``."""
+        base = {
+            "ds": 0.5 * step_max,
+            "ds_min": step_min,
+            "ds_max": step_max,
+            "max_newton": max_newton,
+            "target_newton": 3,
+            "locate_tol": locate_tol,
+            "max_steps": max_points,
+        }
+        base.update(kw)
+        return FilamentSystem.settings(self, **base)
+
     def settings(self, **kw) -> Settings:
         """Continuation settings on this system's weights and tolerance (``kw`` must give
         the steps)."""

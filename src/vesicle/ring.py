@@ -113,7 +113,6 @@ import numpy as np
 import xarray as xr
 
 from .continuation import (
-    CALLBACK_ERRORS,
     Point,
     Settings,
     SpecialPoint,
@@ -333,38 +332,16 @@ class _RingSystem(FilamentSystem):
             "force": force,
         }
 
-    def reduce(self, x: np.ndarray, r: float) -> dict[str, float]:
-        """The scalars stored per continuation point."""
-        out = {"time": time.perf_counter()}
-        try:
-            rho, z, lam = self.unpack(x)
-            geo = Geometry(rho, z)
-            out.update(
-                energy=geo.energy(self.problem.c0),
-                force=float(lam["ring_force"]) / FORCE_UNIT,
-                sigma=float(lam["sigma"]),
-                pressure=float(lam["pressure"]),
-                pole_distance=geo.pole_distance,
-                pole_curvature=pole_curvature(geo),
-            )
-        except CALLBACK_ERRORS:
-            pass
-        out.update(self.stability_reduction(x, r))
-        return out
+    def scalars(self, geo: Geometry, lam: dict) -> dict[str, float]:
+        """The ring force and the pole curvature of a continuation point."""
+        return {
+            "force": float(lam["ring_force"]) / FORCE_UNIT,
+            "pole_curvature": pole_curvature(geo),
+        }
 
     def settings(self, **kw) -> Settings:
         """The continuation settings of the ring (module docstring), updated by ``kw``."""
-        base = {
-            "ds": 0.5 * STEP_MAX,
-            "ds_min": STEP_MIN,
-            "ds_max": STEP_MAX,
-            "max_newton": _MAX_NEWTON,
-            "target_newton": 3,
-            "locate_tol": LOCATE_TOL,
-            "max_steps": MAX_POINTS,
-        }
-        base.update(kw)
-        return super().settings(**base)
+        return self.stepped_settings(STEP_MAX, STEP_MIN, LOCATE_TOL, MAX_POINTS, _MAX_NEWTON, **kw)
 
 
 # ----------------------------------------------------------------------------------------

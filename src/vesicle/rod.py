@@ -1802,38 +1802,17 @@ class _RodSystem(FilamentSystem):
             out["growth_antisymmetric"] = self.rate_test("growth_rate_antisymmetric")
         return out
 
-    def reduce(self, x: np.ndarray, ell: float) -> dict[str, float]:
-        """The scalars stored per continuation point."""
-        out = {"time": time.perf_counter()}
-        try:
-            rho, z, lam = self.unpack(x)
-            geo = Geometry(rho, z)
-            out.update(
-                energy=geo.energy(self.problem.c0),
-                force_multiplier=float(lam["rod_force"]) / FORCE_UNIT,
-                sigma=float(lam["sigma"]),
-                pressure=float(lam["pressure"]),
-                pole_distance=geo.pole_distance,
-                protrusion=protrusion_measure(geo),
-                asymmetry=asymmetry(geo),
-            )
-        except CALLBACK_ERRORS:
-            pass
-        out.update(self.stability_reduction(x, ell))
-        return out
+    def scalars(self, geo: Geometry, lam: dict) -> dict[str, float]:
+        """The rod's multiplier, the protrusion measure and the asymmetry of a point."""
+        return {
+            "force_multiplier": float(lam["rod_force"]) / FORCE_UNIT,
+            "protrusion": protrusion_measure(geo),
+            "asymmetry": asymmetry(geo),
+        }
 
     def settings(self, **kw) -> Settings:
-        base = {
-            "ds": 0.5 * STEP_MAX,
-            "ds_min": STEP_MIN,
-            "ds_max": STEP_MAX,
-            "max_newton": _MAX_NEWTON,
-            "target_newton": 3,
-            "locate_tol": LOCATE_TOL,
-            "max_steps": MAX_POINTS,
-        }
-        base.update(kw)
-        return super().settings(**base)
+        """The continuation settings of the rod (module docstring), updated by ``kw``."""
+        return self.stepped_settings(STEP_MAX, STEP_MIN, LOCATE_TOL, MAX_POINTS, _MAX_NEWTON, **kw)
 
 
 def _lobe_c2(rho: np.ndarray, c2: np.ndarray) -> float:
