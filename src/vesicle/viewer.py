@@ -48,6 +48,7 @@ __all__ = [
     "plot_file",
     "plot_shape",
     "select_shape",
+    "stability_segments",
 ]
 
 #: the kinds of file :func:`file_kind` recognises
@@ -576,3 +577,19 @@ def describe(ds: xr.Dataset, name: str = "") -> str:
     if prov:
         lines.append("made by: " + ", ".join(prov))
     return "\n".join(lines)
+
+
+def stability_segments(ax, x, y, stable, color, lw=0.8):
+    """Draw y(x) solid between neighbouring points that are both stable and dashed where
+    a point is unstable (``stable``: 1 stable, 0 unstable, -1 unknown; None: no stability
+    information, all solid).  Returns the number of dashed segments."""
+    if stable is None or len(x) < 2:
+        ax.plot(x, y, color=color, lw=lw)
+        return 0
+    stable = np.asarray(stable)
+    dashed = 0
+    for i in range(len(x) - 1):
+        unstable = stable[i] == 0 or stable[i + 1] == 0
+        dashed += bool(unstable)
+        ax.plot(x[i : i + 2], y[i : i + 2], color=color, lw=lw, ls="--" if unstable else "-")
+    return dashed

@@ -51,6 +51,7 @@ from matplotlib.gridspec import GridSpec
 from vesicle import boundaries, limits, ring
 from vesicle.io import STATUS_FLAGS, logged, provenance, status_code, write_netcdf
 from vesicle.sweep import grid_from_spec
+from vesicle.viewer import stability_segments
 
 log = logging.getLogger("ring_figures")
 
@@ -327,23 +328,6 @@ def _limits_and_footer(ax, ds):
         fontsize=6,
         color="0.4",
     )
-
-
-def stability_segments(ax, x, y, stable, color, lw=0.8):
-    """Draw y(x) solid between neighbouring points that are both linearly stable and
-    dashed wherever a point is unstable (``stable``: 1 stable, 0 unstable, -1 unknown,
-    or None: no stability information, all solid).  Returns the number of dashed
-    segments."""
-    if stable is None or len(x) < 2:
-        ax.plot(x, y, color=color, lw=lw)
-        return 0
-    stable = np.asarray(stable)
-    dashed = 0
-    for i in range(len(x) - 1):
-        unstable = stable[i] == 0 or stable[i + 1] == 0
-        dashed += bool(unstable)
-        ax.plot(x[i : i + 2], y[i : i + 2], color=color, lw=lw, ls="--" if unstable else "-")
-    return dashed
 
 
 #: the special points of a branch drawn on Fig. 3a: variable, marker, legend label

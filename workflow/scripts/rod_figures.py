@@ -31,6 +31,7 @@ import xarray as xr
 from vesicle import boundaries, rod
 from vesicle.boundary_curves import BOUNDARIES
 from vesicle.io import logged, provenance, status_code, write_netcdf
+from vesicle.viewer import stability_segments
 
 log = logging.getLogger("rod_figures")
 
@@ -316,22 +317,6 @@ def draw_located(ax, ds) -> list[str]:
         )
         drawn.append(name)
     return drawn
-
-
-def stability_segments(ax, x, y, stable, color, lw=0.8):
-    """Draw y(x) solid between neighbouring points that are both stable and dashed where
-    a point is unstable (``stable``: 1 stable, 0 unstable, -1 unknown; None: no stability
-    information, all solid).  Returns the number of dashed segments."""
-    if stable is None or len(x) < 2:
-        ax.plot(x, y, color=color, lw=lw)
-        return 0
-    stable = np.asarray(stable)
-    dashed = 0
-    for i in range(len(x) - 1):
-        unstable = stable[i] == 0 or stable[i + 1] == 0
-        dashed += bool(unstable)
-        ax.plot(x[i : i + 2], y[i : i + 2], color=color, lw=lw, ls="--" if unstable else "-")
-    return dashed
 
 
 def _unstable_either(ds):
