@@ -1,6 +1,6 @@
 # Default run: the phase diagrams of Secs. 3-4 on coarse grids (a few minutes on 2 cores:
 # `snakemake -j 2`). Every key is described in workflow/schemas/config.schema.yaml.
-N: 48
+N: 64
 tol: 1.0e-8
 max_wall_per_point: 30.0
 
