@@ -18,3 +18,23 @@ def _strict_floats():
     old = np.seterr(all="raise", under="ignore")
     yield
     np.seterr(**old)
+
+
+def dry_run_jobs(dry_run_output: str) -> dict[str, int]:
+    """Job counts per rule from the 'Job stats' table of a Snakemake dry run."""
+    counts = {}
+    lines = dry_run_output.splitlines()
+    if "Job stats:" not in lines:
+        return counts
+    for line in lines[lines.index("Job stats:") + 3 :]:
+        parts = line.split()
+        if len(parts) != 2 or parts[0] == "total":
+            break
+        counts[parts[0]] = int(parts[1])
+    return counts
+
+
+@pytest.fixture
+def job_counts():
+    """:func:`dry_run_jobs`, for the tests of the workflow's DAG."""
+    return dry_run_jobs

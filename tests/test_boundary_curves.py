@@ -315,21 +315,7 @@ def _snakemake(workdir, *args, timeout=600):
     )
 
 
-def _jobs(dry_run_output):
-    """Job counts per rule from the 'Job stats' table of a dry run."""
-    counts = {}
-    lines = dry_run_output.splitlines()
-    if "Job stats:" not in lines:
-        return counts
-    for line in lines[lines.index("Job stats:") + 3 :]:
-        parts = line.split()
-        if len(parts) != 2 or parts[0] == "total":
-            break
-        counts[parts[0]] = int(parts[1])
-    return counts
-
-
-def test_the_figures_depend_on_the_boundaries(tmp_path):
+def test_the_figures_depend_on_the_boundaries(tmp_path, job_counts):
     config = tmp_path / "test.yaml"
     shutil.copy(ROOT / "config" / "test.yaml", config)
     proc = _snakemake(
@@ -341,12 +327,12 @@ def test_the_figures_depend_on_the_boundaries(tmp_path):
         str(config),
     )
     assert proc.returncode == 0, proc.stderr
-    jobs = _jobs(proc.stdout)
+    jobs = job_counts(proc.stdout)
     assert jobs["boundaries_point"] == 4, jobs  # two v per family
     assert jobs["boundaries_assemble"] == 2, jobs
 
 
-def test_new_boundary_v_reruns_only_its_own_job(tmp_path):
+def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
     """Real ring jobs at two volumes, then a third v: one new job, the others untouched."""
     cfg = yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
     cfg["boundaries"]["ring"] = {"v": [0.7, 0.85], "N": 24, "tol": 1e-7, "max_wall": 60.0}
@@ -368,7 +354,7 @@ def test_new_boundary_v_reruns_only_its_own_job(tmp_path):
     cfg["boundaries"]["ring"]["v"] = [0.7, 0.775, 0.85]
     config.write_text(yaml.safe_dump(cfg))
     dry = _snakemake(tmp_path, "-n", target, "--configfile", str(config))
-    jobs = _jobs(dry.stdout)
+    jobs = job_counts(dry.stdout)
     assert jobs.get("boundaries_point") == 1, dry.stdout
     assert "phase_branch" not in jobs
     proc = _snakemake(tmp_path, "-j", "2", target, "--configfile", str(config))

@@ -201,38 +201,25 @@ def _dry_run(tmp_path, cfg, *targets):
     return proc.stdout
 
 
-def _jobs(out):
-    counts = {}
-    lines = out.splitlines()
-    if "Job stats:" not in lines:
-        return counts
-    for line in lines[lines.index("Job stats:") + 3 :]:
-        parts = line.split()
-        if len(parts) != 2 or parts[0] == "total":
-            break
-        counts[parts[0]] = int(parts[1])
-    return counts
-
-
 @pytest.fixture
 def test_config():
     return yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
 
 
-def test_fig3a_depends_on_the_whole_branches(tmp_path, test_config):
+def test_fig3a_depends_on_the_whole_branches(tmp_path, test_config, job_counts):
     out = _dry_run(tmp_path, test_config, "results/figures/fig3a.png")
-    jobs = _jobs(out)
+    jobs = job_counts(out)
     assert jobs.get("ring_fig3a_full") == 1, out
     assert jobs.get("ring_fig3_data") == 1, out
     assert "results/ring/fig3a_full.nc" in out
 
 
-def test_fig2a_takes_the_located_boundaries(tmp_path, test_config):
-    jobs = _jobs(_dry_run(tmp_path, test_config, "results/rod/fig2a.nc"))
+def test_fig2a_takes_the_located_boundaries(tmp_path, test_config, job_counts):
+    jobs = job_counts(_dry_run(tmp_path, test_config, "results/rod/fig2a.nc"))
     assert jobs.get("boundaries_assemble") == 1, jobs
     assert jobs.get("boundaries_point") == len(test_config["rod"]["v"]), jobs
     # a v without a row of the boundaries: the figure's job locates them itself
     test_config["rod_figures"]["fig2"]["v"] = 0.72
-    jobs = _jobs(_dry_run(tmp_path, test_config, "results/rod/fig2a.nc"))
+    jobs = job_counts(_dry_run(tmp_path, test_config, "results/rod/fig2a.nc"))
     assert "boundaries_assemble" not in jobs and "boundaries_point" not in jobs, jobs
     assert jobs.get("rod_fig2a_data") == 1, jobs

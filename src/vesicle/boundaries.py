@@ -365,9 +365,6 @@ _ROD_SECTORS = {
     "growth": "all",
 }
 
-#: amplitude of the first step off the symmetric branch at its branch point (W-norm)
-ROD_SWITCH_AMPLITUDE = 0.02
-
 #: how far past the branch point the one-tube branch is followed by ``rod_boundaries``
 ROD_ONE_TUBE_REACH = 0.6
 
@@ -450,6 +447,18 @@ def _stable_ranges(branch, ell_lo: float, ell_hi: float) -> list[list[float]]:
     return out
 
 
+def _branch_points(sym) -> list:
+    """The located zeros of the antisymmetric growth rate along the symmetric run past
+    which the rate is positive: where the symmetric shape loses stability to a one-tube
+    mode (not where it regains it)."""
+    rate = sym.tests["growth_antisymmetric"]
+    return [
+        q
+        for q in sym.specials("zero", "growth_antisymmetric")
+        if q.status == "located" and rate[q.index + 1] > 0
+    ]
+
+
 def _rod_energy_gap(sym_sys, sym, full_sys, one):
     """E_symmetric − E_one-tube at ℓ by two Newton solves (from the nearest point of each
     run); raises ArithmeticError where one does not converge."""
@@ -460,7 +469,7 @@ def _rod_energy_gap(sym_sys, sym, full_sys, one):
         x = sysr.solve_at(branch.x[i], ell)
         if x is None:
             raise ArithmeticError(f"no converged state at ell={ell:.10g}")
-        return Geometry(*sysr.unpack(x)[:2]).energy(0.0)
+        return Geometry(*sysr.unpack(x)[:2]).energy(sysr.problem.c0)
 
     def gap(ell: float) -> float:
         return energy(sym_sys, sym, ell) - energy(full_sys, one, ell)
@@ -527,11 +536,7 @@ def rod_boundaries(
         raise ArithmeticError(f"the symmetric rod branch did not start: {sym.message}")
     ell_free = _first_zero(sym, "force")
     ell_prot = _first_zero(sym, "protrusion", rising=False)
-    bps = [
-        q
-        for q in sym.specials("zero", "growth_antisymmetric")
-        if q.status == "located" and sym.tests["growth_antisymmetric"][q.index + 1] > 0
-    ]
+    bps = _branch_points(sym)
     out = {
         "family": "rod",
         "v": float(v),
@@ -563,7 +568,7 @@ def rod_boundaries(
         full, one = rod.one_tube_run(
             sym_sys,
             bp,
-            amplitude=ROD_SWITCH_AMPLITUDE,
+            amplitude=rod.SWITCH_AMPLITUDE,
             ell_min=lo,
             ell_max=min(hi, ell_bp + ROD_ONE_TUBE_REACH),
             max_wall=remaining,
@@ -678,18 +683,14 @@ def rod_branch_report(
     sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall)
     sysr, branch = sym_sys, sym
     if init == "asymmetric":
-        bps = [
-            q
-            for q in sym.specials("zero", "growth_antisymmetric")
-            if q.status == "located" and sym.tests["growth_antisymmetric"][q.index + 1] > 0
-        ]
+        bps = _branch_points(sym)
         if not bps:
             raise ArithmeticError("no branch point on the symmetric branch: no one-tube branch")
         remaining = max(max_wall - (time.perf_counter() - t0), 1.0)
         sysr, branch = rod.one_tube_run(
             sym_sys,
             bps[0],
-            amplitude=ROD_SWITCH_AMPLITUDE,
+            amplitude=rod.SWITCH_AMPLITUDE,
             ell_min=float(free.geometry.pole_distance),
             ell_max=float(sym.lam.max()),
             max_wall=remaining,

@@ -210,7 +210,7 @@ ONE_TUBE_METHODS = ("switch", "seed")
 #: where the state of an asymmetric point comes from (the values of ``one_tube_source``)
 ONE_TUBE_SOURCES = ("symmetric_state", "switched_branch", "seeded_start")
 #: the switch onto the one-tube branch: the W-distance of its first point from the branch
-#: point along the antisymmetric null vector (``vesicle.boundaries.ROD_SWITCH_AMPLITUDE``)
+#: point along the antisymmetric null vector (here and in :mod:`vesicle.boundaries`)
 SWITCH_AMPLITUDE = 0.02
 
 
@@ -581,11 +581,13 @@ def _failed(problem: Problem, contour: Contour, exc: Exception) -> Result:
     return unsolved(problem, contour, "failed", f"{type(exc).__name__}: {exc}")
 
 
-def _fast(problem: Problem, contour: Contour, **kw) -> Result:
-    """:func:`vesicle.solvers.fast` with a rod that only pushes (:func:`_pushing`), an
-    exception turned into a ``failed`` Result."""
+def _fast(problem: Problem, contour: Contour, pushing: bool = True, **kw) -> Result:
+    """:func:`vesicle.solvers.fast` with a rod that only pushes (:func:`_pushing`; or, with
+    ``pushing=False``, held whatever the sign of its force), an exception turned into a
+    ``failed`` Result."""
     try:
-        return _pushing(problem, contour, fast(problem, contour, **kw), **kw)
+        res = fast(problem, contour, **kw)
+        return _pushing(problem, contour, res, **kw) if pushing else res
     except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
         return _failed(problem, contour, exc)
 
@@ -628,19 +630,12 @@ def _release(problem: Problem, contour: Contour, *, tol: float, **kw) -> Result:
 def _start(
     sysr: _RodSystem, problem: Problem, state: _State, tol: float, max_wall: float
 ) -> Result:
-    """The state held at ``state.ell`` by the pseudo-transient solver, as a start of a
-    continuation on ``sysr`` (the contour symmetrised on the symmetric sector): a shape
-    relaxed for free poles has its nodes placed for them, which Newton alone may not move
-    to a loaded pole's grading."""
-    contour = _symmetrised(state.contour) if sysr.sector == "symmetric" else state.contour
-    return fast(
-        replace(problem, rod=state.ell),
-        contour,
-        tol=tol,
-        multipliers=dict(state.multipliers),
-        max_wall=max_wall,
-        max_steps=CONTINUATION_MAX_STEPS,
-    )
+    """The state held at ``state.ell`` (pulled or pushed) by the pseudo-transient solver, as
+    a start of a continuation on ``sysr`` (the contour symmetrised on the symmetric sector):
+    a shape relaxed for free poles has its nodes placed for them, which Newton alone may
+    not move to a loaded pole's grading."""
+    symmetric = sysr.sector == "symmetric"
+    return _solve(problem, state, state.ell, symmetric, tol, max_wall, pushing=False)
 
 
 def _follow(
@@ -710,12 +705,22 @@ def _follow(
     return out, failed
 
 
-def _solve(problem: Problem, state: _State, ell: float, symmetric: bool, tol: float, wall):
-    """One solve at ℓ from a neighbouring state (:func:`_fast`, the rod only pushing)."""
+def _solve(
+    problem: Problem,
+    state: _State,
+    ell: float,
+    symmetric: bool,
+    tol: float,
+    wall,
+    pushing: bool = True,
+):
+    """One solve at ℓ from a neighbouring state (:func:`_fast`; the rod only pushing
+    unless ``pushing`` is False), the contour symmetrised if ``symmetric``."""
     contour = _symmetrised(state.contour) if symmetric else state.contour
     return _fast(
         replace(problem, rod=ell),
         contour,
+        pushing,
         tol=tol,
         multipliers=dict(state.multipliers),
         max_wall=wall,
