@@ -440,3 +440,15 @@ def test_bad_point_arguments_raise():
     assert err.value.name == "method"
     with pytest.raises(ParameterError):
         rod.critical_length([4.0, 4.1], [1.0, 2.0])
+
+
+def test_rod_length_the_continuation_does_not_reach_is_solved_from_its_last_point(monkeypatch):
+    """relax_rod: a continuation that ends short of the rod (here after two steps) hands
+    its last point to the stepped solve, which reaches the same state."""
+    problem = Problem(mode="area_volume", v=V, rod=4.4)
+    full = rod.relax_rod(problem, init="prolate", n=40)
+    monkeypatch.setattr(rod, "MAX_POINTS", 2)
+    short = rod.relax_rod(problem, init="prolate", n=40)
+    assert full.converged and short.converged, short.message
+    assert short.geometry.pole_distance == pytest.approx(4.4, abs=1e-8)
+    assert short.energy == pytest.approx(full.energy, rel=1e-8)

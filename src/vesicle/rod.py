@@ -766,12 +766,23 @@ def _advance(
     max_wall: float,
 ) -> tuple[_State, Result | None]:
     """:func:`_follow` to one rod length: (the state there, or the last good one, and the
-    failed attempt or None)."""
+    failed attempt or None).  Where the continuation ends short of the target, the target
+    is solved from the last point it reached (:func:`_solve_stepped`), as a branch does
+    for a rod length it could not reach."""
+    t0 = time.perf_counter()
     reached, failed = _follow(
         problem, state, [target], symmetric=symmetric, tol=tol, max_wall=max_wall
     )
     if target in reached:
         return reached[target][0], None
+    last = state
+    if failed is not None and np.all(np.isfinite(failed.contour.rho)):
+        last = _State(failed, failed.geometry.pole_distance)
+    remaining = max_wall - (time.perf_counter() - t0)
+    if remaining > 0:
+        res = _solve_stepped(problem, last, target, symmetric, tol, remaining)
+        if _valid(res, target):
+            return _State(res, target), None
     return state, failed
 
 
