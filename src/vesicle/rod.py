@@ -181,8 +181,9 @@ ENERGY_DELTA = 0.01
 #: iteration budgets of one continuation step and of a one-tube seed (Newton from a
 #: neighbouring state needs 10–30; a step that has not converged by then is halved)
 CONTINUATION_MAX_STEPS = 150
-#: halvings of the step toward a rod length the continuation could not reach, in the
-#: fallback solve (:func:`_solve_stepped`): steps down to 1/16 of the gap
+#: the fallback solve toward a rod length the continuation could not reach
+#: (:func:`_solve_stepped`): its largest step in ℓ, and how often in a row it is halved
+FALLBACK_STEP = 0.1
 FALLBACK_HALVINGS = 4
 SEED_MAX_STEPS = 400
 
@@ -731,29 +732,29 @@ def _solve(
 def _solve_stepped(
     problem: Problem, state: _State, ell: float, symmetric: bool, tol: float, wall: float
 ) -> Result:
-    """:func:`_solve` from ``state`` to ℓ; if that fails, by halving the step from
-    ``state`` toward ℓ (at most :data:`FALLBACK_HALVINGS` times), each converged
-    intermediate state the start of the next solve.  The fallback for a rod length the
-    continuation could not reach (a failure on its way there): a long direct jump can
-    diverge where short steps across the failing stretch converge."""
+    """:func:`_solve` from ``state`` to ℓ in natural-parameter steps of at most
+    :data:`FALLBACK_STEP`, halved on failure (at most :data:`FALLBACK_HALVINGS` times in
+    a row) and regrown by 1.5 on success, each converged state the start of the next.  The
+    fallback for a rod length the continuation could not reach (a failure on its way
+    there, or steps it shrinks to nothing): short steps across a failing stretch converge
+    where a long jump diverges.  Returns the result at ℓ, or the last failed attempt."""
     t0 = time.perf_counter()
-    res = _solve(problem, state, ell, symmetric, tol, wall)
-    depth = 0
-    while not _valid(res, ell) and depth < FALLBACK_HALVINGS:
+    step = FALLBACK_STEP
+    smallest = FALLBACK_STEP * 0.5**FALLBACK_HALVINGS
+    while True:
         remaining = wall - (time.perf_counter() - t0)
-        if remaining <= 0:
-            break
-        depth += 1
-        mid = state.ell + 0.5**depth * (ell - state.ell)
-        step = _solve(problem, state, mid, symmetric, tol, remaining)
-        if not _valid(step, mid):
+        gap = ell - state.ell
+        target = ell if abs(gap) <= step else state.ell + math.copysign(step, gap)
+        res = _solve(problem, state, target, symmetric, tol, max(remaining, 1e-3))
+        if _valid(res, target):
+            if target == ell:
+                return res
+            state = _State(res, target)
+            step = min(FALLBACK_STEP, 1.5 * step)
             continue
-        state = _State(step, mid)
-        depth = 0
-        res = _solve(
-            problem, state, ell, symmetric, tol, max(wall - (time.perf_counter() - t0), 1e-3)
-        )
-    return res
+        step *= 0.5
+        if step < smallest or time.perf_counter() - t0 >= wall:
+            return res
 
 
 def _advance(
