@@ -88,6 +88,28 @@ def test_stability_reproduces_eq25_on_the_sphere(p):
     assert st.stable == 1
 
 
+@pytest.mark.parametrize("case", ["sphere", "ring"])
+def test_reduced_pencil_keeps_the_finite_spectrum(case):
+    """The eigenvalues of the reduced pencil (the algebraic rows solved by a null-space
+    basis) are the finite eigenvalues of the whole pencil, solved here directly by QZ."""
+    import scipy.linalg as sla
+
+    from vesicle import mirror
+
+    if case == "sphere":
+        res = fast(Problem(mode="area_pressure", pressure=-20.0), sphere(24))
+    else:
+        res = relax_ring(Problem(v=V, ring=1.0), "prolate", n=24)
+    jac, b, _ = mirror._pencil(res.problem, res.contour, res.multipliers, 1e-7)
+    alpha, beta = sla.eig(-jac, b, right=False, homogeneous_eigvals=True)
+    finite = np.abs(beta) > 1e-9 * np.abs(alpha)
+    whole = np.sort((alpha[finite] / beta[finite]).real)
+    reduced = np.sort(mirror._finite_eigenvalues(-jac, b))
+    assert reduced.size == whole.size
+    scale = float(np.max(np.abs(whole)))
+    np.testing.assert_allclose(reduced, whole, rtol=1e-6, atol=1e-9 * scale)
+
+
 def test_antisymmetric_growth_rate_matches_a_dynamic_run(prolate):
     """Past its force maximum the symmetric prolate is unstable to a mirror-antisymmetric
     mode (stable within the symmetric sector); a small antisymmetric kick grows in a

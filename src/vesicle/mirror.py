@@ -29,11 +29,13 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from .continuation import CALLBACK_ERRORS, Point, Settings, System, continue_branch
 from .dynamics import Problem
@@ -190,6 +192,22 @@ def sector_basis(to: np.ndarray, sign: np.ndarray, parity: int) -> np.ndarray:
 
 
 def _finite_eigenvalues(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The finite eigenvalues μ of the pencil μ B y = A y (real parts).
+
+    The rows where B vanishes (the gauge, smoothing and constraint rows: algebraic
+    equations A₂ y = 0) hold for every finite eigenvector, so y = Z q with Z an
+    orthonormal basis of the null space of A₂ (a QR factorisation of A₂ᵀ), and the finite
+    eigenvalues are those of the square pencil (A₁ Z, B₁ Z) of the other rows, a third of
+    the size here (the multipliers' infinite eigenvalues remain and are filtered out).
+    Falls back to the whole pencil if A₂ does not have full row rank."""
+    alg = ~np.any(b != 0.0, axis=1)
+    n_alg = int(alg.sum())
+    if 0 < n_alg < a.shape[1]:
+        q, r = sla.qr(a[alg].T, mode="full")
+        diag = np.abs(np.diag(r))
+        if diag.size and float(diag.min()) > 1e-12 * float(diag.max()):
+            z = q[:, n_alg:]
+            a, b = a[~alg] @ z, b[~alg] @ z
     alpha, beta = sla.eig(a, b, right=False, homogeneous_eigvals=True)
     finite = np.abs(beta) > 1e-9 * np.abs(alpha)
     return (alpha[finite] / beta[finite]).real
@@ -568,6 +586,28 @@ class FilamentSystem:
         }
         base.update(kw)
         return Settings(**base)
+
+    def branch_derivative(
+        self, x: np.ndarray, lam: float, fn: Callable[[Geometry], float], h: float = 1e-4
+    ) -> float:
+        r"""d fn/dλ along the branch through the converged state x: the tangent
+        x_λ = −F_x⁻¹ F_λ (one sparse solve with the Jacobian at x) and the central
+        difference [fn(x + h x_λ) − fn(x − h x_λ)]/(2h) of ``fn`` on the shapes of the
+        linear prediction.  The chain rule makes this d fn(x(λ))/dλ to O(h²) (the
+        curvature of the branch enters only at that order), without solving the
+        neighbouring states.  NaN if the Jacobian is singular or a shape is bad."""
+        try:
+            f_x, f_lam = self.jacobian(x, lam)
+            dx = spla.spsolve(sp.csc_matrix(f_x), -np.asarray(f_lam))
+            if not np.all(np.isfinite(dx)):
+                return math.nan
+            vals = []
+            for sign in (1.0, -1.0):
+                rho, z, _ = self.unpack(x + sign * h * dx)
+                vals.append(float(fn(Geometry(rho, z))))
+        except CALLBACK_ERRORS:
+            return math.nan
+        return (vals[0] - vals[1]) / (2.0 * h)
 
     def solve_at(self, x: np.ndarray, lam: float, **kw) -> np.ndarray | None:
         """The state at exactly λ by Newton's method from x (None if it does not

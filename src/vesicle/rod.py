@@ -33,8 +33,9 @@ The force (all as f = F R0/(4πκ))
         f = [H(ρ2) − H(ρ1)] / [2 log(ρ1/ρ2)], with ρ1, ρ2 the radii of the nodes
         (1, 2) next to each pole (:data:`EQ15_NODES`), averaged over the two poles.
     ``force_energy``
-        f = 2 dG/dℓ (G in 8πκ) by central differences over ℓ ± :data:`ENERGY_DELTA`
-        along the branch (two extra continuation steps per point).  G is the bending
+        f = 2 dG/dℓ (G in 8πκ) along the branch: G on the shapes x ± δ x_ℓ of the
+        branch tangent x_ℓ (one solve with the Jacobian at the point), central
+        differences with δ = :data:`ENERGY_DELTA` in ℓ.  G is the bending
         energy E at fixed area and volume, and E + pV/(8π) at fixed area and imposed
         pressure (:func:`free_energy`; the work of the rod goes into both).
     ``force_axial``
@@ -175,8 +176,8 @@ CRITERIA = ("curvature", "lines", "neck")
 #: nodes (counted from each pole) whose radii ρ1, ρ2 enter Eq. 15
 EQ15_NODES = (1, 2)
 
-#: half-width of the central difference for 2 dE/dℓ
-ENERGY_DELTA = 0.01
+#: half-width (in ℓ) of the central difference of G along the branch tangent for 2 dG/dℓ
+ENERGY_DELTA = 1e-4
 
 #: iteration budgets of one continuation step and of a one-tube seed (Newton from a
 #: neighbouring state needs 10–30; a step that has not converged by then is halved)
@@ -343,9 +344,14 @@ def free_energy(result: Result) -> float:
     """The energy whose ℓ-derivative is the rod force, in 8πκ: the bending energy E of
     Eq. 1, plus p V/(8π) when the pressure is imposed (``area_pressure``); with A (and V)
     fixed the σA (and pV) terms are constant and G = E."""
-    e = result.energy
-    if result.problem.mode == "area_pressure":
-        e += result.problem.pressure * result.geometry.volume / (8.0 * math.pi)
+    return shape_free_energy(result.problem, result.geometry)
+
+
+def shape_free_energy(problem: Problem, geo: Geometry) -> float:
+    """:func:`free_energy` of a shape ``geo`` under ``problem``."""
+    e = geo.energy(problem.c0)
+    if problem.mode == "area_pressure":
+        e += problem.pressure * geo.volume / (8.0 * math.pi)
     return float(e)
 
 
@@ -1019,17 +1025,18 @@ def _relax_explicit(problem, init, n, init_v, tol, max_wall) -> Result:
 # --------------------------------------------------------------------------- branches
 
 
-def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: float) -> float:
-    """2 dG/dℓ (G of :func:`free_energy`) by central differences over ℓ ± ENERGY_DELTA
-    from a converged state."""
-    energies = []
-    for sign in (-1.0, 1.0):
-        ell = state.ell + sign * ENERGY_DELTA
-        res = _solve(problem, state, ell, symmetric, tol, wall)
-        if not _valid(res, ell):
-            return math.nan
-        energies.append(free_energy(res))
-    return (energies[1] - energies[0]) / ENERGY_DELTA  # 2 (G+ − G−)/(2δ)
+def _energy_force(problem, state: _State, symmetric: bool, tol: float) -> float:
+    """2 dG/dℓ (G of :func:`free_energy`) along the branch through a converged state:
+    :meth:`vesicle.mirror.FilamentSystem.branch_derivative` (the branch tangent from the
+    Jacobian at the state, no neighbouring solves), on the mirror-symmetric states if
+    ``symmetric``."""
+    sysr = _RodSystem(
+        problem, state.contour.n, tol, problem.gauge, "symmetric" if symmetric else "full"
+    )
+    x = sysr.x_of(state.result)
+    return 2.0 * sysr.branch_derivative(
+        x, state.ell, lambda geo: shape_free_energy(problem, geo), h=ENERGY_DELTA
+    )
 
 
 def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy: float):
@@ -1157,7 +1164,7 @@ def _symmetric_branch(problem, free: Result, ells, tol, max_wall_per_point, deri
             result = _pushed(problem, new.result, tol)
             fe = math.nan
             if derivative and result is new.result:
-                fe = _energy_force(problem, new, True, tol, max_wall_per_point)
+                fe = _energy_force(problem, new, True, tol)
             now = time.perf_counter()
             records[ell] = _point_record(result, ell, now - last, newton, fe)
             records[ell]["_state"] = _State(result, ell)
@@ -1218,7 +1225,7 @@ def _seeded_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, derivat
                 break  # it merges with the symmetric one
             fe = math.nan
             if derivative:
-                fe = _energy_force(problem, state, False, tol, max_wall_per_point)
+                fe = _energy_force(problem, state, False, tol)
             now = time.perf_counter()
             wall = now - last + (seed_wall if ell == start.ell else 0.0)
             records[ell] = _point_record(state.result, ell, wall, newton, fe)
@@ -1334,7 +1341,7 @@ def _switched_branch(
         state = _State(res, t)
         fe = math.nan
         if derivative:
-            fe = _energy_force(problem, state, False, tol, max_wall_per_point)
+            fe = _energy_force(problem, state, False, tol)
         found_at = float(times[q.index + 1]) if q.index + 1 < times.size else time.perf_counter()
         now = max(found_at, last)
         records[t] = _point_record(res, t, now - last, q.point.newton, fe)
@@ -1375,7 +1382,7 @@ _FLOAT_VARS = {
     "force": ("force", "rod force f = F R0/(4 pi kappa): the axial first integral, 0 if free"),
     "force_multiplier": ("force", "rod force f = F R0/(4 pi kappa), Lagrange multiplier"),
     "force_eq15": ("force", "rod force from the pole curvature at rho1, rho2, Eq. 15"),
-    "force_energy": ("force", "rod force 2 dG/d ell (G = free_energy), central differences"),
+    "force_energy": ("force", "rod force 2 dG/d ell (G = free_energy) along the branch tangent"),
     "force_axial": ("force", "axial force across the body, first integral of the shape eq."),
     "force_axial_spread": ("force", "max - min of the axial force over the body"),
     "rho1": ("length", "radius rho1 of Eq. 15 (node 1 from the pole, mean of both poles)"),
