@@ -218,6 +218,30 @@ def test_a_missing_key_of_the_answer_is_named(monkeypatch):
     assert "ell_protrusion" in str(ds["message"].values[0])
 
 
+def test_assembled_pieces_keep_their_whole_strings(fake_rod, monkeypatch, tmp_path):
+    """Pieces read back from netCDF carry their string widths; the assembled file keeps
+    every piece's details whole (a shorter first piece once cut the others' JSON)."""
+
+    def answer(v, n, **kw):
+        out = fake_rod_boundaries(v, n)
+        out["note"] = "x" * int(100 * v)  # longer details at larger v
+        return out
+
+    monkeypatch.setattr(boundaries, "rod_boundaries", answer, raising=False)
+    pieces = []
+    for v in (0.6, 0.9):
+        path = tmp_path / f"v{v}.nc"
+        write_netcdf(boundary_curves.boundaries_at("rod", v, 24), path)
+        with xr.open_dataset(path) as piece:
+            pieces.append(piece.load())
+    out = tmp_path / "all.nc"
+    write_netcdf(boundary_curves.assemble(pieces, "rod"), out)
+    with xr.open_dataset(out) as ds:
+        for v in (0.6, 0.9):
+            details = json.loads(str(ds["details"].sel(v=v).values))
+            assert details["note"] == "x" * int(100 * v)
+
+
 def test_assemble_refuses_repeated_v_and_mixed_families(fake_rod):
     a = boundary_curves.boundaries_at("rod", 0.7, 24)
     with pytest.raises(ValueError, match="repeated v"):

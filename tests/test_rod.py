@@ -390,6 +390,30 @@ def test_cli_reports_rod_measurements(capsys):
     assert data["force"] > 0 and data["pole_separation"] == pytest.approx(4.2)
 
 
+def test_resolution_check_compares_the_independent_force_estimates():
+    assert rod.resolution(30.0, 28.0, 0.01, 28.1) == ""  # within 2 % of the force
+    why = rod.resolution(40.7, -51.8, 0.01, 73.6)  # v = 0.95, l = 7, N = 120
+    assert "2 dG/dl" in why
+    assert "varies" in rod.resolution(36.0, 30.0, 48.3)  # the first integral not constant
+    assert rod.resolution(0.0, 1e-6, 1e-6) == ""  # a free vesicle
+    assert "released" in rod.resolution(0.0, 13.7, 0.14)
+
+
+@pytest.mark.parametrize(
+    ("n", "status", "words"),
+    [(40, "unresolved", "released"), (80, "unresolved", "2 dG/dl"), (160, "converged", "")],
+)
+def test_a_tube_the_grid_does_not_resolve_is_flagged(capsys, n, status, words):
+    """v = 0.9, l = 6: at N = 40 Newton converges to a spurious 'free' tube (axial force
+    13.7), at N = 80 to a held one whose axial force is 4 % off 2 dG/dl; at N = 160 the
+    estimates agree (the same relax, only N changes)."""
+    assert main(["relax", "--v", "0.9", "--rod", "6", "--n", str(n), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["converged"] is True
+    assert data["status"] == status
+    assert (words in data["resolution"]) if words else data["resolution"] == ""
+
+
 # ----------------------------------------------------------------------------- bad input
 
 

@@ -32,7 +32,7 @@ if importlib.util.find_spec("vesicle") is None:
     sys.path.insert(0, str(SRC))
 
 from vesicle import limits, sweep  # noqa: E402
-from vesicle.io import status_attrs, status_code, write_netcdf  # noqa: E402
+from vesicle.io import STATUS_FLAGS, status_attrs, status_code, write_netcdf  # noqa: E402
 
 TEST_CONFIG = ROOT / "config" / "test.yaml"
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
@@ -328,7 +328,7 @@ def test_real_run_files_explain_themselves(run_dir):
             assert ds["init"].values.tolist() == inits
             for name in ("energy", "force", "status", "rho", "z"):
                 assert name in ds, name
-            assert set(np.unique(ds["status"].values)) <= set(range(6))
+            assert set(np.unique(ds["status"].values)) <= set(range(len(STATUS_FLAGS)))
             assert ds["rho"].dims[-1] == "s"
         with netCDF4.Dataset(path) as nc:  # what ncdump -h shows
             for name, variable in nc.variables.items():

@@ -635,6 +635,14 @@ def _relax(args) -> dict:
 
         result = rod.relax_rod(problem, init=init, n=n, method=args.method, init_v=v0, **kw)
         extra = rod.analyse(result)
+        if result.converged:
+            extra["force_energy"] = rod.branch_force_energy(result, tol=args.tol)
+            extra["resolution"] = rod.resolution(
+                extra["force_multiplier"],
+                extra["force_axial"],
+                extra["force_axial_spread"],
+                extra["force_energy"],
+            )
     elif args.ring is not None:
         from . import ring
 
@@ -653,7 +661,7 @@ def _relax(args) -> dict:
         "sigma": result.sigma,
         "pressure": result.pressure,
         "converged": result.converged,
-        "status": result.status,
+        "status": "unresolved" if extra.get("resolution") else result.status,
         "residual": result.residual,
         "steps": result.steps,
         "sim_time": result.sim_time,

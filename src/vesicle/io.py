@@ -25,7 +25,17 @@ from .units import UNITS
 _GIT_COMMIT: str | None = None
 
 #: status of a point in a sweep; stored as the integer index, with flag_values/flag_meanings
-STATUS_FLAGS = ("converged", "not_converged", "infeasible", "failed", "diverged", "branch_lost")
+#: status of a point; ``unresolved``: converged on a grid that does not resolve the shape
+#: (its independent force estimates disagree, :func:`vesicle.rod.resolution`)
+STATUS_FLAGS = (
+    "converged",
+    "not_converged",
+    "infeasible",
+    "failed",
+    "diverged",
+    "branch_lost",
+    "unresolved",
+)
 
 
 def status_code(status: str) -> int:
@@ -190,8 +200,16 @@ def logged(log_path: str | os.PathLike, what: str = "job"):
 
 
 def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
-    """Write ``ds`` to ``path`` atomically: a temporary file in the same folder, then rename."""
+    """Write ``ds`` to ``path`` atomically: a temporary file in the same folder, then rename.
+
+    A string variable read from another file carries that file's string width as its
+    encoding, which would cut longer strings joined to it since (an assembly of per-v
+    pieces); the width is dropped, so each string is written whole."""
     path = Path(path)
+    ds = ds.copy()
+    for var in ds.variables.values():
+        if var.dtype.kind in "USO":
+            var.encoding = {k: val for k, val in var.encoding.items() if k != "dtype"}
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)

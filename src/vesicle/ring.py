@@ -179,7 +179,9 @@ BRANCHES = ("prolate", "oblate")
 RING2_OFFSET = 3
 
 #: largest step of the continuation, in its arclength sqrt(dr² + mean node displacement²)
-STEP_MAX = 0.02
+#: (0.02 and 0.05 locate r_c, the folds and the force zero at v = 0.7, N = 120 to the
+#: same 1e-8; 0.05 takes half the time)
+STEP_MAX = 0.05
 
 #: smallest step of the continuation before a branch is declared ended (a refused step
 #: is halved)

@@ -176,6 +176,12 @@ CRITERIA = ("curvature", "lines", "neck")
 #: nodes (counted from each pole) whose radii ρ1, ρ2 enter Eq. 15
 EQ15_NODES = (1, 2)
 
+#: a converged state whose force estimates disagree by more than this fraction of the force
+#: is ``unresolved`` (:func:`resolution`): at N = 120 the axial first integral and
+#: 2 dG/dℓ agree within 1e-2 up to v = 0.9 (median 2e-4) and the first integral varies
+#: along the meridian by less than 1e-2 of the force; thin tubes at v ≥ 0.925 break both
+RESOLUTION_TOL = 0.02
+
 #: half-width (in ℓ) of the central difference of G along the branch tangent for 2 dG/dℓ
 ENERGY_DELTA = 1e-4
 
@@ -1025,6 +1031,58 @@ def _relax_explicit(problem, init, n, init_v, tol, max_wall) -> Result:
 # --------------------------------------------------------------------------- branches
 
 
+def resolution(
+    force_multiplier: float,
+    force_axial: float,
+    force_axial_spread: float,
+    force_energy: float = math.nan,
+    tol: float = RESOLUTION_TOL,
+) -> str:
+    """Why a converged rod state is not resolved by its grid ('' if it is, or if the rod
+    is released).
+
+    Two estimates of the rod force converge to it with N from independent sides of the
+    discretisation: the axial first integral (the same at every parallel of an exact
+    equilibrium) and 2 dG/dℓ along the branch.  Where the nodes do not resolve the shape
+    (a tube thinner than the node spacing can follow) the discrete equations still have
+    solutions, but the first integral varies along the meridian or departs from 2 dG/dℓ
+    (at v = 0.95, ℓ = 7, N = 120 a converged state has force_axial −51.8 against a
+    multiplier of +40.7 and E = 54.8 against 45.497 at N ≥ 240).  Either disagreement
+    larger than ``tol`` times max(f, 1) marks the state unresolved.  A released state (the
+    rod does not push) is a free vesicle, whose axial force vanishes: one larger than
+    ``tol`` is a spurious discrete equilibrium (at v = 0.9, ℓ = 6, N = 40 a "free" tube
+    with E = 15.4 and force_axial 13.7)."""
+    if not force_multiplier > 0.0:
+        if math.isfinite(force_axial) and abs(force_axial) > tol:
+            return f"released, but the axial force is {force_axial:.4g} (0 on a free vesicle)"
+        return ""
+    scale = max(abs(force_multiplier), 1.0)
+    why = []
+    if math.isfinite(force_axial_spread) and force_axial_spread > tol * scale:
+        why.append(
+            f"the axial force varies by {force_axial_spread:.3g} along the meridian "
+            f"(force multiplier {force_multiplier:.4g})"
+        )
+    if not math.isfinite(force_axial):
+        why.append("no axial force")
+    elif math.isfinite(force_energy) and abs(force_axial - force_energy) > tol * scale:
+        why.append(
+            f"the axial force {force_axial:.5g} and 2 dG/dl {force_energy:.5g} differ by "
+            f"more than {tol:g} of the force"
+        )
+    return "; ".join(why)
+
+
+def branch_force_energy(result: Result, tol: float = DEFAULT_TOL) -> float:
+    """2 dG/dℓ along the branch through a converged held state (:func:`_energy_force`,
+    on the mirror-symmetric states if it is symmetric); NaN if the rod is released."""
+    if result.problem.rod is None or _is_free(result):
+        return math.nan
+    symmetric = asymmetry(result.geometry) <= ASYMMETRY_THRESHOLD
+    state = _State(result, float(result.problem.rod))
+    return _energy_force(result.problem, state, symmetric, tol)
+
+
 def _energy_force(problem, state: _State, symmetric: bool, tol: float) -> float:
     """2 dG/dℓ (G of :func:`free_energy`) along the branch through a converged state:
     :meth:`vesicle.mirror.FilamentSystem.branch_derivative` (the branch tangent from the
@@ -1062,6 +1120,11 @@ def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy:
             a = analyse(result)
         except (FloatingPointError, ValueError, ZeroDivisionError):
             a = None
+    if a is not None and result.status == "converged":
+        why = resolution(a["force_multiplier"], a["force_axial"], a["force_axial_spread"], f_energy)
+        if why:
+            rec["status"] = "unresolved"
+            rec["message"] = f"unresolved at N = {geo.n}: {why}"
     if a is not None:
         for key in (
             "energy",
@@ -1083,10 +1146,10 @@ def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy:
         ):
             rec[key] = a[key]
         rec["pole_distance"] = a["pole_separation"]
-        if result.status != "converged":
+        if rec["status"] != "converged":
             rec["morphology_code"] = -1  # the last state of a failed point is not classified
         rec["reduced_volume"] = geo.reduced_volume
-    if result.status == "converged" and ok:
+    if rec["status"] == "converged" and ok:
         rec.update(stability_record(result))
     return rec
 
@@ -1766,8 +1829,10 @@ def critical_length(
 #: starts to push) and :func:`protrusion_measure` (its zero: :data:`PROTRUSION_CRITERION`)
 TESTS = ("growth_symmetric", "growth_antisymmetric", "force", "protrusion")
 
-#: steps of the rod continuation in its arclength (ℓ and the rms node displacement)
-STEP_MAX = 0.05
+#: steps of the rod continuation in its arclength (ℓ and the rms node displacement); the
+#: located points do not depend on the largest step (0.05 and 0.1 give them within the
+#: location tolerance at v = 0.7, N = 120), the cost does (a third less with 0.1)
+STEP_MAX = 0.1
 STEP_MIN = 1e-6
 #: bound on the error in ℓ of every located point
 LOCATE_TOL = 1e-7

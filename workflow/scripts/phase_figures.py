@@ -47,8 +47,10 @@ _MARK_LABELS = {
     status_code("failed"): "solver failed",
     status_code("diverged"): "diverged (past a branch end)",
     status_code("not_converged"): "not converged",
+    status_code("unresolved"): "unresolved by the grid (raise N)",
 }
 _UNCONVERGED = status_code("not_converged")
+_UNRESOLVED = status_code("unresolved")
 _CONVERGED = status_code("converged")
 
 _ROD_COLOURS = {
@@ -71,7 +73,8 @@ def _region_map(ax, x, y, codes, names, colours):
 
 def _mark_points(ax, ds, grid):
     """Mark points where a branch solver failed (×), diverged (+: usually the first point
-    past the end of a branch) or did not converge (○).  A branch that has ended
+    past the end of a branch), did not converge (○) or converged on a grid that does not
+    resolve the shape (□).  A branch that has ended
     (branch_lost) or a point outside the geometric limits (infeasible) is not marked."""
     status = ds["status"].transpose("v", grid, "init").values
     vv, xx = np.meshgrid(ds["v"].values, ds[grid].values, indexing="ij")
@@ -80,6 +83,7 @@ def _mark_points(ax, ds, grid):
         (_FAILED, {"marker": "x", "c": "crimson", "s": 24, "lw": 1.1}),
         (_DIVERGED, {"marker": "+", "c": "0.3", "s": 24, "lw": 0.8}),
         (_UNCONVERGED, {"marker": "o", "facecolors": "none", "edgecolors": "0.25", "s": 16}),
+        (_UNRESOLVED, {"marker": "s", "facecolors": "none", "edgecolors": "darkorange", "s": 16}),
     ):
         mask = (status == code).any(-1)
         if mask.any():
