@@ -83,21 +83,34 @@ def _load(directory: str) -> dict[float, xr.Dataset]:
 
 
 def compare(args) -> None:
+    """Labels of two runs at their shared (v, ℓ): the differences where both have a
+    converged state, and the points where one has none (failed or unresolved)."""
     a, b = _load(args.a), _load(args.b)
-    total = differ = 0
+    total = both = differ = none_a = none_b = 0
     for v in sorted(set(a) & set(b)):
         ea, eb = a[v]["ell"].values, b[v]["ell"].values
         shared = np.array([e for e in ea if np.any(np.abs(eb - e) < 1e-9)])
         la = labels(a[v].sel(ell=shared))
         lb = labels(b[v].sel(ell=shared, method="nearest"))
-        bad = [(float(e), _name(x), _name(y)) for e, x, y in zip(shared, la, lb) if x != y]
+        good = (la >= 0) & (lb >= 0)
+        bad = [
+            (float(e), _name(x), _name(y))
+            for e, x, y, g in zip(shared, la, lb, good)
+            if g and x != y
+        ]
         total += shared.size
+        both += int(good.sum())
         differ += len(bad)
+        none_a += int((la < 0).sum())
+        none_b += int((lb < 0).sum())
         print(
             f"v={v:g}: {''.join(LETTERS[int(x)] for x in la)} | "
             f"{''.join(LETTERS[int(x)] for x in lb)}  {len(bad)} differ {bad}"
         )
-    print(f"{differ} of {total} shared points differ")
+    print(
+        f"{total} shared points; {differ} of the {both} where both have a converged state "
+        f"differ; no converged state (failed or unresolved): {none_a} in A, {none_b} in B"
+    )
 
 
 def main() -> None:

@@ -33,11 +33,12 @@ The force (all as f = F R0/(4πκ))
         f = [H(ρ2) − H(ρ1)] / [2 log(ρ1/ρ2)], with ρ1, ρ2 the radii of the nodes
         (1, 2) next to each pole (:data:`EQ15_NODES`), averaged over the two poles.
     ``force_energy``
-        f = 2 dG/dℓ (G in 8πκ) along the branch: G on the shapes x ± δ x_ℓ of the
-        branch tangent x_ℓ (one solve with the Jacobian at the point), central
-        differences with δ = :data:`ENERGY_DELTA` in ℓ.  G is the bending
-        energy E at fixed area and volume, and E + pV/(8π) at fixed area and imposed
-        pressure (:func:`free_energy`; the work of the rod goes into both).
+        f = 2 dG/dℓ (G in 8πκ) along the branch: on the symmetric branch G on the
+        shapes x ± δ x_ℓ of the branch tangent x_ℓ (one solve with the Jacobian at the
+        point), δ = :data:`TANGENT_DELTA`; on the one-tube branch central differences
+        over two states solved at ℓ ± :data:`ENERGY_DELTA` (:func:`_energy_force`).
+        G is the bending energy E at fixed area and volume, and E + pV/(8π) at fixed
+        area and imposed pressure (:func:`free_energy`; the work of the rod goes into both).
     ``force_axial``
         the axial force carried by the membrane across any parallel, a first integral of
         the shape equation.  With ρ_s = cos ψ, z_s = sin ψ, the Euler–Lagrange equations of
@@ -183,7 +184,9 @@ EQ15_NODES = (1, 2)
 RESOLUTION_TOL = 0.02
 
 #: half-width (in ℓ) of the central difference of G along the branch tangent for 2 dG/dℓ
-ENERGY_DELTA = 1e-4
+#: on the symmetric branch, and between two solved states on the one-tube branch
+TANGENT_DELTA = 1e-4
+ENERGY_DELTA = 0.01
 
 #: iteration budgets of one continuation step and of a one-tube seed (Newton from a
 #: neighbouring state needs 10–30; a step that has not converged by then is halved)
@@ -1073,28 +1076,42 @@ def resolution(
     return "; ".join(why)
 
 
-def branch_force_energy(result: Result, tol: float = DEFAULT_TOL) -> float:
+def branch_force_energy(result: Result, tol: float = DEFAULT_TOL, wall: float = 60.0) -> float:
     """2 dG/dℓ along the branch through a converged held state (:func:`_energy_force`,
     on the mirror-symmetric states if it is symmetric); NaN if the rod is released."""
     if result.problem.rod is None or _is_free(result):
         return math.nan
     symmetric = asymmetry(result.geometry) <= ASYMMETRY_THRESHOLD
     state = _State(result, float(result.problem.rod))
-    return _energy_force(result.problem, state, symmetric, tol)
+    return _energy_force(result.problem, state, symmetric, tol, wall)
 
 
-def _energy_force(problem, state: _State, symmetric: bool, tol: float) -> float:
-    """2 dG/dℓ (G of :func:`free_energy`) along the branch through a converged state:
-    :meth:`vesicle.mirror.FilamentSystem.branch_derivative` (the branch tangent from the
-    Jacobian at the state, no neighbouring solves), on the mirror-symmetric states if
-    ``symmetric``."""
-    sysr = _RodSystem(
-        problem, state.contour.n, tol, problem.gauge, "symmetric" if symmetric else "full"
-    )
-    x = sysr.x_of(state.result)
-    return 2.0 * sysr.branch_derivative(
-        x, state.ell, lambda geo: shape_free_energy(problem, geo), h=ENERGY_DELTA
-    )
+def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: float) -> float:
+    """2 dG/dℓ (G of :func:`free_energy`) along the branch through a converged state.
+
+    On the mirror-symmetric states by the branch tangent
+    (:meth:`vesicle.mirror.FilamentSystem.branch_derivative`, one solve with the
+    Jacobian at the state, half-width :data:`TANGENT_DELTA`).  On all states (the
+    one-tube branch) by central differences of G over two states solved at
+    ℓ ± :data:`ENERGY_DELTA`: there the Jacobian of the whole space has a small
+    eigenvalue near the branch point (the mirror-antisymmetric direction, which the
+    symmetric sector removes), so the tangent amplifies the round-off of the residual
+    (at v = 0.95, ℓ = 3.6, N = 240 the tangent gave 10.59 to 11.33 on states converged
+    to the same tolerance, against an axial force of 11.31)."""
+    if symmetric:
+        sysr = _RodSystem(problem, state.contour.n, tol, problem.gauge, "symmetric")
+        x = sysr.x_of(state.result)
+        return 2.0 * sysr.branch_derivative(
+            x, state.ell, lambda geo: shape_free_energy(problem, geo), h=TANGENT_DELTA
+        )
+    energies = []
+    for sign in (-1.0, 1.0):
+        ell = state.ell + sign * ENERGY_DELTA
+        res = _solve(problem, state, ell, False, tol, wall)
+        if not _valid(res, ell):
+            return math.nan
+        energies.append(free_energy(res))
+    return (energies[1] - energies[0]) / ENERGY_DELTA  # 2 (G+ − G−)/(2δ)
 
 
 def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy: float):
@@ -1227,7 +1244,7 @@ def _symmetric_branch(problem, free: Result, ells, tol, max_wall_per_point, deri
             result = _pushed(problem, new.result, tol)
             fe = math.nan
             if derivative and result is new.result:
-                fe = _energy_force(problem, new, True, tol)
+                fe = _energy_force(problem, new, True, tol, max_wall_per_point)
             now = time.perf_counter()
             records[ell] = _point_record(result, ell, now - last, newton, fe)
             records[ell]["_state"] = _State(result, ell)
@@ -1288,7 +1305,7 @@ def _seeded_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, derivat
                 break  # it merges with the symmetric one
             fe = math.nan
             if derivative:
-                fe = _energy_force(problem, state, False, tol)
+                fe = _energy_force(problem, state, False, tol, max_wall_per_point)
             now = time.perf_counter()
             wall = now - last + (seed_wall if ell == start.ell else 0.0)
             records[ell] = _point_record(state.result, ell, wall, newton, fe)
@@ -1404,7 +1421,7 @@ def _switched_branch(
         state = _State(res, t)
         fe = math.nan
         if derivative:
-            fe = _energy_force(problem, state, False, tol)
+            fe = _energy_force(problem, state, False, tol, max_wall_per_point)
         found_at = float(times[q.index + 1]) if q.index + 1 < times.size else time.perf_counter()
         now = max(found_at, last)
         records[t] = _point_record(res, t, now - last, q.point.newton, fe)
@@ -1644,6 +1661,7 @@ def rod_branches(
             eq15_nodes=f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
             gauge=gauge.label(),
             energy_delta=ENERGY_DELTA,
+            tangent_delta=TANGENT_DELTA,
             max_step=STEP_MAX,
             **extra,
         )
