@@ -13,6 +13,12 @@ small N) / (its stable step at this N) × (its time per step at this N).  Such r
 marked "estimated".  Timings are medians over ``--repeat`` runs of the fast path.
 
     python bench/integrators.py [--case free|rod] [--small 32 48] [--large 120] [--tol 1e-8]
+        [--gauge equal|default]
+
+The fast path uses equal chords by default, the explicit scheme's node placement, so that
+both solve the same discrete problem and their energies agree to the tolerance; with
+``--gauge default`` it uses the graded gauge of the sweeps (a different discretisation,
+whose energy differs from the explicit one by the discretisation error at that N).
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import time
 
 from vesicle import rod
 from vesicle.dynamics import Problem
+from vesicle.gauge import EQUAL
 from vesicle.shapes import spheroid
 from vesicle.solvers import explicit, explicit_stable_dt, fast
 
@@ -37,11 +44,20 @@ def main():
     ap.add_argument("--ell", type=float, default=5.0)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--explicit-budget", type=float, default=30.0)
+    ap.add_argument(
+        "--gauge",
+        choices=("equal", "default"),
+        default="equal",
+        help="node placement of the fast path: equal chords (the explicit scheme's Eq. 10, "
+        "so both reach the same discrete equilibrium) or the problem's default (graded "
+        "toward the loaded poles for a rod: another discretisation)",
+    )
     args = ap.parse_args()
+    gauge = EQUAL if args.gauge == "equal" else None
     if args.case == "rod":
-        problem = Problem(mode="area_volume", v=args.v, rod=args.ell)
+        problem = Problem(mode="area_volume", v=args.v, rod=args.ell, gauge=gauge)
     else:
-        problem = Problem(mode="area_volume", v=args.v)
+        problem = Problem(mode="area_volume", v=args.v, gauge=gauge)
 
     def run(method, n, start, **kw):
         if args.case == "rod":

@@ -28,6 +28,7 @@ from vesicle.rod import MORPHOLOGIES, rod_branches
 #: one letter per morphology (and "x": nothing converged)
 LETTERS = {-1: "x", 0: "f", 1: "e", 2: "s", 3: "a"}
 GOOD = status_code("converged")
+UNRESOLVED = status_code("unresolved")
 
 
 def _grid(text: str) -> np.ndarray:
@@ -37,13 +38,15 @@ def _grid(text: str) -> np.ndarray:
 
 
 def labels(ds: xr.Dataset) -> np.ndarray:
-    """Morphology code of the lower-energy converged state per ℓ (-1: none converged);
-    ``ds`` has dims (init, ell)."""
+    """Morphology code of the lower-energy converged state per ℓ (-1: none converged, or
+    one state unresolved, as :func:`vesicle.sweep.derive` decides); ``ds`` has dims
+    (init, ell)."""
     good = ds["status"].values == GOOD
     energy = np.where(good & np.isfinite(ds["energy"].values), ds["energy"].values, np.inf)
     idx = np.argmin(energy, axis=0)
     morph = np.take_along_axis(ds["morphology"].values, idx[None], 0)[0]
-    return np.where(good.any(axis=0), morph, -1)
+    decided = good.any(axis=0) & ~(ds["status"].values == UNRESOLVED).any(axis=0)
+    return np.where(decided, morph, -1)
 
 
 def run(args) -> None:

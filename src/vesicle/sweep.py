@@ -551,10 +551,11 @@ def _first_true(mask: np.ndarray, values: np.ndarray) -> float:
 
 def _lowest(ds: xr.Dataset) -> xr.DataArray:
     """Index along ``init`` of the lowest-energy converged state at each (v, grid), -1 if
-    none converged."""
+    none converged or if a state there is ``unresolved`` (it converged on a grid too
+    coarse for it: which state is lower is then not known)."""
     good = ds["status"] == _GOOD
     energy = ds["energy"].where(good & np.isfinite(ds["energy"]))
-    has = good.any("init")
+    has = good.any("init") & ~(ds["status"] == status_code("unresolved")).any("init")
     idx = energy.fillna(np.inf).argmin("init")
     return idx.where(has, -1).astype(np.int8)
 
@@ -577,8 +578,9 @@ def _derive_rod(ds: xr.Dataset, force_zero_tol: float) -> xr.Dataset:
     r"""Rod phase diagram (Fig. 2b).
 
     ``state_init`` / ``morphology_min``: the init and morphology of the lowest-energy
-    converged state at each (v, ell); ``ell_free``: the first grid ell at which the force
-    exceeds ``force_zero_tol`` (the f = 0 boundary, read from the sweep, on the symmetric
+    converged state at each (v, ell) (−1 where none converged or one is unresolved);
+    ``ell_free``: the first grid ell at which the force exceeds ``force_zero_tol`` (the
+    f = 0 boundary, read from the sweep, on the symmetric
     branch when it is there); ``free_pole_distance``: the pole distance of the free shapes
     (force within the tolerance), the free prolate length; ``ell_protrusion``: the first
     ell with a protruded morphology on each branch; ``ell_capped_cylinder``:
