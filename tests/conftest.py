@@ -1,4 +1,6 @@
+import importlib.util
 import os
+from pathlib import Path
 
 # one BLAS thread per test process: the dense eigenvalue problems of the stability are small
 # and many, and a shared machine oversubscribed by threaded BLAS runs them 30 times slower
@@ -32,6 +34,15 @@ def dry_run_jobs(dry_run_output: str) -> dict[str, int]:
             break
         counts[parts[0]] = int(parts[1])
     return counts
+
+
+def load_workflow_script(name: str):
+    """A script of workflow/scripts imported as a module (its functions, not its main)."""
+    path = Path(__file__).resolve().parents[1] / "workflow" / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture

@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if importlib.util.find_spec("vesicle") is None:
     sys.path.insert(0, str(ROOT / "src"))
 
+from conftest import load_workflow_script as _script  # noqa: E402
 from vesicle import boundaries, boundary_curves, sweep  # noqa: E402
 from vesicle.config import ConfigError, validate_config  # noqa: E402
 from vesicle.io import write_netcdf  # noqa: E402
@@ -253,11 +254,7 @@ def test_assemble_refuses_repeated_v_and_mixed_families(fake_rod):
 
 
 def test_phase_figures_draw_the_located_curves(fake_rod, tmp_path):
-    spec = importlib.util.spec_from_file_location(
-        "phase_figures", ROOT / "workflow" / "scripts" / "phase_figures.py"
-    )
-    figures = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(figures)
+    figures = _script("phase_figures")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots()
@@ -390,15 +387,6 @@ def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
 
 
 # --------------------------------------------------------------------------- Figs. 2a, 3a
-
-
-def _script(name):
-    spec = importlib.util.spec_from_file_location(
-        name, ROOT / "workflow" / "scripts" / f"{name}.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("name", ["ring_figures", "rod_figures"])

@@ -24,21 +24,13 @@ ROOT = Path(__file__).resolve().parents[1]
 if importlib.util.find_spec("vesicle") is None:
     sys.path.insert(0, str(ROOT / "src"))
 
+from conftest import load_workflow_script as _script  # noqa: E402
 from vesicle import boundary_curves  # noqa: E402
 from vesicle.io import write_netcdf  # noqa: E402
 
 N = 32
 V = 0.7
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile")]
-
-
-def _script(name):
-    spec = importlib.util.spec_from_file_location(
-        name, ROOT / "workflow" / "scripts" / f"{name}.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 # --------------------------------------------------------------------------- Fig. 3a

@@ -36,12 +36,13 @@ import logging
 import math
 import time
 import traceback
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 import xarray as xr
 
 from . import boundaries
+from .cli import jsonable
 from .io import provenance
 from .units import UNITS
 
@@ -101,18 +102,6 @@ def _location(value) -> float:
         return math.nan
     x = float(value)
     return x if math.isfinite(x) else math.nan
-
-
-def _jsonable(value):
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(x) for k, x in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(x) for x in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _dataset(family, vs, locations, status, messages, details, walls) -> xr.Dataset:
@@ -216,7 +205,7 @@ def boundaries_at(
     missing = [name for name in names if name not in answer]
     if missing:
         notes.append(f"not given by the locating function: {', '.join(missing)}")
-    details = json.dumps(_jsonable(answer), sort_keys=True)
+    details = json.dumps(jsonable(answer), sort_keys=True)
     log.info(
         "%s boundaries at v=%g in %.1f s: %s",
         family,

@@ -819,13 +819,15 @@ def _print_human(command: str, out) -> None:
             print(f"{k:>20s}  {v}")
 
 
-def _jsonable(x):
+def jsonable(x):
+    """``x`` with numpy scalars and arrays as Python ones and non-finite floats as None
+    (the JSON the command line prints; also the ``details`` of the boundary files)."""
     if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
+        return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
+        return jsonable(x.tolist())
     if isinstance(x, np.bool_ | bool):
         return bool(x)
     if isinstance(x, np.integer):
@@ -859,7 +861,7 @@ def main(argv=None) -> int:
     if isinstance(out, str):
         print(out)
     elif getattr(args, "json", False):
-        print(json.dumps(_jsonable(out)))
+        print(json.dumps(jsonable(out)))
     else:
         _print_human(args.command, out)
     return 0

@@ -24,9 +24,9 @@ from .units import UNITS
 
 _GIT_COMMIT: str | None = None
 
-#: status of a point in a sweep; stored as the integer index, with flag_values/flag_meanings
-#: status of a point; ``unresolved``: converged on a grid that does not resolve the shape
-#: (its independent force estimates disagree, :func:`vesicle.rod.resolution`)
+#: status of a point in a sweep; stored as the integer index, with flag_values/flag_meanings;
+#: ``unresolved``: converged on a grid that does not resolve the shape (its independent
+#: force estimates disagree, :func:`vesicle.rod.resolution`)
 STATUS_FLAGS = (
     "converged",
     "not_converged",

@@ -109,6 +109,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 import xarray as xr
@@ -1086,6 +1087,14 @@ def branch_force_energy(result: Result, tol: float = DEFAULT_TOL, wall: float = 
     return _energy_force(result.problem, state, symmetric, tol, wall)
 
 
+@lru_cache(maxsize=4)
+def _derivative_system(problem: Problem, n: int, tol: float) -> _RodSystem:
+    """The symmetric-sector rod system of :func:`_energy_force`, built once per (problem
+    without its rod length, N, tol) rather than at every point of a branch (4 ms at
+    N = 120).  Only its residual and Jacobian are used: no deadline is ever set on it."""
+    return _RodSystem(problem, n, tol, problem.gauge, "symmetric")
+
+
 def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: float) -> float:
     """2 dG/dℓ (G of :func:`free_energy`) along the branch through a converged state.
 
@@ -1099,7 +1108,7 @@ def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: flo
     (at v = 0.95, ℓ = 3.6, N = 240 the tangent gave 10.59 to 11.33 on states converged
     to the same tolerance, against an axial force of 11.31)."""
     if symmetric:
-        sysr = _RodSystem(problem, state.contour.n, tol, problem.gauge, "symmetric")
+        sysr = _derivative_system(replace(problem, rod=None), state.contour.n, tol)
         x = sysr.x_of(state.result)
         return 2.0 * sysr.branch_derivative(
             x, state.ell, lambda geo: shape_free_energy(problem, geo), h=TANGENT_DELTA
@@ -1462,7 +1471,7 @@ _FLOAT_VARS = {
     "force": ("force", "rod force f = F R0/(4 pi kappa): the axial first integral, 0 if free"),
     "force_multiplier": ("force", "rod force f = F R0/(4 pi kappa), Lagrange multiplier"),
     "force_eq15": ("force", "rod force from the pole curvature at rho1, rho2, Eq. 15"),
-    "force_energy": ("force", "rod force 2 dG/d ell (G = free_energy) along the branch tangent"),
+    "force_energy": ("force", "rod force 2 dG/d ell (G = free_energy) along the branch"),
     "force_axial": ("force", "axial force across the body, first integral of the shape eq."),
     "force_axial_spread": ("force", "max - min of the axial force over the body"),
     "rho1": ("length", "radius rho1 of Eq. 15 (node 1 from the pole, mean of both poles)"),
