@@ -1,7 +1,7 @@
 """The numbers of docs/rod.md: the rod filament of Sec. 3 at N = 60, 120, 240.
 
     PYTHONPATH=src python bench/rod_convergence.py [--n 60 120 240] [--out DIR]
-    PYTHONPATH=src python bench/rod_convergence.py --table --n 60 120 240 480
+    PYTHONPATH=src python bench/rod_convergence.py --table --n 60 120 240 480 [--v 0.95]
 
 ``--table`` prints only the convergence table of the README: energy and forces of a set
 of points (v from 0.6 to 0.95, ℓ up to 7, both starts) at each N, with the observed order
@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from vesicle.dynamics import Problem
+from vesicle.gauge import Gauge
 from vesicle.io import status_code, write_netcdf
 from vesicle.limits import capped_cylinder_ell
 from vesicle.rod import analyse, critical_lengths, relax_rod, rod_branch, rod_branches
@@ -218,16 +219,19 @@ def richardson(values) -> tuple[float, float]:
     return order, x3 - d2 / (2.0**order - 1.0)
 
 
-def convergence_table(ns) -> tuple[list[dict], str]:
-    """Every point of TABLE_POINTS relaxed from its start at each N (rod.relax_rod), its
-    energy and forces, the observed order, the Richardson extrapolation and the relative
-    distance of N = 120 from it; rows and the Markdown table."""
+def convergence_table(ns, gauge: Gauge | None = None, only_v=None) -> tuple[list[dict], str]:
+    """Every point of TABLE_POINTS (those of the reduced volumes ``only_v`` if given)
+    relaxed from its start at each N (rod.relax_rod, with ``gauge`` or the rod's default),
+    its energy and forces, the observed order, the Richardson extrapolation and the
+    relative distance of N = 120 from it; rows and the Markdown table."""
     rows = []
     for v, ell, init in TABLE_POINTS:
+        if only_v and not any(abs(v - w) < 1e-9 for w in only_v):
+            continue
         per_n = {}
         for n in ns:
             t0 = time.perf_counter()
-            res = relax_rod(Problem(mode="area_volume", v=v, rod=ell), init=init, n=n)
+            res = relax_rod(Problem(mode="area_volume", v=v, rod=ell, gauge=gauge), init=init, n=n)
             a = analyse(res) if res.converged else {}
             per_n[n] = {q: float(a.get(q, math.nan)) for q in TABLE_QUANTITIES}
             per_n[n]["status"] = res.status
@@ -280,11 +284,30 @@ def main(argv=None) -> None:
         action="store_true",
         help="only the convergence table of energy and forces at N = 60, 120, 240, 480",
     )
+    p.add_argument(
+        "--gauge",
+        type=float,
+        nargs=3,
+        metavar=("A", "B", "W"),
+        help="with --table: the adaptive gauge's strength a, axis grading b and width w "
+        "(default: vesicle.gauge.POINT_LOAD)",
+    )
+    p.add_argument(
+        "--v",
+        type=float,
+        nargs="+",
+        help="with --table: only the table points of these reduced volumes",
+    )
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     if args.table:
         ns = args.n if len(args.n) >= 3 else [60, 120, 240, 480]
-        rows, table = convergence_table(ns)
+        gauge = None
+        if args.gauge:
+            a, b, w = args.gauge
+            gauge = Gauge(strength=a, axis=b, width=w)
+            print(f"gauge: {gauge.label()}")
+        rows, table = convergence_table(ns, gauge, args.v)
         (args.out / "rod_table.json").write_text(json.dumps(rows, indent=1))
         print(table)
         return

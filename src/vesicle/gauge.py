@@ -79,6 +79,16 @@ DEFAULT_AXIS = 0.0
 #: ℓ = 6 at 2e-4, 15 at 6e-4)
 POINT_LOAD_AXIS = 10.0
 
+#: curvature weight a and smoothing width w of the point-load gauge.  The tip of a thin
+#: tube (radius R_t ~ 0.012 at v = 0.95, ℓ = 7) spans a few chords, and smoothing log μ
+#: over w = 6 chords spreads its peak so far that the tip keeps too few nodes: at N = 120
+#: the held states at v = 0.95 beyond ℓ ≈ 5 were not resolved (status ``unresolved``).
+#: With a = 2 and w = 3 every state of the paper grid up to v = 0.95, ℓ = 7 is resolved
+#: at N = 120 on both branches, and the energies stay within 1e-4 of their limit
+#: (docs/rod.md); w = 4 leaves v = 0.95 unresolved again, w = 2 lowers the order.
+POINT_LOAD_STRENGTH = 2.0
+POINT_LOAD_WIDTH = 3.0
+
 #: default smoothing width w, in chords, of log m
 DEFAULT_WIDTH = 6.0
 
@@ -272,7 +282,7 @@ class Gauge:
 DEFAULT = Gauge()
 
 #: the adaptive gauge graded toward the poles, for point loads there (the rod)
-POINT_LOAD = Gauge(axis=POINT_LOAD_AXIS)
+POINT_LOAD = Gauge(strength=POINT_LOAD_STRENGTH, axis=POINT_LOAD_AXIS, width=POINT_LOAD_WIDTH)
 
 #: all chords equal (the fixed point of Eq. 10), for comparisons
 EQUAL = Gauge("equal")
