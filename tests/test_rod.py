@@ -401,17 +401,48 @@ def test_resolution_check_compares_the_independent_force_estimates():
 
 @pytest.mark.parametrize(
     ("n", "status", "words"),
-    [(40, "unresolved", "released"), (80, "unresolved", "2 dG/dl"), (160, "converged", "")],
+    [(40, "unresolved", "2 dG/dl"), (80, "converged", ""), (160, "converged", "")],
 )
 def test_a_tube_the_grid_does_not_resolve_is_flagged(capsys, n, status, words):
-    """v = 0.9, l = 6: at N = 40 Newton converges to a spurious 'free' tube (axial force
-    13.7), at N = 80 to a held one whose axial force is 4 % off 2 dG/dl; at N = 160 the
-    estimates agree (the same relax, only N changes)."""
+    """v = 0.9, l = 6: at N = 40 the held state's axial force (12.70) and 2 dG/dl (14.07)
+    part by 10 %, so the state is flagged; from N = 80 on the estimates agree within 2 %
+    (axial force 14.69 at N = 80, 14.51 at N = 160; the same relax, only N changes)."""
     assert main(["relax", "--v", "0.9", "--rod", "6", "--n", str(n), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["converged"] is True
     assert data["status"] == status
     assert (words in data["resolution"]) if words else data["resolution"] == ""
+
+
+def test_thin_tubes_near_the_sphere_are_resolved_at_n120(capsys):
+    """v = 0.95, l = 6: two tubes of radius ≈ 0.017, thinner than π/N = 0.026 at N = 120,
+    held by a pushing rod; the graded gauge resolves them (the force estimates agree) and
+    the energy at N = 120 is within 1e-4 of the one at N = 240, the force within 1 %."""
+    out = {}
+    for n in (120, 240):
+        assert main(["relax", "--v", "0.95", "--rod", "6", "--n", str(n), "--json"]) == 0
+        out[n] = json.loads(capsys.readouterr().out)
+        assert out[n]["status"] == "converged" and out[n]["resolution"] == ""
+        assert out[n]["morphology"] == "symmetric_protrusions"
+        assert out[n]["tube_radius"] < math.pi / 120
+    assert out[120]["energy"] == pytest.approx(out[240]["energy"], rel=1e-4)
+    assert out[120]["force"] == pytest.approx(out[240]["force"], rel=1e-2)
+
+
+@pytest.mark.slow
+def test_one_tube_near_the_sphere_from_the_asymmetric_start(capsys):
+    """v = 0.95, l = 6, N = 120: the bulb-and-tube seeds do not converge there; the relax
+    falls back on the branch switched at the symmetric branch point, as the sweep does, and
+    finds the one-tube state, lower than the symmetric one."""
+    energy = {}
+    for init in ("prolate", "asymmetric"):
+        argv = ["relax", "--v", "0.95", "--rod", "6", "--n", "120", "--init", init, "--json"]
+        assert main(argv) == 0
+        data = json.loads(capsys.readouterr().out)
+        assert data["status"] == "converged"
+        energy[init] = data["energy"]
+    assert data["morphology"] == "asymmetric_protrusion"
+    assert energy["asymmetric"] < energy["prolate"] - 0.01
 
 
 # ----------------------------------------------------------------------------- bad input

@@ -933,7 +933,11 @@ def relax_rod(
     t0 = time.perf_counter()
     if method == "explicit":
         return _relax_explicit(problem, init, n, init_v, tol, max_wall)
-    free = _free_state(problem, init, n, init_v, tol, max_wall)
+    # the pear of ``asymmetric`` relaxes to whichever free shape is nearest (at v = 0.95
+    # an oblate one the rod cannot push); the symmetric stage starts from the prolate, as
+    # the sweep's branches do, and the one-tube state is seeded on its own below
+    free_init = "prolate" if init == "asymmetric" else init
+    free = _free_state(problem, free_init, n, init_v, tol, max_wall)
     if not free.converged:
         return replace(free, problem=problem, message=f"free shape: {free.message}")
     free_len = free.geometry.pole_distance
@@ -945,15 +949,90 @@ def relax_rod(
         problem, start, ell, symmetric=True, tol=tol, max_wall=max(remaining, 1e-3)
     )
     out = failed if failed is not None else _pushed(problem, state.result, tol)
+
+    def left() -> float:
+        return max_wall - (time.perf_counter() - t0)
+
+    seq, sequenced = None, False  # the grid-sequenced state, computed at most once
     if init == "asymmetric":
+        # the one-tube state: from the seeds, else from the one on N/2, else on the branch
+        # switched at the branch point
         v = problem.v if problem.v is not None else out.geometry.reduced_volume
-        remaining = max_wall - (time.perf_counter() - t0)
-        if math.isfinite(v) and 0.0 < v < 1.0 and remaining > 0:
-            one = _relax_one_tube(problem, n, v, ell, free_len, tol, remaining)
+        if math.isfinite(v) and 0.0 < v < 1.0 and left() > 0:
+            one = _relax_one_tube(problem, n, v, ell, free_len, tol, left())
+            if one is None and left() > 0:
+                seq, sequenced = _sequenced(problem, init, n, init_v, tol, left()), True
+                if seq is not None and asymmetry(seq.geometry) > ASYMMETRY_THRESHOLD:
+                    one = seq
+            if one is None and left() > 0:
+                one = _switched_one_tube(problem, free, ell, tol, left())
             if one is not None:
                 out = one
+    if not out.converged and left() > 0:
+        if not sequenced:
+            seq = _sequenced(problem, init, n, init_v, tol, left())
+        if seq is not None:
+            out = seq
     out.wall_time = time.perf_counter() - t0
     return out
+
+
+#: the coarsest grid :func:`_sequenced` starts from
+SEQUENCE_MIN_N = 60
+
+
+def _sequenced(problem, init, n, init_v, tol, max_wall) -> Result | None:
+    """The state at ℓ on N from the one on N/2 (grid sequencing, the nested iteration of
+    multigrid): :func:`relax_rod` at N/2, its contour resampled at N on the problem's
+    gauge (:func:`refine`) and solved at ℓ; None if N/2 is below :data:`SEQUENCE_MIN_N` or
+    odd, or a solve fails.  The fallback where the continuation from the free shape cannot
+    go on at large N: at v = 0.95, N = 480 its predictor residuals just past the free
+    length are 1e9 times the tolerance at steps of 1e-6 (pole chords of 1e-4), and it
+    takes 600 steps without reaching ℓ = 7; from N = 240 one solve converges."""
+    half = n // 2
+    if half < SEQUENCE_MIN_N or half % 2:
+        return None
+    t0 = time.perf_counter()
+    coarse = relax_rod(problem, init=init, n=half, init_v=init_v, tol=tol, max_wall=max_wall)
+    remaining = max_wall - (time.perf_counter() - t0)
+    if not coarse.converged or remaining <= 0:
+        return None
+    ell = float(problem.rod)
+    if coarse.multipliers.get("rod_force", 0.0) <= 0.0:
+        return None  # free at N/2: the continuation's answer at N stands
+    placed = replace(coarse, contour=refine(coarse.contour, n, problem.gauge))
+    symmetric = asymmetry(coarse.geometry) <= ASYMMETRY_THRESHOLD
+    res = _solve(problem, _State(placed, ell), ell, symmetric, tol, remaining)
+    if not _valid(res, ell):
+        return None
+    res = _pushed(problem, res, tol)
+    return replace(res, message=f"{res.message}; from N = {half} (grid sequencing)".lstrip("; "))
+
+
+#: spacing in ℓ of the symmetric states on which :func:`_switched_one_tube` looks for the
+#: branch point (the sweep's grid spacing)
+SWITCH_SEARCH_STEP = 0.1
+
+
+def _switched_one_tube(problem, free: Result, ell: float, tol, max_wall) -> Result | None:
+    """The one-tube state at ℓ on the branch switched onto at the symmetric branch point,
+    as the sweep's asymmetric branch has it (:func:`_switched_branch`): the symmetric
+    branch is sampled every :data:`SWITCH_SEARCH_STEP` from the free length to ℓ, the
+    branch point located and the one-tube branch followed to ℓ; None if there is no branch
+    point below ℓ or the run does not reach it.  At v = 0.95 the bulb-and-tube seeds do not
+    converge, the switched branch does."""
+    free_len = free.geometry.pole_distance
+    count = math.floor((ell - free_len) / SWITCH_SEARCH_STEP)
+    grid = [free_len + SWITCH_SEARCH_STEP * (k + 1) for k in range(count)]
+    grid = sorted({round(e, 10) for e in grid if e < ell - 1e-9} | {ell})
+    per_point = max_wall / (2 * len(grid) + 2)
+    n = free.contour.n
+    sym = _symmetric_branch(problem, free, grid, tol, per_point, derivative=False)
+    switched, _, _ = _switched_branch(problem, free, grid, sym, n, tol, per_point, derivative=False)
+    rec = switched.get(ell)
+    if rec is None or "_state" not in rec:
+        return None
+    return rec["_state"].result
 
 
 def _relax_one_tube(problem, n, v, ell, free_len, tol, max_wall) -> Result | None:
@@ -1436,6 +1515,7 @@ def _switched_branch(
         records[t] = _point_record(res, t, now - last, q.point.newton, fe)
         records[t]["on_one_tube_branch"] = 1
         records[t]["one_tube_source"] = ONE_TUBE_SOURCES.index("switched_branch")
+        records[t]["_state"] = state
         last = now
     return records, ell_bp, one.message
 
