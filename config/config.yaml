@@ -8,6 +8,9 @@ rod:
   v: [0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95]
   ell: {start: 2.0, stop: 6.0, step: 0.25}
   inits: [symmetric, asymmetric]
+  # the coarsest N at which every rod state of this grid is resolved (at N = 64 five
+  # Fig. 2b cells at v >= 0.9 are left undecided, at N = 80 three; bench/rod_labels.py)
+  N: 96
 
 ring:
   v: [0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95]
@@ -15,7 +18,7 @@ ring:
   inits: [prolate, oblate]
 
 # phase boundaries located by continuation at each v, drawn as curves on Figs. 2b and 3c
-# (null: the sweep's v, the top-level N and tol)
+# (null: the sweep's v and N, the top-level tol)
 boundaries:
   rod: {v: null, N: null, tol: null, max_wall: 120.0}
   ring:

@@ -7,6 +7,7 @@ rod:
   v: [0.7, 0.85]
   ell: {start: 2.5, stop: 4.5, step: 1.0}
   inits: [symmetric, asymmetric]
+  N: 36  # a sweep's own N (the ring's is the top-level one)
 
 ring:
   v: [0.7, 0.85]

@@ -122,6 +122,9 @@ def test_the_schema_defaults_pass():
         ({"N": 48.0}, "N", ["integer"]),
         ({"rod_figures__N": 31}, "rod_figures.N", ["odd"]),
         ({"ring_figures__N": 12}, "ring_figures.N", ["too small"]),
+        ({"rod__N": 95}, "rod.N", ["odd"]),
+        ({"ring__N": 10}, "ring.N", ["too small"]),
+        ({"rod__N": None}, None, []),
         ({"impurity__n": 25}, "impurity.n", ["odd"]),
     ],
 )

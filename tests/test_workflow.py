@@ -336,6 +336,7 @@ def test_real_run_files_explain_themselves(run_dir):
                 assert "units" in attrs and "long_name" in attrs, (family, name)
             stored = json.loads(nc.getncattr("config"))
             assert stored["N"] == config["N"]
+            assert nc.getncattr("N") == (config[family].get("N") or config["N"])
             for key in ("vesicle_version", "git_commit", "N", "tol", "max_wall_per_point"):
                 assert key in nc.ncattrs(), key
     for family in ("rod", "ring"):  # the located boundaries, one entry per v

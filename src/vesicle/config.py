@@ -276,6 +276,8 @@ def validate_config(cfg: Mapping) -> None:
             check.grid(f"{family}.{grid}", section[grid], family)
         if "inits" in section:
             check.inits(f"{family}.inits", section["inits"], family)
+        if "N" in section:
+            check.grid_n(f"{family}.N", section["N"], optional=True)
 
     shapes = _section(cfg, "typical_shapes")
     for family, grid in FAMILY_GRID.items():

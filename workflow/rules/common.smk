@@ -65,6 +65,12 @@ def canonical_grid(spec):
     return [float(x) for x in spec]
 
 
+def sweep_n(family):
+    """Grid intervals of the sweep of ``family``: its own N, or the top-level one if null."""
+    n = config[family].get("N")
+    return int(config["N"] if n is None else n)
+
+
 def sweep_job_params(wildcards):
     """What one job computes: only the keys it depends on, so that a change elsewhere in
     the config (another v, another family) does not rerun it."""
@@ -76,7 +82,7 @@ def sweep_job_params(wildcards):
         "v": v,
         "grid": canonical_grid(section[SWEEP_GRID[family]]),
         "inits": list(section["inits"]),
-        "n": int(config["N"]),
+        "n": sweep_n(family),
         "tol": float(config["tol"]),
         "max_wall_per_point": float(config["max_wall_per_point"]),
     }
@@ -87,6 +93,7 @@ def sweep_assemble_params(wildcards):
     """What the assembly of a sweep depends on (beyond its input files)."""
     return {
         "family": wildcards.family,
+        "n": sweep_n(wildcards.family),
         "force_zero_tol": float(config["phase"]["force_zero_tol"]),
     }
 
@@ -115,7 +122,7 @@ def boundary_setting(family, key):
     value = section.get(key)
     if value is not None:
         return value
-    fallback = {"v": config[family]["v"], "N": config["N"], "tol": config["tol"]}
+    fallback = {"v": config[family]["v"], "N": sweep_n(family), "tol": config["tol"]}
     return fallback[key] if key in fallback else BOUNDARY_DEFAULTS[key]
 
 

@@ -16,7 +16,7 @@ _ROD_SECTION = dict(config.get("rod_figures") or {})
 _ROD_FIG1 = dict(_ROD_SECTION.get("fig1") or {})
 _ROD_FIG2 = dict(_ROD_SECTION.get("fig2") or {})
 ROD_FIG = {
-    "n": int(_ROD_SECTION.get("N", max(int(config["N"]), 48))),
+    "n": int(_ROD_SECTION.get("N") or max(sweep_n("rod"), 48)),
     "tol": float(_ROD_SECTION.get("tol", config["tol"])),
     "max_wall_per_point": float(
         _ROD_SECTION.get("max_wall_per_point", config["max_wall_per_point"])

@@ -100,6 +100,12 @@ properties:
         uniqueItems: true
         default: [symmetric, asymmetric]
         description: Initial shapes; each gives one branch per v.
+      N:
+        type: [integer, "null"]
+        minimum: 16
+        multipleOf: 2
+        default: null
+        description: Grid intervals of this sweep (null - the top-level N).
 
   ring:
     type: object
@@ -124,6 +130,12 @@ properties:
         uniqueItems: true
         default: [prolate, oblate]
         description: Initial shapes; each branch is followed up and down in r.
+      N:
+        type: [integer, "null"]
+        minimum: 16
+        multipleOf: 2
+        default: null
+        description: Grid intervals of this sweep (null - the top-level N).
 
   boundaries:
     type: object
@@ -239,7 +251,7 @@ properties:
         type: [integer, "null"]
         minimum: 16
         multipleOf: 2
-        description: Grid intervals (null or absent - max(N, 48)).
+        description: Grid intervals (null or absent - max(N of the rod sweep, 48)).
       tol: {type: number, exclusiveMinimum: 0, description: steady-state tolerance}
       max_wall_per_point: {type: number, exclusiveMinimum: 0, description: seconds per point}
       fig1:

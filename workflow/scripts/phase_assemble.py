@@ -27,7 +27,7 @@ def main(smk) -> None:
     ds.attrs.update(
         sweep.sweep_attrs(
             family,
-            cfg["N"],
+            job["n"],
             cfg["tol"],
             cfg["max_wall_per_point"],
             force_zero_tol=job["force_zero_tol"],
