@@ -40,7 +40,7 @@ figures:
 
 # coarse Figs. 1, 2a, 2c (keys: workflow/rules/rod.smk)
 rod_figures:
-  N: 32
+  N: 36  # the rod sweep's N, so that Fig. 2a reads its located boundaries
   fig1: {ell: {start: 2.0, stop: 4.0, step: 1.0}, insets: [3.0]}
   fig2: {ell: {start: 4.0, stop: 5.0, step: 0.5}, insets: [4.5]}
 
