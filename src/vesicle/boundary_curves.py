@@ -42,8 +42,7 @@ import numpy as np
 import xarray as xr
 
 from . import boundaries
-from .cli import jsonable
-from .io import provenance
+from .io import jsonable, provenance
 from .units import UNITS
 
 __all__ = [

@@ -40,6 +40,7 @@ import sys
 import numpy as np
 
 from .errors import ParameterError
+from .io import jsonable
 
 
 def _float(name):
@@ -817,25 +818,6 @@ def _print_human(command: str, out) -> None:
             print(f"{k:>20s}  {v:.10g}")
         else:
             print(f"{k:>20s}  {v}")
-
-
-def jsonable(x):
-    """``x`` with numpy scalars and arrays as Python ones and non-finite floats as None
-    (the JSON the command line prints; also the ``details`` of the boundary files)."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, np.bool_ | bool):
-        return bool(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating | float):
-        x = float(x)
-        return x if math.isfinite(x) else None
-    return x
 
 
 def main(argv=None) -> int:
