@@ -218,8 +218,8 @@ def test_force_estimates_agree_where_poles_are_smooth():
     assert np.all(ax > 0)
     np.testing.assert_allclose(fine["force_energy"].values, ax, rtol=0.08)
     np.testing.assert_allclose(fine["force_eq15"].values, ax, rtol=0.08)
-    # the reported force is the axial first integral where the rod pushes
-    np.testing.assert_array_equal(fine["force"].values, ax)
+    # the reported force is 2 dG/dℓ where the rod pushes
+    np.testing.assert_array_equal(fine["force"].values, fine["force_energy"].values)
     np.testing.assert_allclose(fine["force_multiplier"].values, ax, rtol=0.15)
     # multiplier (≈ +7 %) against 2 dE/dℓ: 20 %
     mult = fine["force_multiplier"].values
@@ -293,14 +293,15 @@ def test_long_rod_bulb_and_tube_radii_approach_sec3():
 
 def test_explicit_scheme_reaches_the_same_state():
     """The paper's explicit scheme (poles pushed in stages) at N = 24 gives the Newton
-    state: energy to 1e-6, force to 1e-4."""
+    state: energy to 1e-6, axial force to 1e-4."""
     # the same discretisation: Eq. 10 keeps the explicit scheme's nodes at equal chords
     fast_r = rod.relax_rod(replace(av(4.8), gauge=EQUAL), n=24, tol=1e-6)
     expl = rod.relax_rod(av(4.8), n=24, method="explicit", tol=1e-6, max_wall=60)
     assert expl.converged, expl.message
     assert expl.method == "explicit"
     assert expl.energy == pytest.approx(fast_r.energy, abs=1e-6)
-    assert rod.analyse(expl)["force"] == pytest.approx(rod.analyse(fast_r)["force"], abs=1e-4)
+    ax_expl = rod.analyse(expl, force_energy=math.nan)["force_axial"]
+    assert ax_expl == pytest.approx(rod.analyse(fast_r)["force_axial"], abs=1e-4)
 
 
 # ----------------------------------------------------------------------------- datasets
@@ -507,3 +508,23 @@ def test_rod_length_the_continuation_does_not_reach_is_solved_from_its_last_poin
     assert full.converged and short.converged, short.message
     assert short.geometry.pole_distance == pytest.approx(4.4, abs=1e-8)
     assert short.energy == pytest.approx(full.energy, rel=1e-8)
+
+
+def test_one_tube_state_balances_its_poles_not_its_body():
+    """v = 0.7, ℓ = 6, one tube, N = 120: the centre is pinned by the imbalance of the two
+    pole forces, not by a body force, so the axial first integral is constant along the
+    meridian to 1e-3 of its value (a rigid drift left a spread of 8.6e-3 and σ converging
+    at first order) and agrees with 2 dG/dℓ to 1e-4."""
+    res = rod.relax_rod(av(6.0), init="asymmetric", n=120)
+    assert res.converged, res.message
+    assert res.problem.multipliers()[-1] == "pole_imbalance"
+    assert "drift" not in res.multipliers
+    a = rod.analyse(res)
+    assert a["morphology"] == "asymmetric_protrusion"
+    assert a["force_axial_spread"] < 1e-3 * a["force_axial"]
+    assert a["force_energy"] == pytest.approx(a["force_axial"], rel=1e-4)
+    assert a["force"] == a["force_energy"]
+    # the imbalance is a lattice effect of the point loads: small against the rod force
+    assert abs(res.multipliers["pole_imbalance"]) < 3e-3 * res.multipliers["rod_force"]
+    # the paper's explicit scheme keeps the rigid drift
+    assert res.problem.multipliers(explicit=True)[-1] == "drift"

@@ -75,9 +75,9 @@ def test_relax_shape_has_the_stored_energy_force_and_status(files):
     ds = viewer.open_result(files["relax_rod"])
     shape = viewer.select_shape(ds)
     assert shape.energy == pytest.approx(float(ds["energy"]))
-    # the force the rod family reports (the axial first integral), not the multiplier
+    # the force the rod family reports (2 dG/dl), not the multiplier
     assert shape.force == pytest.approx(ds.attrs["filament_force"])
-    assert shape.force == pytest.approx(ds.attrs["filament_force_axial"])
+    assert shape.force == pytest.approx(ds.attrs["filament_force_energy"])
     assert shape.force != pytest.approx(float(ds["rod_force"]), rel=1e-3)
     assert shape.status == ds.attrs["status"] == "converged"
     assert shape.rod == 4.5 and shape.point == {"v": 0.7, "rod": 4.5}

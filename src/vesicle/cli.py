@@ -635,9 +635,9 @@ def _relax(args) -> dict:
         from . import rod
 
         result = rod.relax_rod(problem, init=init, n=n, method=args.method, init_v=v0, **kw)
-        extra = rod.analyse(result)
+        f_energy = rod.branch_force_energy(result, tol=args.tol) if result.converged else None
+        extra = rod.analyse(result, force_energy=f_energy)
         if result.converged:
-            extra["force_energy"] = rod.branch_force_energy(result, tol=args.tol)
             extra["resolution"] = rod.resolution(
                 extra["force_multiplier"],
                 extra["force_axial"],

@@ -10,9 +10,27 @@ variational derivative of Eq. 1 that Eq. 5 leaves out; it is a shift of the tens
 with the area fixed it changes nothing but the reported σ, which is therefore the σ of
 Eq. 1 (the paper's Eq.-5 tension is σ + c0²/2).
 
-The multipliers (σ, p, filament forces and a rigid drift velocity along z that pins the
-centre) enter v_n linearly: v_n = v_c + Σ_k λ_k φ_k with φ_σ = −H, φ_p = −1,
-φ_drift = n_z and the filament loads of :func:`rod_load` and :func:`ring_load`.
+The multipliers (σ, p, filament forces and one that pins the centre, (z_0 + z_N)/2 = 0)
+enter v_n linearly: v_n = v_c + Σ_k λ_k φ_k with φ_σ = −H, φ_p = −1 and the filament
+loads of :func:`rod_load` and :func:`ring_load`.  The centre is pinned by one of two
+multipliers (:data:`CENTRE`):
+
+``drift``
+    a rigid drift velocity along z, φ = n_z: the paper's explicit scheme, every free or
+    ring-held vesicle and the impurity integrator.  At a steady state it is a uniform body
+    force, O(Δs⁴) where nothing is singular.
+``pole_imbalance``
+    in the steady (Newton, continuation and stability) system of a rod, half the
+    difference of the two pole forces, φ = (−1 at pole 0, +1 at pole N) × the rod load:
+    the poles are pushed with F − d and F + d.  The discrete point load is spread over
+    the polar chord (:func:`rod_load`) and its effective force depends on the cap it
+    loads, so the net force on a mirror-asymmetric state (a tube tip at one pole, a wide
+    bulb at the other) is not exactly zero.  A drift would balance it by a body force
+    over the whole surface, which bends the axial first integral along the meridian
+    (v = 0.7, ℓ = 6, one tube: drift 0.11 and 0.068 at N = 120 and 240, the axial force
+    spread 8.6e-3 and 5.3e-3 and σ converging at first order); the imbalance balances it
+    at the poles, where the error sits (spread 5.7e-4, 1.0e-4, 3.5e-5 at N = 120, 240,
+    480; σ at third order).  On a mirror-symmetric state both vanish.
 """
 
 from __future__ import annotations
@@ -30,6 +48,9 @@ from .gauge import Gauge
 from .geometry import Geometry
 from .operators import cumulative_integral
 from .units import AREA_SPHERE, VOLUME_SPHERE
+
+#: the multipliers that pin the centre (module docstring); odd under the mirror z → −z
+CENTRE = ("drift", "pole_imbalance")
 
 #: constraint modes: which of σ and p are multipliers
 MODES = ("area_volume", "area_pressure", "tension_pressure")
@@ -96,8 +117,10 @@ class Problem:
     def volume(self) -> float | None:
         return None if self.v is None else self.v * VOLUME_SPHERE
 
-    def multipliers(self) -> tuple[str, ...]:
-        """Names of the unknown multipliers, in order."""
+    def multipliers(self, explicit: bool = False) -> tuple[str, ...]:
+        """Names of the unknown multipliers, in order; the last pins the centre
+        (:data:`CENTRE`): ``pole_imbalance`` in the steady system of a rod, ``drift`` in
+        the ``explicit`` scheme and everywhere else."""
         names = []
         if self.mode in ("area_volume", "area_pressure"):
             names.append("sigma")
@@ -107,7 +130,7 @@ class Problem:
             names.append("rod_force")
         if self.ring is not None:
             names.append("ring_force")
-        names.append("drift")
+        names.append("pole_imbalance" if self.rod is not None and not explicit else "drift")
         return tuple(names)
 
 
@@ -144,10 +167,12 @@ def ring_load(geo: Geometry) -> np.ndarray:
     return load
 
 
-def multiplier_fields(geo: Geometry, problem: Problem) -> dict[str, np.ndarray]:
-    """φ_k of every multiplier: v_n = v_c + Σ λ_k φ_k."""
+def multiplier_fields(
+    geo: Geometry, problem: Problem, explicit: bool = False
+) -> dict[str, np.ndarray]:
+    """φ_k of every multiplier (:meth:`Problem.multipliers`): v_n = v_c + Σ λ_k φ_k."""
     out = {}
-    for name in problem.multipliers():
+    for name in problem.multipliers(explicit):
         if name == "sigma":
             out[name] = -geo.h
         elif name == "pressure":
@@ -158,6 +183,10 @@ def multiplier_fields(geo: Geometry, problem: Problem) -> dict[str, np.ndarray]:
             out[name] = ring_load(geo)
         elif name == "drift":
             out[name] = geo.normal[1]
+        elif name == "pole_imbalance":
+            load = rod_load(geo)
+            load[..., 0] = -load[..., 0]
+            out[name] = load
     return out
 
 
@@ -213,10 +242,10 @@ def velocity_adjoint(geo: Geometry, grad: tuple[np.ndarray, np.ndarray]) -> np.n
     return gr * n_r + gz * n_z + qt * geo.c2 * geo.g
 
 
-def constraint_values(geo: Geometry, problem: Problem) -> dict[str, float]:
+def constraint_values(geo: Geometry, problem: Problem, explicit: bool = False) -> dict[str, float]:
     """Value minus target of the constraint paired with each multiplier."""
     out = {}
-    for name in problem.multipliers():
+    for name in problem.multipliers(explicit):
         if name == "sigma":
             out[name] = geo.area - problem.area
         elif name == "pressure":
@@ -225,16 +254,18 @@ def constraint_values(geo: Geometry, problem: Problem) -> dict[str, float]:
             out[name] = geo.pole_distance - problem.rod
         elif name == "ring_force":
             out[name] = geo.rho[geo.n // 2] - problem.ring
-        elif name == "drift":
+        elif name in CENTRE:
             out[name] = 0.5 * (geo.z[0] + geo.z[-1])
     return out
 
 
-def constraint_gradients(geo: Geometry, problem: Problem) -> dict[str, tuple]:
+def constraint_gradients(
+    geo: Geometry, problem: Problem, explicit: bool = False
+) -> dict[str, tuple]:
     """(∂C/∂ρ, ∂C/∂z) of every constraint, exact for the discrete definitions."""
     n = geo.n
     out = {}
-    for name in problem.multipliers():
+    for name in problem.multipliers(explicit):
         gr = np.zeros(n + 1)
         gz = np.zeros(n + 1)
         if name == "sigma":
@@ -245,7 +276,7 @@ def constraint_gradients(geo: Geometry, problem: Problem) -> dict[str, tuple]:
             gz[0], gz[-1] = -1.0, 1.0
         elif name == "ring_force":
             gr[n // 2] = 1.0
-        elif name == "drift":
+        elif name in CENTRE:
             gz[0] = gz[-1] = 0.5
         out[name] = (gr, gz)
     return out

@@ -162,6 +162,13 @@ def result_to_dataset(result, **extra_attrs) -> xr.Dataset:
             ds[k] = var(v / (4 * np.pi), (), "force", f"{k.replace('_', ' ')} (multiplier)")
         elif k == "drift":
             ds[k] = var(v, (), "R0 kappa/(eta R0^4)", "rigid drift velocity along z (gauge)")
+        elif k == "pole_imbalance":
+            ds[k] = var(
+                v / (4 * np.pi),
+                (),
+                "force",
+                "half the difference of the two pole forces (multiplier pinning the centre)",
+            )
     ds.attrs.update(
         provenance(
             method=result.method,

@@ -38,7 +38,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .continuation import CALLBACK_ERRORS, Point, Settings, System, continue_branch
-from .dynamics import Problem
+from .dynamics import CENTRE, Problem
 from .geometry import Contour, Geometry
 from .solvers import (
     FastSystem,
@@ -146,15 +146,16 @@ def mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     """The mirror z → −z as signed permutations of the unknowns and of the equations.
 
     Unknowns: ρ_i ↔ ρ_{N−i} (+), z_i ↔ z_{N−i} (−), the gauge's W_j ↔ W_{N−1−j} (+), the
-    multipliers (+) but the rigid drift (−).  Equations: the normal rows i ↔ N−i (+), the
-    gauge rows i ↔ N−i (−; a difference of chord terms changes sign), the smoothing rows
-    j ↔ N−1−j (+), the constraints (+) but the drift's (−).
+    multipliers (+) but the one that pins the centre (−, :data:`vesicle.dynamics.CENTRE`).
+    Equations: the normal rows i ↔ N−i (+), the gauge rows i ↔ N−i (−; a difference of
+    chord terms changes sign), the smoothing rows j ↔ N−1−j (+), the constraints (+) but
+    the centring (−).
     Returns (target, sign) of each unknown and of each equation.
     """
     names = problem.multipliers()
     m = len(names)
     n_w = problem.gauge.extra(n)
-    lam_sign = np.array([-1.0 if k == "drift" else 1.0 for k in names])
+    lam_sign = np.array([-1.0 if k in CENTRE else 1.0 for k in names])
     i = np.arange(1, n)
     k = np.arange(n + 1)
     j = np.arange(n_w)
@@ -299,17 +300,18 @@ class FilamentSystem:
     the ring's equator radius, λ) as a :class:`vesicle.continuation.System` in λ.
 
     The unknowns are those of :class:`vesicle.solvers.FastSystem` at inv_dt = 0 (nodes,
-    gauge unknowns, σ, p, the filament force, the drift).  With ``sector="symmetric"`` they
-    are restricted to their mirror-symmetric combinations, x = Q_yᵀ y, and the equations
-    to the symmetric combinations of the rows, F_s(x, λ) = Q_eᵀ F(Q_y x, λ), Q_y, Q_e the
-    orthonormal bases of the symmetric sectors of :func:`mirror_maps`.  At a symmetric
-    state F is symmetric, so F_s = 0 is the whole steady problem there; the restriction
-    removes the rigid drift and the antisymmetric directions, so a symmetry-breaking
-    bifurcation is not a singularity of the continuation (it is a zero of the
-    antisymmetric growth rate, a test function) and the branch followed stays symmetric to
-    round-off.  With ``sector="full"`` x = y (asymmetric states; the drift multiplier
-    fixes the translation).  Only the filament's constraint row depends on λ
-    (``geometry − λ``), so F_λ is exact and one system serves every λ.
+    gauge unknowns, σ, p, the filament force, the centring multiplier).  With
+    ``sector="symmetric"`` they are restricted to their mirror-symmetric combinations,
+    x = Q_yᵀ y, and the equations to the symmetric combinations of the rows,
+    F_s(x, λ) = Q_eᵀ F(Q_y x, λ), Q_y, Q_e the orthonormal bases of the symmetric sectors
+    of :func:`mirror_maps`.  At a symmetric state F is symmetric, so F_s = 0 is the whole
+    steady problem there; the restriction removes the centring multiplier and the
+    antisymmetric directions, so a symmetry-breaking bifurcation is not a singularity of
+    the continuation (it is a zero of the antisymmetric growth rate, a test function) and
+    the branch followed stays symmetric to round-off.  With ``sector="full"`` x = y
+    (asymmetric states; the centring multiplier, :data:`vesicle.dynamics.CENTRE`, fixes
+    the translation).  Only the filament's constraint row depends on λ (``geometry − λ``),
+    so F_λ is exact and one system serves every λ.
 
     Parameters
     ----------
@@ -378,7 +380,7 @@ class FilamentSystem:
     # --- states -------------------------------------------------------------------------
     def pack(self, rho, z, lam: dict) -> np.ndarray:
         """x of a contour and its multipliers (the filament force defaults to 0)."""
-        lam = {self.load: 0.0, "drift": 0.0, **dict(lam)}
+        lam = {self.load: 0.0, **dict.fromkeys(CENTRE, 0.0), **dict(lam)}
         lam = {k: lam[k] for k in self.lay.names}
         return self.qy.T @ self.lay.pack(np.asarray(rho), np.asarray(z), lam)
 

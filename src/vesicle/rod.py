@@ -22,8 +22,9 @@ Whole branches (:func:`symmetric_run`, :func:`one_tube_run`)
 
 The force (all as f = F R0/(4πκ))
     ``force``
-        the estimate that converges: ``force_axial`` below where the rod pushes, exactly 0
-        where it is released (:func:`converging_force`).
+        the estimate that converges: ``force_energy`` below where the rod pushes
+        (``force_axial`` where that is not computed), exactly 0 where it is released
+        (:func:`converging_force`).
     ``force_multiplier``
         the Lagrange multiplier, f = F/(4π).  It carries a bias from spreading the point
         force over the polar cap of the pole node that shrinks only slowly as the grading
@@ -36,7 +37,8 @@ The force (all as f = F R0/(4πκ))
         f = 2 dG/dℓ (G in 8πκ) along the branch: on the symmetric branch G on the
         shapes x ± δ x_ℓ of the branch tangent x_ℓ (one solve with the Jacobian at the
         point), δ = :data:`TANGENT_DELTA`; on the one-tube branch central differences
-        over two states solved at ℓ ± :data:`ENERGY_DELTA` (:func:`_energy_force`).
+        over two states solved at ℓ ± δ, δ the first of :data:`ENERGY_DELTAS` at which
+        both solves converge (:func:`_energy_force`).
         G is the bending energy E at fixed area and volume, and E + pV/(8π) at fixed
         area and imposed pressure (:func:`free_energy`; the work of the rod goes into both).
     ``force_axial``
@@ -53,7 +55,8 @@ The force (all as f = F R0/(4πκ))
         pole it reduces to −ρ ∂_s H = F/(2πκ), the content of Eqs. 13–14, and on a long
         tube of radius R at P = 0 to the tether force 2πκ/R.  It is evaluated on the smooth
         body of the vesicle (median over the nodes with ρ ≥ ρ_max/2), far from the singular
-        poles.  It converges with N, and 2 dE/dℓ converges to it; the multiplier carries a
+        poles.  It converges with N, and 2 dE/dℓ converges to it (faster where thin tubes
+        meet the body through narrow necks); the multiplier carries a
         resolution-independent bias of about +10 % (+4 % on thin tubes) from the pole-node
         discretisation of δ0 (see ``docs/rod.md``).
 
@@ -125,7 +128,7 @@ from .continuation import (
     null_vector,
     switch_branch,
 )
-from .dynamics import Problem
+from .dynamics import CENTRE, Problem
 from .errors import ParameterError, check_choice, check_finite, check_range
 from .gauge import DEFAULT as DEFAULT_GAUGE
 from .gauge import EQUAL as EQUAL_GAUGE
@@ -188,6 +191,11 @@ RESOLUTION_TOL = 0.02
 #: on the symmetric branch, and between two solved states on the one-tube branch
 TANGENT_DELTA = 1e-4
 ENERGY_DELTA = 0.01
+
+#: the smaller half-widths tried in turn where a solve at ℓ ± ENERGY_DELTA fails (at
+#: v = 0.95, ℓ = 7, N = 240 the one-tube state at ℓ ± 0.01 collapses in the Newton
+#: iteration; ± 0.003 and ± 0.001 give 36.98909 and 36.98900)
+ENERGY_DELTAS = (ENERGY_DELTA, 0.003, 0.001)
 
 #: iteration budgets of one continuation step and of a one-tube seed (Newton from a
 #: neighbouring state needs 10–30; a step that has not converged by then is halved)
@@ -454,24 +462,39 @@ def _peak(y: np.ndarray) -> float:
     return mid - (hi - lo) ** 2 / (8.0 * curv)
 
 
-def converging_force(multiplier: float, axial: float) -> float:
-    """The rod force f reported as ``force``: the axial first integral ``axial`` where the
-    rod pushes (it converges with the shape, at the order of the energy; the multiplier
-    carries the lattice bias of the discrete point load), exactly 0 where the rod is
-    released (multiplier 0: the vesicle is longer than the rod)."""
+def converging_force(multiplier: float, axial: float, energy: float = math.nan) -> float:
+    """The rod force f reported as ``force``: exactly 0 where the rod is released
+    (multiplier 0: the vesicle is longer than the rod); where it pushes, 2 dG/dℓ
+    (``energy``) if it is known, else the axial first integral ``axial``.
+
+    Both converge with the shape (the multiplier carries the lattice bias of the discrete
+    point load).  The first integral, evaluated on the body, carries the truncation error
+    of every neck between the pole and the body; 2 dG/dℓ converges with the energy.  At
+    v = 0.95, ℓ = 7 (tubes of radius 0.014) N = 120 puts the first integral 1.1 % below
+    its limit and 2 dG/dℓ 0.08 % above it; at v ≤ 0.9 both are within 1.5e-4 (README)."""
     if multiplier == 0.0:
         return 0.0
+    if math.isfinite(energy):
+        return float(energy)
     return float(axial)
 
 
-def analyse(result: Result) -> dict:
+def analyse(result: Result, force_energy: float | None = None) -> dict:
     """Rod measurements of a state (the command line adds them to its JSON).
+
+    Parameters
+    ----------
+    result : a state of :func:`relax_rod` or of a branch.
+    force_energy : 2 dG/dℓ along the branch through it, if known; None computes it
+        (:func:`branch_force_energy`: one solve with the Jacobian on a symmetric state,
+        two Newton solves on an asymmetric one).
 
     Returns
     -------
-    dict with ``force`` (:func:`converging_force`: the axial first integral where the rod
-    pushes, 0 where it is released), ``force_multiplier`` (the Lagrange multiplier,
-    f = F/4π), ``force_eq15`` (Eq. 15, mean of the poles)
+    dict with ``force`` (:func:`converging_force`: 2 dG/dℓ where the rod pushes, the
+    axial first integral where that is unknown, 0 where it is released),
+    ``force_energy``, ``force_multiplier`` (the Lagrange multiplier, f = F/4π),
+    ``force_eq15`` (Eq. 15, mean of the poles)
     with ``force_eq15_bottom``/``_top`` and the radii ``rho1``, ``rho2`` used,
     ``force_axial`` (first integral on the body) and its ``force_axial_spread``,
     ``pole_separation``, ``rod_length``, ``morphology`` (name) and ``morphology_code``,
@@ -482,8 +505,11 @@ def analyse(result: Result) -> dict:
     multiplier = result.multipliers.get("rod_force", 0.0) / FORCE_UNIT
     morph = classify(result)
     ax, spread = _axial_summary(result)
+    if force_energy is None:
+        force_energy = branch_force_energy(result) if result.converged else math.nan
     out = {
-        "force": converging_force(multiplier, ax),
+        "force": converging_force(multiplier, ax, force_energy),
+        "force_energy": float(force_energy),
         "force_multiplier": float(multiplier),
         **eq15_force(geo),
         "eq15_nodes": f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
@@ -1180,10 +1206,11 @@ def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: flo
     On the mirror-symmetric states by the branch tangent
     (:meth:`vesicle.mirror.FilamentSystem.branch_derivative`, one solve with the
     Jacobian at the state, half-width :data:`TANGENT_DELTA`).  On all states (the
-    one-tube branch) by central differences of G over two states solved at
-    ℓ ± :data:`ENERGY_DELTA`: there the Jacobian of the whole space has a small
-    eigenvalue near the branch point (the mirror-antisymmetric direction, which the
-    symmetric sector removes), so the tangent amplifies the round-off of the residual
+    one-tube branch) by central differences of G over two states solved at ℓ ± δ (δ the
+    first of :data:`ENERGY_DELTAS` at which both converge): there the Jacobian of the
+    whole space has a small eigenvalue near the branch point (the mirror-antisymmetric
+    direction, which the symmetric sector removes), so the tangent amplifies the round-off
+    of the residual
     (at v = 0.95, ℓ = 3.6, N = 240 the tangent gave 10.59 to 11.33 on states converged
     to the same tolerance, against an axial force of 11.31)."""
     if symmetric:
@@ -1192,14 +1219,19 @@ def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: flo
         return 2.0 * sysr.branch_derivative(
             x, state.ell, lambda geo: shape_free_energy(problem, geo), h=TANGENT_DELTA
         )
-    energies = []
-    for sign in (-1.0, 1.0):
-        ell = state.ell + sign * ENERGY_DELTA
-        res = _solve(problem, state, ell, False, tol, wall)
-        if not _valid(res, ell):
-            return math.nan
-        energies.append(free_energy(res))
-    return (energies[1] - energies[0]) / ENERGY_DELTA  # 2 (G+ − G−)/(2δ)
+    t0 = time.perf_counter()
+    for delta in ENERGY_DELTAS:
+        energies = []
+        for sign in (-1.0, 1.0):
+            ell = state.ell + sign * delta
+            left = wall - (time.perf_counter() - t0)
+            res = _solve(problem, state, ell, False, tol, left) if left > 0 else None
+            if res is None or not _valid(res, ell):
+                break
+            energies.append(free_energy(res))
+        if len(energies) == 2:
+            return (energies[1] - energies[0]) / delta  # 2 (G+ − G−)/(2δ)
+    return math.nan
 
 
 def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy: float):
@@ -1222,7 +1254,7 @@ def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy:
     a = None
     if ok and geo.pole_distance > 0:
         try:
-            a = analyse(result)
+            a = analyse(result, force_energy=f_energy)
         except (FloatingPointError, ValueError, ZeroDivisionError):
             a = None
     if a is not None and result.status == "converged":
@@ -1458,8 +1490,9 @@ def _mirrored(result: Result) -> Result:
     c = result.contour
     contour = Contour(c.rho[::-1].copy(), -c.z[::-1])
     lam = dict(result.multipliers)
-    if "drift" in lam:
-        lam["drift"] = -lam["drift"]
+    for k in CENTRE:
+        if k in lam:
+            lam[k] = -lam[k]
     return replace(result, contour=contour, multipliers=lam)
 
 
@@ -1548,7 +1581,11 @@ def _asymmetric_branch(problem, free, ells, sym: dict, n, tol, max_wall_per_poin
 _FLOAT_VARS = {
     "energy": ("energy", "bending energy (Eq. 1)"),
     "free_energy": ("energy", "bending energy + p V/(8 pi) at imposed pressure, else = energy"),
-    "force": ("force", "rod force f = F R0/(4 pi kappa): the axial first integral, 0 if free"),
+    "force": (
+        "force",
+        "rod force f = F R0/(4 pi kappa): 2 dG/d ell (the axial first integral where that "
+        "is not known), 0 if free",
+    ),
     "force_multiplier": ("force", "rod force f = F R0/(4 pi kappa), Lagrange multiplier"),
     "force_eq15": ("force", "rod force from the pole curvature at rho1, rho2, Eq. 15"),
     "force_energy": ("force", "rod force 2 dG/d ell (G = free_energy) along the branch"),

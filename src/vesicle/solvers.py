@@ -40,12 +40,14 @@ import scipy.sparse.linalg as spla
 from scipy.spatial import cKDTree
 
 from .dynamics import (
+    CENTRE,
     Problem,
     constraint_gradients,
     constraint_values,
     fixed_fields,
     multiplier_fields,
     node_velocity,
+    rod_load,
     velocity_adjoint,
 )
 from .errors import ParameterError, check_range
@@ -196,11 +198,11 @@ def constraint_scale(problem: Problem, name: str) -> float:
 
 
 def _constraints_met(geo: Geometry, problem: Problem) -> float:
-    """Largest relative constraint violation (drift excluded)."""
+    """Largest relative constraint violation (the centring excluded)."""
     vals = constraint_values(geo, problem)
     worst = 0.0
     for name, val in vals.items():
-        if name == "drift":
+        if name in CENTRE:
             continue
         if name == "rod_force":
             val = min(val, 0.0)  # the rod only pushes: a longer vesicle meets it
@@ -255,9 +257,9 @@ def bad_shape(geo: Geometry, gauge: Gauge = EQUAL) -> str:
 # --------------------------------------------------------------------------------------
 def _explicit_multipliers(geo, problem, v0, gauge, gamma):
     """Multipliers making every constraint rate −γ(C − C0) for ṙ from v0 + Σλφ (Eq. 6)."""
-    phis = multiplier_fields(geo, problem)
-    grads = constraint_gradients(geo, problem)
-    vals = constraint_values(geo, problem)
+    phis = multiplier_fields(geo, problem, explicit=True)
+    grads = constraint_gradients(geo, problem, explicit=True)
+    vals = constraint_values(geo, problem, explicit=True)
     names = list(phis)
     adj = {j: velocity_adjoint(geo, grads[j]) for j in names}
     gauge_rate = {j: float(grads[j][0] @ gauge[0] + grads[j][1] @ gauge[1]) for j in names}
@@ -341,7 +343,7 @@ def explicit(
         gauge = _gauge_pull(geo, 0.01 / step_dt)
         lam, vn = _explicit_multipliers(geo, problem, v0, gauge, gamma)
         if asymmetric_kick and t < kick_time and "rod_force" in lam:
-            load = multiplier_fields(geo, problem)["rod_force"]
+            load = rod_load(geo)
             f = lam["rod_force"]
             vn = vn + asymmetric_kick * f * load * np.where(
                 np.arange(geo.n + 1) < geo.n // 2, -1, 1

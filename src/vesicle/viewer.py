@@ -231,7 +231,7 @@ def _relax_shape(ds: xr.Dataset) -> Shape:
     for name in ("rod_force", "ring_force"):
         if name in ds:
             force = float(ds[name].values)
-    if "filament_force" in ds.attrs:  # the family's reported force (the rod's axial one)
+    if "filament_force" in ds.attrs:  # the family's reported force (the rod's 2 dG/dl)
         force = float(ds.attrs["filament_force"])
     point = {k: problem[k] for k in ("v", "pressure", "rod", "ring") if problem.get(k) is not None}
     if problem.get("mode") != "area_volume":
