@@ -528,3 +528,25 @@ def test_one_tube_state_balances_its_poles_not_its_body():
     assert abs(res.multipliers["pole_imbalance"]) < 3e-3 * res.multipliers["rod_force"]
     # the paper's explicit scheme keeps the rigid drift
     assert res.problem.multipliers(explicit=True)[-1] == "drift"
+
+
+def test_a_rod_length_the_switched_run_skips_is_filled_from_its_neighbour():
+    """A rod length between two states of the switched one-tube run that the run did not
+    locate is followed from the nearest of them, and lands on the state the run gives
+    (v = 0.7, N = 60: the record at ℓ = 4.9 removed and filled again, energy to 1e-8)."""
+    problem = av(None)
+    free = rod._free_state(problem, "prolate", 60, None, rod.DEFAULT_TOL, 60.0)
+    ells = [4.5, 4.7, 4.9, 5.1]
+    sym = rod._symmetric_branch(problem, free, ells, rod.DEFAULT_TOL, 60.0, derivative=False)
+    switched, ell_bp, _ = rod._switched_branch(
+        problem, free, ells, sym, 60, rod.DEFAULT_TOL, 60.0, derivative=False
+    )
+    assert 4.5 < ell_bp < 4.7 and set(switched) == {4.7, 4.9, 5.1}
+    kept = {e: r for e, r in switched.items() if e != 4.9}
+    filled = dict(rod._switched_gaps(problem, kept, [4.9], rod.DEFAULT_TOL, 60.0, False))
+    assert set(filled) == {4.9}
+    assert filled[4.9]["energy"] == pytest.approx(switched[4.9]["energy"], abs=1e-8)
+    assert filled[4.9]["one_tube_source"] == rod.ONE_TUBE_SOURCES.index("switched_branch")
+    assert filled[4.9]["asymmetry"] > rod.ASYMMETRY_THRESHOLD
+    # nothing is extrapolated past the run's last state
+    assert rod._switched_gaps(problem, kept, [5.3], rod.DEFAULT_TOL, 60.0, False) == []

@@ -1553,12 +1553,50 @@ def _switched_branch(
     return records, ell_bp, one.message
 
 
+def _switched_gaps(problem, switched: dict, missing, tol, max_wall_per_point, derivative):
+    """(ℓ, record) of the rod lengths in ``missing`` that lie between two states of the
+    switched run but that it did not locate (the corrector at fixed ℓ failed between two
+    of its steps: v = 0.925, ℓ = 6.8, N = 120), each followed from the nearest state of
+    the run (:func:`_follow` on all states); those not reached, or reached on a
+    mirror-symmetric state, are left out."""
+    found = sorted(e for e in switched if "_state" in switched[e])
+    if len(found) < 2:
+        return []
+    out = []
+    for ell in (e for e in missing if found[0] < e < found[-1]):
+        near = min(found, key=lambda e, ell=ell: abs(e - ell))
+        t0 = time.perf_counter()
+        reached, _ = _follow(
+            problem,
+            switched[near]["_state"],
+            [ell],
+            symmetric=False,
+            tol=tol,
+            max_wall=max_wall_per_point,
+        )
+        if ell not in reached:
+            continue
+        state, newton = reached[ell]
+        if asymmetry(state.result.geometry) <= ASYMMETRY_THRESHOLD:
+            continue
+        fe = math.nan
+        if derivative:
+            fe = _energy_force(problem, state, False, tol, max_wall_per_point)
+        rec = _point_record(state.result, ell, time.perf_counter() - t0, newton, fe)
+        rec["on_one_tube_branch"] = 1
+        rec["one_tube_source"] = ONE_TUBE_SOURCES.index("switched_branch")
+        rec["_state"] = state
+        out.append((ell, rec))
+    return out
+
+
 def _asymmetric_branch(problem, free, ells, sym: dict, n, tol, max_wall_per_point, derivative=True):
     """Records of the one-tube branch; the symmetric records where it is not found; the
     branch point's ℓ (NaN if none) and how the branch was obtained.
 
     Above the symmetric branch point the one-tube branch switched onto there
-    (:func:`_switched_branch`); the rod lengths it does not reach from the separately
+    (:func:`_switched_branch`, its gaps filled by :func:`_switched_gaps`); the rod lengths
+    it does not reach from the separately
     seeded start (:func:`_seeded_branch`), as everywhere if the symmetric branch has no
     branch point below the longest rod; below the branch point the symmetric state.
     """
@@ -1571,6 +1609,9 @@ def _asymmetric_branch(problem, free, ells, sym: dict, n, tol, max_wall_per_poin
         missing = [e for e in ells if e > ell_bp and e not in switched]
     else:
         missing = list(ells)
+    for ell, rec in _switched_gaps(problem, switched, missing, tol, max_wall_per_point, derivative):
+        records[ell] = rec
+        missing.remove(ell)
     if missing:
         records.update(
             _seeded_branch(problem, missing, sym, n, tol, max_wall_per_point, derivative)
