@@ -36,13 +36,7 @@ from vesicle.dynamics import Problem
 from vesicle.gauge import Gauge
 from vesicle.io import status_code, write_netcdf
 from vesicle.limits import capped_cylinder_ell
-from vesicle.rod import (
-    analyse,
-    critical_lengths,
-    relax_rod,
-    rod_branch,
-    rod_branches,
-)
+from vesicle.rod import analyse, critical_lengths, relax_rod, rod_branch, rod_branches
 
 FORCES = ("force", "force_axial", "force_energy", "force_eq15")
 TABLE_ELLS = (3.9, 4.0, 4.2, 4.4, 4.6, 4.8, 5.0, 5.5, 6.0, 6.5, 7.0)

@@ -30,7 +30,7 @@ multipliers (:data:`CENTRE`):
     (v = 0.7, ℓ = 6, one tube: drift 0.11 and 0.068 at N = 120 and 240, the axial force
     spread 8.6e-3 and 5.3e-3 and σ converging at first order); the imbalance balances it
     at the poles, where the error sits (spread 5.7e-4, 1.0e-4, 3.5e-5 at N = 120, 240,
-    480; σ at third order).  On a mirror-symmetric state both vanish.
+    480; σ at order 2.8).  On a mirror-symmetric state both vanish.
 """
 
 from __future__ import annotations
@@ -155,6 +155,15 @@ def rod_load(geo: Geometry) -> np.ndarray:
     return load
 
 
+def rod_imbalance_load(geo: Geometry) -> np.ndarray:
+    """Normal velocity per unit force d of pushing pole N harder and pole 0 less hard
+    (F + d and F − d): :func:`rod_load` with its sign flipped at pole 0.  The field of
+    the ``pole_imbalance`` multiplier and of the explicit scheme's asymmetric start."""
+    load = rod_load(geo)
+    load[..., 0] = -load[..., 0]
+    return load
+
+
 def ring_load(geo: Geometry) -> np.ndarray:
     """Normal velocity per unit total radial force F of a ring at the equator node N/2.
 
@@ -184,9 +193,7 @@ def multiplier_fields(
         elif name == "drift":
             out[name] = geo.normal[1]
         elif name == "pole_imbalance":
-            load = rod_load(geo)
-            load[..., 0] = -load[..., 0]
-            out[name] = load
+            out[name] = rod_imbalance_load(geo)
     return out
 
 

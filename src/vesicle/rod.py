@@ -55,8 +55,8 @@ The force (all as f = F R0/(4πκ))
         pole it reduces to −ρ ∂_s H = F/(2πκ), the content of Eqs. 13–14, and on a long
         tube of radius R at P = 0 to the tether force 2πκ/R.  It is evaluated on the smooth
         body of the vesicle (median over the nodes with ρ ≥ ρ_max/2), far from the singular
-        poles.  It converges with N, and 2 dE/dℓ converges to it (faster where thin tubes
-        meet the body through narrow necks); the multiplier carries a
+        poles.  It converges with N to the limit of 2 dE/dℓ, more slowly where thin tubes
+        meet the body through narrow necks; the multiplier carries a
         resolution-independent bias of about +10 % (+4 % on thin tubes) from the pole-node
         discretisation of δ0 (see ``docs/rod.md``).
 
@@ -1596,9 +1596,9 @@ def _asymmetric_branch(problem, free, ells, sym: dict, n, tol, max_wall_per_poin
 
     Above the symmetric branch point the one-tube branch switched onto there
     (:func:`_switched_branch`, its gaps filled by :func:`_switched_gaps`); the rod lengths
-    it does not reach from the separately
-    seeded start (:func:`_seeded_branch`), as everywhere if the symmetric branch has no
-    branch point below the longest rod; below the branch point the symmetric state.
+    it does not reach from the separately seeded start (:func:`_seeded_branch`), as
+    everywhere if the symmetric branch has no branch point below the longest rod; below
+    the branch point the symmetric state.
     """
     records = dict(sym)
     switched, ell_bp, message = _switched_branch(

@@ -47,7 +47,7 @@ from .dynamics import (
     fixed_fields,
     multiplier_fields,
     node_velocity,
-    rod_load,
+    rod_imbalance_load,
     velocity_adjoint,
 )
 from .errors import ParameterError, check_range
@@ -343,11 +343,7 @@ def explicit(
         gauge = _gauge_pull(geo, 0.01 / step_dt)
         lam, vn = _explicit_multipliers(geo, problem, v0, gauge, gamma)
         if asymmetric_kick and t < kick_time and "rod_force" in lam:
-            load = rod_load(geo)
-            f = lam["rod_force"]
-            vn = vn + asymmetric_kick * f * load * np.where(
-                np.arange(geo.n + 1) < geo.n // 2, -1, 1
-            )
+            vn = vn + asymmetric_kick * lam["rod_force"] * rod_imbalance_load(geo)
         sigma_guess = lam.get("sigma", problem.tension)
         if step % check_every == 0 or step == 1:
             residual = float(np.max(np.abs(vn)))
