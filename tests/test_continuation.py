@@ -301,6 +301,34 @@ def test_user_test_function_zero_and_a_jump():
     assert jump.status == "discontinuous"
 
 
+def test_a_location_iterate_evaluates_only_the_test_it_locates():
+    """The other test functions of a location iterate (growth rates from an eigenvalue
+    problem, in the filament systems) are not computed; the branch's points and the
+    located point still have all of them."""
+    seen = {"x1": [], "other": []}
+
+    def x1(p):
+        seen["x1"].append(p.lam)
+        return p.x[0] - 2.0
+
+    def other(p):
+        seen["other"].append(p.lam)
+        return p.x[1] + 1.0
+
+    br = continue_branch(
+        exp_fold(),
+        np.array([0.1, 0.9]),
+        0.1,
+        Settings(ds=0.05, lam_min=0.05, max_steps=300),
+        tests={"x1": x1, "other": other},
+    )
+    (zero,) = br.specials("zero", "x1")
+    assert abs(zero.x[0] - 2.0) < 1e-8
+    assert len(seen["x1"]) > len(seen["other"]) + 3  # the iterates: x1 only
+    assert abs(zero.tests["other"] - (zero.x[1] + 1.0)) < 1e-15
+    assert len(br.tests["other"]) == br.lam.size
+
+
 # ----------------------------------------------------------------------------------------
 # step control, start, restart, result
 # ----------------------------------------------------------------------------------------

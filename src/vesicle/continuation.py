@@ -196,7 +196,7 @@ class Point:
     orientation: int
     newton: int
     s: float
-    tests: dict[str, float] = field(default_factory=dict)
+    tests: Mapping[str, float] = field(default_factory=dict)
     #: the LU of [[F_x, F_λ], [row]] here, made on the first chord step from this point
     chord_lu: spla.SuperLU | None = field(default=None, repr=False)
 
@@ -211,6 +211,31 @@ class Point:
 
 #: a test function: a smooth scalar of a converged point whose zeros are special points
 TestFunction = Callable[[Point], float]
+
+
+class PointTests(Mapping):
+    """The test-function values of a point, each evaluated when first read.
+
+    A location iterate needs one of them (the one it locates); the others, e.g. growth
+    rates from an eigenvalue problem, are computed only if read (a point stored on the
+    branch or a located special point reads them all)."""
+
+    def __init__(self, tests: Mapping[str, TestFunction], point: Point):
+        self._tests = tests
+        self._point = point
+        self._values: dict[str, float] = {}
+
+    def __getitem__(self, name: str) -> float:
+        if name not in self._values:
+            self._values[name] = float(self._tests[name](self._point))
+        return self._values[name]
+
+    def __iter__(self):
+        return iter(self._tests)
+
+    def __len__(self) -> int:
+        return len(self._tests)
+
 
 #: the check of a new point against the previous one: None to accept, else the reason
 Check = Callable[[Point, Point], str | None]
@@ -244,7 +269,7 @@ class SpecialPoint:
         return self.point.x
 
     @property
-    def tests(self) -> dict[str, float]:
+    def tests(self) -> Mapping[str, float]:
         return self.point.tests
 
 
@@ -483,7 +508,7 @@ class _Engine:
             newton=newton,
             s=s,
         )
-        p.tests = {k: float(fn(p)) for k, fn in self.tests.items()}
+        p.tests = PointTests(self.tests, p)
         return p
 
     def step(self, a: Point, h: float) -> Point | None:
