@@ -1192,12 +1192,29 @@ def branch_force_energy(result: Result, tol: float = DEFAULT_TOL, wall: float = 
     return _energy_force(result.problem, state, symmetric, tol, wall)
 
 
-@lru_cache(maxsize=4)
-def _derivative_system(problem: Problem, n: int, tol: float) -> _RodSystem:
-    """The symmetric-sector rod system of :func:`_energy_force`, built once per (problem
-    without its rod length, N, tol) rather than at every point of a branch (4 ms at
-    N = 120).  Only its residual and Jacobian are used: no deadline is ever set on it."""
-    return _RodSystem(problem, n, tol, problem.gauge, "symmetric")
+@lru_cache(maxsize=8)
+def _derivative_system(
+    problem: Problem, n: int, tol: float, sector: str = "symmetric"
+) -> _RodSystem:
+    """The rod system of :func:`_energy_force` in one sector, built once per (problem
+    without its rod length, N, tol, sector) rather than at every point of a branch (4 ms
+    at N = 120).  Only its residual, Jacobian and Newton solves are used: no deadline is
+    ever set on it."""
+    return _RodSystem(problem, n, tol, problem.gauge, sector)
+
+
+def _neighbour(problem, state: _State, ell: float, tol: float, wall: float):
+    """The held state at ℓ next to ``state`` on its branch: Newton's method on the steady
+    system of the whole space from ``state`` (a few sparse solves), or, if that fails,
+    the pseudo-transient :func:`_solve`.  None if neither gives a held state at ℓ."""
+    sysf = _derivative_system(replace(problem, rod=None), state.contour.n, tol, "full")
+    x = sysf.solve_at(sysf.x_of(state.result), ell)
+    if x is not None:
+        res = sysf.result(x, ell)
+        if _valid(res, ell) and res.multipliers.get("rod_force", 0.0) > 0.0:
+            return res
+    res = _solve(problem, state, ell, False, tol, wall) if wall > 0 else None
+    return res if res is not None and _valid(res, ell) else None
 
 
 def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: float) -> float:
@@ -1206,13 +1223,13 @@ def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: flo
     On the mirror-symmetric states by the branch tangent
     (:meth:`vesicle.mirror.FilamentSystem.branch_derivative`, one solve with the
     Jacobian at the state, half-width :data:`TANGENT_DELTA`).  On all states (the
-    one-tube branch) by central differences of G over two states solved at ℓ ± δ (δ the
-    first of :data:`ENERGY_DELTAS` at which both converge): there the Jacobian of the
-    whole space has a small eigenvalue near the branch point (the mirror-antisymmetric
-    direction, which the symmetric sector removes), so the tangent amplifies the round-off
-    of the residual
-    (at v = 0.95, ℓ = 3.6, N = 240 the tangent gave 10.59 to 11.33 on states converged
-    to the same tolerance, against an axial force of 11.31)."""
+    one-tube branch) by central differences of G over two states solved at ℓ ± δ
+    (:func:`_neighbour`; δ the first of :data:`ENERGY_DELTAS` at which both converge):
+    there the Jacobian of the whole space has a small eigenvalue near the branch point
+    (the mirror-antisymmetric direction, which the symmetric sector removes), so the
+    tangent amplifies the round-off of the residual (at v = 0.95, ℓ = 3.6, N = 240 the
+    tangent gave 10.59 to 11.33 on states converged to the same tolerance, against an
+    axial force of 11.31)."""
     if symmetric:
         sysr = _derivative_system(replace(problem, rod=None), state.contour.n, tol)
         x = sysr.x_of(state.result)
@@ -1224,9 +1241,8 @@ def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: flo
         energies = []
         for sign in (-1.0, 1.0):
             ell = state.ell + sign * delta
-            left = wall - (time.perf_counter() - t0)
-            res = _solve(problem, state, ell, False, tol, left) if left > 0 else None
-            if res is None or not _valid(res, ell):
+            res = _neighbour(problem, state, ell, tol, wall - (time.perf_counter() - t0))
+            if res is None:
                 break
             energies.append(free_energy(res))
         if len(energies) == 2:
