@@ -11,6 +11,7 @@
 
 
 rule boundaries_point:
+    priority: PRIORITY["sweep"]
     output:
         f"results/boundaries/{{family}}/{SWEEP_PATTERN}.nc",
     log:
@@ -32,6 +33,7 @@ rule boundaries_point:
 rule boundaries_assemble:
     input:
         lambda wildcards: boundary_pieces(wildcards.family),
+    priority: PRIORITY["sweep"]
     output:
         "results/{family}_boundaries.nc",
     log:

@@ -192,3 +192,18 @@ def sweep_summaries():
             summary = json.loads(nc.getncattr("summary"))
         lines.append(format_summary(summary, f"{family} phase ({path})"))
     return lines
+
+
+# The order in which ready jobs start on the -j cores: the longest first (the
+# longest-processing-time rule), then the drawings of those results, and last the sweep and
+# boundary jobs, many short ones that keep both cores busy to the end and feed the one
+# chain that must run after all of them (joining the pieces, drawing Figs. 2b and 3c).
+# Without it the longest job (Fig. 4's measured rates) may start last and run alone, or
+# the drawings wait until the end.  Snakemake starts ready jobs of higher priority first.
+PRIORITY = {
+    "impurity_fig4": 50,
+    "impurity_run": 40,
+    "long_data": 35,  # the data of Figs. 1, 2c and 3a-b: one long job each
+    "drawing": 32,  # the figures of those (ready before the sweeps end)
+    "sweep": 30,  # the sweep and boundary jobs and what joins them into the diagrams
+}

@@ -71,6 +71,7 @@ IMPURITY_FIG_RE = "|".join(IMPURITY_FIGS)
 
 
 rule impurity_fig4:
+    priority: PRIORITY["impurity_fig4"]
     output:
         png=report(
             "results/figures/fig4.png",
@@ -99,6 +100,7 @@ rule impurity_fig4:
 
 
 rule impurity_run:
+    priority: PRIORITY["impurity_run"]
     output:
         "results/impurity/{fig}.nc",
     log:
@@ -117,6 +119,7 @@ rule impurity_run:
 
 
 rule impurity_figure:
+    priority: PRIORITY["drawing"]
     input:
         "results/impurity/{fig}.nc",
     output:
@@ -149,6 +152,7 @@ rule impurity_figure:
 
 
 rule impurity_summary:
+    priority: PRIORITY["drawing"]
     input:
         expand("results/impurity/{fig}.nc", fig=IMPURITY_FIGS),
     output:

@@ -5,6 +5,7 @@
 
 
 rule phase_branch:
+    priority: PRIORITY["sweep"]
     output:
         f"results/sweep/{{family}}/{SWEEP_PATTERN}.nc",
     log:
@@ -26,6 +27,7 @@ rule phase_branch:
 rule phase_assemble:
     input:
         lambda wildcards: sweep_pieces(wildcards.family),
+    priority: PRIORITY["sweep"]
     output:
         "results/{family}_phase.nc",
     log:
@@ -44,6 +46,7 @@ rule phase_figure_rod:
     input:
         phase="results/rod_phase.nc",
         boundaries="results/rod_boundaries.nc",
+    priority: PRIORITY["sweep"]
     output:
         png=report(
             "results/figures/fig2b_rod_phase.png",
@@ -68,6 +71,7 @@ rule phase_figure_ring:
     input:
         phase="results/ring_phase.nc",
         boundaries="results/ring_boundaries.nc",
+    priority: PRIORITY["sweep"]
     output:
         png=report(
             "results/figures/fig3c_ring_phase.png",

@@ -24,6 +24,7 @@ include: "ring_common.smk"
 
 
 rule ring_fig3_data:
+    priority: PRIORITY["long_data"]
     output:
         "results/ring/fig3ab.nc",
     log:
@@ -40,6 +41,7 @@ rule ring_fig3_data:
 
 
 rule ring_fig3a_full:
+    priority: PRIORITY["long_data"]
     output:
         "results/ring/fig3a_full.nc",
     log:
@@ -56,6 +58,7 @@ rule ring_fig3a_full:
 
 
 rule ring_fig3_figures:
+    priority: PRIORITY["drawing"]
     input:
         grid="results/ring/fig3ab.nc",
         full="results/ring/fig3a_full.nc",

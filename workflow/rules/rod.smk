@@ -60,6 +60,7 @@ ROD_JOBS = {
 
 
 rule rod_fig1_data:
+    priority: PRIORITY["long_data"]
     output:
         "results/rod/fig1.nc",
     log:
@@ -76,6 +77,7 @@ rule rod_fig1_data:
 
 
 rule rod_fig2c_data:
+    priority: PRIORITY["long_data"]
     output:
         "results/rod/fig2c.nc",
     log:
@@ -97,6 +99,7 @@ rule rod_fig2a_data:
         boundaries=(
             ["results/rod_boundaries.nc"] if ROD_FIG2A_BOUNDARIES["source"] == "file" else []
         ),
+    priority: PRIORITY["sweep"]
     output:
         "results/rod/fig2a.nc",
     log:
@@ -111,6 +114,7 @@ rule rod_fig2a_data:
 
 
 rule rod_fig1_plot:
+    priority: PRIORITY["drawing"]
     input:
         "results/rod/fig1.nc",
     output:
@@ -134,6 +138,7 @@ rule rod_fig1_plot:
 
 
 rule rod_fig2a_plot:
+    priority: PRIORITY["sweep"]
     input:
         "results/rod/fig2a.nc",
     output:
@@ -157,6 +162,7 @@ rule rod_fig2a_plot:
 
 
 rule rod_fig2c_plot:
+    priority: PRIORITY["drawing"]
     input:
         "results/rod/fig2c.nc",
     output:
