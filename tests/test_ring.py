@@ -110,6 +110,33 @@ def test_reduced_pencil_keeps_the_finite_spectrum(case):
     np.testing.assert_allclose(reduced, whole, rtol=1e-6, atol=1e-9 * scale)
 
 
+def test_a_continuation_point_keeps_its_jacobian_for_its_stability(monkeypatch):
+    """The growth rates of a state of the continuation system are those of
+    linear_stability on its Result, from the Jacobian the point already has (one
+    finite-difference Jacobian per point, not two)."""
+    from vesicle import mirror, ring
+    from vesicle.gauge import RING
+
+    res = relax_ring(Problem(v=V, ring=1.0), "prolate", n=24)
+    sysr = ring._RingSystem(V, 24, 1e-8, RING)
+    x = sysr.x_of(res)
+    sysr.jacobian(x, 1.0)
+    calls = []
+    original = mirror.FastSystem.jacobian
+    monkeypatch.setattr(
+        mirror.FastSystem,
+        "jacobian",
+        lambda self, *a, **k: calls.append(1) or original(self, *a, **k),
+    )
+    mine = sysr.stability(x, 1.0)
+    assert not calls  # the point's Jacobian was used
+    direct = linear_stability(sysr.result(x, 1.0), sysr.eps)
+    assert calls  # computed afresh
+    scale = float(np.max(np.abs(direct.rates)))
+    np.testing.assert_allclose(mine.rates, direct.rates, rtol=1e-6, atol=1e-9 * scale)
+    np.testing.assert_array_equal(mine.parity, direct.parity)
+
+
 def test_antisymmetric_growth_rate_matches_a_dynamic_run(prolate):
     """Past its force maximum the symmetric prolate is unstable to a mirror-antisymmetric
     mode (stable within the symmetric sector); a small antisymmetric kick grows in a

@@ -31,6 +31,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
@@ -125,20 +126,25 @@ def stability_attrs(long_name: str) -> dict:
     }
 
 
-def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float):
+def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float, jac=None):
     """(J, B) of the linearised constrained dynamics B ẏ = −J y (module docstring), with
-    the unknowns and rows of :class:`vesicle.solvers.FastSystem` (the gauge's included)."""
-    sysm = FastSystem(problem, contour.n)
-    lay = sysm.lay
-    y = lay.pack(contour.rho, contour.z, lam)
-    r, geo, _ = sysm.residual(y, y, 0.0)
-    jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps).toarray()
+    the unknowns and rows of :class:`vesicle.solvers.FastSystem` (the gauge's included);
+    ``jac``, if given, is J at this state, already computed (a continuation point's)."""
     n = contour.n
+    if jac is None:
+        sysm = FastSystem(problem, n)
+        lay = sysm.lay
+        y = lay.pack(contour.rho, contour.z, lam)
+        r, geo, _ = sysm.residual(y, y, 0.0)
+        jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps)
+    else:
+        geo = Geometry(contour.rho, contour.z)
+    jac = jac.toarray() if sp.issparse(jac) else np.asarray(jac, dtype=float)
     b = np.zeros_like(jac)
     n_r, n_z = geo.normal
     i = np.arange(1, n)
     b[i, i - 1] = n_r[1:-1]
-    b[np.arange(n + 1), lay.n_rho + np.arange(n + 1)] = n_z
+    b[np.arange(n + 1), (n - 1) + np.arange(n + 1)] = n_z  # ρ_1..ρ_{N−1}, then z_0..z_N
     return jac, b, geo
 
 
@@ -152,9 +158,12 @@ def mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     the centring (−).
     Returns (target, sign) of each unknown and of each equation.
     """
-    names = problem.multipliers()
+    return _maps(problem.multipliers(), problem.gauge.extra(n), n)
+
+
+def _maps(names: tuple[str, ...], n_w: int, n: int):
+    """:func:`mirror_maps` for the multipliers ``names`` and ``n_w`` gauge unknowns."""
     m = len(names)
-    n_w = problem.gauge.extra(n)
     lam_sign = np.array([-1.0 if k in CENTRE else 1.0 for k in names])
     i = np.arange(1, n)
     k = np.arange(n + 1)
@@ -192,6 +201,18 @@ def sector_basis(to: np.ndarray, sign: np.ndarray, parity: int) -> np.ndarray:
     return np.array(cols).T
 
 
+@lru_cache(maxsize=16)
+def _sector_projectors(names: tuple[str, ...], n_w: int, n: int, parity: int):
+    """(Q_y, Q_eᵀ) of one mirror sector, sparse: the bases of :func:`sector_basis` of the
+    unknowns and of the equations, which depend only on the multipliers, the gauge's
+    unknowns and N (built once, not at every stability analysis of a branch)."""
+    y_to, y_sign, e_to, e_sign = _maps(names, n_w, n)
+    return (
+        sp.csc_matrix(sector_basis(y_to, y_sign, parity)),
+        sp.csr_matrix(sector_basis(e_to, e_sign, parity).T),
+    )
+
+
 def _finite_eigenvalues(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The finite eigenvalues μ of the pencil μ B y = A y (real parts).
 
@@ -222,7 +243,7 @@ def jacobian_step(n: int) -> float:
     return min(max(1e-8 * (240.0 / n) ** 2, 1e-9), 1e-6)
 
 
-def linear_stability(result: Result, eps: float | None = None) -> Stability:
+def linear_stability(result: Result, eps: float | None = None, jac=None) -> Stability:
     """Eigenvalues of the linearised constrained dynamics at ``result`` (module docstring).
 
     At a mirror-symmetric state the pencil commutes with the mirror, so it is split into
@@ -235,11 +256,13 @@ def linear_stability(result: Result, eps: float | None = None) -> Stability:
     result : a converged state (any problem: free, rod or ring).
     eps : step of the central differences of the Jacobian (default
         :func:`jacobian_step`).
+    jac : the Jacobian of the :class:`vesicle.solvers.FastSystem` rows at this state
+        with step ``eps``, if already computed (sparse or dense); else computed here.
     """
     problem = result.problem
     if eps is None:
         eps = jacobian_step(result.contour.n)
-    jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps)
+    jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps, jac)
     n = geo.n
     y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
 
@@ -257,8 +280,7 @@ def linear_stability(result: Result, eps: float | None = None) -> Stability:
     rates, parity = [], []
     if symmetric:
         for par in (1, -1):
-            qy = sp.csc_matrix(sector_basis(y_to, y_sign, par))
-            qe_t = sp.csr_matrix(sector_basis(e_to, e_sign, par).T)
+            qy, qe_t = _sector_projectors(problem.multipliers(), problem.gauge.extra(n), n, par)
             if qy.shape[1] != qe_t.shape[0]:
                 symmetric = False
                 break
@@ -374,6 +396,7 @@ class FilamentSystem:
         self.last_reason = ""
         self.stability_on = False
         self._state_cache: tuple | None = None
+        self._jac_cache: tuple | None = None
         self._stab: dict[bytes, Stability | None] = {}
         self.system = System(self.residual, self.jacobian, self.norm)
 
@@ -415,9 +438,15 @@ class FilamentSystem:
         return self.qe_t @ self._state(x, lam)[1]
 
     def full_jacobian(self, x: np.ndarray, lam: float):
-        """F_y of the whole space at x (sparse)."""
+        """F_y of the whole space at x (sparse); the last one is kept, for the stability
+        analysis of the same state (:meth:`stability`)."""
+        c = self._jac_cache
+        if c is not None and c[0] == lam and np.array_equal(c[1], x):
+            return c[2]
         y, f, geo, _ = self._state(x, lam)
-        return self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=self.eps)
+        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=self.eps)
+        self._jac_cache = (lam, x.copy(), jac)
+        return jac
 
     def jacobian(self, x: np.ndarray, lam: float):
         return self.qe_t @ self.full_jacobian(x, lam) @ self.qy, self.f_lam
@@ -495,7 +524,7 @@ class FilamentSystem:
         key = np.append(x, lam).tobytes()
         if key not in self._stab:
             try:
-                st = linear_stability(self.result(x, lam))
+                st = linear_stability(self.result(x, lam), self.eps, self.full_jacobian(x, lam))
             except CALLBACK_ERRORS:
                 st = None
             if len(self._stab) >= STABILITY_CACHE:
