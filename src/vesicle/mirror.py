@@ -43,6 +43,7 @@ from .dynamics import CENTRE, Problem
 from .geometry import Contour, Geometry
 from .solvers import (
     FastSystem,
+    Layout,
     Result,
     bad_shape,
     constraint_scale,
@@ -138,13 +139,14 @@ def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float, jac=None)
         r, geo, _ = sysm.residual(y, y, 0.0)
         jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps)
     else:
+        lay = Layout(n, problem.multipliers(), problem.gauge)
         geo = Geometry(contour.rho, contour.z)
     jac = jac.toarray() if sp.issparse(jac) else np.asarray(jac, dtype=float)
     b = np.zeros_like(jac)
     n_r, n_z = geo.normal
     i = np.arange(1, n)
     b[i, i - 1] = n_r[1:-1]
-    b[np.arange(n + 1), (n - 1) + np.arange(n + 1)] = n_z  # ρ_1..ρ_{N−1}, then z_0..z_N
+    b[np.arange(n + 1), lay.n_rho + np.arange(n + 1)] = n_z
     return jac, b, geo
 
 

@@ -1203,12 +1203,12 @@ def _derivative_system(
     return _RodSystem(problem, n, tol, problem.gauge, sector)
 
 
-def _neighbour(problem, state: _State, ell: float, tol: float, wall: float):
-    """The held state at ℓ next to ``state`` on its branch: Newton's method on the steady
-    system of the whole space from ``state`` (a few sparse solves), or, if that fails,
-    the pseudo-transient :func:`_solve`.  None if neither gives a held state at ℓ."""
-    sysf = _derivative_system(replace(problem, rod=None), state.contour.n, tol, "full")
-    x = sysf.solve_at(sysf.x_of(state.result), ell)
+def _neighbour(problem, state: _State, sysf: _RodSystem, x0, ell: float, tol: float, wall):
+    """The held state at ℓ next to ``state`` (``x0`` in the whole-space steady system
+    ``sysf``) on its branch: Newton's method on ``sysf`` from x0 (a few sparse solves),
+    or, if that fails, the pseudo-transient :func:`_solve`.  None if neither gives a held
+    state at ℓ."""
+    x = sysf.solve_at(x0, ell)
     if x is not None:
         res = sysf.result(x, ell)
         if _valid(res, ell) and res.multipliers.get("rod_force", 0.0) > 0.0:
@@ -1237,11 +1237,14 @@ def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: flo
             x, state.ell, lambda geo: shape_free_energy(problem, geo), h=TANGENT_DELTA
         )
     t0 = time.perf_counter()
+    sysf = _derivative_system(replace(problem, rod=None), state.contour.n, tol, "full")
+    x0 = sysf.x_of(state.result)
     for delta in ENERGY_DELTAS:
         energies = []
         for sign in (-1.0, 1.0):
             ell = state.ell + sign * delta
-            res = _neighbour(problem, state, ell, tol, wall - (time.perf_counter() - t0))
+            left = wall - (time.perf_counter() - t0)
+            res = _neighbour(problem, state, sysf, x0, ell, tol, left)
             if res is None:
                 break
             energies.append(free_energy(res))
