@@ -232,3 +232,37 @@ def test_coloured_jacobian_equals_dense_jacobian(extra):
         ym[k] -= eps
         dense[:, k] = (sysm.residual(yp, y, 10.0)[0] - sysm.residual(ym, y, 10.0)[0]) / (2 * eps)
     assert np.max(np.abs(jac - dense)) < 1e-5 * np.max(np.abs(dense))
+
+
+def test_chord_steps_save_jacobians_and_keep_the_solution(monkeypatch):
+    """A warm start that Newton's method finishes in a few steps takes some of them with
+    the last LU factors (fewer Jacobians than steps) and ends on the state that full
+    Newton steps give."""
+    import vesicle.solvers as solvers
+
+    problem = Problem(mode="area_volume", v=0.7)
+    base = fast(problem, spheroid(60, 0.7, "prolate"))
+    nxt = Problem(mode="area_volume", v=0.71)
+    calls = []
+    jacobian = solvers.FastSystem.jacobian
+
+    def counted(self, *args, **kwargs):
+        calls.append(1)
+        return jacobian(self, *args, **kwargs)
+
+    monkeypatch.setattr(solvers.FastSystem, "jacobian", counted)
+
+    def solve():
+        calls.clear()
+        res = fast(nxt, base.contour, multipliers=base.multipliers, dt0=1e12)
+        assert res.converged
+        return res, len(calls)
+
+    chord, n_chord = solve()
+    monkeypatch.setattr(solvers, "CHORD_RATIO", 0.0)
+    full, n_full = solve()
+    assert n_full == full.steps  # one Jacobian per step without chord steps
+    assert n_chord < chord.steps
+    assert n_chord < n_full
+    assert abs(chord.energy - full.energy) < 1e-10
+    assert np.max(np.abs(chord.contour.z - full.contour.z)) < 1e-7

@@ -15,7 +15,11 @@
     default, or all chords equal), the constraints imposed exactly and the multipliers
     solved with the shape.  The step grows as the residual falls (switched evolution
     relaxation), so the iteration turns into Newton's method on the steady state v_n = 0
-    and converges quadratically.  The Jacobian is banded (each v_n reaches ±4 nodes)
+    and converges quadratically.  A step that cuts max|v_n| by :data:`CHORD_RATIO` or more
+    hands its LU factors to the next step (a chord step: the same factors, a new residual),
+    which saves a Jacobian where Newton's method has already converged to a few digits
+    (the last steps of a warm start); the solution is that of the steady rows whatever
+    factors are used.  The Jacobian is banded (each v_n reaches ±4 nodes)
     bordered by the multiplier columns and constraint rows; its banded part is built by
     coloured finite differences (:mod:`vesicle.jacobian`) from 2 F (2 b + 1) residual
     evaluations, whatever N (b = 4 the band, F the per-node fields: ρ, z and, for the
@@ -74,6 +78,10 @@ def band(problem: Problem) -> int:
 DEFAULT_TOL = 1e-8
 
 _CONSTRAINT_RTOL = 1e-10
+
+#: a Newton step that cut max|v_n| by this factor or more leaves its LU factors to the next
+#: step (a chord step, no new Jacobian), and so on while the steps keep cutting it so
+CHORD_RATIO = 1e-2
 
 
 def roundoff_floor(n: int, chord_min: float | None = None) -> float:
@@ -577,17 +585,24 @@ def fast(
     steps = 0
     rejected = 0
     stalled = 0
+    lu, reuse = None, False  # the factored steady-state Jacobian, and whether to reuse it
     tol_eff = effective_tol(tol, contour.n, float(np.min(geo.chords)))
     while steps < max_steps:
         if time.perf_counter() - t0 > max_wall:
             message = "wall-time budget reached"
             break
         inv_dt = 0.0 if dt >= dt_max else 1.0 / dt
-        jac = sysm.jacobian(y, y, inv_dt, r[: lay.n_local], geo)
+        # a chord step (the last factors, no new Jacobian) while the iteration contracts
+        # fast; the right-hand side is always the steady residual, so the factors' step
+        # size only damps the update (never with dt_fixed: the integration stays exact)
+        chord = reuse and lu is not None and not dt_fixed
         try:
-            dy = spla.spsolve(jac, -r)
+            if not chord:
+                lu = spla.splu(sysm.jacobian(y, y, inv_dt, r[: lay.n_local], geo))
+            dy = lu.solve(-r)
         except (RuntimeError, ValueError) as exc:  # singular matrix
             dy = np.full_like(y, np.nan)
+            lu = None
             message = f"linear solve failed: {exc}"
         y_new = y + dy
         rho_n, z_n, _, lam_n = lay.unpack(y_new)
@@ -597,6 +612,7 @@ def fast(
             status, message = "diverged", bad
             break
         if bad:
+            lu, reuse = None, False
             rejected += 1
             dt *= 0.1
             if rejected > 30 or dt < 1e-14:
@@ -608,6 +624,8 @@ def fast(
         y = y_new
         r, geo, vn = sysm.residual(y, y, 0.0, geo_n)
         residual = float(np.max(np.abs(vn)))
+        # the next Newton step keeps this factor while the iteration contracts fast
+        reuse = residual <= CHORD_RATIO * prev
         if record:
             hist["time"].append(t)
             hist["energy"].append(geo_n.energy(problem.c0))
