@@ -92,6 +92,34 @@ def test_classifier_on_constructed_shapes():
     assert attrs["flag_meanings"].split() == list(rod.MORPHOLOGIES)
 
 
+def test_neck_is_read_between_the_nodes():
+    """The neck sits where C2 crosses −NECK_C2, linearly between the nodes before the first
+    two below it; a single node below (a kink) is no neck."""
+    n = 40
+    rho = np.linspace(0.0, 1.0, n + 1) ** 2
+    z = np.linspace(0.0, 2.0, n + 1)
+    c2 = np.full(n + 1, 0.1)
+    c2[10:12] = [-0.05, 0.0]  # one node below the threshold
+    assert rod._neck(rho, z, c2) is None
+    c2[9:14] = [0.0, -0.03, -0.05, -0.03, 0.0]
+    neck = rod._neck(rho, z, c2)
+    t = rod.NECK_C2 / 0.03
+    assert neck[0] == pytest.approx(rho[9] + t * (rho[10] - rho[9]), abs=1e-12)
+    assert neck[1] == pytest.approx(z[9] + t * (z[10] - z[9]), abs=1e-12)
+    assert neck[2] == 10
+
+
+def test_morphology_of_a_shape_near_the_aspect_threshold_does_not_depend_on_n():
+    """v = 0.8, ℓ = 4.0 (symmetric): neck aspect 1.491 at every N from 96 on, just under
+    TUBE_ASPECT; read at the first node below the C2 threshold it was 1.496 / 1.574 /
+    1.497 at N = 96 / 120 / 160, and the label alternated."""
+    labels = {
+        n: rod.classify(rod.relax_rod(Problem(mode="area_volume", v=0.8, rod=4.0), n=n))
+        for n in (96, 120, 160)
+    }
+    assert set(labels.values()) == {"elongated"}, labels
+
+
 def test_asymmetry_measure():
     """Zero (round-off) for mirror-symmetric contours, positive for a pear, and invariant
     under mirroring."""

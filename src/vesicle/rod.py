@@ -69,10 +69,16 @@ Shape measures
 
 Morphology (:data:`MORPHOLOGIES`)
     A *neck* seen from a pole is the first run, scanning from the pole (nodes 3 on), of at
-    least two consecutive nodes with C2 < −:data:`NECK_C2` (a concave meridian).  The pole
-    carries a *protrusion* when everything between the pole and that neck is thin,
-    max ρ < :data:`TUBE_FRACTION` ρ_max, and long, axial extent ≥ :data:`TUBE_ASPECT` times
-    the radius at the neck: a tube ending in a neck before the body.  (The waist of a free
+    least two consecutive nodes with C2 < −:data:`NECK_C2` (a concave meridian; a single
+    node below is the kink of a badly resolved junction, e.g. where a tube's cap meets its
+    wall).  It sits where C2 falls below −NECK_C2, linearly between the nodes, so that its
+    radius and height vary continuously with the shape and converge with N (read at the
+    first node below the threshold, the aspect below jumps with that node: 1.496 / 1.574 /
+    1.497 at N = 96 / 120 / 160 for v = 0.8, ℓ = 4, against 1.491 at every N read
+    between the nodes).  The pole carries a *protrusion* when everything between the
+    pole and that neck is thin, max ρ < :data:`TUBE_FRACTION` ρ_max, and long, axial
+    extent ≥ :data:`TUBE_ASPECT` times the radius at the neck: a tube ending in a neck
+    before the body.  (The waist of a free
     prolate at v = 0.7 is also concave, but the lobe before it is as wide as the vesicle;
     the conical tip that the point force raises on the bulb of a one-tube shape is concave
     at its foot, but about as long as it is wide.)  Then: ``free`` if the rod carries no
@@ -338,16 +344,31 @@ def eq15_force(geo: Geometry, nodes: tuple[int, int] = EQ15_NODES) -> dict[str, 
     return out
 
 
-def _pole_protrusion(rho: np.ndarray, z: np.ndarray, c2: np.ndarray) -> bool:
-    """Whether the pole at index 0 of (rho, z, c2) carries a protrusion (module docstring)."""
-    rmax = float(np.max(rho))
+def _neck(rho: np.ndarray, z: np.ndarray, c2: np.ndarray) -> tuple[float, float, int] | None:
+    """(ρ, z, the first node past it) of the neck seen from the pole at index 0 (module
+    docstring), or None: the first run from node 3 on of two or more nodes with
+    C2 < −NECK_C2, the neck where C2 falls below −NECK_C2 at its start, linearly between
+    the nodes."""
     n = len(rho) - 1
     neg = c2 < -NECK_C2
-    for i in range(3, n - 1):
-        if neg[i] and neg[i + 1]:
-            thin = float(np.max(rho[: i + 1])) < TUBE_FRACTION * rmax
-            return thin and abs(float(z[i] - z[0])) >= TUBE_ASPECT * float(rho[i])
-    return False
+    for j in range(3, n - 1):
+        if neg[j] and neg[j + 1]:
+            lo, hi = float(c2[j - 1]), float(c2[j])
+            t = (-NECK_C2 - lo) / (hi - lo) if lo >= -NECK_C2 else 0.0
+            rho_n = float(rho[j - 1] + t * (rho[j] - rho[j - 1]))
+            z_n = float(z[j - 1] + t * (z[j] - z[j - 1]))
+            return rho_n, z_n, j
+    return None
+
+
+def _pole_protrusion(rho: np.ndarray, z: np.ndarray, c2: np.ndarray) -> bool:
+    """Whether the pole at index 0 of (rho, z, c2) carries a protrusion (module docstring)."""
+    neck = _neck(rho, z, c2)
+    if neck is None:
+        return False
+    rho_n, z_n, k = neck
+    thin = max(float(np.max(rho[:k])), rho_n) < TUBE_FRACTION * float(np.max(rho))
+    return thin and abs(z_n - float(z[0])) >= TUBE_ASPECT * rho_n
 
 
 def protrusions(geo: Geometry) -> tuple[bool, bool]:
