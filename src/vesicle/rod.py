@@ -78,10 +78,10 @@ Morphology (:data:`MORPHOLOGIES`)
     between the nodes).  The pole carries a *protrusion* when everything between the
     pole and that neck is thin, max ρ < :data:`TUBE_FRACTION` ρ_max, and long, axial
     extent ≥ :data:`TUBE_ASPECT` times the radius at the neck: a tube ending in a neck
-    before the body.  (The waist of a free
-    prolate at v = 0.7 is also concave, but the lobe before it is as wide as the vesicle;
-    the conical tip that the point force raises on the bulb of a one-tube shape is concave
-    at its foot, but about as long as it is wide.)  Then: ``free`` if the rod carries no
+    before the body.  (The waist of a free prolate at v = 0.7 is also concave, but the
+    lobe before it is as wide as the vesicle; the conical tip that the point force raises
+    on the bulb of a one-tube shape is concave at its foot, but about as long as it is
+    wide.)  Then: ``free`` if the rod carries no
     force, ``elongated`` without protrusions, ``symmetric_protrusions`` with a tube at both
     poles and ``asymmetric_protrusion`` with one.
 

@@ -585,7 +585,7 @@ def fast(
     steps = 0
     rejected = 0
     stalled = 0
-    lu, reuse = None, False  # the factored steady-state Jacobian, and whether to reuse it
+    lu, reuse = None, False  # the last step's LU factors, and whether the next reuses them
     tol_eff = effective_tol(tol, contour.n, float(np.min(geo.chords)))
     while steps < max_steps:
         if time.perf_counter() - t0 > max_wall:
