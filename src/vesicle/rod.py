@@ -81,9 +81,9 @@ Morphology (:data:`MORPHOLOGIES`)
     before the body.  (The waist of a free prolate at v = 0.7 is also concave, but the
     lobe before it is as wide as the vesicle; the conical tip that the point force raises
     on the bulb of a one-tube shape is concave at its foot, but about as long as it is
-    wide.)  Then: ``free`` if the rod carries no
-    force, ``elongated`` without protrusions, ``symmetric_protrusions`` with a tube at both
-    poles and ``asymmetric_protrusion`` with one.
+    wide.)  Then: ``free`` if the rod carries no force, ``elongated`` without
+    protrusions, ``symmetric_protrusions`` with a tube at both poles and
+    ``asymmetric_protrusion`` with one.
 
 Asymmetric (one-tube) branch
     The fast path does not integrate the dynamics with unequal pole forces; it builds the
