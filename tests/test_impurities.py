@@ -150,6 +150,30 @@ def test_single_mode_grows_at_eq26_rate(case):
     assert slope == pytest.approx(beta, rel=0.03), (beta, slope)
 
 
+def test_frozen_jacobian_keeps_the_measured_rate(monkeypatch):
+    """The fixed-step runs of linear_mode_rate solve with their first step's LU: one
+    Jacobian per run instead of one per step, the same rate to 1e-5 of max(|β+|, 1)."""
+    import vesicle.impurities as imp
+
+    calls = []
+    stiffness = imp._ImplicitSystem.stiffness
+
+    def counted(self, *args):
+        calls.append(1)
+        return stiffness(self, *args)
+
+    monkeypatch.setattr(imp._ImplicitSystem, "stiffness", counted)
+    params = ImpurityParams(0.1, -2.0, 1.0, 2.0, 1.0)  # Fig. 4b, λ = 2: a growing mode
+    fresh = linear_mode_rate(params, 2, 32, steps=60, frozen=False)
+    n_fresh = len(calls)
+    calls.clear()
+    frozen = linear_mode_rate(params, 2, 32, steps=60)
+    assert n_fresh == 2 * 60 and len(calls) == 2
+    scale = max(abs(fresh["beta_plus"]), 1.0)
+    assert abs(frozen["measured"] - fresh["measured"]) < 1e-5 * scale
+    assert frozen["measured"] == pytest.approx(frozen["beta_plus"], rel=0.01)
+
+
 # ----------------------------------------------------------------------------- conservation
 
 
