@@ -1060,8 +1060,11 @@ def simulate(
                 if dt is not None:
                     if frozen and abs(step - dt) <= 1e-9 * dt:
                         if frozen_lu is None:
-                            frozen_lu = sysm.factor(sysm.linearisation(y), dt)
-                        y_new = y + frozen_lu.solve(-sysm.residual(y)[0])
+                            lin = sysm.linearisation(y)
+                            frozen_lu, res = sysm.factor(lin, dt), lin[0]
+                        else:
+                            res = sysm.residual(y)[0]
+                        y_new = y + frozen_lu.solve(-res)
                     else:
                         y_new = y + sysm.solve(sysm.linearisation(y), step)
                     err = 0.0
@@ -1192,13 +1195,17 @@ def linear_mode_rate(
     dt = dt_beta / scale
     times = dt * np.arange(steps + 1)
     ref = unit_sphere(n)
-    fixed = {"frozen": frozen}
     start = legendre(n, {l: amplitude * vp[0]}) if abs(vp[0]) > 1e-12 else ref
     runs = (
         simulate(
-            params, start, legendre_field(start, {l: amplitude * vp[1]}), times, dt=dt, **fixed
+            params,
+            start,
+            legendre_field(start, {l: amplitude * vp[1]}),
+            times,
+            dt=dt,
+            frozen=frozen,
         ),
-        simulate(params, ref, np.zeros(n + 1), times, dt=dt, **fixed),
+        simulate(params, ref, np.zeros(n + 1), times, dt=dt, frozen=frozen),
     )
     amps = []
     for run in runs:
