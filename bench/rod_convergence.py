@@ -287,9 +287,10 @@ def main(argv=None) -> None:
     p.add_argument(
         "--gauge",
         type=float,
-        nargs=3,
-        metavar=("A", "B", "W"),
-        help="with --table: the adaptive gauge's strength a, axis grading b and width w "
+        nargs="+",
+        metavar="A B W [P [NB]]",
+        help="with --table: the adaptive gauge's strength a, axis grading b and width w, "
+        "optionally the floor exponent p and N_b, below which b grows as b N_b/N "
         "(default: vesicle.gauge.POINT_LOAD)",
     )
     p.add_argument(
@@ -304,8 +305,13 @@ def main(argv=None) -> None:
         ns = args.n if len(args.n) >= 3 else [60, 120, 240, 480]
         gauge = None
         if args.gauge:
-            a, b, w = args.gauge
-            gauge = Gauge(strength=a, axis=b, width=w)
+            if not 3 <= len(args.gauge) <= 5:
+                p.error("--gauge takes A B W [P [NB]]: 3 to 5 numbers")
+            a, b, w, *rest = args.gauge
+            extra = dict(zip(("floor", "axis_n"), rest))
+            if "axis_n" in extra:
+                extra["axis_n"] = int(extra["axis_n"])
+            gauge = Gauge(strength=a, axis=b, width=w, **extra)
             print(f"gauge: {gauge.label()}")
         rows, table = convergence_table(ns, gauge, args.v)
         (args.out / "rod_table.json").write_text(json.dumps(rows, indent=1))

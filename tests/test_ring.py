@@ -130,7 +130,7 @@ def test_a_continuation_point_keeps_its_jacobian_for_its_stability(monkeypatch):
     )
     mine = sysr.stability(x, 1.0)
     assert not calls  # the point's Jacobian was used
-    direct = linear_stability(sysr.result(x, 1.0), sysr.eps)
+    direct = linear_stability(sysr.result(x, 1.0))
     assert calls  # computed afresh
     scale = float(np.max(np.abs(direct.rates)))
     np.testing.assert_allclose(mine.rates, direct.rates, rtol=1e-6, atol=1e-9 * scale)

@@ -458,6 +458,29 @@ def test_thin_tubes_near_the_sphere_are_resolved_at_n120(capsys):
     assert out[120]["force"] == pytest.approx(out[240]["force"], rel=1e-2)
 
 
+@pytest.mark.parametrize(("ell", "init"), [(4.6, "prolate"), (6.0, "asymmetric")])
+def test_rod_energy_converges_at_fourth_order_on_the_point_load_gauge(ell, init):
+    """v = 0.7, the symmetric state at l = 4.6 and the one-tube state at l = 6, each
+    relaxed from its start at N = 120, 160, 240: the observed order of the energy (p of
+    E(N) = E∞ − C N^−p through the three) is above 3.5 (3.91 and 3.78; 3.95 and 3.82 from
+    N = 120, 240, 480, README), that of a grading toward the loaded poles whose strength b
+    is the same at every N ≥ 120.  With b ∝ 1/N there (the graded region shrinking at a
+    fixed spacing in log ρ) both orders are 2.98."""
+    ns = (120, 160, 240)
+    energy = []
+    for n in ns:
+        res = rod.relax_rod(av(ell), init=init, n=n)
+        assert res.converged
+        energy.append(rod.analyse(res)["energy"])
+    d1, d2 = energy[1] - energy[0], energy[2] - energy[1]
+    assert d1 > 0.0 and d2 > 0.0  # from below, monotone
+
+    def ratio(p):
+        return (ns[0] ** -p - ns[1] ** -p) / (ns[1] ** -p - ns[2] ** -p)
+
+    assert d1 / d2 > ratio(3.5)  # the ratio grows with p
+
+
 @pytest.mark.slow
 def test_one_tube_near_the_sphere_from_the_asymmetric_start(capsys):
     """v = 0.95, l = 6, N = 120: the bulb-and-tube seeds do not converge there; the relax

@@ -8,7 +8,7 @@ import pytest
 
 from vesicle.dynamics import Problem
 from vesicle.errors import ParameterError
-from vesicle.gauge import DEFAULT, EQUAL
+from vesicle.gauge import DEFAULT, EQUAL, POINT_LOAD, Gauge
 from vesicle.shapes import legendre, sphere, spheroid
 from vesicle.solvers import explicit, fast, relax
 from vesicle.spectra import shape_spectrum
@@ -266,3 +266,41 @@ def test_chord_steps_save_jacobians_and_keep_the_solution(monkeypatch):
     assert n_chord < n_full
     assert abs(chord.energy - full.energy) < 1e-10
     assert np.max(np.abs(chord.contour.z - full.contour.z)) < 1e-7
+
+
+def test_point_load_grading_is_fixed_from_its_n_on_and_grows_below():
+    """The axis grading b of the rod's gauge is the same at every N ≥ 120 (so the graded
+    region is refined with N) and grows as 1/N below (coarse grids still grade)."""
+    b = POINT_LOAD.axis
+    assert POINT_LOAD.grading(120) == POINT_LOAD.grading(240) == POINT_LOAD.grading(960) == b
+    assert POINT_LOAD.grading(60) == pytest.approx(2.0 * b)
+    assert POINT_LOAD.grading(24) == pytest.approx(10.0 * math.pi / 24)
+    assert Gauge(axis=b, axis_n=0).grading(24) == b
+    assert "120/N" in POINT_LOAD.label() and "(pi/N)^1.5" in POINT_LOAD.label()
+
+
+def test_gauge_row_roundoff_grows_as_the_shortest_chord_shrinks():
+    """Gauge.roundoff, the level the continuation holds the gauge rows to on very short
+    chords, is ε R/c_min² up to its constants: 4× for a chord half as long; none for
+    equal chords."""
+    t = np.linspace(0.0, np.pi, 65)
+    rho, z = np.sin(t), -np.cos(t)
+    short = t.copy()
+    short[1] = 0.5 * t[1]
+    r1 = POINT_LOAD.roundoff(rho, z)
+    r2 = POINT_LOAD.roundoff(np.sin(short), -np.cos(short))
+    assert r2 / r1 == pytest.approx(4.0, rel=0.01)
+    assert EQUAL.roundoff(rho, z) == 0.0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"floor": 0.5}, "gauge floor"),
+        ({"axis_n": -1}, "gauge axis_n"),
+        ({"axis": 11}, "gauge axis"),
+    ],
+)
+def test_bad_gauge_parameters_raise(kwargs, name):
+    with pytest.raises(ParameterError, match=name):
+        Gauge(**kwargs)

@@ -24,13 +24,22 @@ u and, continued through the axis, odd about each pole (ρ odd, z even).  Two ga
     the meridian (C2 of Eq. 8) from the polygon (turning angle over the mean of the two
     chords at a node, averaged onto the chord); ρ̄ is the chord's mean distance from the
     axis, so b ≥ 0 grades the nodes toward the poles, where a point force makes H diverge
-    as log ρ (Eq. 14): there the spacing shrinks in proportion to ρ (a geometric grading,
-    smooth in u) down to ρ ~ ε = (π/N)^{3/2} (:func:`axis_floor`), so the chord at a
-    loaded pole, over which the discrete point load is spread, shrinks faster than 1/N.
+    as log ρ (Eq. 14): below ρ ~ b e^{−W} the spacing shrinks in proportion to ρ (a
+    geometric grading, smooth in u, N b/M nodes on each e-fold of ρ, M the monitor
+    length) down to ρ ~ ε = (π/N)^{3/2} (:func:`axis_floor`), so the chord at a loaded
+    pole, over which the discrete point load is spread, shrinks as N^{−5/2}.  From
+    N = N_b (``axis_n``) on, b is the same at every N, so the graded region keeps its
+    size and its spacing in log ρ falls as 1/N: the stencils keep their order there (with
+    b ∝ 1/N the region would shrink as 1/N at a fixed spacing in log ρ, an O(1) relative
+    error on an area ∝ N^{−2}, and the energies converge at order 2.5-3 instead of 4;
+    README, the rod's convergence).  Below N_b the grading grows as b N_b/N, so that a
+    coarse grid still puts a few nodes on each e-fold of ρ at a loaded pole (the thin
+    tubes of v = 0.95 are resolved from N = 96 on, and a rod state at N = 24 passes the
+    resolution check; with b fixed there they do not).
     θ is the angle of the chord to the radial direction (cos θ = Δρ/c): the grading acts
     where the meridian runs toward the axis, at the poles, and not along a thin tube of
     radius R_t, whose straight wall (cos θ ≈ 0) would otherwise take a share b L/R_t of the
-    monitor length, most of the nodes at N = 120 for v ≥ 0.9, and one that shrinks as 1/N.
+    monitor length, most of the nodes for v ≥ 0.9.
     A thin tube of radius R_t gets a share a π/2 of the monitor length at its tip and at
     its neck whatever R_t (κ ~ 1/R_t over an arc of length ~R_t).
 
@@ -74,10 +83,11 @@ DEFAULT_STRENGTH = 1.0
 #: default grading b toward the axis
 DEFAULT_AXIS = 0.0
 
-#: the grading b toward the axis of the gauge for poles under a point force (energies at
-#: N = 120 within 1e-4 of their limit from v = 0.6 to 0.9 with b = 10; 6 left v = 0.9,
-#: ℓ = 6 at 2e-4, 15 at 6e-4)
-POINT_LOAD_AXIS = 10.0
+#: the grading b toward the axis of the gauge for poles under a point force, the same at
+#: every N ≥ 120 (README, the rod's convergence): b = π/12 puts about N b/M ≈ N/60 nodes
+#: on each e-fold of ρ below ρ ~ b/μ (M the monitor length, ≈ 15 for the rod states);
+#: energies at N = 120 within 1e-4 of their limit from v = 0.6 to 0.95, orders 3.1-4.3
+POINT_LOAD_AXIS = np.pi / 12.0
 
 #: curvature weight a and smoothing width w of the point-load gauge.  The tip of a thin
 #: tube (radius R_t ~ 0.012 at v = 0.95, ℓ = 7) spans a few chords, and smoothing log μ
@@ -89,6 +99,12 @@ POINT_LOAD_AXIS = 10.0
 POINT_LOAD_STRENGTH = 2.0
 POINT_LOAD_WIDTH = 3.0
 
+#: default N_b: below it the axis grading grows as b N_b/N
+DEFAULT_AXIS_N = 120
+
+#: default exponent p of the axis floor ε = (π/N)^p
+DEFAULT_FLOOR = 1.5
+
 #: default smoothing width w, in chords, of log m
 DEFAULT_WIDTH = 6.0
 
@@ -97,6 +113,14 @@ MISPLACED_FRACTION = 0.05
 
 #: a chord shorter than this fraction of its equidistributed length means a folded grid
 COLLAPSE_FRACTION = 0.2
+
+#: W is capped here in the monitor (e^W = 5e21, curvature far beyond any grid), so that a
+#: wild trial step of a Newton solve gives a large finite residual, not an overflow
+W_MAX = 50.0
+
+#: margin of :meth:`Gauge.roundoff` over the measured round-off of the gauge rows (0.3
+#: to 0.5 of ε R/c² at v = 0.7, N = 360)
+ROUNDOFF_MARGIN = 4.0
 
 #: half-width, in nodes, of the dependence of a gauge or smoothing row on the nodes
 BAND = 2
@@ -112,18 +136,24 @@ class Gauge:
     strength : the curvature weight a ≥ 0 of the monitor (adaptive only).
     axis : the grading b ≥ 0 toward the axis (adaptive only).
     width : the smoothing width w ≥ 0 of log m, in chords (adaptive only).
+    floor : the exponent p of the axis floor ε = (π/N)^p, 1 ≤ p ≤ 3 (with ``axis``).
+    axis_n : N_b ≥ 0: at N < N_b the grading is b N_b/N (0: b at every N).
     """
 
     kind: str = "adaptive"
     strength: float = DEFAULT_STRENGTH
     axis: float = DEFAULT_AXIS
     width: float = DEFAULT_WIDTH
+    floor: float = DEFAULT_FLOOR
+    axis_n: int = DEFAULT_AXIS_N
 
     def __post_init__(self):
         check_choice("gauge", self.kind, KINDS)
         check_range("gauge strength", self.strength, 0.0, 100.0)
-        check_range("gauge axis", self.axis, 0.0, 100.0)
+        check_range("gauge axis", self.axis, 0.0, 10.0)
         check_range("gauge width", self.width, 0.0, 100.0)
+        check_range("gauge floor", self.floor, 1.0, 3.0)
+        check_range("gauge axis_n", self.axis_n, 0, 100000)
 
     @property
     def adaptive(self) -> bool:
@@ -142,7 +172,13 @@ class Gauge:
         """A short description, for provenance attributes."""
         if not self.adaptive:
             return "equal chords"
-        return f"adaptive (a = {self.strength:g}, b = {self.axis:g}, w = {self.width:g})"
+        b = f"{self.axis:g}"
+        if self.axis and self.axis_n:
+            b += f" (x {self.axis_n}/N below N = {self.axis_n})"
+        text = f"adaptive (a = {self.strength:g}, b = {b}, w = {self.width:g}"
+        if self.axis:
+            text += f", floor (pi/N)^{self.floor:g}"
+        return text + ")"
 
     # --- the monitor ----------------------------------------------------------------------
     def log_raw(self, rho: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -151,17 +187,23 @@ class Gauge:
         kappa, _ = _chord_curvature(rho, z)
         return 0.5 * np.log1p((self.strength * kappa) ** 2)
 
+    def grading(self, n: int) -> float:
+        """The axis grading b at N intervals: ``axis`` from N = ``axis_n`` on, ``axis``
+        N_b/N below."""
+        return self.axis * max(1.0, self.axis_n / n)
+
     def axis_weight(self, rho: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """b² cos²θ/(ρ̄² + ε²) on each chord, b = π B/N (B = ``axis``), ρ̄ the mean of the
+        """b² cos²θ/(ρ̄² + ε²) on each chord, b = :meth:`grading`, ρ̄ the mean of the
         chord's two ρ, cos θ = Δρ/c its radial direction cosine and ε = :func:`axis_floor`."""
         n = rho.shape[-1] - 1
         rho_bar = 0.5 * (rho[..., 1:] + rho[..., :-1])
         dr = np.diff(rho, axis=-1)
         cos2 = dr**2 / (dr**2 + np.diff(z, axis=-1) ** 2)
-        return (np.pi * self.axis / n) ** 2 * cos2 / (rho_bar**2 + axis_floor(n) ** 2)
+        return self.grading(n) ** 2 * cos2 / (rho_bar**2 + axis_floor(n, self.floor) ** 2)
 
     def combine(self, rho: np.ndarray, z: np.ndarray, w: np.ndarray) -> np.ndarray:
         """m = √(exp(2W) + b² cos²θ/(ρ̄² + ε²)) on each chord from the smoothed W."""
+        w = np.minimum(w, W_MAX)
         if not self.axis:
             return np.exp(w)
         return np.sqrt(np.exp(2.0 * w) + self.axis_weight(rho, z))
@@ -203,6 +245,20 @@ class Gauge:
         """The node each gauge row is attached to (for the colouring of the Jacobian)."""
         inner = np.arange(1, n)
         return inner if not self.adaptive else np.concatenate((inner, np.arange(n)))
+
+    def roundoff(self, rho: np.ndarray, z: np.ndarray) -> float:
+        """The round-off level of the gauge rows at the nodes (ρ, z) (0 for ``equal``):
+        the polygon curvature in log μ is a turning angle over a chord, whose round-off
+        is about ε R/c² (ε the machine epsilon, R the largest |coordinate|, c the
+        shortest chord), and d log μ/dκ ≤ a/2; taken with a margin of
+        :data:`ROUNDOFF_MARGIN`.  A pole chord of 1e-4 (the point-load gauge at N = 360)
+        puts it at about 1e-8."""
+        if not self.adaptive:
+            return 0.0
+        c = np.hypot(np.diff(rho), np.diff(z))
+        big = max(float(np.max(np.abs(rho))), float(np.max(np.abs(z))), 1.0)
+        slope = max(0.5 * self.strength, 1.0)
+        return ROUNDOFF_MARGIN * slope * np.finfo(float).eps * big / float(np.min(c)) ** 2
 
     # --- placing nodes --------------------------------------------------------------------
     def place(
@@ -295,10 +351,15 @@ EQUAL = Gauge("equal")
 RING = EQUAL
 
 
-def axis_floor(n: int) -> float:
-    """ε = (π/N)^{3/2} of the axis grading b/√(ρ̄² + ε²): the grading stops at
-    ρ ~ ε, and the chord at a pole, about ε M/(N b), shrinks as N^{-5/2}."""
-    return (np.pi / n) ** 1.5
+def axis_floor(n: int, exponent: float = DEFAULT_FLOOR) -> float:
+    """ε = (π/N)^p (p = ``exponent``, 3/2 by default) of the axis grading
+    b/√(ρ̄² + ε²): the grading stops at ρ ~ ε, and the chord at a pole, about ε M/(N b),
+    shrinks as N^{−1−p} (measured with p = 3/2: 1.3e-3, 2.6e-4, 4.9e-5 at N = 120, 240,
+    480, v = 0.7, ℓ = 4.6).  p = 1 and 5/4 leave the core of the log singularity too
+    coarse (rod energies at N = 120 up to 1.7e-4 from their limit, orders 2.65-3.46),
+    p = 2 makes the Jacobian too ill-conditioned for the branch tangent (README, the
+    rod's convergence)."""
+    return (np.pi / n) ** exponent
 
 
 @lru_cache(maxsize=32)

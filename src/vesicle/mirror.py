@@ -237,12 +237,23 @@ def _finite_eigenvalues(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (alpha[finite] / beta[finite]).real
 
 
-def jacobian_step(n: int) -> float:
+#: the step of the central differences is at most this times the shortest chord squared
+STEP_CHORD = 0.2
+
+
+def jacobian_step(n: int, chord_min: float | None = None) -> float:
     """Step of the central differences.  v_n is a fourth difference, so the relative
     truncation error of a quotient grows like (ε/Δs²)² and its round-off like
-    ε_mach/(ε Δs⁴); 1e-8 (240/N)² keeps both small (tested against other steps for
-    40 ≤ N ≤ 240)."""
-    return min(max(1e-8 * (240.0 / n) ** 2, 1e-9), 1e-6)
+    ε_mach/(ε Δs⁴); 1e-8 (240/N)² keeps both small on near-equal chords (tested against
+    other steps for 40 ≤ N ≤ 240).  On a grid graded toward a pole the shortest chord
+    ``chord_min`` can be far below π/N (1.1e-4 at N = 360 for the point-load gauge), and
+    the step is capped at :data:`STEP_CHORD` chord_min², a truncation error of about
+    1e-3 at that chord (without the cap 0.2 at N = 360: the corrector of a continuation
+    converged linearly, 600 steps covered 0.03 in ℓ); the cap leaves N = 120 unchanged."""
+    eps = min(max(1e-8 * (240.0 / n) ** 2, 1e-9), 1e-6)
+    if chord_min is not None:
+        eps = min(eps, STEP_CHORD * chord_min**2)
+    return eps
 
 
 def linear_stability(result: Result, eps: float | None = None, jac=None) -> Stability:
@@ -262,8 +273,8 @@ def linear_stability(result: Result, eps: float | None = None, jac=None) -> Stab
         with step ``eps``, if already computed (sparse or dense); else computed here.
     """
     problem = result.problem
-    if eps is None:
-        eps = jacobian_step(result.contour.n)
+    if eps is None and jac is None:
+        eps = jacobian_step(result.contour.n, float(np.min(result.contour.geometry().chords)))
     jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps, jac)
     n = geo.n
     y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
@@ -392,7 +403,6 @@ class FilamentSystem:
         # the reduced unknowns made of node coordinates: weight 1/√N (an rms displacement)
         coords = np.asarray(self.qy[: lay.off_w].getnnz(axis=0)).ravel() > 0
         self.x_weight = np.where(coords, 1.0 / math.sqrt(self.n), 0.0)
-        self.eps = jacobian_step(self.n)
         self.deadline = math.inf
         self.expired = False
         self.last_reason = ""
@@ -446,7 +456,8 @@ class FilamentSystem:
         if c is not None and c[0] == lam and np.array_equal(c[1], x):
             return c[2]
         y, f, geo, _ = self._state(x, lam)
-        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=self.eps)
+        eps = jacobian_step(self.n, float(np.min(geo.chords)))
+        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=eps)
         self._jac_cache = (lam, x.copy(), jac)
         return jac
 
@@ -457,7 +468,9 @@ class FilamentSystem:
         """The criterion of :func:`vesicle.solvers.fast` as one number (≤ 1: converged):
         max|v_n| against the tolerance (or the round-off level, measured as ``fast``
         does when the residual is within a factor 10 of it), the gauge rows against
-        ``gauge_tol`` and the scaled constraint rows against :data:`ROW_TOL`."""
+        ``gauge_tol`` (or their round-off level, :meth:`vesicle.gauge.Gauge.roundoff`, on
+        grids with very short chords) and the scaled constraint rows against
+        :data:`ROW_TOL`."""
         f = self.qe @ f_s
         nn = self.n + 1
         nl = self.lay.n_local
@@ -472,7 +485,10 @@ class FilamentSystem:
         if c is not None and tol < vn <= 10.0 * tol:
             with contextlib.suppress(*CALLBACK_ERRORS):
                 tol = max(tol, 2.0 * roundoff_noise(self.sysm, c[2], c[5]))
-        return max(vn / tol, gauge / self.gauge_tol, cons / ROW_TOL)
+        gauge_tol = self.gauge_tol
+        if c is not None and gauge > gauge_tol:
+            gauge_tol = max(gauge_tol, self.gauge.roundoff(c[4].rho, c[4].z))
+        return max(vn / tol, gauge / gauge_tol, cons / ROW_TOL)
 
     def check(self, new: Point, prev: Point) -> str | None:
         """Why a new continuation point is refused (None: accepted): the wall-time budget,
@@ -526,7 +542,7 @@ class FilamentSystem:
         key = np.append(x, lam).tobytes()
         if key not in self._stab:
             try:
-                st = linear_stability(self.result(x, lam), self.eps, self.full_jacobian(x, lam))
+                st = linear_stability(self.result(x, lam), None, self.full_jacobian(x, lam))
             except CALLBACK_ERRORS:
                 st = None
             if len(self._stab) >= STABILITY_CACHE:

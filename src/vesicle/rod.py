@@ -2066,8 +2066,9 @@ MAX_POINTS = 600
 #: corrector iterations before a step is refused
 _MAX_NEWTON = 8
 #: tolerance of the gauge rows of a continuation point: the graded placement of the
-#: adaptive gauge holds its rows only to round-off of a few 1e-10 at N = 240 (a row's
-#: error moves nodes along the contour, not the shape)
+#: adaptive gauge holds its rows only to round-off (a row's error moves nodes along the
+#: contour, not the shape), which passes this on the shortest pole chords, from N ≈ 300
+#: on, where :meth:`vesicle.gauge.Gauge.roundoff` takes over
 GAUGE_ROW_TOL = 1e-8
 #: the longest rod followed by the whole-branch runs
 ELL_MAX = 6.0
