@@ -247,9 +247,11 @@ def jacobian_step(n: int, chord_min: float | None = None) -> float:
     ε_mach/(ε Δs⁴); 1e-8 (240/N)² keeps both small on near-equal chords (tested against
     other steps for 40 ≤ N ≤ 240).  On a grid graded toward a pole the shortest chord
     ``chord_min`` can be far below π/N (1.1e-4 at N = 360 for the point-load gauge), and
-    the step is capped at :data:`STEP_CHORD` chord_min², a truncation error of about
-    1e-3 at that chord (without the cap 0.2 at N = 360: the corrector of a continuation
-    converged linearly, 600 steps covered 0.03 in ℓ); the cap leaves N = 120 unchanged."""
+    the step is capped at :data:`STEP_CHORD` chord_min² (a relative truncation error of
+    a few per cent at that chord; without the cap the step is 0.4 chord_min² at N = 360,
+    the corrector of a continuation converged linearly and 600 steps covered 0.03 in ℓ).
+    The cap acts below chord_min = 4.5e-4 at N = 120, shorter than any chord of the rod
+    states of config/paper.yaml (at least 5.8e-4, v = 0.95)."""
     eps = min(max(1e-8 * (240.0 / n) ** 2, 1e-9), 1e-6)
     if chord_min is not None:
         eps = min(eps, STEP_CHORD * chord_min**2)
