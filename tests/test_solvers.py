@@ -279,18 +279,29 @@ def test_point_load_grading_is_fixed_from_its_n_on_and_grows_below():
     assert "120/N" in POINT_LOAD.label() and "(pi/N)^1.5" in POINT_LOAD.label()
 
 
-def test_gauge_row_roundoff_grows_as_the_shortest_chord_shrinks():
+@pytest.mark.parametrize("n", [120, 360])
+def test_gauge_row_roundoff_bounds_the_rows_change_under_last_place_moves(n):
     """Gauge.roundoff, the level the continuation holds the gauge rows to on very short
-    chords, is ε R/c_min² up to its constants: 4× for a chord half as long; none for
-    equal chords."""
-    t = np.linspace(0.0, np.pi, 65)
-    rho, z = np.sin(t), -np.cos(t)
-    short = t.copy()
-    short[1] = 0.5 * t[1]
-    r1 = POINT_LOAD.roundoff(rho, z)
-    r2 = POINT_LOAD.roundoff(np.sin(short), -np.cos(short))
-    assert r2 / r1 == pytest.approx(4.0, rel=0.01)
-    assert EQUAL.roundoff(rho, z) == 0.0
+    chords, is above the change of the rows when every node moves by 4 units in the last
+    place (a prolate placed by the point-load gauge, pole chord 1.2e-3 at N = 120 and
+    8.5e-5 at N = 360, where the rows move by 4.3e-10 and 1.1e-7), and not far above it:
+    within a factor 10 (measured 1.9 and 1.6)."""
+    t = np.linspace(0.0, np.pi, n + 1)
+    rho, z = POINT_LOAD.place(0.8 * np.sin(t), -1.4 * np.cos(t))
+    w = POINT_LOAD.smoothed(rho, z)
+    rows = POINT_LOAD.rows(rho, z, w)
+    size = max(float(np.max(np.abs(rho))), float(np.max(np.abs(z))))
+    rng = np.random.default_rng(1)
+    step = 4.0 * np.finfo(float).eps * size
+    change = 0.0
+    for _ in range(8):
+        rp = rho + step * rng.uniform(-1.0, 1.0, n + 1)
+        rp[0] = rp[-1] = 0.0
+        zp = z + step * rng.uniform(-1.0, 1.0, n + 1)
+        change = max(change, float(np.max(np.abs(POINT_LOAD.rows(rp, zp, w) - rows))))
+    level = POINT_LOAD.roundoff(float(np.min(np.hypot(np.diff(rho), np.diff(z)))), size)
+    assert change <= level <= 10.0 * change
+    assert EQUAL.roundoff(1e-4, size) == 0.0
 
 
 @pytest.mark.parametrize(

@@ -246,19 +246,17 @@ class Gauge:
         inner = np.arange(1, n)
         return inner if not self.adaptive else np.concatenate((inner, np.arange(n)))
 
-    def roundoff(self, rho: np.ndarray, z: np.ndarray) -> float:
-        """The round-off level of the gauge rows at the nodes (ρ, z) (0 for ``equal``):
-        the polygon curvature in log μ is a turning angle over a chord, whose round-off
-        is about ε R/c² (ε the machine epsilon, R the largest |coordinate|, c the
-        shortest chord), and d log μ/dκ ≤ a/2; taken with a margin of
-        :data:`ROUNDOFF_MARGIN`.  A pole chord of 1e-4 (the point-load gauge at N = 360)
-        puts it at about 1e-8."""
+    def roundoff(self, chord_min: float, size: float) -> float:
+        """The round-off level of the gauge rows of a contour whose shortest chord is
+        ``chord_min`` and largest |coordinate| ``size`` (0 for ``equal``): the polygon
+        curvature in log μ is a turning angle over a chord, whose round-off is about
+        ε R/c² (ε the machine epsilon, R = max(size, 1), c = chord_min), and
+        d log μ/dκ ≤ a/2; taken with a margin of :data:`ROUNDOFF_MARGIN`.  A pole chord of
+        1e-4 (the point-load gauge at N = 360) puts it at about 1e-8."""
         if not self.adaptive:
             return 0.0
-        c = np.hypot(np.diff(rho), np.diff(z))
-        big = max(float(np.max(np.abs(rho))), float(np.max(np.abs(z))), 1.0)
         slope = max(0.5 * self.strength, 1.0)
-        return ROUNDOFF_MARGIN * slope * np.finfo(float).eps * big / float(np.min(c)) ** 2
+        return ROUNDOFF_MARGIN * slope * np.finfo(float).eps * max(size, 1.0) / chord_min**2
 
     # --- placing nodes --------------------------------------------------------------------
     def place(

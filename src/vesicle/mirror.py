@@ -127,16 +127,19 @@ def stability_attrs(long_name: str) -> dict:
     }
 
 
-def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float, jac=None):
+def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float | None, jac=None):
     """(J, B) of the linearised constrained dynamics B ẏ = −J y (module docstring), with
     the unknowns and rows of :class:`vesicle.solvers.FastSystem` (the gauge's included);
-    ``jac``, if given, is J at this state, already computed (a continuation point's)."""
+    ``jac``, if given, is J at this state, already computed (a continuation point's);
+    else J by central differences of step ``eps`` (default :func:`jacobian_step`)."""
     n = contour.n
     if jac is None:
         sysm = FastSystem(problem, n)
         lay = sysm.lay
         y = lay.pack(contour.rho, contour.z, lam)
         r, geo, _ = sysm.residual(y, y, 0.0)
+        if eps is None:
+            eps = jacobian_step(n, float(np.min(geo.chords)))
         jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps)
     else:
         lay = Layout(n, problem.multipliers(), problem.gauge)
@@ -275,8 +278,6 @@ def linear_stability(result: Result, eps: float | None = None, jac=None) -> Stab
         with step ``eps``, if already computed (sparse or dense); else computed here.
     """
     problem = result.problem
-    if eps is None and jac is None:
-        eps = jacobian_step(result.contour.n, float(np.min(result.contour.geometry().chords)))
     jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps, jac)
     n = geo.n
     y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
@@ -489,7 +490,8 @@ class FilamentSystem:
                 tol = max(tol, 2.0 * roundoff_noise(self.sysm, c[2], c[5]))
         gauge_tol = self.gauge_tol
         if c is not None and gauge > gauge_tol:
-            gauge_tol = max(gauge_tol, self.gauge.roundoff(c[4].rho, c[4].z))
+            size = max(float(np.max(np.abs(c[4].rho))), float(np.max(np.abs(c[4].z))))
+            gauge_tol = max(gauge_tol, self.gauge.roundoff(chord_min, size))
         return max(vn / tol, gauge / gauge_tol, cons / ROW_TOL)
 
     def check(self, new: Point, prev: Point) -> str | None:
