@@ -24,8 +24,8 @@ report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/branches.smk"
 include: "workflow/rules/phase.smk"
-include: "workflow/rules/boundaries.smk"
 include: "workflow/rules/rod.smk"
 include: "workflow/rules/ring.smk"
 include: "workflow/rules/impurity.smk"

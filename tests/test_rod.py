@@ -16,7 +16,7 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vesicle import rod
+from vesicle import rod, rod_branches, special_points
 from vesicle.cli import main
 from vesicle.dynamics import Problem
 from vesicle.errors import ParameterError
@@ -25,7 +25,7 @@ from vesicle.geometry import Contour
 from vesicle.io import STATUS_FLAGS, status_code
 from vesicle.limits import bulb_and_tube, capped_cylinder_ell
 from vesicle.shapes import asymmetric, resample, spheroid
-from vesicle.solvers import Result, fast
+from vesicle.solvers import Result
 
 V = 0.7
 CONVERGED = status_code("converged")
@@ -40,11 +40,20 @@ def mirrored(c: Contour) -> Contour:
     return Contour(c.rho[::-1].copy(), -c.z[::-1].copy())
 
 
+ELLS60 = np.round(np.arange(3.5, 5.61, 0.1), 10)
+
+
 @pytest.fixture(scope="module")
-def branch60():
-    """Symmetric branch at v = 0.7, N = 60, from below the free length past ℓ_c."""
-    ells = np.round(np.arange(3.5, 5.61, 0.1), 10)
-    return rod.rod_branch(V, ells, init="symmetric", n=60, tol=1e-8)
+def branches60():
+    """The branch file at v = 0.7, N = 60, with states from below the free length past
+    ℓ_c."""
+    return rod_branches.compute(V, n=60, tol=1e-8, targets=ELLS60)
+
+
+@pytest.fixture(scope="module")
+def branch60(branches60):
+    """Its symmetric states on the grid."""
+    return rod_branches.grid(branches60, ELLS60, ["symmetric"])["symmetric"]
 
 
 # ----------------------------------------------------------------------------- geometry
@@ -212,26 +221,15 @@ def test_branch_force_nonnegative_zero_below_free_length(branch60):
     assert np.all(ds["asymmetry"].values < 1e-8)
 
 
-def test_critical_length_near_paper_value(branch60):
-    """ℓ_c = 4.6 at v = 0.7 (Fig. 2c); every criterion within 0.15 of it at N = 60."""
-    for force in ("force", "force_axial"):
-        for method, value in rod.critical_lengths(branch60, force=force).items():
-            assert abs(value - 4.6) < 0.15, (force, method, value)
+def test_critical_length_near_paper_value(branches60, branch60):
+    """ℓ_c = 4.6 at v = 0.7 (Fig. 2c): the located protrusion of the symmetric branch
+    within 0.15 of it at N = 60, and the morphology of the grid states changing at it."""
+    ell_c = special_points.rod_points(branches60)["ell_protrusion"]
+    assert abs(ell_c - 4.6) < 0.15, ell_c
     morph = branch60["morphology"].values
     ell = branch60["ell"].values
     assert morph[ell < 4.45].max() <= rod.MORPHOLOGIES.index("elongated")
     assert np.all(morph[ell > 4.75] == rod.MORPHOLOGIES.index("symmetric_protrusions"))
-
-
-def test_critical_length_on_synthetic_two_slope_curve():
-    """Slope 4 turning to slope 1 around ℓ0 = 4.6 (smoothed corner)."""
-    ell = np.round(np.arange(3.8, 6.01, 0.05), 10)
-    w = 0.05
-    f = 4 * (ell - 3.8) - 3 * w * np.logaddexp(0.0, (ell - 4.6) / w)
-    for method in ("curvature", "lines"):
-        assert rod.critical_length(ell, f, method=method) == pytest.approx(4.6, abs=0.03)
-    morph = np.where(ell >= 4.65, 2, 1)
-    assert rod.critical_length(ell, f, method="neck", morphology=morph) == pytest.approx(4.65)
 
 
 def test_force_estimates_agree_where_poles_are_smooth():
@@ -239,8 +237,8 @@ def test_force_estimates_agree_where_poles_are_smooth():
     axial first integral, the multiplier within 15 % of it (its bias) and within 20 % of
     2 dE/dℓ; the energy estimate converges toward the axial one with N."""
     ells = [3.9, 4.1, 4.3]
-    fine = rod.rod_branch(V, ells, n=120)
-    coarse = rod.rod_branch(V, ells, n=60)
+    fine = rod_branches.on_grid(V, ells, n=120)
+    coarse = rod_branches.on_grid(V, ells, n=60)
     assert (fine["status"] == CONVERGED).all()
     ax = fine["force_axial"].values
     assert np.all(ax > 0)
@@ -260,7 +258,7 @@ def test_force_estimates_agree_where_poles_are_smooth():
 
 def test_force_is_twice_energy_slope_on_the_tube_branch():
     """Past ℓ_c (ℓ = 6, one tube, N = 60): 2 dE/dℓ within 3 % of the axial first integral."""
-    ds = rod.rod_branch(V, [5.8, 6.0], init="asymmetric", n=60)
+    ds = rod_branches.on_grid(V, [5.8, 6.0], init="asymmetric", n=60)
     assert (ds["one_tube_branch"] == 1).all()
     np.testing.assert_allclose(ds["force_energy"], ds["force_axial"], rtol=0.03)
 
@@ -285,7 +283,7 @@ def test_fixed_pressure_force_rises_to_a_maximum_then_falls():
     more than 3 % toward the tether force √(2σ)/2 by ℓ = 5; 2 dG/dℓ (with pV) agrees
     with the axial force to 8 % (to 2 % near the maximum)."""
     ells = np.round(np.arange(2.2, 5.01, 0.2), 10)
-    ds = rod.rod_branch(None, ells, n=60, pressure=-80.0)
+    ds = rod_branches.on_grid(None, ells, n=60, pressure=-80.0)
     assert (ds["status"] == CONVERGED).all()
     for name in ("force", "force_axial"):
         f = ds[name].values
@@ -379,15 +377,11 @@ def test_branch_roundtrips_through_netcdf(tmp_path, branch60):
         np.testing.assert_allclose(back["force"].values, branch60["force"].values)
 
 
-def test_failed_point_is_recorded_and_branch_goes_on(monkeypatch):
-    """A solver failure at ℓ = 4.2 (in the continuation's equations and in the solver) is
-    stored with its status; 4.0 and 4.4 still converge."""
-
-    def failing_fast(problem, contour, **kw):
-        if problem.rod is not None and 4.19 <= problem.rod <= 4.21:
-            raise FloatingPointError("injected failure")
-        return fast(problem, contour, **kw)
-
+def test_a_failure_on_the_branch_is_recorded_and_the_grid_goes_on(monkeypatch):
+    """The equations failing for 4.19 <= ℓ <= 4.21 (an injected error): the continuation
+    steps over the window (its predictor lands beyond it), the rod length inside it gets
+    status ``not_converged`` with the reason (its target and the solve from the nearest
+    state both fail), the others keep their states, and nothing raises."""
     residual = rod._RodSystem.residual
 
     def failing_residual(self, x, ell):
@@ -395,17 +389,17 @@ def test_failed_point_is_recorded_and_branch_goes_on(monkeypatch):
             raise FloatingPointError("injected failure")
         return residual(self, x, ell)
 
-    monkeypatch.setattr(rod, "fast", failing_fast)
     monkeypatch.setattr(rod._RodSystem, "residual", failing_residual)
-    ds = rod.rod_branch(V, [4.0, 4.2, 4.4], n=40, max_wall_per_point=20)
+    ds = rod_branches.on_grid(V, [3.0, 4.0, 4.2, 4.4], n=40, max_wall=60)
     status = ds["status"].values
-    assert status[0] == CONVERGED and status[2] == CONVERGED
-    assert status[1] == status_code("failed")
-    assert np.all(np.isfinite(ds["rho"].values[1]))
+    assert status.tolist() == [CONVERGED, CONVERGED, status_code("not_converged"), CONVERGED]
+    assert np.isnan(ds["energy"].values[2]) and np.isfinite(ds["energy"].values[3])
+    notes = json.loads(ds.attrs["point_messages"])
+    assert list(notes) == ["4.2"]
 
 
 def test_unsorted_grid_keeps_its_order():
-    ds = rod.rod_branch(V, [4.2, 3.0, 4.0], n=40)
+    ds = rod_branches.on_grid(V, [4.2, 3.0, 4.0], n=40)
     assert ds["ell"].values.tolist() == [4.2, 3.0, 4.0]
     assert ds["force"].values[1] == 0.0 and ds["force"].values[0] > ds["force"].values[2] > 0
 
@@ -503,7 +497,7 @@ def test_one_tube_near_the_sphere_from_the_asymmetric_start(capsys):
 @pytest.mark.parametrize("ell", [0.0, -1.0, math.nan, math.inf])
 def test_bad_rod_length_raises(ell):
     with pytest.raises(ParameterError) as err:
-        rod.rod_branch(V, [4.0, ell], n=40)
+        rod_branches.on_grid(V, [4.0, ell], n=40)
     assert err.value.name == "ell"
     with pytest.raises(ParameterError) as err:
         rod.relax_rod(av(4.0), n=40, init="nope")
@@ -519,13 +513,13 @@ def test_bad_rod_length_raises(ell):
         ({"init": "sideways"}, "init"),
         ({"n": 41}, "N"),
         ({"tol": -1.0}, "tol"),
-        ({"max_wall_per_point": 0.0}, "max_wall_per_point"),
+        ({"max_wall": 0.0}, "max_wall"),
         ({"pressure": -80.0}, "pressure"),
     ],
 )
 def test_bad_branch_arguments_raise(kwargs, name):
     with pytest.raises(ParameterError) as err:
-        rod.rod_branch(V, [4.0], **kwargs)
+        rod_branches.on_grid(V, [4.0], **kwargs)
     assert err.value.name == name
 
 
@@ -537,24 +531,21 @@ def test_bad_point_arguments_raise():
         rod.relax_rod(av(4.0), n=40, method="implicit")
     assert err.value.name == "method"
     with pytest.raises(ParameterError) as err:
-        rod.rod_branch(None, [4.0], n=40)
+        rod_branches.on_grid(None, [4.0], n=40)
     assert err.value.name == "v"
     with pytest.raises(ParameterError) as err:
-        rod.rod_branch(1.5, [4.0], n=40)
+        rod_branches.on_grid(1.5, [4.0], n=40)
     assert err.value.name == "v"
-    with pytest.raises(ParameterError) as err:
-        rod.critical_length([4.0, 4.1], [1.0, 2.0], method="guess")
-    assert err.value.name == "method"
-    with pytest.raises(ParameterError):
-        rod.critical_length([4.0, 4.1], [1.0, 2.0])
 
 
-def test_rod_length_the_continuation_does_not_reach_is_solved_from_its_last_point(monkeypatch):
-    """relax_rod: a continuation that ends short of the rod (here after two steps) hands
-    its last point to the stepped solve, which reaches the same state."""
+def test_a_run_out_of_steps_goes_on_from_its_last_point(monkeypatch):
+    """relax_rod: a continuation run that ends short of the rod by its step budget (here
+    after two steps) is continued from its last point with its tangent, and reaches the
+    same state."""
     problem = Problem(mode="area_volume", v=V, rod=4.4)
     full = rod.relax_rod(problem, init="prolate", n=40)
     monkeypatch.setattr(rod, "MAX_POINTS", 2)
+    monkeypatch.setattr(rod, "RESTARTS", 40)
     short = rod.relax_rod(problem, init="prolate", n=40)
     assert full.converged and short.converged, short.message
     assert short.geometry.pole_distance == pytest.approx(4.4, abs=1e-8)
@@ -581,23 +572,21 @@ def test_one_tube_state_balances_its_poles_not_its_body():
     assert res.problem.multipliers(explicit=True)[-1] == "drift"
 
 
-def test_a_rod_length_the_switched_run_skips_is_filled_from_its_neighbour():
-    """A rod length between two states of the switched one-tube run that the run did not
-    locate is followed from the nearest of them, and lands on the state the run gives
-    (v = 0.7, N = 60: the record at ℓ = 4.9 removed and filled again, energy to 1e-8)."""
-    problem = av(None)
-    free = rod._free_state(problem, "prolate", 60, None, rod.DEFAULT_TOL, 60.0)
-    ells = [4.5, 4.7, 4.9, 5.1]
-    sym = rod._symmetric_branch(problem, free, ells, rod.DEFAULT_TOL, 60.0, derivative=False)
-    switched, ell_bp, _ = rod._switched_branch(
-        problem, free, ells, sym, 60, rod.DEFAULT_TOL, 60.0, derivative=False
-    )
-    assert 4.5 < ell_bp < 4.7 and set(switched) == {4.7, 4.9, 5.1}
-    kept = {e: r for e, r in switched.items() if e != 4.9}
-    filled = dict(rod._switched_gaps(problem, kept, [4.9], rod.DEFAULT_TOL, 60.0, False))
-    assert set(filled) == {4.9}
-    assert filled[4.9]["energy"] == pytest.approx(switched[4.9]["energy"], abs=1e-8)
-    assert filled[4.9]["one_tube_source"] == rod.ONE_TUBE_SOURCES.index("switched_branch")
-    assert filled[4.9]["asymmetry"] > rod.ASYMMETRY_THRESHOLD
-    # nothing is extrapolated past the run's last state
-    assert rod._switched_gaps(problem, kept, [5.3], rod.DEFAULT_TOL, 60.0, False) == []
+def test_a_rod_length_the_branch_file_does_not_store_is_solved_from_its_nearest_state(
+    branches60,
+):
+    """A grid value that is not a stored target is one corrector solve at fixed ℓ from the
+    nearest stored state of its branch: with the targets at ℓ = 4.9 removed from the
+    branch file, the grid state there is the same to 1e-8 in energy, on the symmetric and
+    on the one-tube branch."""
+    full = rod_branches.grid(branches60, [4.9], rod.BRANCH_INITS)
+    ell = branches60["ell"].values
+    kind = branches60["kind"].values.astype(str)
+    keep = ~((np.abs(ell - 4.9) < 1e-9) & (kind == "target"))
+    thinned = branches60.isel(point=np.flatnonzero(keep))
+    sym = rod_branches.grid(thinned, [4.9], ["symmetric"])["symmetric"]
+    assert int(sym["status"][0]) == CONVERGED
+    assert float(sym["energy"][0]) == pytest.approx(float(full["symmetric"]["energy"][0]), abs=1e-8)
+    one = rod_branches.solve_missing(thinned, "one_tube", 4.9)
+    assert one is not None and float(one["asymmetry"]) > rod.ASYMMETRY_THRESHOLD
+    assert float(one["energy"]) == pytest.approx(float(full["asymmetric"]["energy"][0]), abs=1e-8)

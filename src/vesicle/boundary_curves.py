@@ -1,29 +1,27 @@
 r"""The phase boundaries located at each reduced volume, as curves over v.
 
-For a family (``rod`` or ``ring``) and a list of reduced volumes, :func:`boundary_curves`
-calls the located-boundary function of the family at every v —
-:func:`vesicle.boundaries.rod_boundaries` (ℓ of the boundaries of Fig. 2b) or
-:func:`vesicle.boundaries.ring_boundaries` (r of those of Fig. 3c), both found by the
-continuation engine on whole branches, to the engine's tolerance instead of the grid step
-of a sweep — and joins the answers into one Dataset with dims ``(v, boundary)``:
+For a family (``rod`` or ``ring``) and a list of reduced volumes, the located boundaries
+of each v are read from that v's branch file (:mod:`vesicle.rod_branches`,
+:mod:`vesicle.ring_branches`; the special points of :mod:`vesicle.special_points`, located
+by the continuation engine to its tolerance instead of the grid step of a sweep) and
+joined into one Dataset with dims ``(v, boundary)``:
 
 ``location`` (v, boundary)
     ℓ or r (units ``R0``) at which each boundary lies; NaN where it does not exist at that
     v (no energy crossing, a branch that ends otherwise than by a fold, a failed v).
 ``status`` (v)
-    ``located`` (0) or ``failed`` (1): the locating function raised; the other volumes go on.
+    ``located`` (0) or ``failed`` (1): the branch computation of that v failed (the other
+    volumes go on).
 ``message`` (v)
-    the exception of a failed v, else the notes of the locating function (why a branch
-    ends, why there is no crossing); empty if none.
+    the error of a failed v, else the notes of the special points (why a branch ends, why
+    there is no crossing); empty if none.
 ``details`` (v)
-    the whole answer of the locating function at that v, as JSON.
+    every special point of that v, as JSON.
 ``wall_time`` (v)
-    seconds spent locating the boundaries of that v.
+    seconds spent computing the branch file of that v.
 
 The boundary names form the ``boundary`` coordinate, with a ``long_name`` per name in the
-``boundary_long_name`` variable; :data:`BOUNDARIES` lists them per family.  The function
-of a family is looked up by name on :mod:`vesicle.boundaries` at call time, so that it can
-be replaced (tests) or added later without changing this module.
+``boundary_long_name`` variable; the family registry (:mod:`vesicle.families`) lists them.
 
 Command line: ``python -m vesicle.boundary_curves ring --v 0.6 0.7 --n 48 --out ring.nc``.
 """
@@ -34,14 +32,13 @@ import argparse
 import json
 import logging
 import math
-import time
-import traceback
 from collections.abc import Iterable, Sequence
 
 import numpy as np
 import xarray as xr
 
-from . import boundaries
+from . import sweep
+from .families import FAMILIES, FILAMENTS
 from .io import jsonable, provenance
 from .units import UNITS
 
@@ -52,48 +49,21 @@ __all__ = [
     "assemble",
     "boundaries_at",
     "boundary_curves",
-    "locate",
+    "from_branches",
 ]
 
 log = logging.getLogger(__name__)
 
-#: the located boundaries of each family: name (key of the locating function's dict) and
-#: long name
+#: the located boundaries of each family: name (key of the special points) and long name
 BOUNDARIES: dict[str, tuple[tuple[str, str], ...]] = {
-    "rod": (
-        ("ell_free", "free prolate length: the rod starts to push (f = 0)"),
-        ("ell_protrusion", "critical length l_c: the poles protrude (symmetric shape)"),
-        ("ell_branch_point", "symmetry-breaking branch point of the symmetric shape"),
-        ("ell_energy_crossing", "asymmetric and symmetric energies equal"),
-        ("ell_metastable_end", "end of the metastable symmetric shape"),
-    ),
-    "ring": (
-        ("r_c", "prolate and oblate energies equal (first-order transition r_c)"),
-        ("prolate_fold", "fold of the prolate branch (largest r of a prolate)"),
-        ("prolate_force_zero", "zero of the ring force on the prolate past its free shape"),
-        ("oblate_end", "smallest r of the oblate branch (its fold or pole contact)"),
-        ("oblate_fold", "fold of the oblate branch toward small r"),
-        ("oblate_force_zero", "zero of the ring force on the oblate below its free shape"),
-    ),
+    name: FAMILIES[name].boundaries for name in FILAMENTS
 }
 #: the control parameter whose value each boundary is
-FAMILY_GRID = {"rod": "ell", "ring": "r"}
+FAMILY_GRID = {name: FAMILIES[name].parameter for name in FILAMENTS}
 #: status of one v
 STATUS = ("located", "failed")
-#: keys of a locating function's answer that explain, copied into ``message``
+#: keys of the special points that explain, copied into ``message``
 _NOTES = ("r_c_note", "oblate_end_reason", "note", "notes")
-
-
-def locate(family: str, v: float, n: int, tol: float, max_wall: float) -> dict:
-    """The answer of the family's locating function at one v
-    (``vesicle.boundaries.<family>_boundaries(v, n, tol=tol, max_wall=max_wall)``)."""
-    if family not in BOUNDARIES:
-        raise ValueError(f"unknown family {family!r}: must be one of {', '.join(BOUNDARIES)}")
-    name = f"{family}_boundaries"
-    fn = getattr(boundaries, name, None)
-    if fn is None:
-        raise NotImplementedError(f"vesicle.boundaries has no {name}")
-    return fn(float(v), int(n), tol=float(tol), max_wall=float(max_wall))
 
 
 def _location(value) -> float:
@@ -178,6 +148,29 @@ def _dataset(family, vs, locations, status, messages, details, walls) -> xr.Data
     )
 
 
+def from_branches(family: str, branches) -> xr.Dataset:
+    """The located boundaries of the v of one branch file, dims ``(v, boundary)`` with v
+    of length one (module docstring); a failed branch file gives status ``failed`` with
+    its message."""
+    names = [name for name, _ in BOUNDARIES[family]]
+    v = float(branches.attrs["v"])
+    wall = float(branches.attrs.get("wall_time_total", math.nan))
+    if sweep.is_failed(branches):
+        message = str(branches.attrs.get("message", "failed"))
+        return _dataset(family, [v], [math.nan] * len(names), [1], [message], ["{}"], [wall])
+    answer = sweep.special_points_of(family, branches)
+    locations = [_location(answer.get(name)) for name in names]
+    notes = [f"{key}: {answer[key]}" for key in _NOTES if answer.get(key)]
+    details = json.dumps(jsonable(answer), sort_keys=True)
+    log.info(
+        "%s boundaries at v=%g: %s",
+        family,
+        v,
+        ", ".join(f"{k}={x:.6g}" for k, x in zip(names, locations)),
+    )
+    return _dataset(family, [v], locations, [0], ["; ".join(notes)], [details], [wall])
+
+
 def boundaries_at(
     family: str,
     v: float,
@@ -186,33 +179,10 @@ def boundaries_at(
     tol: float = 1e-8,
     max_wall: float = 1800.0,
 ) -> xr.Dataset:
-    """The located boundaries of one v as a Dataset with dims ``(v, boundary)``, v of
-    length one (module docstring).  An exception of the locating function is recorded as
-    status ``failed`` with its message (and logged with its traceback), not raised."""
-    start = time.perf_counter()
-    names = [name for name, _ in BOUNDARIES[family]]
-    try:
-        answer = locate(family, v, n, tol, max_wall)
-    except Exception as exc:  # recorded: the other volumes go on
-        log.error("%s boundaries at v=%g failed:\n%s", family, v, traceback.format_exc())
-        wall = time.perf_counter() - start
-        message = f"{type(exc).__name__}: {exc}"
-        return _dataset(family, [v], [math.nan] * len(names), [1], [message], ["{}"], [wall])
-    wall = time.perf_counter() - start
-    locations = [_location(answer.get(name)) for name in names]
-    notes = [f"{key}: {answer[key]}" for key in _NOTES if answer.get(key)]
-    missing = [name for name in names if name not in answer]
-    if missing:
-        notes.append(f"not given by the locating function: {', '.join(missing)}")
-    details = json.dumps(jsonable(answer), sort_keys=True)
-    log.info(
-        "%s boundaries at v=%g in %.1f s: %s",
-        family,
-        v,
-        wall,
-        ", ".join(f"{k}={x:.6g}" for k, x in zip(names, locations)),
-    )
-    return _dataset(family, [v], locations, [0], ["; ".join(notes)], [details], [wall])
+    """The located boundaries of one v, from its branch file computed here
+    (:func:`vesicle.sweep.compute_branches`, which records a failure instead of raising)."""
+    task = sweep.tasks_for(family, [v], n=n, tol=tol, max_wall=max_wall)[0]
+    return from_branches(family, sweep.compute_branches(task))
 
 
 def assemble(pieces: Sequence[xr.Dataset], family: str | None = None) -> xr.Dataset:
@@ -248,7 +218,7 @@ def boundary_curves(
     ds.attrs.update(
         provenance(
             family=family,
-            method=f"vesicle.boundaries.{family}_boundaries",
+            method=f"vesicle.special_points of vesicle.{family}_branches.compute",
             N=int(n),
             tol=float(tol),
             max_wall=float(max_wall),
@@ -259,7 +229,7 @@ def boundary_curves(
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("family", choices=sorted(BOUNDARIES))
+    p.add_argument("family", choices=sorted(FILAMENTS))
     p.add_argument("--v", type=float, nargs="+", required=True)
     p.add_argument("--n", type=int, default=120)
     p.add_argument("--tol", type=float, default=1e-8)

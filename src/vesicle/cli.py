@@ -40,6 +40,7 @@ import sys
 import numpy as np
 
 from .errors import ParameterError
+from .families import FAMILIES, FILAMENTS
 from .io import jsonable
 
 
@@ -183,6 +184,16 @@ def _check_plot(args) -> None:
 
 
 def _check_continuation(args) -> None:
+    pressure = getattr(args, "pressure", None)
+    if pressure is not None:
+        if args.family != "rod":
+            raise ParameterError(
+                "--pressure", pressure, "only with rod (the ring is solved at fixed volume)"
+            )
+        if args.v is not None:
+            raise ParameterError("--pressure", pressure, "give either --v or --pressure")
+    elif args.v is None:
+        raise ParameterError("--v", None, "a reduced volume in (0, 1] (or --pressure for rod)")
     _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
     _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
@@ -197,7 +208,7 @@ def _check_continuation(args) -> None:
 
 
 #: the branches ``vesicle branch FAMILY --init`` accepts (the first is the default)
-_BRANCH_INITS = {"ring": ("prolate", "oblate"), "rod": ("symmetric", "asymmetric")}
+_BRANCH_INITS = {name: FAMILIES[name].inits for name in FILAMENTS}
 
 
 _CHECKS = {
@@ -249,6 +260,7 @@ _FLAGS = {
     "plot": {k: (f"--{k}",) for k in ("v", "ell", "r", "init", "time", "out")},
     "boundaries": {
         "v": ("--v",),
+        "pressure": ("--pressure",),
         "N": ("--n",),
         "n": ("--n",),
         "tol": ("--tol",),
@@ -548,9 +560,9 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
     common = {
         "--v": {
             "type": _float("--v"),
-            "required": True,
+            "default": None,
             "metavar": "V",
-            "help": "reduced volume in (0, 1]",
+            "help": "reduced volume in (0, 1] (required but with boundaries rod --pressure)",
         },
         "--n": {"type": _int("--n"), "default": 120, "help": "grid intervals, even (default 120)"},
         "--tol": {
@@ -588,10 +600,18 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         ),
     )
     for cmd in (bd, br):
-        cmd.add_argument("family", choices=("ring", "rod"), help="the filament: ring or rod")
+        cmd.add_argument("family", choices=FILAMENTS, help="the filament: rod or ring")
         for flag, kw in common.items():
             cmd.add_argument(flag, **kw)
         cmd.add_argument("--json", action="store_true", help="print one JSON object")
+    bd.add_argument(
+        "--pressure",
+        type=_float("--pressure"),
+        default=None,
+        metavar="P",
+        help="rod only, instead of --v: fixed area and pressure p = P R0^3/kappa (Fig. 1: "
+        "-80); prints ell_force_max, force_max and the stability changes",
+    )
     br.add_argument(
         "--init",
         default=None,
@@ -602,7 +622,7 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         "--out",
         default=None,
         metavar="F.nc",
-        help="also write the whole branch (ring_branch_full, rod_branch_full) as netCDF",
+        help="also write the branch file (every state of the branch, its special points) as netCDF",
     )
 
 
@@ -762,22 +782,18 @@ def _info(args) -> str:
 def _boundaries(args) -> dict:
     from .boundaries import ring_boundaries, rod_boundaries
 
-    family = rod_boundaries if args.family == "rod" else ring_boundaries
-    return family(args.v, args.n, tol=args.tol, max_wall=args.max_wall)
+    if args.family == "rod":
+        kw = {"pressure": args.pressure}
+        return rod_boundaries(args.v, args.n, tol=args.tol, max_wall=args.max_wall, **kw)
+    return ring_boundaries(args.v, args.n, tol=args.tol, max_wall=args.max_wall)
 
 
 def _branch(args) -> dict:
+    from .boundaries import branch_report, rod_branch_report
+
     init = args.init or _BRANCH_INITS[args.family][0]
-    if args.family == "rod":
-        from .boundaries import rod_branch_report
-
-        out, ds = rod_branch_report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
-    else:
-        from .boundaries import branch_report
-        from .ring import ring_branch_full
-
-        ds = ring_branch_full(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
-        out = branch_report(args.v, init, args.n, ds=ds)
+    report = rod_branch_report if args.family == "rod" else branch_report
+    out, ds = report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
     if args.out:
         from .io import write_netcdf
 

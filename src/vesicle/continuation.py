@@ -282,6 +282,8 @@ class Branch:
     lam, s, tangent_lam, newton, orientation : λ, arclength from the start, dλ/ds, corrector
         iterations and the orientation sign (±1) of each point.
     x : (points, n) array of the solutions, or None without ``Settings.store_x``.
+    tangent : (points, n + 1) array of the unit tangents dy/dσ at the points (with ``x``),
+        or None.
     reduced : arrays of the named scalars returned by the ``reduce`` callback.
     tests : arrays of the test-function values.
     special : the special points in the order met.
@@ -303,6 +305,7 @@ class Branch:
     message: str
     rejected: int
     last: Point | None
+    tangent: np.ndarray | None = None
 
     def specials(self, kind: str, name: str | None = None) -> list[SpecialPoint]:
         """The special points of one kind (and test-function name)."""
@@ -714,6 +717,7 @@ class _Record:
         self.size = 0
         self.columns: dict[str, list] = {k: [] for k in self._FIELDS}
         self.xs: list[np.ndarray] = []
+        self.ts: list[np.ndarray] = []
         self.reduced: dict[str, list[float]] = {}
         self.tests: dict[str, list[float]] = {}
 
@@ -725,6 +729,7 @@ class _Record:
             self.tests.setdefault(k, []).append(v)
         if self.store_x:
             self.xs.append(p.x)
+            self.ts.append(p.tangent)
         if self.reduce is not None:
             for k, v in self.reduce(p.x, p.lam).items():
                 self.reduced.setdefault(k, []).append(v)
@@ -734,6 +739,7 @@ class _Record:
         return Branch(
             **cols,
             x=np.array(self.xs) if self.store_x else None,
+            tangent=np.array(self.ts) if self.store_x else None,
             reduced={k: np.asarray(v) for k, v in self.reduced.items()},
             tests={k: np.asarray(v) for k, v in self.tests.items()},
             special=special,

@@ -593,8 +593,8 @@ class FilamentSystem:
             geo = Geometry(rho, z)
             out.update(
                 energy=geo.energy(self.problem.c0),
-                sigma=float(lam["sigma"]),
-                pressure=float(lam["pressure"]),
+                sigma=float(lam.get("sigma", self.problem.tension)),
+                pressure=float(lam.get("pressure", self.problem.pressure)),
                 pole_distance=geo.pole_distance,
             )
             out.update(self.scalars(geo, lam))

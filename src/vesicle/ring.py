@@ -354,8 +354,9 @@ class _Side:
     """One direction of a branch from its force-free shape, through ``folds`` folds.
 
     Points are in the order met, the force-free shape first; ``folds`` per point counts
-    the folds passed to reach it.  ``special`` holds (SpecialPoint, index of the point
-    before it, folds passed).  ``end_r``/``end_reason``: where and why it ended.
+    the folds passed to reach it; ``tangent`` holds the unit tangents and ``tests`` the
+    test-function values of the points.  ``special`` holds (SpecialPoint, index of the
+    point before it, folds passed).  ``end_r``/``end_reason``: where and why it ended.
     """
 
     direction: int
@@ -370,6 +371,9 @@ class _Side:
     status: str
     end_r: float
     end_reason: str
+    tangent: np.ndarray | None = None
+    tests: dict[str, np.ndarray] | None = None
+    special_s: list[float] | None = None
 
 
 def _follow(
@@ -463,7 +467,7 @@ def _merge_runs(sysr: _RingSystem, runs, direction: int, last) -> _Side:
     """One :class:`_Side` from consecutive runs, each starting where the previous ended
     (its first point, a repeat, is dropped)."""
     cols = {k: [] for k in ("r", "s", "tangent_r", "newton", "folds")}
-    xs, reduced, special = [], {}, []
+    xs, ts, reduced, tests, special, special_s = [], [], {}, {}, [], []
     offset = 0.0
     count = 0
     for b, passed in runs:
@@ -477,9 +481,13 @@ def _merge_runs(sysr: _RingSystem, runs, direction: int, last) -> _Side:
         cols["newton"].append(b.newton[first:])
         cols["folds"].append(np.full(b.lam.size - first, passed, dtype=int))
         xs.append(b.x[first:])
+        ts.append(b.tangent[first:])
         for key, val in b.reduced.items():
             reduced.setdefault(key, []).append(val[first:])
+        for key, val in b.tests.items():
+            tests.setdefault(key, []).append(val[first:])
         special += [(q, idx0 + q.index, passed) for q in b.special]
+        special_s += [offset + float(q.point.s) for q in b.special]
         offset += float(b.s[-1])
         count += b.lam.size - first
     if count == 0:
@@ -512,6 +520,9 @@ def _merge_runs(sysr: _RingSystem, runs, direction: int, last) -> _Side:
         status=last.status,
         end_r=float(r[-1]),
         end_reason=_end_reason(sysr, last),
+        tangent=np.concatenate(ts),
+        tests={k: np.concatenate(v) for k, v in tests.items()},
+        special_s=special_s,
     )
 
 

@@ -4,25 +4,23 @@ Protocol (the paper's)
     The rod pushes the two poles outward with equal point forces F δ0 (Eq. 12) until their
     separation z_N − z_0 reaches ℓ; a vesicle longer than the rod feels no force (f ≥ 0).
     In :class:`vesicle.dynamics.Problem` the separation is held by the multiplier
-    ``rod_force`` (F in κ/R0); this module releases the rod (F = 0, the free vesicle) where
-    it would have to pull (:func:`_pushing`; the generic solvers know nothing of it).
-    Equilibria are found by pseudo-arclength continuation in ℓ from the free shape
-    (:mod:`vesicle.continuation` on :class:`_RodSystem`, a
-    :class:`vesicle.mirror.FilamentSystem`), each requested ℓ solved exactly where the
-    branch crosses it; a point the continuation does not reach is solved from the last
-    good state, and one that still fails is recorded with its status.  Every converged
-    point carries its growth rates in both mirror sectors (:func:`stability_record`).
+    ``rod_force`` (F in κ/R0); a rod shorter than the free vesicle is released (f = 0,
+    the free shape).  Equilibria are found by pseudo-arclength continuation in ℓ
+    (:mod:`vesicle.continuation`, the only code that steps a parameter) on
+    :class:`_RodSystem`, a :class:`vesicle.mirror.FilamentSystem`.
 
-Whole branches (:func:`symmetric_run`, :func:`one_tube_run`)
+Branches (:func:`symmetric_run`, :func:`one_tube_run`)
     The symmetric branch is followed on the mirror-symmetric states from just below the
-    free pole distance (the rod pulling) to :data:`ELL_MAX`, with the test functions
-    :data:`TESTS` located; the one-tube branch is switched onto at the branch point (the
-    zero of the antisymmetric growth rate) along the antisymmetric null vector.
-    :func:`vesicle.boundaries.rod_boundaries` reads the boundaries off these.
+    free pole distance (the rod pulling, :data:`PULL_START`) to the longest rod asked
+    for, with the test functions :data:`TESTS` located; the one-tube branch is switched
+    onto at the branch point (the zero of the antisymmetric growth rate) along the
+    antisymmetric null vector.  :mod:`vesicle.rod_branches` writes both into the rod's
+    branch file of a v, from which the grid datasets, the boundaries and the figures are
+    read (:mod:`vesicle.special_points` defines the special points).
 
 The force (all as f = F R0/(4πκ))
     ``force``
-        the estimate that converges: ``force_energy`` below where the rod pushes
+        the estimate that converges: ``force_energy`` where the rod pushes
         (``force_axial`` where that is not computed), exactly 0 where it is released
         (:func:`converging_force`).
     ``force_multiplier``
@@ -34,13 +32,12 @@ The force (all as f = F R0/(4πκ))
         f = [H(ρ2) − H(ρ1)] / [2 log(ρ1/ρ2)], with ρ1, ρ2 the radii of the nodes
         (1, 2) next to each pole (:data:`EQ15_NODES`), averaged over the two poles.
     ``force_energy``
-        f = 2 dG/dℓ (G in 8πκ) along the branch: on the symmetric branch G on the
-        shapes x ± δ x_ℓ of the branch tangent x_ℓ (one solve with the Jacobian at the
-        point), δ = :data:`TANGENT_DELTA`; on the one-tube branch central differences
-        over two states solved at ℓ ± δ, δ the first of :data:`ENERGY_DELTAS` at which
-        both solves converge (:func:`_energy_force`).
-        G is the bending energy E at fixed area and volume, and E + pV/(8π) at fixed
-        area and imposed pressure (:func:`free_energy`; the work of the rod goes into both).
+        f = 2 dG/dℓ (G in 8πκ) along the branch, from the branch's unit tangent
+        t = (t_x, t_ℓ) at the state: [G(x + δ t_x) − G(x − δ t_x)]/(δ t_ℓ), δ =
+        :data:`TANGENT_DELTA` (:func:`tangent_force_energy`; the tangent is the one the
+        engine computes at every point, so this costs two energy evaluations).  G is the
+        bending energy E at fixed area and volume, and E + pV/(8π) at fixed area and
+        imposed pressure (:func:`free_energy`; the work of the rod goes into both).
     ``force_axial``
         the axial force carried by the membrane across any parallel, a first integral of
         the shape equation.  With ρ_s = cos ψ, z_s = sin ψ, the Euler–Lagrange equations of
@@ -55,15 +52,12 @@ The force (all as f = F R0/(4πκ))
         pole it reduces to −ρ ∂_s H = F/(2πκ), the content of Eqs. 13–14, and on a long
         tube of radius R at P = 0 to the tether force 2πκ/R.  It is evaluated on the smooth
         body of the vesicle (median over the nodes with ρ ≥ ρ_max/2), far from the singular
-        poles.  It converges with N to the limit of 2 dE/dℓ, more slowly where thin tubes
-        meet the body through narrow necks; the multiplier carries a
-        resolution-independent bias of about +10 % (+4 % on thin tubes) from the pole-node
-        discretisation of δ0 (see ``docs/rod.md``).
+        poles (see ``docs/rod.md``).
 
 Shape measures
     ``asymmetry``: the rms distance between node i and the mirror image of node N − i
-    about the mid-plane z_m = (z_0 + z_N)/2, divided by ℓ (nodes are equally spaced in
-    arclength, so a mirror-symmetric shape maps node i to node N − i and gives 0).
+    about the mid-plane z_m = (z_0 + z_N)/2, divided by ℓ (the gauge's node placement is
+    mirror-symmetric, so a mirror-symmetric shape maps node i to node N − i and gives 0).
     ``centroid_offset``: (z̄ − z_m)/ℓ with z̄ the area centroid, signed (negative: the bulb
     sits at the bottom).
 
@@ -72,42 +66,25 @@ Morphology (:data:`MORPHOLOGIES`)
     least two consecutive nodes with C2 < −:data:`NECK_C2` (a concave meridian; a single
     node below is the kink of a badly resolved junction, e.g. where a tube's cap meets its
     wall).  It sits where C2 falls below −NECK_C2, linearly between the nodes, so that its
-    radius and height vary continuously with the shape and converge with N (read at the
-    first node below the threshold, the aspect below jumps with that node: 1.496 / 1.574 /
-    1.497 at N = 96 / 120 / 160 for v = 0.8, ℓ = 4, against 1.491 at every N read
-    between the nodes).  The pole carries a *protrusion* when everything between the
-    pole and that neck is thin, max ρ < :data:`TUBE_FRACTION` ρ_max, and long, axial
-    extent ≥ :data:`TUBE_ASPECT` times the radius at the neck: a tube ending in a neck
-    before the body.  (The waist of a free prolate at v = 0.7 is also concave, but the
-    lobe before it is as wide as the vesicle; the conical tip that the point force raises
-    on the bulb of a one-tube shape is concave at its foot, but about as long as it is
-    wide.)  Then: ``free`` if the rod carries no force, ``elongated`` without
-    protrusions, ``symmetric_protrusions`` with a tube at both poles and
-    ``asymmetric_protrusion`` with one.
+    radius and height vary continuously with the shape and converge with N.  The pole
+    carries a *protrusion* when everything between the pole and that neck is thin, max ρ <
+    :data:`TUBE_FRACTION` ρ_max, and long, axial extent ≥ :data:`TUBE_ASPECT` times the
+    radius at the neck: a tube ending in a neck before the body.  (The waist of a free
+    prolate at v = 0.7 is also concave, but the lobe before it is as wide as the vesicle;
+    the conical tip that the point force raises on the bulb of a one-tube shape is concave
+    at its foot, but about as long as it is wide.)  Then: ``free`` if the rod carries no
+    force, ``elongated`` without protrusions, ``symmetric_protrusions`` with a tube at
+    both poles and ``asymmetric_protrusion`` with one.  The morphology labels a state;
+    the critical length ℓ_c is the special point ``ell_protrusion`` of the symmetric
+    branch (:data:`PROTRUSION_CRITERION`).
 
-Asymmetric (one-tube) branch
-    The fast path does not integrate the dynamics with unequal pole forces; it builds the
-    state they lead to.  :func:`rod_branches` switches onto the one-tube branch at the
-    symmetric branch's branch point (the first zero of its antisymmetric growth rate,
-    located by continuation from the free shape) along the antisymmetric null vector, and
-    follows it over the requested ℓ above it, each solved where the branch first crosses
-    it; below the branch point the asymmetric init gives the symmetric state, which short
-    rods give from any start (Sec. 3).  Where the switched branch is not followed (its
-    run ends short or out of time), and everywhere if no symmetric record is unstable,
-    the one-tube state comes from a separately seeded start (:func:`relax_rod` uses it
-    too): :func:`bulb_tube_start`, a bulb holding the volume joined smoothly to a capped
-    tube of radius 2(1 − v^{2/3})/ℓ′, Sec. 3, with area, volume and ℓ exact, relaxed by
-    Newton at N = 60 and refined to N (:func:`refine`, Newton again at each doubling).
-    It is kept if it is mirror-asymmetric and its axial force matches the multiplier to
-    :data:`SEED_FORCE_MISMATCH` (an unresolved tube violates the first integral).  A
-    seeded branch starts at its longest pushed rod (then shorter ones until a seed is
-    kept) and follows the one-tube state down in ℓ, without symmetrisation, until it
-    merges with the symmetric one, and up through the longer rods.  Where no one-tube
-    state is found the result is the symmetric state.  ``one_tube_source`` records which
-    (:data:`ONE_TUBE_SOURCES`).  The symmetric branch is followed with the contour
-    symmetrised before every step, so round-off cannot break the mirror symmetry.
-    ``method="explicit"`` instead runs the paper's explicit scheme, pushing the poles out
-    in steps of :data:`EXPLICIT_RAMP` in ℓ and, for the asymmetric start, with pole forces
+One state (:func:`relax_rod`)
+    The symmetric branch from the free shape to ℓ; for the asymmetric start, the one-tube
+    branch switched onto at the branch point below ℓ, or, where there is none, a
+    one-tube start (:func:`bulb_tube_start`: a bulb holding the volume joined smoothly to
+    a capped tube of radius 2(1 − v^{2/3})/ℓ′, Sec. 3) solved at ℓ.  ``method="explicit"``
+    instead runs the paper's explicit scheme, pushing the poles out in steps of
+    :data:`EXPLICIT_RAMP` in ℓ and, for the asymmetric start, with pole forces
     (1 ± :data:`EXPLICIT_KICK`) F during that push; a start longer than the rod is first
     relaxed with free poles.
 """
@@ -118,12 +95,8 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import replace
-from functools import lru_cache
 
 import numpy as np
-import xarray as xr
-from scipy.interpolate import CubicSpline
-from scipy.optimize import brentq
 
 from .continuation import (
     CALLBACK_ERRORS,
@@ -141,48 +114,45 @@ from .gauge import EQUAL as EQUAL_GAUGE
 from .gauge import POINT_LOAD as POINT_LOAD_GAUGE
 from .gauge import Gauge
 from .geometry import Contour, Geometry
-from .io import provenance, status_attrs, status_code, var
 from .limits import check_rod_length
-from .mirror import FilamentSystem, linear_stability, stability_attrs
+from .mirror import FilamentSystem, linear_stability
 from .shapes import INIT_NAMES, check_n, initial_shape, resample
 from .solvers import DEFAULT_TOL, Result, explicit, fast, unsolved
 from .units import AREA_SPHERE, FORCE_UNIT
 
 __all__ = [
     "BRANCH_INITS",
-    "CRITERIA",
     "EQ15_NODES",
     "MORPHOLOGIES",
-    "ONE_TUBE_METHODS",
     "ONE_TUBE_SOURCES",
+    "PROTRUSION_CRITERION",
     "analyse",
     "asymmetry",
     "axial_force",
+    "branch_force_energy",
     "bulb_tube_start",
     "centroid_offset",
     "classify",
-    "critical_length",
-    "critical_lengths",
     "eq15_force",
     "free_energy",
     "morphology_attrs",
+    "one_tube_run",
+    "protrusion_measure",
     "protrusions",
     "refine",
     "relax_rod",
-    "rod_branch",
-    "rod_branches",
+    "rod_problem",
     "stability_record",
+    "symmetric_run",
+    "tangent_force_energy",
     "tube_measures",
 ]
 
 #: morphology names, stored as their index (flag_values / flag_meanings)
 MORPHOLOGIES = ("free", "elongated", "symmetric_protrusions", "asymmetric_protrusion")
 
-#: starts accepted by :func:`rod_branch`
+#: the branches of the rod's grid datasets (``init``)
 BRANCH_INITS = ("symmetric", "asymmetric")
-
-#: criteria of :func:`critical_length`
-CRITERIA = ("curvature", "lines", "neck")
 
 #: nodes (counted from each pole) whose radii ρ1, ρ2 enter Eq. 15
 EQ15_NODES = (1, 2)
@@ -193,23 +163,13 @@ EQ15_NODES = (1, 2)
 #: along the meridian by less than 1e-2 of the force; thin tubes at v ≥ 0.925 break both
 RESOLUTION_TOL = 0.02
 
-#: half-width (in ℓ) of the central difference of G along the branch tangent for 2 dG/dℓ
-#: on the symmetric branch, and between two solved states on the one-tube branch
+#: the arclength half-width δ of the central difference of G along the branch tangent
+#: for 2 dG/dℓ (:func:`tangent_force_energy`)
 TANGENT_DELTA = 1e-4
-ENERGY_DELTA = 0.01
+#: |dℓ/dσ| below which 2 dG/dℓ is not taken from the tangent (a fold of the branch in ℓ)
+TANGENT_MIN = 1e-3
 
-#: the smaller half-widths tried in turn where a solve at ℓ ± ENERGY_DELTA fails (at
-#: v = 0.95, ℓ = 7, N = 240 the one-tube state at ℓ ± 0.01 collapses in the Newton
-#: iteration; ± 0.003 and ± 0.001 give 36.98909 and 36.98900)
-ENERGY_DELTAS = (ENERGY_DELTA, 0.003, 0.001)
-
-#: iteration budgets of one continuation step and of a one-tube seed (Newton from a
-#: neighbouring state needs 10–30; a step that has not converged by then is halved)
-CONTINUATION_MAX_STEPS = 150
-#: the fallback solve toward a rod length the continuation could not reach
-#: (:func:`_solve_stepped`): its largest step in ℓ, and how often in a row it is halved
-FALLBACK_STEP = 0.1
-FALLBACK_HALVINGS = 4
+#: Newton iterations of a one-tube seed
 SEED_MAX_STEPS = 400
 
 #: neck criterion: C2 below −NECK_C2 (1/R0) on at least two consecutive nodes
@@ -229,14 +189,10 @@ EXPLICIT_KICK = 0.1
 #: where a one-tube seed is tried, relative to the requested rod length
 _ONE_TUBE_SEED_OFFSETS = (0.0, -0.5, -1.0, 0.5)
 
-#: how :func:`rod_branches` obtains the one-tube branch: ``switch`` (at the symmetric
-#: branch point, the seeded start where the switched branch is not followed) or ``seed``
-#: (the seeded start only)
-ONE_TUBE_METHODS = ("switch", "seed")
 #: where the state of an asymmetric point comes from (the values of ``one_tube_source``)
 ONE_TUBE_SOURCES = ("symmetric_state", "switched_branch", "seeded_start")
 #: the switch onto the one-tube branch: the W-distance of its first point from the branch
-#: point along the antisymmetric null vector (here and in :mod:`vesicle.boundaries`)
+#: point along the antisymmetric null vector
 SWITCH_AMPLITUDE = 0.02
 
 
@@ -577,6 +533,8 @@ def bulb_tube_start(n: int, v: float, ell: float, gauge: Gauge = DEFAULT_GAUGE) 
     The bulb radius (about v^{1/3}) is adjusted so that the sampled contour has the reduced
     volume v; where that is impossible the closest one is returned.
     """
+    from scipy.optimize import brentq
+
     n = check_n(n)
     v = check_range("v", v, 0.0, 1.0, lo_open=True)
     ell = _check_ell(ell)
@@ -616,238 +574,22 @@ def bulb_tube_start(n: int, v: float, ell: float, gauge: Gauge = DEFAULT_GAUGE) 
 _PLACE_DENSE = 2000
 
 
-# --------------------------------------------------------------------------- continuation
+# --------------------------------------------------------------------------- solves
 
 
-class _State:
-    """A point of a branch: the result, its contour and multipliers."""
-
-    def __init__(self, result: Result, ell: float):
-        self.result = result
-        self.ell = ell
-        self.contour = result.contour
-        self.multipliers = dict(result.multipliers)
-        self.multipliers.setdefault("rod_force", 0.0)
-
-
-def _valid(result: Result, ell: float) -> bool:
-    """A converged state consistent with the rod: held at ℓ, or free and longer than ℓ."""
-    if not result.converged:
-        return False
-    pd = result.geometry.pole_distance
-    if result.multipliers.get("rod_force", 0.0) > 0.0:
-        return abs(pd - ell) <= 1e-8 * max(1.0, ell)
-    return pd >= ell * (1.0 - 1e-9)
-
-
-def _failed(problem: Problem, contour: Contour, exc: Exception) -> Result:
-    """A Result recording that a solve raised (the branch goes on)."""
-    return unsolved(problem, contour, "failed", f"{type(exc).__name__}: {exc}")
-
-
-def _fast(problem: Problem, contour: Contour, pushing: bool = True, **kw) -> Result:
-    """:func:`vesicle.solvers.fast` with a rod that only pushes (:func:`_pushing`; or, with
-    ``pushing=False``, held whatever the sign of its force), an exception turned into a
-    ``failed`` Result."""
+def _fast(problem: Problem, contour: Contour, **kw) -> Result:
+    """:func:`vesicle.solvers.fast`, an exception turned into a ``failed`` Result."""
     try:
-        res = fast(problem, contour, **kw)
-        return _pushing(problem, contour, res, **kw) if pushing else res
+        return fast(problem, contour, **kw)
     except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
-        return _failed(problem, contour, exc)
+        return unsolved(problem, contour, "failed", f"{type(exc).__name__}: {exc}")
 
 
-def _pushing(problem: Problem, contour: Contour, res: Result, **kw) -> Result:
-    """The rod only pushes: a solve that converged with a pulling multiplier, or failed
-    from a start longer than the rod, is replaced by the free vesicle (:func:`_release`)
-    if that is longer than the rod."""
-    if problem.rod is None or kw.get("dt_fixed"):
-        return res
-    pulled = res.converged and res.multipliers.get("rod_force", 0.0) < 0.0
-    squeezed = not res.converged and contour.geometry().pole_distance > problem.rod
-    if not (pulled or squeezed):
-        return res
-    released = _release(problem, contour, tol=kw.get("tol", DEFAULT_TOL), **_budget(kw))
-    released.wall_time += res.wall_time
-    return released if (pulled or released.converged) else res
-
-
-def _budget(kw: dict) -> dict:
-    return {k: kw[k] for k in ("max_steps",) if k in kw}
-
-
-def _release(problem: Problem, contour: Contour, *, tol: float, **kw) -> Result:
-    """The free vesicle, for a rod shorter than its free pole distance (force 0); status
-    ``failed`` if the free vesicle found is shorter than the rod."""
-    free = fast(replace(problem, rod=None), contour, tol=tol, **kw)
-    free.problem = problem
-    free.multipliers["rod_force"] = 0.0
-    free.message = "rod shorter than the free vesicle: no force"
-    if free.converged and free.geometry.pole_distance < problem.rod * (1.0 - 1e-9):
-        free.status = "failed"
-        free.message = (
-            f"the pulling force was negative but the free vesicle found is shorter "
-            f"({free.geometry.pole_distance:.6g}) than the rod ({problem.rod:.6g})"
-        )
-    return free
-
-
-def _start(
-    sysr: _RodSystem, problem: Problem, state: _State, tol: float, max_wall: float
-) -> Result:
-    """The state held at ``state.ell`` (pulled or pushed) by the pseudo-transient solver, as
-    a start of a continuation on ``sysr`` (the contour symmetrised on the symmetric sector):
-    a shape relaxed for free poles has its nodes placed for them, which Newton alone may
-    not move to a loaded pole's grading."""
-    symmetric = sysr.sector == "symmetric"
-    return _solve(problem, state, state.ell, symmetric, tol, max_wall, pushing=False)
-
-
-def _follow(
-    problem: Problem,
-    state: _State,
-    targets: Sequence[float],
-    *,
-    symmetric: bool,
-    tol: float,
-    max_wall: float,
-) -> tuple[dict[float, tuple[_State, int]], Result | None]:
-    """Continue from ``state`` through the rod lengths ``targets`` (all on one side of
-    ``state.ell``) by the continuation engine (pseudo-arclength, each target solved
-    exactly where the branch crosses it), on mirror-symmetric states if ``symmetric``
-    (the contour is projected on them), else on all states.
-
-    Returns ({ℓ: (state, corrector iterations)} of the targets reached, the failed last
-    attempt or None); the run ends at the farthest target, or where it cannot go on.
-    A held state whose force has turned negative is returned as it is (the caller
-    releases the rod)."""
-    targets = sorted({float(t) for t in targets})
-    if not targets:
-        return {}, None
-    t0 = time.perf_counter()
-    n = state.contour.n
-    sysr = _RodSystem(problem, n, tol, problem.gauge, "symmetric" if symmetric else "full")
-    sysr.deadline = t0 + max_wall
-    start = _start(sysr, problem, state, tol, max_wall)
-    if not start.converged:
-        return {}, replace(start, problem=replace(problem, rod=targets[0]))
-    x0 = sysr.x_of(start)
-    out: dict[float, tuple[_State, int]] = {}
-    here = [t for t in targets if abs(t - state.ell) <= 1e-12 * max(1.0, t)]
-    for t in here:
-        out[t] = (_State(sysr.result(x0, state.ell, start.steps), t), start.steps)
-    rest = [t for t in targets if t not in here]
-    if not rest:
-        return out, None
-    up = rest[-1] > state.ell
-    bound = rest[-1] if up else rest[0]
-    settings = sysr.settings(
-        direction=1 if up else -1,
-        targets=tuple(rest),
-        lam_min=-math.inf if up else bound,
-        lam_max=bound if up else math.inf,
-        detect_branch_points=False,
-        max_steps=MAX_POINTS,
-    )
-    branch = continue_branch(sysr.system, x0, state.ell, settings, check=sysr.check)
-    for q in branch.special:
-        if q.kind in ("target", "bound") and q.status == "located":
-            t = min(rest, key=lambda e, q=q: abs(e - q.lam))
-            if abs(t - q.lam) <= 1e-9 * max(1.0, t) and t not in out:
-                res = sysr.result(q.x, t, q.point.newton, time.perf_counter() - t0)
-                out[t] = (_State(res, t), q.point.newton)
-    if len(out) == len(targets):
-        return out, None
-    last = branch.last
-    if last is None:
-        failed = replace(start, status="not_converged", message=branch.message)
-    else:
-        failed = sysr.result(last.x, last.lam)
-        failed.status = "not_converged"
-        failed.message = f"continuation ended: {branch.message}"
-    missing = next(t for t in (targets if up else targets[::-1]) if t not in out)
-    failed.problem = replace(problem, rod=missing)
-    return out, failed
-
-
-def _solve(
-    problem: Problem,
-    state: _State,
-    ell: float,
-    symmetric: bool,
-    tol: float,
-    wall,
-    pushing: bool = True,
-):
-    """One solve at ℓ from a neighbouring state (:func:`_fast`; the rod only pushing
-    unless ``pushing`` is False), the contour symmetrised if ``symmetric``."""
-    contour = _symmetrised(state.contour) if symmetric else state.contour
-    return _fast(
-        replace(problem, rod=ell),
-        contour,
-        pushing,
-        tol=tol,
-        multipliers=dict(state.multipliers),
-        max_wall=wall,
-        max_steps=CONTINUATION_MAX_STEPS,
-    )
-
-
-def _solve_stepped(
-    problem: Problem, state: _State, ell: float, symmetric: bool, tol: float, wall: float
-) -> Result:
-    """:func:`_solve` from ``state`` to ℓ in natural-parameter steps of at most
-    :data:`FALLBACK_STEP`, halved on failure (at most :data:`FALLBACK_HALVINGS` times in
-    a row) and regrown by 1.5 on success, each converged state the start of the next.  The
-    fallback for a rod length the continuation could not reach (a failure on its way
-    there, or steps it shrinks to nothing): short steps across a failing stretch converge
-    where a long jump diverges.  Returns the result at ℓ, or the last failed attempt."""
-    t0 = time.perf_counter()
-    step = FALLBACK_STEP
-    smallest = FALLBACK_STEP * 0.5**FALLBACK_HALVINGS
-    while True:
-        remaining = wall - (time.perf_counter() - t0)
-        gap = ell - state.ell
-        target = ell if abs(gap) <= step else state.ell + math.copysign(step, gap)
-        res = _solve(problem, state, target, symmetric, tol, max(remaining, 1e-3))
-        if _valid(res, target):
-            if target == ell:
-                return res
-            state = _State(res, target)
-            step = min(FALLBACK_STEP, 1.5 * step)
-            continue
-        step *= 0.5
-        if step < smallest or time.perf_counter() - t0 >= wall:
-            return res
-
-
-def _advance(
-    problem: Problem,
-    state: _State,
-    target: float,
-    *,
-    symmetric: bool,
-    tol: float,
-    max_wall: float,
-) -> tuple[_State, Result | None]:
-    """:func:`_follow` to one rod length: (the state there, or the last good one, and the
-    failed attempt or None).  Where the continuation ends short of the target, the target
-    is solved from the last point it reached (:func:`_solve_stepped`), as a branch does
-    for a rod length it could not reach."""
-    t0 = time.perf_counter()
-    reached, failed = _follow(
-        problem, state, [target], symmetric=symmetric, tol=tol, max_wall=max_wall
-    )
-    if target in reached:
-        return reached[target][0], None
-    last = state
-    if failed is not None and np.all(np.isfinite(failed.contour.rho)):
-        last = _State(failed, failed.geometry.pole_distance)
-    remaining = max_wall - (time.perf_counter() - t0)
-    if remaining > 0:
-        res = _solve_stepped(problem, last, target, symmetric, tol, remaining)
-        if _valid(res, target):
-            return _State(res, target), None
-    return state, failed
+def _held(result: Result, ell: float) -> bool:
+    """A converged state held at ℓ by a rod that pushes (f > 0)."""
+    if not result.converged or result.multipliers.get("rod_force", 0.0) <= 0.0:
+        return False
+    return abs(result.geometry.pole_distance - ell) <= 1e-8 * max(1.0, ell)
 
 
 def _free_problem(problem: Problem) -> Problem:
@@ -898,10 +640,14 @@ _SEED_N = 60
 SEED_FORCE_MISMATCH = 0.35
 
 
-def _one_tube(problem: Problem, n: int, v: float, ell: float, tol: float, max_wall: float):
-    """Newton from :func:`bulb_tube_start` at ℓ (relaxed at N = _SEED_N with equal
-    chords, whose Newton iteration tolerates the rough start, then refined to N with the
-    problem's gauge); the state if it is one-tube, else None."""
+def one_tube_seed(
+    problem: Problem, n: int, v: float, ell: float, tol: float, max_wall: float
+) -> Result | None:
+    """A one-tube state at ℓ solved from :func:`bulb_tube_start` (Newton at N = _SEED_N
+    with equal chords, whose iteration tolerates the rough start, then refined to N with
+    the problem's gauge, Newton again at each doubling); the state if it is held by the
+    rod, mirror-asymmetric and resolved (its axial force matches the multiplier to
+    :data:`SEED_FORCE_MISMATCH`), else None."""
     t0 = time.perf_counter()
     n_seed = min(n, _SEED_N)
     start = bulb_tube_start(n_seed, min(max(v, 0.05), 0.999), ell, EQUAL_GAUGE)
@@ -923,7 +669,7 @@ def _one_tube(problem: Problem, n: int, v: float, ell: float, tol: float, max_wa
             max_wall=max(remaining, 1e-3),
             max_steps=SEED_MAX_STEPS,
         )
-    if res.contour.n == n and _valid(res, ell) and asymmetry(res.geometry) > ASYMMETRY_THRESHOLD:
+    if res.contour.n == n and _held(res, ell) and asymmetry(res.geometry) > ASYMMETRY_THRESHOLD:
         f = res.multipliers.get("rod_force", 0.0) / FORCE_UNIT
         ax, _ = _axial_summary(res)
         if math.isfinite(ax) and abs(ax - f) <= SEED_FORCE_MISMATCH * max(f, 0.1):
@@ -931,7 +677,7 @@ def _one_tube(problem: Problem, n: int, v: float, ell: float, tol: float, max_wa
     return None
 
 
-# --------------------------------------------------------------------------- one point
+# --------------------------------------------------------------------------- one state
 
 
 def relax_rod(
@@ -949,13 +695,13 @@ def relax_rod(
     ----------
     problem : a :class:`~vesicle.dynamics.Problem` with ``rod`` = ℓ (modes ``area_volume``
         or ``area_pressure``).
-    init : start, one of ``sphere``, ``prolate``, ``oblate`` (mirror-symmetric; followed
-        with symmetrisation) or ``asymmetric`` (the one-tube branch where it exists, else the
+    init : start, one of ``sphere``, ``prolate``, ``oblate`` (the symmetric branch from
+        that free shape) or ``asymmetric`` (the one-tube branch where it exists, else the
         symmetric state).
     n : number of grid intervals N.
-    method : ``fast`` (continuation in ℓ from the relaxed free shape, Newton at every step)
-        or ``explicit`` (the paper's explicit scheme: the poles pushed out stage by stage,
-        with unequal pole forces during the push for ``asymmetric``; slow, meant for small N).
+    method : ``fast`` (continuation in ℓ from the relaxed free shape) or ``explicit`` (the
+        paper's explicit scheme: the poles pushed out stage by stage, with unequal pole
+        forces during the push for ``asymmetric``; slow, meant for small N).
     init_v : reduced volume of the start shape (default: the problem's v, or 0.9).
     tol : steady-state tolerance on max |v_n|.
     max_wall : wall-time budget in seconds.
@@ -980,9 +726,13 @@ def relax_rod(
     t0 = time.perf_counter()
     if method == "explicit":
         return _relax_explicit(problem, init, n, init_v, tol, max_wall)
+
+    def left() -> float:
+        return max_wall - (time.perf_counter() - t0)
+
     # the pear of ``asymmetric`` relaxes to whichever free shape is nearest (at v = 0.95
-    # an oblate one the rod cannot push); the symmetric stage starts from the prolate, as
-    # the sweep's branches do, and the one-tube state is seeded on its own below
+    # an oblate one the rod cannot push); the symmetric branch starts from the prolate, as
+    # the branch files' do, and the one-tube state is switched onto or seeded below
     free_init = "prolate" if init == "asymmetric" else init
     free = _free_state(problem, free_init, n, init_v, tol, max_wall)
     if not free.converged:
@@ -990,38 +740,65 @@ def relax_rod(
     free_len = free.geometry.pole_distance
     if ell <= free_len:
         return _as_rod_result(free, problem)
-    remaining = max_wall - (time.perf_counter() - t0)
-    start = _State(_as_rod_result(free, problem), free_len)
-    state, failed = _advance(
-        problem, start, ell, symmetric=True, tol=tol, max_wall=max(remaining, 1e-3)
-    )
-    out = failed if failed is not None else _pushed(problem, state.result, tol)
-
-    def left() -> float:
-        return max_wall - (time.perf_counter() - t0)
-
-    seq, sequenced = None, False  # the grid-sequenced state, computed at most once
-    if init == "asymmetric":
-        # the one-tube state: from the seeds, else from the one on N/2, else on the branch
-        # switched at the branch point
+    asym = init == "asymmetric"
+    out, sysr, sym = None, None, None
+    try:
+        sysr, _, sym = symmetric_run(
+            problem=problem, n=n, tol=tol, ell_max=ell, max_wall=left(), stability=asym, free=free
+        )
+        sym = _continued_run(sysr, sym, asym, left())
+        end = sym.last
+        if sym.status == "bound" and end is not None and abs(end.lam - ell) <= 1e-12 * ell:
+            out = sysr.result(end.x, ell, steps=end.newton)
+    except ArithmeticError as exc:
+        out = None
+        failure = str(exc)
+    else:
+        failure = sym.message
+    if out is None and left() > 0:
+        out = _sequenced(problem, init, n, init_v, tol, left())
+    if out is None:
+        out = unsolved(
+            problem, free.contour, "not_converged", f"symmetric branch: {failure}", tol=tol
+        )
+    if asym and left() > 0:
         v = problem.v if problem.v is not None else out.geometry.reduced_volume
-        if math.isfinite(v) and 0.0 < v < 1.0 and left() > 0:
-            one = _relax_one_tube(problem, n, v, ell, free_len, tol, left())
-            if one is None and left() > 0:
-                seq, sequenced = _sequenced(problem, init, n, init_v, tol, left()), True
-                if seq is not None and asymmetry(seq.geometry) > ASYMMETRY_THRESHOLD:
-                    one = seq
-            if one is None and left() > 0:
-                one = _switched_one_tube(problem, free, ell, tol, left())
-            if one is not None:
-                out = one
-    if not out.converged and left() > 0:
-        if not sequenced:
-            seq = _sequenced(problem, init, n, init_v, tol, left())
-        if seq is not None:
-            out = seq
+        one = _switched_one_tube(sysr, sym, free_len, ell, left()) if sym is not None else None
+        if one is None and math.isfinite(v) and 0.0 < v < 1.0:
+            one = _seeded_one_tube(problem, n, v, ell, free_len, tol, left())
+        if one is not None:
+            out = one
     out.wall_time = time.perf_counter() - t0
     return out
+
+
+#: runs of the engine a symmetric run out of steps is continued in, at most
+RESTARTS = 4
+
+
+def _continued_run(sysr, run, stability: bool, max_wall: float):
+    """A run that ended on its step budget (``max_steps``) continued from its last point
+    with its tangent, in at most :data:`RESTARTS` more runs of the same settings; the run
+    that ended otherwise (its test functions and special points are those of the last
+    run, which is all :func:`relax_rod` reads: its end and its branch point).  A branch
+    point found in an earlier run is kept by returning that run instead."""
+    t0 = time.perf_counter()
+    for _ in range(RESTARTS):
+        if run.status != "max_steps" or run.last is None or first_branch_point(run) is not None:
+            return run
+        last = run.last
+        sysr.deadline = time.perf_counter() + max(max_wall - (time.perf_counter() - t0), 1e-3)
+        run = continue_branch(
+            sysr.system,
+            last.x,
+            last.lam,
+            replace(sysr.run_settings, lam_min=last.lam - 1e-9),
+            tangent=last.tangent,
+            tests=sysr.tests(stability),
+            check=sysr.check,
+            reduce=sysr.reduce,
+        )
+    return run
 
 
 #: the coarsest grid :func:`_sequenced` starts from
@@ -1034,74 +811,111 @@ def _sequenced(problem, init, n, init_v, tol, max_wall) -> Result | None:
     gauge (:func:`refine`) and solved at ℓ; None if N/2 is below :data:`SEQUENCE_MIN_N` or
     odd, or a solve fails.  The fallback where the continuation from the free shape cannot
     go on at large N: at v = 0.95, N = 480 its predictor residuals just past the free
-    length are 1e9 times the tolerance at steps of 1e-6 (pole chords of 1e-4), and it
-    takes 600 steps without reaching ℓ = 7; from N = 240 one solve converges."""
+    length are 1e9 times the tolerance at steps of 1e-6 (pole chords of 1e-4); from
+    N = 240 one solve converges."""
     half = n // 2
     if half < SEQUENCE_MIN_N or half % 2:
         return None
     t0 = time.perf_counter()
     coarse = relax_rod(problem, init=init, n=half, init_v=init_v, tol=tol, max_wall=max_wall)
     remaining = max_wall - (time.perf_counter() - t0)
-    if not coarse.converged or remaining <= 0:
-        return None
     ell = float(problem.rod)
-    if coarse.multipliers.get("rod_force", 0.0) <= 0.0:
-        return None  # free at N/2: the continuation's answer at N stands
-    placed = replace(coarse, contour=refine(coarse.contour, n, problem.gauge))
-    symmetric = asymmetry(coarse.geometry) <= ASYMMETRY_THRESHOLD
-    res = _solve(problem, _State(placed, ell), ell, symmetric, tol, remaining)
-    if not _valid(res, ell):
+    if not _held(coarse, ell) or remaining <= 0:
         return None
-    res = _pushed(problem, res, tol)
+    contour = refine(coarse.contour, n, problem.gauge)
+    if asymmetry(coarse.geometry) <= ASYMMETRY_THRESHOLD:
+        contour = _symmetrised(contour)
+    res = _fast(
+        replace(problem, rod=ell),
+        contour,
+        tol=tol,
+        multipliers=dict(coarse.multipliers),
+        max_wall=remaining,
+        max_steps=150,
+    )
+    if not _held(res, ell):
+        return None
     return replace(res, message=f"{res.message}; from N = {half} (grid sequencing)".lstrip("; "))
 
 
-#: spacing in ℓ of the symmetric states on which :func:`_switched_one_tube` looks for the
-#: branch point (the sweep's grid spacing)
-SWITCH_SEARCH_STEP = 0.1
-
-
-def _switched_one_tube(problem, free: Result, ell: float, tol, max_wall) -> Result | None:
-    """The one-tube state at ℓ on the branch switched onto at the symmetric branch point,
-    as the sweep's asymmetric branch has it (:func:`_switched_branch`): the symmetric
-    branch is sampled every :data:`SWITCH_SEARCH_STEP` from the free length to ℓ, the
-    branch point located and the one-tube branch followed to ℓ; None if there is no branch
-    point below ℓ or the run does not reach it.  At v = 0.95 the bulb-and-tube seeds do not
-    converge, the switched branch does."""
-    free_len = free.geometry.pole_distance
-    count = math.floor((ell - free_len) / SWITCH_SEARCH_STEP)
-    grid = [free_len + SWITCH_SEARCH_STEP * (k + 1) for k in range(count)]
-    grid = sorted({round(e, 10) for e in grid if e < ell - 1e-9} | {ell})
-    per_point = max_wall / (2 * len(grid) + 2)
-    n = free.contour.n
-    sym = _symmetric_branch(problem, free, grid, tol, per_point, derivative=False)
-    switched, _, _ = _switched_branch(problem, free, grid, sym, n, tol, per_point, derivative=False)
-    rec = switched.get(ell)
-    if rec is None or "_state" not in rec:
+def first_branch_point(sym) -> SpecialPoint | None:
+    """The first located zero of the antisymmetric growth rate along a symmetric run past
+    which the rate is positive (where the symmetric shape loses stability to a one-tube
+    mode), or None."""
+    rate = sym.tests.get("growth_antisymmetric")
+    if rate is None:
         return None
-    return rec["_state"].result
+    for q in sym.specials("zero", "growth_antisymmetric"):
+        if q.status == "located" and q.index + 1 < rate.size and rate[q.index + 1] > 0:
+            return q
+    return None
 
 
-def _relax_one_tube(problem, n, v, ell, free_len, tol, max_wall) -> Result | None:
-    """The one-tube state at ℓ, seeded at ℓ or, failing that, at ℓ − 0.5, ℓ − 1, ℓ + 0.5
-    (seeds closer than 0.3 to the free length are skipped) and followed to ℓ; None if no
-    seed leads to a one-tube state at ℓ."""
+def _switched_one_tube(sysr, sym, free_len: float, ell: float, max_wall: float):
+    """The one-tube state at ℓ on the branch switched onto at the first branch point of
+    the symmetric run ``sym`` below ℓ (the bulb put at the bottom), or None."""
+    bp = first_branch_point(sym)
+    if bp is None or bp.lam >= ell:
+        return None
+    full, one = one_tube_run(
+        sysr,
+        bp,
+        amplitude=SWITCH_AMPLITUDE,
+        ell_min=free_len,
+        ell_max=ell,
+        max_wall=max_wall,
+        stability=False,
+        targets=(ell,),
+        specials=False,
+    )
+    for q in one.special:
+        if q.kind in ("target", "bound") and q.status == "located" and abs(q.lam - ell) <= 1e-9:
+            res = full.result(q.x, ell, q.point.newton)
+            if _held(res, ell) and asymmetry(res.geometry) > ASYMMETRY_THRESHOLD:
+                return _mirrored(res) if centroid_offset(res.geometry) > 0.0 else res
+            return None
+    return None
+
+
+def _seeded_one_tube(problem, n, v, ell, free_len, tol, max_wall) -> Result | None:
+    """The one-tube state at ℓ from a seed (:func:`one_tube_seed`) at ℓ or, failing that,
+    at ℓ − 0.5, ℓ − 1, ℓ + 0.5 (seeds closer than 0.3 to the free length are skipped),
+    continued to ℓ on all states; None if no seed leads to a one-tube state at ℓ."""
     t0 = time.perf_counter()
     for offset in _ONE_TUBE_SEED_OFFSETS:
         seed_ell = ell + offset
         remaining = max_wall - (time.perf_counter() - t0)
         if seed_ell < free_len + 0.3 or remaining <= 0:
             continue
-        res = _one_tube(problem, n, v, seed_ell, tol, remaining)
+        res = one_tube_seed(problem, n, v, seed_ell, tol, remaining)
         if res is None:
             continue
-        remaining = max_wall - (time.perf_counter() - t0)
-        state, failed = _advance(
-            problem, _State(res, seed_ell), ell, symmetric=False, tol=tol, max_wall=remaining
-        )
-        if failed is None and asymmetry(state.result.geometry) > ASYMMETRY_THRESHOLD:
-            return state.result
+        if offset != 0.0:
+            res = _continued(res, ell, tol, max_wall - (time.perf_counter() - t0))
+        if res is not None and _held(res, ell) and asymmetry(res.geometry) > ASYMMETRY_THRESHOLD:
+            return res
     return None
+
+
+def _continued(result: Result, ell: float, tol: float, max_wall: float) -> Result | None:
+    """A held state continued in ℓ on all states to ℓ (the engine, a point solved there
+    exactly); None if the run does not reach it."""
+    problem = result.problem
+    full = _RodSystem(problem, result.contour.n, tol, problem.gauge, sector="full")
+    full.deadline = time.perf_counter() + max(max_wall, 1e-3)
+    start = float(problem.rod)
+    up = ell > start
+    settings = full.settings(
+        direction=1 if up else -1,
+        lam_min=-math.inf if up else ell,
+        lam_max=ell if up else math.inf,
+        detect_branch_points=False,
+    )
+    branch = continue_branch(full.system, full.x_of(result), start, settings, check=full.check)
+    end = branch.last
+    if branch.status != "bound" or end is None:
+        return None
+    return full.result(end.x, ell, steps=end.newton)
 
 
 def _relax_explicit(problem, init, n, init_v, tol, max_wall) -> Result:
@@ -1158,7 +972,7 @@ def _relax_explicit(problem, init, n, init_v, tol, max_wall) -> Result:
     return res
 
 
-# --------------------------------------------------------------------------- branches
+# --------------------------------------------------------------------------- checks
 
 
 def resolution(
@@ -1203,132 +1017,62 @@ def resolution(
     return "; ".join(why)
 
 
-def branch_force_energy(result: Result, tol: float = DEFAULT_TOL, wall: float = 60.0) -> float:
-    """2 dG/dℓ along the branch through a converged held state (:func:`_energy_force`,
-    on the mirror-symmetric states if it is symmetric); NaN if the rod is released."""
+def tangent_force_energy(sysr: _RodSystem, x: np.ndarray, tangent: np.ndarray) -> float:
+    """f = 2 dG/dℓ at the state x of a continuation run from its unit tangent t =
+    (t_x, t_ℓ): [G(x + δ t_x) − G(x − δ t_x)]/(δ t_ℓ), δ = :data:`TANGENT_DELTA` (G of
+    :func:`free_energy`).  Along a branch dG = (f/2) dℓ, and the central difference along
+    the tangent carries an error O(δ²); NaN at a fold (|t_ℓ| < :data:`TANGENT_MIN`) or a
+    bad shape."""
+    t_l = float(tangent[-1])
+    if not abs(t_l) >= TANGENT_MIN:
+        return math.nan
+    dx = TANGENT_DELTA * np.asarray(tangent[:-1])
+    try:
+        g = [
+            shape_free_energy(sysr.problem, Geometry(*sysr.unpack(x + sign * dx)[:2]))
+            for sign in (1.0, -1.0)
+        ]
+    except CALLBACK_ERRORS:
+        return math.nan
+    return (g[0] - g[1]) / (TANGENT_DELTA * t_l)
+
+
+#: half-widths in ℓ of the difference of G over two neighbouring states of an asymmetric
+#: state (:func:`branch_force_energy`), tried in turn until both solves converge (at
+#: v = 0.95, ℓ = 7, N = 240 the one-tube state at ℓ ± 0.01 collapses in the Newton
+#: iteration; ± 0.003 and ± 0.001 give 36.98909 and 36.98900)
+ENERGY_DELTAS = (0.01, 0.003, 0.001)
+
+
+def branch_force_energy(result: Result, tol: float = DEFAULT_TOL) -> float:
+    """2 dG/dℓ along the branch through one converged held state (NaN if the rod is
+    released).  A mirror-symmetric state: :func:`tangent_force_energy` with the tangent
+    of the symmetric branch there (one corrector solve by the engine).  An asymmetric
+    one: central differences of G over the states solved at ℓ ± δ (:data:`ENERGY_DELTAS`)
+    from it, because the tangent at a single state is bordered by dℓ alone there, which is
+    singular at the branch point and ill-conditioned near it."""
     if result.problem.rod is None or _is_free(result):
         return math.nan
+    ell = float(result.problem.rod)
     symmetric = asymmetry(result.geometry) <= ASYMMETRY_THRESHOLD
-    state = _State(result, float(result.problem.rod))
-    return _energy_force(result.problem, state, symmetric, tol, wall)
-
-
-@lru_cache(maxsize=8)
-def _derivative_system(
-    problem: Problem, n: int, tol: float, sector: str = "symmetric"
-) -> _RodSystem:
-    """The rod system of :func:`_energy_force` in one sector, built once per (problem
-    without its rod length, N, tol, sector) rather than at every point of a branch (4 ms
-    at N = 120).  Only its residual, Jacobian and Newton solves are used: no deadline is
-    ever set on it."""
-    return _RodSystem(problem, n, tol, problem.gauge, sector)
-
-
-def _neighbour(problem, state: _State, sysf: _RodSystem, x0, ell: float, tol: float, wall):
-    """The held state at ℓ next to ``state`` (``x0`` in the whole-space steady system
-    ``sysf``) on its branch: Newton's method on ``sysf`` from x0 (a few sparse solves),
-    or, if that fails, the pseudo-transient :func:`_solve`.  None if neither gives a held
-    state at ℓ."""
-    x = sysf.solve_at(x0, ell)
-    if x is not None:
-        res = sysf.result(x, ell)
-        if _valid(res, ell) and res.multipliers.get("rod_force", 0.0) > 0.0:
-            return res
-    res = _solve(problem, state, ell, False, tol, wall) if wall > 0 else None
-    return res if res is not None and _valid(res, ell) else None
-
-
-def _energy_force(problem, state: _State, symmetric: bool, tol: float, wall: float) -> float:
-    """2 dG/dℓ (G of :func:`free_energy`) along the branch through a converged state.
-
-    On the mirror-symmetric states by the branch tangent
-    (:meth:`vesicle.mirror.FilamentSystem.branch_derivative`, one solve with the
-    Jacobian at the state, half-width :data:`TANGENT_DELTA`).  On all states (the
-    one-tube branch) by central differences of G over two states solved at ℓ ± δ
-    (:func:`_neighbour`; δ the first of :data:`ENERGY_DELTAS` at which both converge):
-    there the Jacobian of the whole space has a small eigenvalue near the branch point
-    (the mirror-antisymmetric direction, which the symmetric sector removes), so the
-    tangent amplifies the round-off of the residual (at v = 0.95, ℓ = 3.6, N = 240 the
-    tangent gave 10.59 to 11.33 on states converged to the same tolerance, against an
-    axial force of 11.31)."""
+    problem = result.problem
+    sysr = _RodSystem(
+        problem, result.contour.n, tol, problem.gauge, "symmetric" if symmetric else "full"
+    )
+    x0 = sysr.x_of(result)
     if symmetric:
-        sysr = _derivative_system(replace(problem, rod=None), state.contour.n, tol)
-        x = sysr.x_of(state.result)
-        return 2.0 * sysr.branch_derivative(
-            x, state.ell, lambda geo: shape_free_energy(problem, geo), h=TANGENT_DELTA
-        )
-    t0 = time.perf_counter()
-    sysf = _derivative_system(replace(problem, rod=None), state.contour.n, tol, "full")
-    x0 = sysf.x_of(state.result)
+        b = continue_branch(sysr.system, x0, ell, sysr.settings(max_steps=0))
+        return math.nan if b.last is None else tangent_force_energy(sysr, b.last.x, b.last.tangent)
     for delta in ENERGY_DELTAS:
-        energies = []
+        g = []
         for sign in (-1.0, 1.0):
-            ell = state.ell + sign * delta
-            left = wall - (time.perf_counter() - t0)
-            res = _neighbour(problem, state, sysf, x0, ell, tol, left)
-            if res is None:
+            x = sysr.solve_at(x0, ell + sign * delta)
+            if x is None or not sysr.force(x) > 0.0:
                 break
-            energies.append(free_energy(res))
-        if len(energies) == 2:
-            return (energies[1] - energies[0]) / delta  # 2 (G+ − G−)/(2δ)
+            g.append(shape_free_energy(problem, Geometry(*sysr.unpack(x)[:2])))
+        if len(g) == 2:
+            return (g[1] - g[0]) / delta  # 2 (G+ − G−)/(2δ)
     return math.nan
-
-
-def _point_record(result: Result, ell: float, wall: float, steps: int, f_energy: float):
-    geo = result.geometry
-    ok = bool(np.all(np.isfinite(geo.rho)) and np.all(np.isfinite(geo.z)))
-    rec = {
-        "status": result.status,
-        "residual": result.residual,
-        "steps": steps,
-        "wall_time": wall,
-        "sigma": result.sigma,
-        "pressure": result.pressure,
-        "force": math.nan,
-        "force_multiplier": result.multipliers.get("rod_force", 0.0) / FORCE_UNIT,
-        "force_energy": f_energy,
-        "rho": geo.rho.copy(),
-        "z": geo.z.copy(),
-        "message": result.message,
-    }
-    a = None
-    if ok and geo.pole_distance > 0:
-        try:
-            a = analyse(result, force_energy=f_energy)
-        except (FloatingPointError, ValueError, ZeroDivisionError):
-            a = None
-    if a is not None and result.status == "converged":
-        why = resolution(a["force_multiplier"], a["force_axial"], a["force_axial_spread"], f_energy)
-        if why:
-            rec["status"] = "unresolved"
-            rec["message"] = f"unresolved at N = {geo.n}: {why}"
-    if a is not None:
-        for key in (
-            "energy",
-            "free_energy",
-            "force_eq15",
-            "rho1",
-            "rho2",
-            "force_axial",
-            "force_axial_spread",
-            "asymmetry",
-            "centroid_offset",
-            "morphology_code",
-            "n_protrusions",
-            "bulb_radius",
-            "tube_radius",
-            "tube_length",
-            "tube_radius_sec3",
-            "force",
-        ):
-            rec[key] = a[key]
-        rec["pole_distance"] = a["pole_separation"]
-        if rec["status"] != "converged":
-            rec["morphology_code"] = -1  # the last state of a failed point is not classified
-        rec["reduced_volume"] = geo.reduced_volume
-    if rec["status"] == "converged" and ok:
-        rec.update(stability_record(result))
-    return rec
 
 
 def stability_record(result: Result) -> dict:
@@ -1354,177 +1098,6 @@ def stability_record(result: Result) -> dict:
     }
 
 
-def _pushed(problem: Problem, result: Result, tol: float) -> Result:
-    """A held state whose rod would pull (f < 0) replaced by the free vesicle (the rod
-    only pushes, :func:`_release`)."""
-    if result.converged and result.multipliers.get("rod_force", 0.0) < 0.0:
-        return _release(replace(problem, rod=result.problem.rod), result.contour, tol=tol)
-    return result
-
-
-def _symmetric_branch(problem, free: Result, ells, tol, max_wall_per_point, derivative=True):
-    """Records of the symmetric branch at sorted ``ells`` (free below the free length),
-    by one continuation run from the free shape (:func:`_follow`)."""
-    free_len = free.geometry.pole_distance
-    records = {}
-    state = _State(_as_rod_result(free, problem), free_len)
-    held = [ell for ell in ells if ell > free_len]
-    for ell in ells:
-        if ell <= free_len:
-            t0 = time.perf_counter()
-            res = _as_rod_result(free, replace(problem, rod=ell))
-            records[ell] = _point_record(res, ell, time.perf_counter() - t0, 0, 0.0)
-            records[ell]["_state"] = _State(res, ell)
-    last = time.perf_counter()
-    remaining = list(held)
-    while remaining:
-        reached, _ = _follow(
-            problem,
-            state,
-            remaining,
-            symmetric=True,
-            tol=tol,
-            max_wall=max_wall_per_point * len(remaining),
-        )
-        before = state
-        for ell in remaining:
-            if ell not in reached:
-                # passed by the continuation but not solved there: one solve from the
-                # last good state; else recorded with the solver's status and last state
-                res = _solve_stepped(problem, before, ell, True, tol, max_wall_per_point)
-                if not _valid(res, ell) and res.converged:
-                    res = replace(res, status="failed", message="rod released below its length")
-                if ell < max(reached, default=-math.inf) or not res.converged:
-                    now = time.perf_counter()
-                    records[ell] = _point_record(res, ell, now - last, res.steps, math.nan)
-                    last = now
-                    continue
-                reached[ell] = (_State(res, ell), res.steps)
-            new, newton = reached[ell]
-            result = _pushed(problem, new.result, tol)
-            fe = math.nan
-            if derivative and result is new.result:
-                fe = _energy_force(problem, new, True, tol, max_wall_per_point)
-            now = time.perf_counter()
-            records[ell] = _point_record(result, ell, now - last, newton, fe)
-            records[ell]["_state"] = _State(result, ell)
-            before, last = new, now
-        done = [ell for ell in remaining if ell in records]
-        if not done or done[-1] == remaining[-1]:
-            break
-        # the continuation ended short: it goes on from the last point reached
-        state = before
-        remaining = [ell for ell in remaining if ell > done[-1]]
-    return records
-
-
-def _seeded_branch(problem, ells, sym: dict, n, tol, max_wall_per_point, derivative=True):
-    """Records of the one-tube states found from :func:`bulb_tube_start` at the pushed
-    rod lengths of ``ells`` (only where one is found; the others are left out).
-
-    A seed is tried at the largest pushed ℓ, then at shorter ones until one gives a
-    one-tube state; the branch is followed from there down (until it ends or merges with
-    the symmetric one) and up through the longer rods (until the continuation fails), by
-    :func:`_follow` on all states.
-    """
-    records = {}
-    pushed = [
-        ell for ell in ells if sym[ell]["force_multiplier"] > 0 or sym[ell]["status"] != "converged"
-    ]
-    seed = None
-    for ell in sorted(pushed, reverse=True):
-        v = problem.v if problem.v is not None else sym[ell].get("reduced_volume", math.nan)
-        if not (math.isfinite(v) and 0.0 < v < 1.0):
-            continue
-        t0 = time.perf_counter()
-        res = _one_tube(problem, n, v, ell, tol, max_wall_per_point)
-        if res is not None:
-            seed = (_State(res, ell), time.perf_counter() - t0)
-            break
-    if seed is None:
-        return records
-    start, seed_wall = seed
-    down = [e for e in sorted(pushed, reverse=True) if e <= start.ell]
-    up = [e for e in sorted(pushed) if e > start.ell]
-    for path in (down, up):
-        t0 = time.perf_counter()
-        reached, _ = _follow(
-            problem,
-            start,
-            path,
-            symmetric=False,
-            tol=tol,
-            max_wall=max_wall_per_point * max(len(path), 1),
-        )
-        last = t0
-        for ell in path:  # in the order met, away from the seed
-            if ell not in reached:
-                break  # the one-tube branch ends or is lost
-            state, newton = reached[ell]
-            if asymmetry(state.result.geometry) <= ASYMMETRY_THRESHOLD:
-                break  # it merges with the symmetric one
-            fe = math.nan
-            if derivative:
-                fe = _energy_force(problem, state, False, tol, max_wall_per_point)
-            now = time.perf_counter()
-            wall = now - last + (seed_wall if ell == start.ell else 0.0)
-            records[ell] = _point_record(state.result, ell, wall, newton, fe)
-            records[ell]["on_one_tube_branch"] = 1
-            records[ell]["one_tube_source"] = ONE_TUBE_SOURCES.index("seeded_start")
-            last = now
-    return records
-
-
-def _branch_point(problem, free: Result, ells, sym: dict, n, tol, max_wall_per_point):
-    """The first zero of the antisymmetric growth rate on the symmetric branch: (symmetric
-    system, its located special point), or None.
-
-    Looked for only if the rate is positive at one of the symmetric records.  The
-    symmetric branch is then followed again from the free shape with that rate as a test
-    function, up to the first record where it is positive, stopping at its first zero,
-    located to :data:`LOCATE_TOL` in ℓ (as :func:`vesicle.boundaries.rod_boundaries`
-    locates ``ell_branch_point``; the rate may turn negative again between the records,
-    so they do not bracket the first zero)."""
-    t0 = time.perf_counter()
-    free_len = free.geometry.pole_distance
-    pushed = [
-        e
-        for e in ells
-        if e > free_len and sym[e]["status"] == "converged" and sym[e]["force_multiplier"] > 0
-    ]
-    rate = {e: float(sym[e].get("growth_rate_antisymmetric", math.nan)) for e in pushed}
-    above = next((e for e in pushed if rate[e] > 0.0), None)
-    if above is None:
-        return None
-    state = _State(_as_rod_result(free, problem), free_len)
-    spanned = sum(e <= above for e in pushed)
-    budget = max_wall_per_point * (spanned + 1)
-    sysr = _RodSystem(problem, n, tol, problem.gauge)
-    start = _start(sysr, problem, state, tol, budget)
-    if not start.converged:
-        return None
-    sysr.deadline = t0 + budget
-    name = "growth_antisymmetric"
-    branch = continue_branch(
-        sysr.system,
-        sysr.x_of(start),
-        state.ell,
-        sysr.settings(
-            direction=1,
-            lam_min=state.ell - 1e-9,
-            lam_max=above,
-            stop_at=(name,),
-            detect_branch_points=False,
-        ),
-        tests={name: sysr.rate_test("growth_rate_antisymmetric")},
-        check=sysr.check,
-    )
-    zeros = branch.specials("zero", name)
-    if not zeros or zeros[0].status != "located" or not branch.tests[name][0] < 0.0:
-        return None
-    return sysr, zeros[0]
-
-
 def _mirrored(result: Result) -> Result:
     """The mirror image of a state about its mid-plane (node i ↔ N − i, z → −z)."""
     c = result.contour
@@ -1534,516 +1107,6 @@ def _mirrored(result: Result) -> Result:
         if k in lam:
             lam[k] = -lam[k]
     return replace(result, contour=contour, multipliers=lam)
-
-
-def _switched_branch(
-    problem, free: Result, ells, sym: dict, n, tol, max_wall_per_point, derivative=True
-):
-    """Records of the one-tube branch switched onto at the symmetric branch point
-    (:func:`_branch_point`, :func:`one_tube_run`) at the rod lengths of ``ells`` above it,
-    each solved where the branch first crosses it, the bulb put at the bottom (mirrored
-    if needed, as :func:`bulb_tube_start` has it); and the branch point's ℓ (NaN if
-    there is none) with the run's message.  Rod lengths the run does not reach, or
-    reaches with a state that is not held by a pushing rod, are left out."""
-    t0 = time.perf_counter()
-    found = _branch_point(problem, free, ells, sym, n, tol, max_wall_per_point)
-    if found is None:
-        return {}, math.nan, "no branch point on the symmetric branch"
-    sysr, bp = found
-    ell_bp = float(bp.lam)
-    targets = [e for e in ells if e > ell_bp]
-    if not targets:
-        return {}, ell_bp, "no rod length above the branch point"
-    full, one = one_tube_run(
-        sysr,
-        bp,
-        amplitude=SWITCH_AMPLITUDE,
-        ell_min=free.geometry.pole_distance,
-        ell_max=max(targets),
-        max_wall=max_wall_per_point * (len(targets) + 1),
-        stability=False,
-        targets=targets,
-        specials=False,
-    )
-    times = one.reduced.get("time", np.zeros(0))
-    records: dict = {}
-    last = t0
-    for q in one.special:
-        if q.kind not in ("target", "bound") or q.status != "located":
-            continue
-        t = min(targets, key=lambda e, q=q: abs(e - q.lam))
-        if abs(t - q.lam) > 1e-9 * max(1.0, t) or t in records:
-            continue
-        res = full.result(q.x, t, q.point.newton)
-        if not _valid(res, t) or res.multipliers.get("rod_force", 0.0) <= 0.0:
-            continue
-        if centroid_offset(res.geometry) > 0.0:
-            res = _mirrored(res)
-        state = _State(res, t)
-        fe = math.nan
-        if derivative:
-            fe = _energy_force(problem, state, False, tol, max_wall_per_point)
-        found_at = float(times[q.index + 1]) if q.index + 1 < times.size else time.perf_counter()
-        now = max(found_at, last)
-        records[t] = _point_record(res, t, now - last, q.point.newton, fe)
-        records[t]["on_one_tube_branch"] = 1
-        records[t]["one_tube_source"] = ONE_TUBE_SOURCES.index("switched_branch")
-        records[t]["_state"] = state
-        last = now
-    return records, ell_bp, one.message
-
-
-def _switched_gaps(problem, switched: dict, missing, tol, max_wall_per_point, derivative):
-    """(ℓ, record) of the rod lengths in ``missing`` that lie between two states of the
-    switched run but that it did not locate (the corrector at fixed ℓ failed between two
-    of its steps: v = 0.925, ℓ = 6.8, N = 120), each followed from the nearest state of
-    the run (:func:`_follow` on all states); those not reached, or reached on a
-    mirror-symmetric state, are left out."""
-    found = sorted(e for e in switched if "_state" in switched[e])
-    if len(found) < 2:
-        return []
-    out = []
-    for ell in (e for e in missing if found[0] < e < found[-1]):
-        near = min(found, key=lambda e, ell=ell: abs(e - ell))
-        t0 = time.perf_counter()
-        reached, _ = _follow(
-            problem,
-            switched[near]["_state"],
-            [ell],
-            symmetric=False,
-            tol=tol,
-            max_wall=max_wall_per_point,
-        )
-        if ell not in reached:
-            continue
-        state, newton = reached[ell]
-        if asymmetry(state.result.geometry) <= ASYMMETRY_THRESHOLD:
-            continue
-        fe = math.nan
-        if derivative:
-            fe = _energy_force(problem, state, False, tol, max_wall_per_point)
-        rec = _point_record(state.result, ell, time.perf_counter() - t0, newton, fe)
-        rec["on_one_tube_branch"] = 1
-        rec["one_tube_source"] = ONE_TUBE_SOURCES.index("switched_branch")
-        rec["_state"] = state
-        out.append((ell, rec))
-    return out
-
-
-def _asymmetric_branch(problem, free, ells, sym: dict, n, tol, max_wall_per_point, derivative=True):
-    """Records of the one-tube branch; the symmetric records where it is not found; the
-    branch point's ℓ (NaN if none) and how the branch was obtained.
-
-    Above the symmetric branch point the one-tube branch switched onto there
-    (:func:`_switched_branch`, its gaps filled by :func:`_switched_gaps`); the rod lengths
-    it does not reach from the separately seeded start (:func:`_seeded_branch`), as
-    everywhere if the symmetric branch has no branch point below the longest rod; below
-    the branch point the symmetric state.
-    """
-    records = dict(sym)
-    switched, ell_bp, message = _switched_branch(
-        problem, free, ells, sym, n, tol, max_wall_per_point, derivative
-    )
-    records.update(switched)
-    if math.isfinite(ell_bp):
-        missing = [e for e in ells if e > ell_bp and e not in switched]
-    else:
-        missing = list(ells)
-    for ell, rec in _switched_gaps(problem, switched, missing, tol, max_wall_per_point, derivative):
-        records[ell] = rec
-        missing.remove(ell)
-    if missing:
-        records.update(
-            _seeded_branch(problem, missing, sym, n, tol, max_wall_per_point, derivative)
-        )
-    return records, ell_bp, message
-
-
-_FLOAT_VARS = {
-    "energy": ("energy", "bending energy (Eq. 1)"),
-    "free_energy": ("energy", "bending energy + p V/(8 pi) at imposed pressure, else = energy"),
-    "force": (
-        "force",
-        "rod force f = F R0/(4 pi kappa): 2 dG/d ell (the axial first integral where that "
-        "is not known), 0 if free",
-    ),
-    "force_multiplier": ("force", "rod force f = F R0/(4 pi kappa), Lagrange multiplier"),
-    "force_eq15": ("force", "rod force from the pole curvature at rho1, rho2, Eq. 15"),
-    "force_energy": ("force", "rod force 2 dG/d ell (G = free_energy) along the branch"),
-    "force_axial": ("force", "axial force across the body, first integral of the shape eq."),
-    "force_axial_spread": ("force", "max - min of the axial force over the body"),
-    "rho1": ("length", "radius rho1 of Eq. 15 (node 1 from the pole, mean of both poles)"),
-    "rho2": ("length", "radius rho2 of Eq. 15 (node 2 from the pole, mean of both poles)"),
-    "pole_distance": ("length", "distance between the poles"),
-    "asymmetry": ("1", "mirror asymmetry: rms node-to-mirror-node distance / pole distance"),
-    "centroid_offset": ("1", "(area centroid - mid-plane between the poles) / pole distance"),
-    "reduced_volume": ("reduced_volume", "reduced volume v"),
-    "residual": ("R0 kappa/(eta R0^4)", "final max |v_n|, the steady-state residual"),
-    "wall_time": ("seconds", "wall-clock time of the point"),
-    "sigma": ("tension", "surface tension sigma R0^2/kappa (Lagrange multiplier)"),
-    "pressure": ("pressure", "pressure p = P R0^3/kappa (multiplier or imposed)"),
-    "bulb_radius": ("length", "bulb radius, max rho"),
-    "tube_radius": ("length", "median radius of the tube(s), caps excluded"),
-    "tube_length": ("length", "summed axial length of the thin part(s), rho < max rho / 2"),
-    "tube_radius_sec3": ("length", "Sec. 3 tube radius 2(1 - v^(2/3))/(ell - 2 v^(1/3))"),
-    "growth_rate": ("kappa/(eta R0^4)", "largest growth rate of all modes"),
-    "growth_rate_symmetric": (
-        "kappa/(eta R0^4)",
-        "largest growth rate of the mirror-symmetric modes (NaN: asymmetric state)",
-    ),
-    "growth_rate_antisymmetric": (
-        "kappa/(eta R0^4)",
-        "largest growth rate of the mirror-antisymmetric modes (NaN: asymmetric state)",
-    ),
-}
-
-
-def _records_to_dataset(ells_out, records, n, attrs) -> xr.Dataset:
-    m = len(ells_out)
-    data = {}
-    for name, (units, long_name) in _FLOAT_VARS.items():
-        vals = np.array([float(records[e].get(name, math.nan)) for e in ells_out])
-        data[name] = var(vals, "ell", units, long_name)
-    morph = np.array([int(records[e].get("morphology_code", -1)) for e in ells_out], np.int8)
-    data["morphology"] = xr.Variable("ell", morph, morphology_attrs())
-    data["morphology"].attrs["_FillValue"] = np.int8(-1)
-    status = np.array([status_code(records[e]["status"]) for e in ells_out], np.int8)
-    data["status"] = xr.Variable("ell", status, status_attrs())
-    stable = np.array([int(records[e].get("stable", -1)) for e in ells_out], np.int8)
-    data["stable"] = xr.Variable(
-        "ell", stable, stability_attrs("linear stability, every mode (1 stable, 0 unstable)")
-    )
-    steps = np.array([int(records[e].get("steps", -1)) for e in ells_out], np.int32)
-    data["steps"] = var(steps, "ell", "dimensionless", "Newton iterations of the last solve")
-    prot = np.array([int(records[e].get("n_protrusions", -1)) for e in ells_out], np.int8)
-    data["n_protrusions"] = var(prot, "ell", "dimensionless", "number of tubes (-1: unknown)")
-    source = np.array([int(records[e].get("one_tube_source", 0)) for e in ells_out], np.int8)
-    data["one_tube_source"] = var(
-        source,
-        "ell",
-        "dimensionless",
-        "where the state comes from: 0 the symmetric state (init symmetric; below the "
-        "branch point; no one-tube state found), 1 the one-tube branch switched onto at "
-        "the symmetric branch point, 2 the separately seeded one-tube start",
-        flag_values=np.arange(len(ONE_TUBE_SOURCES), dtype=np.int8),
-        flag_meanings=" ".join(ONE_TUBE_SOURCES),
-    )
-    one = np.array([int(records[e].get("on_one_tube_branch", 0)) for e in ells_out], np.int8)
-    data["one_tube_branch"] = var(
-        one,
-        "ell",
-        "dimensionless",
-        "1 if the state comes from the one-tube (asymmetric) continuation",
-        flag_values=np.array([0, 1], np.int8),
-        flag_meanings="symmetric_continuation one_tube_continuation",
-    )
-    rho = np.full((m, n + 1), np.nan)
-    z = np.full((m, n + 1), np.nan)
-    for i, e in enumerate(ells_out):
-        rho[i] = records[e]["rho"]
-        z[i] = records[e]["z"]
-    data["rho"] = var(rho, ("ell", "s"), "length", "distance from the symmetry axis")
-    data["z"] = var(z, ("ell", "s"), "length", "height along the symmetry axis")
-    coords = {
-        "ell": var(
-            np.asarray(ells_out, float),
-            "ell",
-            "length",
-            "rod length (pole separation imposed by the rod)",
-        ),
-        "s": var(np.arange(n + 1), "s", "dimensionless", "node index along the meridian"),
-    }
-    ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update(attrs)
-    return ds
-
-
-def rod_branch(
-    v: float | None,
-    ells: Sequence[float],
-    init: str = "symmetric",
-    n: int = 120,
-    tol: float = DEFAULT_TOL,
-    pressure: float | None = None,
-    max_wall_per_point: float = 60.0,
-    gauge: Gauge = POINT_LOAD_GAUGE,
-) -> xr.Dataset:
-    """A branch of rod equilibria over the rod lengths ``ells`` (Sec. 3, Figs. 1, 2).
-
-    Parameters
-    ----------
-    v : reduced volume (area and volume fixed), or None with ``pressure`` (area and
-        pressure fixed, Fig. 1).
-    ells : rod lengths ℓ > 0 (any order; computed in increasing order by continuation).
-    init : ``symmetric`` (the mirror-symmetric branch from the free prolate, or sphere under
-        pressure) or ``asymmetric`` (the one-tube branch above the symmetric branch point,
-        switched onto there, :func:`rod_branches`; else the symmetric state).
-    n : grid intervals N.
-    tol : steady-state tolerance on max |v_n|.
-    pressure : fixed pressure p (only with v = None).
-    max_wall_per_point : wall-time budget per point, seconds.
-    gauge : the node placement (:mod:`vesicle.gauge`; by default adaptive and graded toward
-        the loaded poles).
-
-    Returns
-    -------
-    xarray.Dataset with dims ``ell`` and ``s`` (node index): energy, force (the axial
-    first integral, 0 where the rod is released), force_multiplier,
-    force_eq15 with rho1/rho2, force_energy (2 dE/dℓ), force_axial, pole_distance,
-    asymmetry, centroid_offset, morphology (int8, flag attrs), status (int8,
-    :data:`vesicle.io.STATUS_FLAGS`), residual, steps, wall_time, sigma, pressure,
-    reduced_volume, tube measures, rho(ell, s), z(ell, s).  A failed point keeps its status
-    and last state; the branch goes on.  Rods shorter than the free vesicle give f = 0 and
-    morphology ``free``.
-    """
-    check_choice("init", init, BRANCH_INITS)
-    return rod_branches(
-        v,
-        ells,
-        inits=(init,),
-        n=n,
-        tol=tol,
-        pressure=pressure,
-        max_wall_per_point=max_wall_per_point,
-        gauge=gauge,
-    )[init]
-
-
-def rod_branches(
-    v: float | None,
-    ells: Sequence[float],
-    inits: Sequence[str] = BRANCH_INITS,
-    n: int = 120,
-    tol: float = DEFAULT_TOL,
-    pressure: float | None = None,
-    max_wall_per_point: float = 60.0,
-    gauge: Gauge = POINT_LOAD_GAUGE,
-    one_tube: str = "switch",
-) -> dict[str, xr.Dataset]:
-    """:func:`rod_branch` for several starts at once (the symmetric branch, which the
-    asymmetric one falls back on, is computed once); a dict init → Dataset.
-
-    ``one_tube`` says how the asymmetric branch is obtained (:data:`ONE_TUBE_METHODS`):
-    ``switch`` (default) switches onto the one-tube branch at the symmetric branch point,
-    the first zero of the antisymmetric growth rate, and follows it by continuation over
-    the requested ℓ above it, each solved where the branch first crosses it; a point the
-    switched branch does not reach (its run ends short or runs out of time) is taken from
-    the separately seeded start, as every point is where the symmetric branch has no
-    branch point below the longest rod; below the branch point the asymmetric init gives
-    the symmetric state.  ``seed`` uses the seeded start only.  The variable
-    ``one_tube_source`` records which (:data:`ONE_TUBE_SOURCES`), the attribute
-    ``ell_branch_point`` where the switch was made."""
-    for init in inits:
-        check_choice("init", init, BRANCH_INITS)
-    check_choice("one_tube", one_tube, ONE_TUBE_METHODS)
-    n = check_n(n)
-    tol = _check_tol(tol)
-    max_wall_per_point = _check_wall("max_wall_per_point", max_wall_per_point)
-    ells_in = [_check_ell(e) for e in np.atleast_1d(np.asarray(ells, dtype=object)).tolist()]
-    if not ells_in:
-        raise ParameterError("ells", ells, "must hold at least one rod length")
-    if v is None:
-        if pressure is None:
-            raise ParameterError("v", v, "give v in (0, 1] or a pressure")
-        problem = Problem(
-            mode="area_pressure", pressure=check_finite("pressure", pressure), gauge=gauge
-        )
-    else:
-        if pressure is not None:
-            raise ParameterError("pressure", pressure, "only with v=None (area and pressure)")
-        v = check_range("v", v, 0.0, 1.0, lo_open=True)
-        problem = Problem(mode="area_volume", v=v, gauge=gauge)
-    ells_sorted = sorted(set(ells_in))
-
-    def attrs_for(init: str, **extra) -> dict:
-        return provenance(
-            N=n,
-            tol=tol,
-            v=v,
-            pressure=pressure,
-            init=init,
-            mode=problem.mode,
-            method="fast",
-            max_wall_per_point=max_wall_per_point,
-            eq15_nodes=f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
-            gauge=gauge.label(),
-            energy_delta=ENERGY_DELTA,
-            tangent_delta=TANGENT_DELTA,
-            max_step=STEP_MAX,
-            **extra,
-        )
-
-    t0 = time.perf_counter()
-    free = _free_state(problem, "prolate", n, None, tol, 10.0 * max_wall_per_point)
-    if not free.converged:
-        records = {
-            e: _point_record(replace(free, problem=replace(problem, rod=e)), e, 0.0, 0, math.nan)
-            for e in ells_sorted
-        }
-        for rec in records.values():
-            rec["status"] = free.status
-        msg = f"free shape not found: {free.message}"
-        return {
-            init: _records_to_dataset(ells_in, records, n, attrs_for(init, message=msg))
-            for init in inits
-        }
-    extra = {"free_pole_distance": free.geometry.pole_distance, "free_energy": free.energy}
-    sym = _symmetric_branch(problem, free, ells_sorted, tol, max_wall_per_point)
-    sym_wall = time.perf_counter() - t0
-    out = {}
-    for init in inits:
-        t1 = time.perf_counter()
-        records, info = sym, {}
-        if init == "asymmetric" and one_tube == "seed":
-            records = {
-                **sym,
-                **_seeded_branch(problem, ells_sorted, sym, n, tol, max_wall_per_point),
-            }
-            info = {"one_tube_method": "seeded start"}
-        elif init == "asymmetric":
-            records, ell_bp, message = _asymmetric_branch(
-                problem, free, ells_sorted, sym, n, tol, max_wall_per_point
-            )
-            info = {
-                "one_tube_method": "switched at the symmetric branch point, seeded start "
-                "where not reached",
-                "ell_branch_point": ell_bp,
-                "one_tube_run": message,
-            }
-        wall = sym_wall + time.perf_counter() - t1
-        out[init] = _records_to_dataset(
-            ells_in, records, n, attrs_for(init, branch_wall_time=wall, **extra, **info)
-        )
-    return out
-
-
-# --------------------------------------------------------------------------- ℓ_c
-
-
-def _force_data(data, forces, force: str):
-    """(ell, f, morphology or None) of the converged points, sorted by ell."""
-    morph = None
-    if isinstance(data, xr.Dataset):
-        ds = data.sortby("ell")
-        ell = np.asarray(ds["ell"].values, float)
-        f = np.asarray(ds[force].values, float)
-        good = np.isfinite(f)
-        if "status" in ds:
-            good &= ds["status"].values == status_code("converged")
-        if "morphology" in ds:
-            morph = np.asarray(ds["morphology"].values)[good]
-        return ell[good], f[good], morph
-    if forces is None:
-        raise ParameterError("forces", None, "give the forces with the rod lengths")
-    ell = np.asarray(data, float)
-    f = np.asarray(forces, float)
-    if ell.shape != f.shape or ell.ndim != 1:
-        raise ParameterError("forces", f.shape, f"must match the rod lengths {ell.shape}")
-    order = np.argsort(ell)
-    ell, f = ell[order], f[order]
-    good = np.isfinite(ell) & np.isfinite(f)
-    return ell[good], f[good], None
-
-
-def _most_negative_curvature(ell: np.ndarray, f: np.ndarray, after: float) -> float:
-    """Vertex of the parabola through the three-point second differences of f around their
-    minimum (at interior points beyond ``after``): sub-grid location of the most negative
-    f''(ℓ)."""
-    h1, h2 = np.diff(ell)[:-1], np.diff(ell)[1:]
-    d2 = 2.0 * (h1 * f[2:] - (h1 + h2) * f[1:-1] + h2 * f[:-2]) / (h1 * h2 * (h1 + h2))
-    x = ell[1:-1]
-    ok = x >= after - 1e-12
-    if ok.sum() < 1:
-        raise ParameterError("data", "monotone slope", "f(ℓ) has no steep-to-mild turn")
-    k = int(np.flatnonzero(ok)[np.argmin(d2[ok])])
-    if k == 0 or k == len(x) - 1:
-        return float(x[k])
-    xs, ys = x[k - 1 : k + 2], d2[k - 1 : k + 2]
-    a, b, _ = np.polyfit(xs - xs[1], ys, 2)
-    if a <= 0:
-        return float(x[k])
-    return float(np.clip(xs[1] - b / (2.0 * a), xs[0], xs[2]))
-
-
-def critical_lengths(
-    data, forces=None, *, force: str = "force", morphology=None
-) -> dict[str, float]:
-    r"""ℓ_c by every criterion of :func:`critical_length` (NaN where one does not apply)."""
-    out = {}
-    for method in CRITERIA:
-        try:
-            out[method] = critical_length(
-                data, forces, method=method, force=force, morphology=morphology
-            )
-        except ParameterError:
-            out[method] = math.nan
-    return out
-
-
-def critical_length(
-    data,
-    forces=None,
-    *,
-    method: str = "curvature",
-    force: str = "force",
-    morphology=None,
-) -> float:
-    r"""The critical protrusion length ℓ_c, where f(ℓ) turns from steep to mild (Fig. 2c).
-
-    Parameters
-    ----------
-    data : rod lengths (with ``forces``) or a :func:`rod_branch` Dataset (its converged
-        points; ``force`` names the force variable, default the multiplier).
-    forces : forces f at ``data`` when ``data`` is an array.
-    method :
-        ``curvature`` (default): the ℓ of the most negative curvature f''(ℓ) of the
-        pushed points (f > 0), from three-point second differences beyond the steepest
-        point, located between grid points by the vertex of a parabola through the
-        minimum and its neighbours — the paper's "steep to mild" read literally, needing
-        nothing but f(ℓ).
-        ``lines``: intersection of the tangent at the steepest point with the tangent at
-        the mildest point beyond it (the two linear regimes).
-        ``neck``: the first ℓ whose morphology is protruded (needs the morphology).
-    morphology : morphology codes at ``data`` (for ``neck`` with arrays).
-
-    Returns
-    -------
-    ℓ_c (float).  Raises ParameterError if the data cannot give it.
-    """
-    check_choice("method", method, CRITERIA)
-    ell, f, morph = _force_data(data, forces, force)
-    if morphology is not None:
-        morph = np.asarray(morphology)
-        if not isinstance(data, xr.Dataset):
-            morph = morph[np.argsort(np.asarray(data, float))]
-    if method == "neck":
-        if morph is None:
-            raise ParameterError("morphology", None, "the neck criterion needs morphologies")
-        prot = np.isin(morph, [2, 3])
-        if not prot.any():
-            raise ParameterError("data", "no protrusion", "no protruded shape on the branch")
-        return float(ell[int(np.argmax(prot))])
-    pushed = f > 0
-    ell, f = ell[pushed], f[pushed]
-    if len(ell) < 5:
-        raise ParameterError("data", len(ell), "need at least 5 pushed points (f > 0)")
-    spline = CubicSpline(ell, f)
-    fine = np.linspace(ell[0], ell[-1], 4001)
-    slope = spline(fine, 1)
-    i_steep = int(np.argmax(slope))
-    lo = i_steep
-    hi = len(fine) - max(1, len(fine) // (len(ell) - 1))  # leave the last interval out
-    if hi <= lo + 1:
-        raise ParameterError("data", "monotone slope", "f(ℓ) has no steep-to-mild turn")
-    if method == "curvature":
-        return _most_negative_curvature(ell, f, float(fine[i_steep]))
-    i_mild = lo + int(np.argmin(slope[lo:hi]))
-    s1, s2 = slope[i_steep], slope[i_mild]
-    if not s1 > s2:
-        raise ParameterError("data", "monotone slope", "f(ℓ) has no steep-to-mild turn")
-    x1, y1 = fine[i_steep], float(spline(fine[i_steep]))
-    x2, y2 = fine[i_mild], float(spline(fine[i_mild]))
-    return float((y2 - y1 + s1 * x1 - s2 * x2) / (s1 - s2))
 
 
 # --------------------------------------------------------------------------- continuation
@@ -2082,7 +1145,8 @@ class _RodSystem(FilamentSystem):
     :class:`vesicle.continuation.System` in λ = ℓ (:class:`vesicle.mirror.FilamentSystem`;
     the rod row is z_N − z_0 − ℓ), on mirror-symmetric states (``sector="symmetric"``)
     or on all states (``"full"``, the one-tube branch).  The multiplier takes either sign:
-    a rod that only pushes is released where it turns negative (:func:`rod_branch`)."""
+    a rod that only pushes is released where it turns negative (the free shape below the
+    force zero, :mod:`vesicle.rod_branches`)."""
 
     def __init__(
         self, problem: Problem, n: int, tol: float, gauge: Gauge, sector: str = "symmetric"
@@ -2100,6 +1164,18 @@ class _RodSystem(FilamentSystem):
 
     def force(self, x: np.ndarray) -> float:
         return float(self.unpack(x)[2]["rod_force"]) / FORCE_UNIT
+
+    def force_slope(self, p: Point) -> float:
+        """A test function: d f/dσ along the run at the point p (the multiplier's
+        component of the unit tangent, in force units); its zero on a run with dℓ/dσ > 0
+        is a maximum or minimum of the force in ℓ."""
+        if not hasattr(self, "_load_col"):
+            row = self.qy.tocsr()[self.i_load]
+            self._load_col = (int(row.indices[0]), float(row.data[0])) if row.nnz else None
+        if self._load_col is None:
+            return math.nan
+        k, c = self._load_col
+        return c * float(p.tangent[k]) / FORCE_UNIT
 
     def tests(self, stability: bool = True) -> dict:
         """The test functions of :data:`TESTS` (without the growth rates if not
@@ -2164,36 +1240,62 @@ PROTRUSION_CRITERION = (
 PULL_START = 0.05
 
 
-def _rod_settings(sysr: _RodSystem, **kw) -> Settings:
-    return sysr.settings(**kw)
-
-
-def _free_for(v: float, n: int, tol: float, gauge: Gauge, max_wall: float) -> Result:
-    problem = Problem(mode="area_volume", v=v, gauge=gauge)
-    return _free_state(problem, "prolate", n, None, tol, max_wall)
+def rod_problem(
+    v: float | None = None,
+    pressure: float | None = None,
+    *,
+    c0: float = 0.0,
+    gauge: Gauge = POINT_LOAD_GAUGE,
+) -> Problem:
+    """The rod's problem without its length: fixed area and volume (``v``) or fixed area
+    and pressure (``pressure``, v None)."""
+    if v is None:
+        if pressure is None:
+            raise ParameterError("v", v, "give v in (0, 1] or a pressure")
+        return Problem(
+            mode="area_pressure", pressure=check_finite("pressure", pressure), c0=c0, gauge=gauge
+        )
+    if pressure is not None:
+        raise ParameterError("pressure", pressure, "only with v=None (area and pressure)")
+    v = check_range("v", v, 0.0, 1.0, lo_open=True)
+    return Problem(mode="area_volume", v=v, c0=c0, gauge=gauge)
 
 
 def symmetric_run(
-    v: float,
+    v: float | None = None,
     n: int = 120,
     *,
+    pressure: float | None = None,
+    c0: float = 0.0,
+    problem: Problem | None = None,
     tol: float = DEFAULT_TOL,
     gauge: Gauge = POINT_LOAD_GAUGE,
     ell_max: float | None = None,
     max_wall: float = 1800.0,
     stability: bool = True,
+    targets: Sequence[float] = (),
+    force_maximum: bool = False,
+    free: Result | None = None,
 ):
     """The symmetric branch in ℓ by pseudo-arclength continuation (through its folds) from
     just below the free pole distance (the rod pulling, :data:`PULL_START`) to ``ell_max``
     (default the longer of :data:`ELL_MAX` and the free pole distance + :data:`ELL_REACH`),
-    with the test functions :data:`TESTS` located.
+    with the test functions :data:`TESTS` located (and ``force_slope``, whose zero is the
+    maximum of the force, with ``force_maximum``) and a state solved at every rod length
+    of ``targets`` the branch crosses.
 
-    Returns (system, free Result, :class:`vesicle.continuation.Branch`)."""
+    The problem is ``problem`` (its rod length ignored), or the one of
+    :func:`rod_problem` (``v`` or ``pressure``, ``c0``, ``gauge``); ``free``, if given, is
+    its relaxed free shape.  Returns (system, free Result, :class:`vesicle.continuation.Branch`)."""
     t0 = time.perf_counter()
-    free = _free_for(v, n, tol, gauge, max_wall)
-    sysr = _RodSystem(Problem(mode="area_volume", v=v, gauge=gauge), n, tol, gauge)
+    if problem is None:
+        problem = rod_problem(v, pressure, c0=c0, gauge=gauge)
+    problem = replace(problem, rod=None)
+    if free is None:
+        free = _free_state(problem, "prolate", n, None, tol, max_wall)
     if not free.converged:
         raise ArithmeticError(f"free shape not found: {free.message}")
+    sysr = _RodSystem(problem, n, tol, problem.gauge)
     sysr.stability_on = stability
     sysr.deadline = t0 + max_wall
     ell0 = free.geometry.pole_distance - PULL_START
@@ -2205,12 +1307,22 @@ def symmetric_run(
     start = fast(replace(sysr.problem, rod=ell0), free.contour, tol=tol, multipliers=lam0)
     if not start.converged:
         raise ArithmeticError(f"no converged start at ell={ell0:.10g}: {start.message}")
+    tests = sysr.tests(stability)
+    if force_maximum:
+        tests["force_slope"] = sysr.force_slope
+    #: the settings of the run, for a continuation of it (:func:`_continued_run`)
+    sysr.run_settings = sysr.settings(
+        direction=1,
+        lam_min=ell0 - 1e-9,
+        lam_max=float(ell_max),
+        targets=tuple(float(t) for t in targets if ell0 < t < ell_max),
+    )
     branch = continue_branch(
         sysr.system,
         sysr.x_of(start),
         ell0,
-        _rod_settings(sysr, direction=1, lam_min=ell0 - 1e-9, lam_max=float(ell_max)),
-        tests=sysr.tests(stability),
+        sysr.run_settings,
+        tests=tests,
         check=sysr.check,
         reduce=sysr.reduce,
     )
@@ -2261,8 +1373,7 @@ def one_tube_run(
     full.deadline = time.perf_counter() + max_wall
     p = _full_point(sym, full, at.point)
     phi = null_vector(p.jac, full.qy_anti, full.qe_anti)
-    settings = _rod_settings(
-        full,
+    settings = full.settings(
         lam_min=float(ell_min),
         lam_max=float(ell_max),
         targets=tuple(float(t) for t in targets),

@@ -1,32 +1,28 @@
-r"""Parameter sweeps: a branch solver mapped with Dask over (v, init) branches.
+r"""Phase-diagram sweeps: one branch computation per (family, v), Dask over the v, and the
+grid datasets read from the branch files.
 
-A *branch* is one call of a family's branch solver: one reduced volume :math:`v`, one
-initial shape, and the whole grid of the control parameter (the rod length :math:`\ell` or
-the ring radius :math:`r`), which the solver follows by continuation, point after point.
-Branches are independent of each other, so they are the unit of parallel work; a *point*
-is one (v, init, grid value) and carries its own status
-(:data:`vesicle.io.STATUS_FLAGS`).
-
-==========  =========================  ===========  =========================================
-family      solver                     grid dim     inits
-==========  =========================  ===========  =========================================
-``rod``     :func:`vesicle.rod.rod_branch`    ``ell``  ``symmetric``, ``asymmetric``
-``ring``    :func:`vesicle.ring.ring_branch`  ``r``    ``prolate``, ``oblate``
-==========  =========================  ===========  =========================================
-
-:func:`run_branches` maps :func:`solve_branch` over a list of :class:`Branch` with the local
-Dask scheduler (threads, processes or synchronous; one worker by default, so that a
+A sweep of a family (:mod:`vesicle.families`: ``rod`` in (v, ℓ), ``ring`` in (v, r))
+computes, at every reduced volume, the family's branch file once
+(:func:`compute_branches`: :func:`vesicle.rod_branches.compute` or
+:func:`vesicle.ring_branches.compute`, every branch of that v by the continuation engine
+with a state solved at each grid value); the branch computations are independent, so they
+are the unit of parallel work, mapped by :func:`run_branches` with the local Dask
+scheduler (threads, processes or synchronous; one worker by default, so that a
 ``snakemake -j N`` run does not nest parallelism) or, given a scheduler address, on a
-``dask.distributed`` cluster, with a progress bar and one log line per finished branch.  An
-exception inside a branch is caught: the branch is recorded with status ``failed`` at every
-point and the sweep goes on.  :func:`assemble` joins the pieces with xarray into one Dataset
-with dims ``(v, <grid>, init[, s])``; :func:`derive` adds the phase-diagram quantities
-(boundaries, the lowest-energy state) and :func:`summarize` counts the points and gives the
-median wall time per point.
+``dask.distributed`` cluster, with a progress bar and one log line per finished branch
+file.  A computation that raises is recorded as a failed branch file (its message kept)
+and the sweep goes on.
+
+:func:`grid_piece` reads one v's piece of the grid dataset from its branch file (the
+family's ``grid``: at each grid value the state each init follows, as the engine solved
+it there; statuses :data:`vesicle.io.STATUS_FLAGS`), :func:`assemble` joins the pieces
+with xarray into one Dataset with dims ``(v, <grid>, init[, s])``, :func:`derive` adds the
+phase-diagram quantities (the lowest-energy state at each point, and the special points of
+:mod:`vesicle.special_points` read from the branch files) and :func:`summarize` counts
+the points and gives the median wall time per point.
 
 Ring radii outside the geometric limits :math:`[r_{\min}(v), r_{\max}(v)]`
-(:func:`vesicle.limits.ring_limits`) are not passed to the solver and are recorded as
-``infeasible``.
+(:func:`vesicle.limits.ring_limits`) are not computed and are recorded as ``infeasible``.
 
 Command line (for scripts; the Snakemake workflow calls the same functions)::
 
@@ -36,8 +32,6 @@ Command line (for scripts; the Snakemake workflow calls the same functions)::
 from __future__ import annotations
 
 import argparse
-import importlib
-import itertools
 import json
 import logging
 import math
@@ -45,27 +39,30 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
 from . import limits
-from .io import STATUS_FLAGS, provenance, status_attrs, status_code
+from .families import FAMILIES, FILAMENTS
+from .io import STATUS_FLAGS, jsonable, provenance, status_attrs, status_code
+from .variables import VARIABLES
+from .variables import attrs as var_attrs
 
 __all__ = [
-    "FAMILIES",
-    "Branch",
-    "Family",
+    "BranchTask",
     "assemble",
-    "branches_for",
+    "compute_branches",
     "derive",
+    "format_summary",
     "grid_from_spec",
+    "grid_piece",
     "main",
     "run_branches",
-    "solve_branch",
     "summarize",
     "sweep",
+    "tasks_for",
 ]
 
 log = logging.getLogger("vesicle.sweep")
@@ -73,85 +70,26 @@ log = logging.getLogger("vesicle.sweep")
 #: statuses counted as a usable equilibrium
 _GOOD = status_code("converged")
 
-
-@dataclass(frozen=True)
-class Family:
-    """A kind of sweep: its branch solver (``module:function``), grid dimension and inits."""
-
-    name: str
-    solver: str
-    grid: str
-    inits: tuple[str, ...]
-    grid_attrs: Mapping[str, str] = field(default_factory=dict)
-
-
-FAMILIES: dict[str, Family] = {
-    "rod": Family(
-        "rod",
-        "vesicle.rod:rod_branch",
-        "ell",
-        ("symmetric", "asymmetric"),
-        {"units": "R0", "long_name": "rod length (pole separation imposed by the rod)"},
-    ),
-    "ring": Family(
-        "ring",
-        "vesicle.ring:ring_branch",
-        "r",
-        ("prolate", "oblate"),
-        {"units": "R0", "long_name": "ring radius (equator radius imposed by the ring)"},
-    ),
-}
-
-#: units and long names of the variables the branch solvers return, used where a solver
-#: leaves one out, so that every variable of a sweep file explains itself
-DEFAULT_ATTRS: dict[str, tuple[str, str]] = {
-    "energy": ("8 pi kappa", "bending energy (Eq. 1)"),
-    "force": ("4 pi kappa/R0", "filament force f = F R0/(4 pi kappa)"),
-    "force_eq15": ("4 pi kappa/R0", "rod force from the pole curvature, Eq. 15"),
-    "force_ring2": ("4 pi kappa/R0", "ring force from the equator curvature, Eq. (ring2)"),
-    "force_energy": ("4 pi kappa/R0", "force from the energy along the branch, 2 dE/dx"),
-    "pole_distance": ("R0", "distance between the poles"),
-    "asymmetry": ("R0", "up-down asymmetry of the shape"),
-    "morphology": ("1", "morphology of the shape"),
-    "branch": ("1", "shape branch (0 prolate, 1 oblate)"),
-    "stable": ("1", "linear stability (1 stable, 0 unstable, -1 unknown)"),
-    "residual": ("R0 kappa/(eta R0^4)", "final max |v_n|, the steady-state residual"),
-    "steps": ("1", "steps (or Newton iterations) taken"),
-    "wall_time": ("s", "wall-clock time of the point"),
-    "sigma": ("kappa/R0^2", "surface tension sigma R0^2/kappa (Lagrange multiplier)"),
-    "pressure": ("kappa/R0^3", "pressure p = P R0^3/kappa (Lagrange multiplier or imposed)"),
-    "rho": ("R0", "distance from the symmetry axis"),
-    "z": ("R0", "height along the symmetry axis"),
-    "s": ("1", "position along the meridian"),
-}
-
-#: keyword of the grid argument of each family's branch solver
-_GRID_KW = {"rod": "ells", "ring": "rs"}
-
 #: fill values of integer variables at points that were not computed
 _INT_FILL = {"morphology": -1, "branch": -1, "stable": -1, "steps": -1}
 
-_V_ATTRS = {"units": "1", "long_name": "reduced volume v = V/(4 pi R0^3/3)"}
-_INIT_ATTRS = {"units": "1", "long_name": "initial shape the branch was started from"}
-
 
 @dataclass(frozen=True)
-class Branch:
-    """One branch: a family, a reduced volume, an initial shape and the grid to follow.
-
-    ``options`` holds the solver's keyword arguments (``n``, ``tol``,
-    ``max_wall_per_point``) as sorted ``(key, value)`` pairs; the volume is fixed at ``v``.
-    """
+class BranchTask:
+    """The branch computation of one family at one v: ``options`` are the keyword
+    arguments of the family's ``compute`` (``n``, ``tol``, ``max_wall``, ...) as sorted
+    ``(key, value)`` pairs, ``targets`` the parameter values solved on every branch."""
 
     family: str
-    v: float
-    init: str
-    grid: tuple[float, ...]
+    v: float | None
+    targets: tuple[float, ...] = ()
     options: tuple[tuple[str, object], ...] = ()
 
     @property
     def label(self) -> str:
-        return f"{self.family} v={self.v:g} init={self.init}"
+        if self.v is None:
+            return f"{self.family} p={dict(self.options).get('pressure')}"
+        return f"{self.family} v={self.v:g}"
 
 
 def grid_from_spec(spec: Sequence[float] | Mapping[str, float]) -> np.ndarray:
@@ -173,43 +111,227 @@ def grid_from_spec(spec: Sequence[float] | Mapping[str, float]) -> np.ndarray:
     return values
 
 
-def branches_for(
+def tasks_for(family: str, vs: Iterable[float], targets=(), **options) -> list[BranchTask]:
+    """One task per v; ``None`` options are left out."""
+    if family not in FILAMENTS:
+        raise ValueError(f"unknown family {family!r}: must be one of {', '.join(FILAMENTS)}")
+    opts = tuple(sorted((k, val) for k, val in options.items() if val is not None))
+    tgt = tuple(float(t) for t in np.round(np.asarray(list(targets), float), 10))
+    return [BranchTask(family, float(v), tgt, opts) for v in vs]
+
+
+# --------------------------------------------------------------------------- one v
+
+
+def _family_module(family: str):
+    from . import ring_branches, rod_branches
+
+    return {"rod": rod_branches, "ring": ring_branches}[family]
+
+
+def failed_branches(task: BranchTask, message: str, wall: float = math.nan) -> xr.Dataset:
+    """The branch file of a computation that produced nothing: no state, the message."""
+    return xr.Dataset(
+        coords={"point": ("point", np.zeros(0, int)), "s": ("s", np.zeros(0, int))},
+        attrs=provenance(
+            family=task.family,
+            v=task.v,
+            failed=1,
+            message=message,
+            wall_time_total=wall,
+            parameter=FAMILIES[task.family].parameter,
+            **dict(task.options),
+        ),
+    )
+
+
+def compute_branches(task: BranchTask, compute: Callable | None = None) -> xr.Dataset:
+    """The branch file of ``task`` (``compute(v, targets=..., **options)``, by default the
+    family's :func:`compute`).  Never raises for a failure of the computation: the
+    exception is logged and a failed branch file (:func:`failed_branches`) returned."""
+    t0 = time.perf_counter()
+    fn = compute or _family_module(task.family).compute
+    try:
+        ds = fn(task.v, targets=task.targets, **dict(task.options))
+        return ds.load()
+    except Exception as exc:
+        message = f"{type(exc).__name__}: {exc}"
+        log.error("%s failed: %s\n%s", task.label, message, traceback.format_exc())
+        return failed_branches(task, message, time.perf_counter() - t0)
+
+
+def is_failed(ds: xr.Dataset) -> bool:
+    return bool(int(ds.attrs.get("failed", 0)))
+
+
+def grid_piece(
     family: str,
-    vs: Iterable[float],
-    grid: Sequence[float] | Mapping[str, float],
-    inits: Iterable[str] | None = None,
-    **options,
-) -> list[Branch]:
-    """The branches of a sweep: every ``v`` with every init, options passed to the solver
-    (``None`` values are left out)."""
+    branches: xr.Dataset,
+    grid: Sequence[float],
+    inits: Sequence[str] | None = None,
+) -> xr.Dataset:
+    """One v's piece of the family's grid dataset, dims ``(v, init, <grid>[, s])`` with
+    ``v`` of length one, read from its branch file (module docstring); a failed branch
+    file gives status ``failed`` at every point (``branch_message`` says why)."""
     fam = FAMILIES[family]
-    values = tuple(float(x) for x in grid_from_spec(grid))
     inits = tuple(inits) if inits is not None else fam.inits
+    grid = [float(x) for x in grid]
+    v = float(branches.attrs["v"])
+    if is_failed(branches):
+        status = np.full(len(grid), status_code("failed"), np.int8)
+        if family == "ring":
+            r_min, r_max = limits.ring_limits(v)
+            out = (np.asarray(grid) < r_min) | (np.asarray(grid) > r_max)
+            status[out] = status_code("infeasible")
+        pieces = {
+            init: xr.Dataset(
+                {
+                    "status": xr.Variable(fam.parameter, status.copy(), status_attrs()),
+                    "energy": xr.Variable(fam.parameter, np.full(len(grid), np.nan)),
+                },
+                coords={fam.parameter: grid},
+            )
+            for init in inits
+        }
+        message = str(branches.attrs.get("message", "failed"))
+    else:
+        pieces = _family_module(family).grid(branches, grid, inits)
+        message = "ok"
+    parts = []
     for init in inits:
-        if init not in fam.inits:
-            raise ValueError(f"init {init!r} is not one of {fam.inits} for the {family} family")
-    opts = tuple(sorted((k, v) for k, v in options.items() if v is not None))
-    return [Branch(family, float(v), init, values, opts) for v in vs for init in inits]
+        p = pieces[init]
+        info = json.dumps(jsonable(dict(p.attrs)), default=str)
+        p = p.copy()
+        p.attrs = {}
+        p = p.expand_dims(init=[init], v=[v])
+        p["branch_info"] = (
+            ("v", "init"),
+            np.array([[info]], dtype=object),
+            {"units": "1", "long_name": "attributes of the branch the states are read from (JSON)"},
+        )
+        p["branch_message"] = (
+            ("v", "init"),
+            np.array([[message]], dtype=object),
+            {"units": "1", "long_name": "outcome of the branch computation ('ok' or the error)"},
+        )
+        wall = float(branches.attrs.get("wall_time_total", math.nan))
+        p["branch_wall_time"] = (
+            ("v", "init"),
+            np.array([[wall]]),
+            {"units": "s", "long_name": "wall-clock time of the branch computation of the v"},
+        )
+        parts.append(p)
+    return xr.concat(parts, dim="init", combine_attrs="drop_conflicts")
 
 
-# --------------------------------------------------------------------------- one branch
+def describe(ds: xr.Dataset) -> str:
+    if is_failed(ds):
+        return f"failed: {ds.attrs.get('message', '')}"
+    kinds = ds["kind"].values.astype(str)
+    steps = int((kinds == "step").sum())
+    targets = int((kinds == "target").sum())
+    wall = float(ds.attrs.get("wall_time_total", math.nan))
+    return (
+        f"{steps} steps, {targets} targets, {kinds.size - steps - targets} others in {wall:.1f} s"
+    )
 
 
-def _resolve(solver: str | Callable | None, family: str) -> Callable:
-    if callable(solver):
-        return solver
-    target = solver or FAMILIES[family].solver
-    module, _, name = target.partition(":")
-    return getattr(importlib.import_module(module), name)
+# --------------------------------------------------------------------------- many v
 
 
-def _feasible(branch: Branch) -> np.ndarray:
-    """Mask of the grid values the solver is asked for (ring: inside the geometric limits)."""
-    grid = np.asarray(branch.grid)
-    if branch.family != "ring":
-        return np.ones(grid.shape, bool)
-    r_min, r_max = limits.ring_limits(branch.v)
-    return (grid >= r_min) & (grid <= r_max)
+def run_branches(
+    tasks: Sequence[BranchTask],
+    *,
+    compute: Callable | None = None,
+    scheduler_address: str | None = None,
+    scheduler: str = "threads",
+    workers: int = 1,
+    progress: bool | None = None,
+) -> list[xr.Dataset]:
+    """Map :func:`compute_branches` over ``tasks`` with Dask; branch files in the input
+    order.
+
+    With ``scheduler_address`` (``"tcp://host:8786"``) the tasks are submitted to that
+    ``dask.distributed`` scheduler (its workers must be able to import :mod:`vesicle`);
+    otherwise the local scheduler ``scheduler`` (``threads``, ``processes`` or
+    ``synchronous``) runs them on ``workers`` workers.  One log line per finished task
+    (``[k/n] <task>: <what it holds> in <s>``), and with ``progress`` (default: when
+    stderr is a terminal) a progress bar; a task that is itself lost (a killed worker) is
+    recorded as failed."""
+    n = len(tasks)
+    if n == 0:
+        return []
+    log.info(
+        "branches: %d tasks on %s",
+        n,
+        scheduler_address or f"the local {scheduler} scheduler ({workers} worker(s))",
+    )
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if scheduler_address:
+        return _run_distributed(tasks, compute, scheduler_address, progress)
+    return _run_local(tasks, compute, scheduler, workers, progress)
+
+
+def _run_local(tasks, compute, scheduler, workers, progress):
+    import dask
+    from dask.callbacks import Callback
+    from dask.diagnostics import ProgressBar
+
+    delayed = [
+        dask.delayed(compute_branches, pure=False)(t, compute, dask_key_name=f"branches-{i}")
+        for i, t in enumerate(tasks)
+    ]
+    index = {d.key: i for i, d in enumerate(delayed)}
+    done = [0]
+
+    class _TaskLog(Callback):
+        def _posttask(self, key, result, dsk, state, id):
+            if key in index:
+                done[0] += 1
+                label = tasks[index[key]].label
+                log.info("[%d/%d] %s: %s", done[0], len(delayed), label, describe(result))
+
+    callbacks = [_TaskLog()]
+    if progress:
+        callbacks.append(ProgressBar(out=sys.stderr, dt=1.0))
+    kwargs = {"scheduler": scheduler}
+    if scheduler != "synchronous":
+        kwargs["num_workers"] = max(int(workers), 1)
+    for cb in callbacks:
+        cb.register()
+    try:
+        return list(dask.compute(*delayed, **kwargs))
+    finally:
+        for cb in callbacks:
+            cb.unregister()
+
+
+def _run_distributed(tasks, compute, address, progress):
+    from distributed import Client, as_completed
+    from distributed import progress as progress_bar
+
+    with Client(address) as client:
+        log.info("dask.distributed client: %s (dashboard %s)", address, client.dashboard_link)
+        futures = client.map(compute_branches, tasks, compute=compute, pure=False)
+        if progress:
+            progress_bar(futures, notebook=False)  # blocks until all are done
+        position = {f.key: i for i, f in enumerate(futures)}
+        out: list[xr.Dataset | None] = [None] * len(futures)
+        for k, fut in enumerate(as_completed(futures), start=1):
+            i = position[fut.key]
+            try:
+                ds = fut.result()
+            except Exception as exc:
+                message = f"{type(exc).__name__}: {exc}"
+                log.error("%s lost: %s", tasks[i].label, message)
+                ds = failed_branches(tasks[i], message)
+            out[i] = ds
+            log.info("[%d/%d] %s: %s", k, len(futures), tasks[i].label, describe(ds))
+    return out
+
+
+# --------------------------------------------------------------------------- assembly
 
 
 def _fill_value(da: xr.DataArray, name: str):
@@ -224,230 +346,15 @@ def _fill_value(da: xr.DataArray, name: str):
     return ""
 
 
-def _point_frame(branch: Branch, status: int) -> xr.Dataset:
-    """A piece without solver output: ``status`` at every point, nothing else computed."""
-    fam = FAMILIES[branch.family]
-    n = len(branch.grid)
-    return xr.Dataset(
-        {
-            "status": ((fam.grid,), np.full(n, status, np.int8), status_attrs()),
-            "energy": ((fam.grid,), np.full(n, np.nan), {}),
-            "wall_time": ((fam.grid,), np.full(n, np.nan), {}),
-        },
-        coords={fam.grid: (fam.grid, np.asarray(branch.grid), dict(fam.grid_attrs))},
-    )
-
-
-def _conform(ds: xr.Dataset, branch: Branch, feasible: np.ndarray) -> xr.Dataset:
-    """Put the solver's result on the requested grid; points it did not return (and ring
-    radii outside the geometric limits) get status ``failed`` (``infeasible``)."""
-    fam = FAMILIES[branch.family]
-    grid = np.asarray(branch.grid)
-    if fam.grid not in ds.dims:
-        raise ValueError(f"the {branch.family} solver returned no {fam.grid!r} dimension")
-    ds = ds.sortby(fam.grid)
-    fills = {name: _fill_value(ds[name], name) for name in ds.data_vars}
-    ds = ds.reindex({fam.grid: grid}, method="nearest", tolerance=1e-9, fill_value=fills)
-    ds = ds.assign_coords({fam.grid: grid})
-    if "status" not in ds:
-        raise ValueError(f"the {branch.family} solver returned no 'status' variable")
-    if not feasible.all():
-        status = ds["status"].values.copy()
-        status[~feasible] = status_code("infeasible")
-        ds["status"] = (ds["status"].dims, status.astype(np.int8), ds["status"].attrs)
-    return ds
-
-
-def _finish(ds: xr.Dataset, branch: Branch, message: str, wall: float) -> xr.Dataset:
-    """Add the ``v`` and ``init`` dims and the branch outcome to a branch's result; the
-    solver's global attributes (method, criteria, the ends of the branch, ...) move to
-    the variable ``branch_info`` (JSON), one per branch."""
-    info = json.dumps(ds.attrs, default=_jsonable)
-    ds.attrs = {}
-    ds = ds.expand_dims(init=[branch.init], v=[branch.v])
-    ds["branch_info"] = (
-        ("v", "init"),
-        np.array([[info]], dtype=object),
-        {"units": "1", "long_name": "global attributes of the branch solver's result (JSON)"},
-    )
-    ds["branch_message"] = (
-        ("v", "init"),
-        np.array([[message]], dtype=object),
-        {"units": "1", "long_name": "outcome of the branch solver ('ok' or the error)"},
-    )
-    ds["branch_wall_time"] = (
-        ("v", "init"),
-        np.array([[wall]]),
-        {"units": "s", "long_name": "wall-clock time of the whole branch"},
-    )
-    return ds
-
-
-def _jsonable(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    return str(value)
-
-
-def failed_piece(branch: Branch, message: str, wall: float = math.nan) -> xr.Dataset:
-    """The piece of a branch that produced nothing: status ``failed`` at every point."""
-    return _finish(_point_frame(branch, status_code("failed")), branch, message, wall)
-
-
-def solve_branch(branch: Branch, solver: str | Callable | None = None) -> xr.Dataset:
-    """Run the family's branch solver on ``branch`` and return its piece of the sweep.
-
-    The piece has dims ``(v, init, <grid>[, s])`` with ``v`` and ``init`` of length one, on
-    exactly the requested grid.  Never raises for a failure of the solver: the exception is
-    logged and the branch is returned with status ``failed`` at every point and the error
-    in ``branch_message``.
-    """
-    t0 = time.perf_counter()
-    try:
-        feasible = _feasible(branch)
-        if not feasible.any():
-            ds = _point_frame(branch, status_code("infeasible"))
-            return _finish(ds, branch, "no feasible grid value", time.perf_counter() - t0)
-        fn = _resolve(solver, branch.family)
-        kwargs = dict(branch.options)
-        kwargs[_GRID_KW[branch.family]] = np.asarray(branch.grid)[feasible]
-        ds = fn(branch.v, init=branch.init, **kwargs)
-        ds = _conform(ds.load(), branch, feasible)
-        return _finish(ds, branch, "ok", time.perf_counter() - t0)
-    except Exception as exc:
-        message = f"{type(exc).__name__}: {exc}"
-        log.error("%s failed: %s\n%s", branch.label, message, traceback.format_exc())
-        return failed_piece(branch, message, time.perf_counter() - t0)
-
-
-def _describe(ds: xr.Dataset) -> str:
-    codes = np.asarray(ds["status"].values).ravel()
-    counts = ", ".join(
-        f"{int((codes == i).sum())} {name}"
-        for i, name in enumerate(STATUS_FLAGS)
-        if (codes == i).any()
-    )
-    wall = float(np.asarray(ds["branch_wall_time"].values).ravel()[0])
-    return f"{codes.size} points ({counts}) in {wall:.1f} s"
-
-
-# --------------------------------------------------------------------------- many branches
-
-
-def run_branches(
-    branches: Sequence[Branch],
-    *,
-    solver: str | Callable | None = None,
-    scheduler_address: str | None = None,
-    scheduler: str = "threads",
-    workers: int = 1,
-    progress: bool | None = None,
-) -> list[xr.Dataset]:
-    """Map :func:`solve_branch` over ``branches`` with Dask; pieces in the input order.
-
-    With ``scheduler_address`` (``"tcp://host:8786"``) the branches are submitted to that
-    ``dask.distributed`` scheduler (its workers must be able to import :mod:`vesicle`);
-    otherwise the local scheduler ``scheduler`` (``threads``, ``processes`` or
-    ``synchronous``) runs them on ``workers`` workers.  One log line per finished branch
-    (``[k/n] <branch>: <points by status> in <s>``), and with ``progress`` (default: when
-    stderr is a terminal) a progress bar; a branch whose task itself is lost (a killed
-    worker) is recorded as ``failed``.
-    """
-    n = len(branches)
-    if n == 0:
-        return []
-    log.info(
-        "sweep: %d branches on %s",
-        n,
-        scheduler_address or f"the local {scheduler} scheduler ({workers} worker(s))",
-    )
-    if progress is None:
-        progress = sys.stderr.isatty()
-    if scheduler_address:
-        return _run_distributed(branches, solver, scheduler_address, progress)
-    return _run_local(branches, solver, scheduler, workers, progress)
-
-
-def _run_local(branches, solver, scheduler, workers, progress):
-    import dask
-    from dask.callbacks import Callback
-    from dask.diagnostics import ProgressBar
-
-    tasks = [
-        dask.delayed(solve_branch, pure=False)(b, solver, dask_key_name=f"branch-{i}")
-        for i, b in enumerate(branches)
-    ]
-    index = {t.key: i for i, t in enumerate(tasks)}
-    done = [0]
-
-    class _BranchLog(Callback):
-        def _posttask(self, key, result, dsk, state, id):
-            if key in index:
-                done[0] += 1
-                log.info(
-                    "[%d/%d] %s: %s",
-                    done[0],
-                    len(tasks),
-                    branches[index[key]].label,
-                    _describe(result),
-                )
-
-    callbacks = [_BranchLog()]
-    if progress:
-        callbacks.append(ProgressBar(out=sys.stderr, dt=1.0))
-    kwargs = {"scheduler": scheduler}
-    if scheduler != "synchronous":
-        kwargs["num_workers"] = max(int(workers), 1)
-    for cb in callbacks:
-        cb.register()
-    try:
-        return list(dask.compute(*tasks, **kwargs))
-    finally:
-        for cb in callbacks:
-            cb.unregister()
-
-
-def _run_distributed(branches, solver, address, progress):
-    from distributed import Client, as_completed
-    from distributed import progress as progress_bar
-
-    with Client(address) as client:
-        log.info("dask.distributed client: %s (dashboard %s)", address, client.dashboard_link)
-        futures = client.map(solve_branch, branches, solver=solver, pure=False)
-        if progress:
-            progress_bar(futures, notebook=False)  # blocks until all are done
-        position = {f.key: i for i, f in enumerate(futures)}
-        pieces: list[xr.Dataset | None] = [None] * len(futures)
-        for k, fut in enumerate(as_completed(futures), start=1):
-            i = position[fut.key]
-            try:
-                piece = fut.result()
-            except Exception as exc:
-                message = f"{type(exc).__name__}: {exc}"
-                log.error("%s lost: %s", branches[i].label, message)
-                piece = failed_piece(branches[i], message)
-            pieces[i] = piece
-            log.info("[%d/%d] %s: %s", k, len(futures), branches[i].label, _describe(piece))
-    return pieces
-
-
-# --------------------------------------------------------------------------- assembly
-
-
 def _harmonize(pieces: list[xr.Dataset]) -> list[xr.Dataset]:
     """Give every piece the same variables (missing ones filled, as in :func:`_fill_value`)
     and the same ``s`` coordinate, so that they concatenate."""
     templates: dict[str, xr.DataArray] = {}
     for p in pieces:
         for name, da in p.data_vars.items():
-            templates.setdefault(name, da)
-    s_values = [p["s"].values for p in pieces if "s" in p.coords]
-    same_s = all(
-        len(s) == len(s_values[0]) and np.allclose(s, s_values[0], equal_nan=True) for s in s_values
-    )
-    s_ref = next((p["s"] for p in pieces if "s" in p.coords), None)
+            if name not in templates or ("s" in da.dims and "s" not in templates[name].dims):
+                templates[name] = da
+    sizes = {p.sizes["s"] for p in pieces if "s" in p.dims}
     out = []
     for p in pieces:
         p = p.copy()
@@ -456,8 +363,6 @@ def _harmonize(pieces: list[xr.Dataset]) -> list[xr.Dataset]:
                 # fixed-width strings of different widths would be cut to the first's width
                 # when the pieces are concatenated
                 p[name] = da.astype(object)
-        if "s" in p.coords and not same_s:
-            p = p.drop_vars("s")
         for name, t in templates.items():
             if name in p:
                 continue
@@ -466,33 +371,22 @@ def _harmonize(pieces: list[xr.Dataset]) -> list[xr.Dataset]:
             fill = _fill_value(t, name)
             dtype = object if t.dtype == object else t.dtype
             p[name] = (dims, np.full(shape, fill, dtype=dtype), dict(t.attrs))
-        if "s" in p.dims and s_ref is not None:
-            if same_s:
-                p = p.assign_coords(s=s_ref)
-            else:
-                p = p.assign_coords(
-                    s=(
-                        "s",
-                        np.arange(p.sizes["s"]),
-                        {"units": "1", "long_name": "node index along the meridian"},
-                    )
-                )
+        if "s" in p.dims and len(sizes) > 1:
+            raise ValueError(f"pieces with different N: node counts {sorted(sizes)}")
         out.append(p)
     return out
 
 
 def _complete_attrs(ds: xr.Dataset, family: str) -> xr.Dataset:
-    """Every variable and coordinate gets ``units`` and ``long_name``."""
-    fam = FAMILIES[family]
-    for name, attrs in (("v", _V_ATTRS), ("init", _INIT_ATTRS), (fam.grid, fam.grid_attrs)):
-        if name in ds.coords:
-            for k, val in attrs.items():
-                ds[name].attrs.setdefault(k, val)
+    """Every variable and coordinate gets ``units`` and ``long_name`` (those of
+    :mod:`vesicle.variables`)."""
     for name in list(ds.variables):
         attrs = ds[name].attrs
-        units, long_name = DEFAULT_ATTRS.get(str(name), ("1", str(name).replace("_", " ")))
-        attrs.setdefault("units", units)
-        attrs.setdefault("long_name", long_name)
+        if str(name) in VARIABLES:
+            for k, val in var_attrs(str(name)).items():
+                attrs.setdefault(k, val)
+        attrs.setdefault("units", "1")
+        attrs.setdefault("long_name", str(name).replace("_", " "))
     if "status" in ds:
         ds["status"].attrs.update(status_attrs())
     for name in ("morphology", "branch", "stable", "steps"):
@@ -525,7 +419,8 @@ def assemble(pieces: Sequence[xr.Dataset], family: str) -> xr.Dataset:
     if len({tuple(r["init"].values) for r in rows}) > 1:
         ds = _harmonize_status(ds)
     ds = ds.sortby("v")
-    order = ["v", fam.grid, "init"] + [d for d in ds.dims if d not in ("v", fam.grid, "init")]
+    grid = fam.parameter
+    order = ["v", grid, "init"] + [d for d in ds.dims if d not in ("v", grid, "init")]
     ds = ds.transpose(*[d for d in order if d in ds.dims])
     return _complete_attrs(ds, family)
 
@@ -544,11 +439,6 @@ def _harmonize_status(ds: xr.Dataset) -> xr.Dataset:
 # --------------------------------------------------------------------------- phase diagram
 
 
-def _first_true(mask: np.ndarray, values: np.ndarray) -> float:
-    idx = np.flatnonzero(mask)
-    return float(values[idx[0]]) if idx.size else math.nan
-
-
 def _lowest(ds: xr.Dataset) -> xr.DataArray:
     """Index along ``init`` of the lowest-energy converged state at each (v, grid), -1 if
     none converged or if a state there is ``unresolved`` (it converged on a grid too
@@ -565,29 +455,37 @@ def _pick(ds: xr.DataArray, idx: xr.DataArray, fill) -> xr.DataArray:
     return picked.where(idx >= 0, fill)
 
 
-def derive(ds: xr.Dataset, family: str, force_zero_tol: float = 1e-4) -> xr.Dataset:
-    """Add the phase-diagram quantities of a sweep (:func:`_derive_rod`, :func:`_derive_ring`)."""
+def _per_v(values: Sequence, name: str, long_name: str, **extra) -> tuple:
+    return (
+        "v",
+        np.array([math.nan if x is None else float(x) for x in values]),
+        {"units": "R0", "long_name": long_name, **extra},
+    )
+
+
+def derive(ds: xr.Dataset, family: str, points: Mapping[float, dict]) -> xr.Dataset:
+    """Add the phase-diagram quantities of a sweep: the lowest-energy state at each point
+    and, per v, the special points ``points`` (v → the dict of
+    :func:`vesicle.special_points.rod_points` or ``ring_points`` of that v's branch file;
+    an empty dict for a failed v)."""
     if family == "rod":
-        return _derive_rod(ds, force_zero_tol)
+        return _derive_rod(ds, points)
     if family == "ring":
-        return _derive_ring(ds, force_zero_tol)
+        return _derive_ring(ds, points)
     raise ValueError(f"unknown family {family!r}")
 
 
-def _derive_rod(ds: xr.Dataset, force_zero_tol: float) -> xr.Dataset:
+def _derive_rod(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
     r"""Rod phase diagram (Fig. 2b).
 
     ``state_init`` / ``morphology_min``: the init and morphology of the lowest-energy
     converged state at each (v, ell) (−1 where none converged or one is unresolved);
-    ``ell_free``: the first grid ell at which the force exceeds ``force_zero_tol`` (the
-    f = 0 boundary, read from the sweep, on the symmetric
-    branch when it is there); ``free_pole_distance``: the pole distance of the free shapes
-    (force within the tolerance), the free prolate length; ``ell_protrusion``: the first
-    ell with a protruded morphology on each branch; ``ell_capped_cylinder``:
+    ``ell_free``, ``ell_protrusion``, ``ell_branch_point``, ``ell_energy_crossing``,
+    ``ell_metastable_end``: the special points of each v (:mod:`vesicle.special_points`);
+    ``free_pole_distance``: the pole distance of the free shape; ``ell_capped_cylinder``:
     :math:`v = 3/\ell - 4/\ell^3` inverted; ``energy_difference``: asymmetric minus
     symmetric energy where both converged (Fig. 2a).
     """
-    ell = ds["ell"].values
     idx = _lowest(ds)
     ds["state_init"] = idx.assign_attrs(
         units="1",
@@ -600,58 +498,26 @@ def _derive_rod(ds: xr.Dataset, force_zero_tol: float) -> xr.Dataset:
             for k in ("flag_values", "flag_meanings")
             if k in ds["morphology"].attrs
         }
-        m.attrs.update(
-            units="1",
-            long_name="morphology of the lowest-energy converged state (-1: none)",
-        )
+        m.attrs.update(units="1", long_name="morphology of the lowest-energy converged state")
         ds["morphology_min"] = m
+    vs = [float(v) for v in ds["v"].values]
+    rows = [points.get(v, {}) for v in vs]
+    for name, long_name in FAMILIES["rod"].boundaries:
+        ds[name] = _per_v([r.get(name) for r in rows], name, long_name)
+    ds["ell_protrusion"].attrs["criterion"] = next(
+        (r["ell_protrusion_criterion"] for r in rows if r.get("ell_protrusion_criterion")), ""
+    )
+    ds["free_pole_distance"] = _per_v(
+        [r.get("free_pole_distance") for r in rows],
+        "free_pole_distance",
+        "pole distance of the free (force-free) vesicle",
+    )
+    ds["ell_capped_cylinder"] = _per_v(
+        [limits.capped_cylinder_ell(v) for v in vs],
+        "ell_capped_cylinder",
+        "length of the capped cylinder, v = 3/ell - 4/ell^3",
+    )
     inits = list(ds["init"].values)
-    ref = ds.sel(init="symmetric") if "symmetric" in inits else ds.isel(init=0)
-    ell_free, free_pd = [], []
-    for v in ds["v"].values:
-        row = ref.sel(v=v)
-        good = (row["status"] == _GOOD).values
-        f = row["force"].values if "force" in row else np.full(ell.shape, np.nan)
-        pushed = good & np.isfinite(f) & (f > force_zero_tol)
-        ell_free.append(_first_true(pushed, ell))
-        free = good & np.isfinite(f) & (np.abs(f) <= force_zero_tol)
-        if "pole_distance" in row and free.any():
-            free_pd.append(float(np.nanmedian(row["pole_distance"].values[free])))
-        else:
-            free_pd.append(math.nan)
-    ds["ell_free"] = (
-        "v",
-        np.array(ell_free),
-        {
-            "units": "R0",
-            "long_name": "f = 0 boundary: first rod length of the sweep with force > tolerance",
-            "force_zero_tol": force_zero_tol,
-            "branch": str(ref["init"].values) if "init" in ref.coords else "",
-        },
-    )
-    ds["free_pole_distance"] = (
-        "v",
-        np.array(free_pd),
-        {"units": "R0", "long_name": "pole distance of the free (force-free) vesicle"},
-    )
-    ds["ell_capped_cylinder"] = (
-        "v",
-        np.array([limits.capped_cylinder_ell(v) for v in ds["v"].values]),
-        {"units": "R0", "long_name": "length of the capped cylinder, v = 3/ell - 4/ell^3"},
-    )
-    if "morphology" in ds:
-        meanings = str(ds["morphology"].attrs.get("flag_meanings", "")).split()
-        codes = [i for i, m in enumerate(meanings) if "protrusion" in m]
-        prot = ds["morphology"].isin(codes) & (ds["status"] == _GOOD)
-        first = xr.apply_ufunc(
-            lambda m: _first_true(m, ell),
-            prot,
-            input_core_dims=[["ell"]],
-            vectorize=True,
-        )
-        ds["ell_protrusion"] = first.assign_attrs(
-            units="R0", long_name="first rod length with a protruded shape on the branch"
-        )
     if {"symmetric", "asymmetric"} <= set(inits):
         good = (ds["status"] == _GOOD).all("init")
         de = ds["energy"].sel(init="asymmetric") - ds["energy"].sel(init="symmetric")
@@ -662,30 +528,30 @@ def _derive_rod(ds: xr.Dataset, force_zero_tol: float) -> xr.Dataset:
     return ds
 
 
-def _crossing(x: np.ndarray, d: np.ndarray) -> float:
-    """First x where d changes sign from negative to positive (linear interpolation)."""
-    ok = np.isfinite(d)
-    for i in range(len(x) - 1):
-        if ok[i] and ok[i + 1] and d[i] < 0 <= d[i + 1]:
-            return float(x[i] - d[i] * (x[i + 1] - x[i]) / (d[i + 1] - d[i]))
-    return math.nan
+def _stable_range(changes: list[dict], r0, lo, hi) -> tuple:
+    """The interval of r around the force-free radius r0 bounded by the nearest
+    stability changes of either sector on the first pass (else the ends lo, hi)."""
+    if r0 is None:
+        return None, None
+    cuts = [c["r"] for c in changes if c.get("segment", 0) == 0 and c.get("r") is not None]
+    below = [c for c in cuts if c < r0]
+    above = [c for c in cuts if c > r0]
+    return (max(below) if below else lo), (min(above) if above else hi)
 
 
-def _derive_ring(ds: xr.Dataset, force_zero_tol: float) -> xr.Dataset:
+def _derive_ring(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
     r"""Ring phase diagram (Fig. 3c).
 
-    ``state_init`` / ``branch_min``: the init and the shape branch (prolate/oblate) of the
+    ``state_init`` / ``branch_min``: the init and the shape (prolate/oblate) of the
     lowest-energy converged state at each (v, r); ``energy_prolate`` and ``energy_oblate``:
-    the lowest converged energy on each shape branch (by the ``branch`` variable, whatever
-    the init); ``r_cross``: where they cross (prolate lower below); ``r_<shape>_start`` and
-    ``r_<shape>_end``: the extent in r of the converged shapes of each kind (beyond it the
-    branch is lost: the prolate end is the jump to the oblate), ``r_<shape>_stable_start``
-    and ``r_<shape>_stable_end`` the same for the linearly stable ones (``stable == 1``);
-    ``r_free_<shape>``: the force-free radius (f rising through 0, an energy minimum);
-    ``r_min_geom``,
-    ``r_max_geom``: the geometric limits (two spherical caps).
+    the lowest converged energy of each shape (by the ``branch`` label, whatever the init);
+    per v, from the special points (:mod:`vesicle.special_points`): ``r_c`` (the crossing,
+    also as ``r_cross``), the folds and force zeros, ``r_<init>_start`` and
+    ``r_<init>_end`` (the ends of each branch's first pass: past them it is lost),
+    ``r_<init>_stable_start``/``_end`` (the range around its force-free shape bounded by
+    its nearest stability changes of either mirror sector), ``r_free_<init>`` (the
+    force-free radius), and the geometric limits ``r_min_geom``, ``r_max_geom``.
     """
-    r = ds["r"].values
     idx = _lowest(ds)
     ds["state_init"] = idx.assign_attrs(
         units="1",
@@ -706,76 +572,75 @@ def _derive_ring(ds: xr.Dataset, force_zero_tol: float) -> xr.Dataset:
             flag_meanings="none prolate oblate",
         )
     )
-    stable = (ds["stable"] == 1) if "stable" in ds else xr.zeros_like(good)
-    energies = {}
     for code, name in ((0, "prolate"), (1, "oblate")):
         sel = good & (shape == code)
-        energies[name] = ds["energy"].where(sel).min("init")
-        ds[f"energy_{name}"] = energies[name].assign_attrs(
-            units="8 pi kappa", long_name=f"lowest converged energy of the {name} shapes"
+        ds[f"energy_{name}"] = (
+            ds["energy"]
+            .where(sel)
+            .min("init")
+            .assign_attrs(
+                units="8 pi kappa", long_name=f"lowest converged energy of the {name} shapes"
+            )
         )
-        for suffix, mask, what in (
-            ("", sel, "converged"),
-            ("_stable", sel & stable, "converged and linearly stable"),
-        ):
-            exists = mask.any("init").transpose("v", "r").values
-            lo = [float(r[row].min()) if row.any() else math.nan for row in exists]
-            hi = [float(r[row].max()) if row.any() else math.nan for row in exists]
-            ds[f"r_{name}{suffix}_start"] = (
-                "v",
-                np.array(lo),
-                {"units": "R0", "long_name": f"smallest r of a {what} {name}"},
-            )
-            ds[f"r_{name}{suffix}_end"] = (
-                "v",
-                np.array(hi),
-                {"units": "R0", "long_name": f"largest r of a {what} {name}"},
-            )
-        if "force" in ds:
-            f = ds["force"].where(sel).mean("init").transpose("v", "r").values
-            ds[f"r_free_{name}"] = (
-                "v",
-                np.array([_zero(r, row) for row in f]),
-                {
-                    "units": "R0",
-                    "long_name": f"ring radius of the force-free {name} (f rises through 0)",
-                },
-            )
-    diff = (energies["prolate"] - energies["oblate"]).transpose("v", "r").values
-    ds["r_cross"] = (
-        "v",
-        np.array([_crossing(r, row) for row in diff]),
-        {"units": "R0", "long_name": "ring radius where the prolate and oblate energies cross"},
+    vs = [float(v) for v in ds["v"].values]
+    rows = [points.get(v, {}) for v in vs]
+    for name, long_name in FAMILIES["ring"].boundaries:
+        ds[name] = _per_v([r.get(name) for r in rows], name, long_name)
+    ds["r_cross"] = _per_v(
+        [r.get("r_c") for r in rows],
+        "r_cross",
+        "ring radius where the prolate and oblate energies cross (r_c)",
     )
-    lims = np.array([limits.ring_limits(v) for v in ds["v"].values])
+    lims = np.array([limits.ring_limits(v) for v in vs])
+    for init in ("prolate", "oblate"):
+        lo = [r.get(f"{init}_lower_end") for r in rows]
+        hi = [r.get(f"{init}_upper_end") for r in rows]
+        if init == "oblate":
+            lo = [r.get("oblate_end") for r in rows]
+        stable = [
+            _stable_range(
+                r.get("stability_changes", {}).get(init, []), r.get(f"{init}_free_r"), a, b
+            )
+            for r, a, b in zip(rows, lo, hi)
+        ]
+        ds[f"r_{init}_start"] = _per_v(lo, "", f"smallest r of the first pass of the {init}")
+        ds[f"r_{init}_end"] = _per_v(hi, "", f"largest r of the first pass of the {init}")
+        ds[f"r_{init}_stable_start"] = _per_v(
+            [s[0] for s in stable], "", f"smallest r of the linearly stable {init} states"
+        )
+        ds[f"r_{init}_stable_end"] = _per_v(
+            [s[1] for s in stable], "", f"largest r of the linearly stable {init} states"
+        )
+        ds[f"r_free_{init}"] = _per_v(
+            [r.get(f"{init}_free_r") for r in rows], "", f"ring radius of the force-free {init}"
+        )
     ds["r_min_geom"] = ("v", lims[:, 0], {"units": "R0", "long_name": "geometric lower limit of r"})
     ds["r_max_geom"] = ("v", lims[:, 1], {"units": "R0", "long_name": "geometric upper limit of r"})
     return ds
 
 
-def _zero(x: np.ndarray, f: np.ndarray) -> float:
-    """First zero of f(x) where f rises through 0 (an energy minimum, f = 2 dE/dx), by linear
-    interpolation between consecutive finite values."""
-    ok = np.flatnonzero(np.isfinite(f))
-    for a, b in itertools.pairwise(ok):
-        if f[a] < 0 <= f[b]:
-            return float(x[a] - f[a] * (x[b] - x[a]) / (f[b] - f[a]))
-    return math.nan
+def special_points_of(family: str, branches: xr.Dataset) -> dict:
+    """The special points of a branch file ({} for a failed one)."""
+    from . import special_points
+
+    if is_failed(branches):
+        return {}
+    return (
+        special_points.rod_points(branches)
+        if family == "rod"
+        else special_points.ring_points(branches)
+    )
 
 
-def sweep_attrs(
-    family: str, n: int, tol: float, max_wall_per_point: float, solver=None, **extra
-) -> dict:
-    """Global attributes of a sweep file: :func:`vesicle.io.provenance` with the family, its
-    solver (``FAMILIES[family].solver`` unless given), N and the tolerances, and ``extra``."""
-    if solver is None:
-        solver = FAMILIES[family].solver
+def sweep_attrs(family: str, n: int, tol: float, max_wall: float, **extra) -> dict:
+    """Global attributes of a sweep file: :func:`vesicle.io.provenance` with the family,
+    N, the tolerance and the wall budget of a branch computation, and ``extra``."""
     return provenance(
         family=family,
-        solver=solver if isinstance(solver, str) else repr(solver),
+        method=f"vesicle.{family}_branches.compute, grid read by vesicle.{family}_branches.grid",
         N=n,
         tol=tol,
-        max_wall_per_point=max_wall_per_point,
+        max_wall=max_wall,
         **extra,
     )
 
@@ -789,12 +654,13 @@ def summarize(ds: xr.Dataset) -> dict:
     counts = {name: int((codes == i).sum()) for i, name in enumerate(STATUS_FLAGS)}
     wall = np.asarray(ds["wall_time"].values, dtype=float).ravel() if "wall_time" in ds else []
     wall = wall[np.isfinite(wall)] if len(wall) else np.array([])
-    branches = int(ds.sizes.get("v", 1) * ds.sizes.get("init", 1))
     bw = (
-        np.asarray(ds["branch_wall_time"].values, float).ravel() if "branch_wall_time" in ds else []
+        np.asarray(ds["branch_wall_time"].isel(init=0).values, float).ravel()
+        if "branch_wall_time" in ds
+        else []
     )
     return {
-        "branches": branches,
+        "branches": int(ds.sizes.get("v", 1)),
         "points": int(codes.size),
         "status": counts,
         "median_wall_per_point": float(np.median(wall)) if wall.size else math.nan,
@@ -805,7 +671,7 @@ def summarize(ds: xr.Dataset) -> dict:
 def format_summary(summary: Mapping, label: str = "sweep") -> str:
     status = ", ".join(f"{n} {k}" for k, n in summary["status"].items() if n)
     return (
-        f"{label}: {summary['branches']} branches, {summary['points']} points ({status}); "
+        f"{label}: {summary['branches']} branch files, {summary['points']} points ({status}); "
         f"median wall time per point {summary['median_wall_per_point']:.3g} s; "
         f"branch wall time total {summary['total_branch_wall']:.1f} s"
     )
@@ -822,32 +688,33 @@ def sweep(
     *,
     n: int = 120,
     tol: float = 1e-8,
-    max_wall_per_point: float = 60.0,
-    solver: str | Callable | None = None,
+    max_wall: float = 1800.0,
+    compute: Callable | None = None,
     scheduler_address: str | None = None,
     scheduler: str = "threads",
     workers: int = 1,
     progress: bool | None = None,
-    force_zero_tol: float | None = 1e-4,
+    branch_files: list | None = None,
 ) -> xr.Dataset:
-    """Run a whole sweep and return the assembled (and, unless ``force_zero_tol`` is None,
-    derived) Dataset; logs the point count and the median wall time per point."""
-    options = {"n": n, "tol": tol, "max_wall_per_point": max_wall_per_point}
-    branches = branches_for(family, vs, grid, inits, **options)
-    pieces = run_branches(
-        branches,
-        solver=solver,
+    """Run a whole sweep and return the assembled, derived Dataset; logs the point count
+    and the median wall time per point.  ``branch_files``, if a list, receives the branch
+    files."""
+    values = grid_from_spec(grid)
+    tasks = tasks_for(family, vs, values, n=n, tol=tol, max_wall=max_wall)
+    files = run_branches(
+        tasks,
+        compute=compute,
         scheduler_address=scheduler_address,
         scheduler=scheduler,
         workers=workers,
         progress=progress,
     )
+    if branch_files is not None:
+        branch_files.extend(files)
+    pieces = [grid_piece(family, f, values, inits) for f in files]
     ds = assemble(pieces, family)
-    if force_zero_tol is not None:
-        ds = derive(ds, family, force_zero_tol)
-    ds.attrs.update(
-        sweep_attrs(family, n, tol, max_wall_per_point, solver if callable(solver) else None)
-    )
+    ds = derive(ds, family, {t.v: special_points_of(family, f) for t, f in zip(tasks, files)})
+    ds.attrs.update(sweep_attrs(family, n, tol, max_wall))
     log.info(format_summary(summarize(ds), f"sweep {family}"))
     return ds
 
@@ -864,7 +731,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .io import write_netcdf
 
     p = argparse.ArgumentParser(prog="python -m vesicle.sweep", description=__doc__.split("\n")[0])
-    p.add_argument("family", choices=sorted(FAMILIES))
+    p.add_argument("family", choices=sorted(FILAMENTS))
     p.add_argument("--v", type=float, nargs="+", required=True, help="reduced volumes")
     p.add_argument(
         "--grid",
@@ -875,7 +742,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--inits", nargs="+", default=None, help="initial shapes (default: all)")
     p.add_argument("--n", type=int, default=120, help="grid intervals N")
     p.add_argument("--tol", type=float, default=1e-8)
-    p.add_argument("--max-wall-per-point", type=float, default=60.0)
+    p.add_argument("--max-wall", type=float, default=1800.0, help="seconds per branch file")
     p.add_argument("--scheduler-address", default=None, help="dask.distributed scheduler")
     p.add_argument(
         "--scheduler", default="threads", choices=("threads", "processes", "synchronous")
@@ -891,7 +758,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.inits,
         n=args.n,
         tol=args.tol,
-        max_wall_per_point=args.max_wall_per_point,
+        max_wall=args.max_wall,
         scheduler_address=args.scheduler_address,
         scheduler=args.scheduler,
         workers=args.workers,

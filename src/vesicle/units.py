@@ -16,6 +16,8 @@ tension            σ R0²/κ                     ``kappa/R0^2``
 pressure           p = P R0³/κ                 ``kappa/R0^3``
 force              f = F R0/(4πκ)              ``4 pi kappa/R0``
 time               t κ/(η R0⁴)                 ``eta R0^4/kappa``
+growth rate        μ η R0⁴/κ                   ``kappa/(eta R0^4)``
+normal velocity    v_n η R0³/κ                 ``R0 kappa/(eta R0^4)``
 impurity field     φ = Φ R0²  (Eq. 23)         ``1/R0^2``
 =================  =========================  ==============================
 
@@ -38,6 +40,8 @@ UNITS = {
     "pressure": "kappa/R0^3",
     "force": "4 pi kappa/R0",
     "time": "eta R0^4/kappa",
+    "rate": "kappa/(eta R0^4)",
+    "velocity": "R0 kappa/(eta R0^4)",
     "concentration": "1/R0^2",
     "dimensionless": "1",
     "seconds": "s",

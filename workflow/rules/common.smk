@@ -8,9 +8,7 @@ import os
 import sys
 import time
 
-import pandas as pd
 from snakemake.exceptions import WorkflowError
-from snakemake.utils import Paramspace
 
 # The package is imported by the job scripts; use the source tree next to this workflow
 # when it is not installed.
@@ -34,27 +32,10 @@ except ConfigError as _exc:
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, str(config["dask"]["blas_threads"]))
 
-SWEEP_FAMILIES = ("rod", "ring")
-SWEEP_GRID = {"rod": "ell", "ring": "r"}
+from vesicle.families import FAMILIES, FILAMENTS
 
-
-def sweep_space(family):
-    """Paramspace of the reduced volumes of a sweep: one job and one file per v."""
-    values = [float(v) for v in config[family]["v"]]
-    return Paramspace(pd.DataFrame({"v": values}), filename_params="*")
-
-
-SWEEP_SPACES = {family: sweep_space(family) for family in SWEEP_FAMILIES}
-# the path pattern of one v, "v~{v}" (identical for every family)
-SWEEP_PATTERN = SWEEP_SPACES["rod"].wildcard_pattern
-
-
-def sweep_pieces(family):
-    """The per-v files of a sweep."""
-    return [
-        f"results/sweep/{family}/{instance}.nc"
-        for instance in SWEEP_SPACES[family].instance_patterns
-    ]
+SWEEP_FAMILIES = FILAMENTS
+SWEEP_GRID = {family: FAMILIES[family].parameter for family in FILAMENTS}
 
 
 def canonical_grid(spec):
@@ -65,36 +46,168 @@ def canonical_grid(spec):
     return [float(x) for x in spec]
 
 
+def grid_values(spec):
+    """The values of a grid spec (as vesicle.sweep.grid_from_spec: stop included when it
+    falls on the grid, rounded to 10 decimals)."""
+    spec = canonical_grid(spec)
+    if isinstance(spec, dict):
+        count = int((spec["stop"] - spec["start"]) / spec["step"] + 1e-9) + 1
+        return [round(spec["start"] + k * spec["step"], 10) for k in range(count)]
+    return [round(x, 10) for x in spec]
+
+
 def sweep_n(family):
     """Grid intervals of the sweep of ``family``: its own N, or the top-level one if null."""
     n = config[family].get("N")
     return int(config["N"] if n is None else n)
 
 
-def sweep_job_params(wildcards):
-    """What one job computes: only the keys it depends on, so that a change elsewhere in
-    the config (another v, another family) does not rerun it."""
-    family = wildcards.family
-    section = config[family]
-    v = float(SWEEP_SPACES[family].instance(wildcards)["v"])
-    params = {
-        "family": family,
-        "v": v,
-        "grid": canonical_grid(section[SWEEP_GRID[family]]),
-        "inits": list(section["inits"]),
-        "n": sweep_n(family),
-        "tol": float(config["tol"]),
-        "max_wall_per_point": float(config["max_wall_per_point"]),
-    }
-    return params
+# The located boundaries: their own v grid per family (null: the sweep's), N and tol.
+BOUNDARY_DEFAULTS = {"max_wall": 300.0}
 
 
-def sweep_assemble_params(wildcards):
-    """What the assembly of a sweep depends on (beyond its input files)."""
+def boundary_setting(family, key):
+    """A setting of the boundaries of ``family``, the sweep's or the top-level one if null."""
+    section = (config.get("boundaries") or {}).get(family) or {}
+    value = section.get(key)
+    if value is not None:
+        return value
+    fallback = {"v": config[family]["v"], "N": sweep_n(family), "tol": config["tol"]}
+    return fallback[key] if key in fallback else BOUNDARY_DEFAULTS[key]
+
+
+# The settings of the figures of Secs. 3-4 (Figs. 1, 2a, 2c, 3a, 3b).
+_ROD_SECTION = dict(config.get("rod_figures") or {})
+_ROD_FIG1 = dict(_ROD_SECTION.get("fig1") or {})
+_ROD_FIG2 = dict(_ROD_SECTION.get("fig2") or {})
+ROD_FIG = {
+    "n": int(_ROD_SECTION.get("N") or max(sweep_n("rod"), 48)),
+    "fig1": {
+        "pressure": float(_ROD_FIG1.get("pressure", -80.0)),
+        "ell": _ROD_FIG1.get("ell", {"start": 2.0, "stop": 5.0, "step": 0.1}),
+        "insets": [float(x) for x in _ROD_FIG1.get("insets", [2.4, 3.2, 4.0, 4.8])],
+    },
+    "fig2": {
+        "v": float(_ROD_FIG2.get("v", 0.7)),
+        "ell": _ROD_FIG2.get("ell", {"start": 3.6, "stop": 7.0, "step": 0.1}),
+        "insets": [float(x) for x in _ROD_FIG2.get("insets", [4.2, 5.0, 6.0, 7.0])],
+    },
+    "dpi": int(config.get("figures", {}).get("dpi", 150)),
+}
+
+RING_FIG = config.get("ring_figures", {}) or {}
+RING_FIG_DEFAULTS = {
+    "v": 0.7,
+    "r": {"start": 0.02, "stop": 1.30, "step": 0.02},
+    "extra_r": [1.305, 1.31, 1.315, 1.318],
+    "N": None,
+    "insets": [
+        {"init": "prolate", "r": 0.05},
+        {"init": "prolate", "r": 0.42},
+        {"init": "prolate", "r": 0.9},
+        {"init": "prolate", "r": 1.16},
+        {"init": "oblate", "r": 0.7},
+        {"init": "oblate", "r": 1.22},
+        {"init": "oblate", "r": 1.3},
+    ],
+    "energy_ylim": [1.5, 4.6],
+    "force_ylim": [-10.0, 12.0],
+    "dpi": None,
+}
+
+
+def ring_fig_setting(key):
+    value = RING_FIG.get(key)
+    return RING_FIG_DEFAULTS[key] if value is None else value
+
+
+def ring_fig_n():
+    n = ring_fig_setting("N")
+    return int(config["N"] if n is None else n)
+
+
+def ring_fig_radii():
+    return sorted(set(grid_values(ring_fig_setting("r")) + grid_values(ring_fig_setting("extra_r"))))
+
+
+# --------------------------------------------------------------------------- branch jobs
+# One job per (family, N, ensemble) computes every branch of that ensemble once, by the
+# continuation engine (vesicle.rod_branches, vesicle.ring_branches), with a state at every
+# parameter value a sweep or a figure asks for there: results/branches/<family>/N<N>/v~<v>.nc
+# (or p~<p>.nc for the rod at fixed pressure, Fig. 1).  Everything else reads them.
+
+
+def ensemble_name(v=None, pressure=None):
+    return f"v~{float(v):.10g}" if v is not None else f"p~{float(pressure):.10g}"
+
+
+def branch_path(family, n, v=None, pressure=None):
+    return f"results/branches/{family}/N{int(n)}/{ensemble_name(v, pressure)}.nc"
+
+
+def _branch_jobs():
+    jobs = {}
+
+    def add(family, n, v=None, pressure=None, targets=()):
+        path = branch_path(family, n, v, pressure)
+        job = jobs.setdefault(
+            path,
+            {
+                "family": family,
+                "v": None if v is None else float(v),
+                "pressure": None if pressure is None else float(pressure),
+                "n": int(n),
+                "tol": float(boundary_setting(family, "tol")),
+                "max_wall": float(boundary_setting(family, "max_wall")),
+                "targets": [],
+            },
+        )
+        job["targets"] = sorted(set(job["targets"]) | {round(float(t), 10) for t in targets})
+
+    for family in FILAMENTS:
+        grid = grid_values(config[family][SWEEP_GRID[family]])
+        for v in config[family]["v"]:
+            add(family, sweep_n(family), v, targets=grid)
+        for v in boundary_setting(family, "v"):
+            add(family, int(boundary_setting(family, "N")), v)
+    add("rod", ROD_FIG["n"], ROD_FIG["fig2"]["v"], targets=grid_values(ROD_FIG["fig2"]["ell"]))
+    add("rod", ROD_FIG["n"], pressure=ROD_FIG["fig1"]["pressure"],
+        targets=grid_values(ROD_FIG["fig1"]["ell"]))
+    add("ring", ring_fig_n(), float(ring_fig_setting("v")), targets=ring_fig_radii())
+    return jobs
+
+
+BRANCH_JOBS = _branch_jobs()
+
+
+def branch_job_params(wildcards):
+    """What one branch job computes, and nothing else (so that another v, family or
+    figure does not rerun it)."""
+    path = f"results/branches/{wildcards.family}/N{wildcards.n}/{wildcards.ensemble}.nc"
+    return BRANCH_JOBS[path]
+
+
+def sweep_branch_files(family):
+    """The branch files of a sweep's v."""
+    return [branch_path(family, sweep_n(family), v) for v in config[family]["v"]]
+
+
+def boundary_branch_files(family):
+    """The branch files of the v of the located boundaries."""
+    n = int(boundary_setting(family, "N"))
+    return [branch_path(family, n, v) for v in boundary_setting(family, "v")]
+
+
+def phase_params(family):
+    """What the grid and boundary datasets of a family depend on (beyond their inputs)."""
     return {
-        "family": wildcards.family,
-        "n": sweep_n(wildcards.family),
-        "force_zero_tol": float(config["phase"]["force_zero_tol"]),
+        "family": family,
+        "grid": canonical_grid(config[family][SWEEP_GRID[family]]),
+        "inits": list(config[family]["inits"]),
+        "n": sweep_n(family),
+        "tol": float(boundary_setting(family, "tol")),
+        "max_wall": float(boundary_setting(family, "max_wall")),
+        "boundary_n": int(boundary_setting(family, "N")),
     }
 
 
@@ -112,49 +225,6 @@ def figure_params(family):
     }
 
 
-# The located boundaries (boundaries.smk): their own v grid per family, one job per v.
-BOUNDARY_DEFAULTS = {"max_wall": 300.0}
-
-
-def boundary_setting(family, key):
-    """A setting of the boundaries of ``family``, the sweep's or the top-level one if null."""
-    section = (config.get("boundaries") or {}).get(family) or {}
-    value = section.get(key)
-    if value is not None:
-        return value
-    fallback = {"v": config[family]["v"], "N": sweep_n(family), "tol": config["tol"]}
-    return fallback[key] if key in fallback else BOUNDARY_DEFAULTS[key]
-
-
-def boundary_space(family):
-    """Paramspace of the reduced volumes of the located boundaries: one job per v."""
-    values = [float(v) for v in boundary_setting(family, "v")]
-    return Paramspace(pd.DataFrame({"v": values}), filename_params="*")
-
-
-BOUNDARY_SPACES = {family: boundary_space(family) for family in SWEEP_FAMILIES}
-
-
-def boundary_pieces(family):
-    """The per-v files of the located boundaries of a family."""
-    return [
-        f"results/boundaries/{family}/{instance}.nc"
-        for instance in BOUNDARY_SPACES[family].instance_patterns
-    ]
-
-
-def boundary_job_params(wildcards):
-    """What one job computes, and nothing else (so another v or family does not rerun it)."""
-    family = wildcards.family
-    return {
-        "family": family,
-        "v": float(BOUNDARY_SPACES[family].instance(wildcards)["v"]),
-        "n": int(boundary_setting(family, "N")),
-        "tol": float(boundary_setting(family, "tol")),
-        "max_wall": float(boundary_setting(family, "max_wall")),
-    }
-
-
 # Local Dask workers run inside the job, so the job reserves them; a distributed cluster
 # does the work elsewhere and the job only waits.
 SWEEP_THREADS = 1 if config["dask"]["scheduler_address"] else config["dask"]["workers"]
@@ -162,6 +232,8 @@ SWEEP_THREADS = 1 if config["dask"]["scheduler_address"] else config["dask"]["wo
 PHASE_TARGETS = [
     "results/rod_phase.nc",
     "results/ring_phase.nc",
+    "results/rod_boundaries.nc",
+    "results/ring_boundaries.nc",
     "results/figures/fig2b_rod_phase.png",
     "results/figures/fig2b_rod_phase.pdf",
     "results/figures/fig3c_ring_phase.png",
@@ -195,15 +267,15 @@ def sweep_summaries():
 
 
 # The order in which ready jobs start on the -j cores: the longest first (the
-# longest-processing-time rule), then the drawings of those results, and last the sweep and
-# boundary jobs, many short ones that keep both cores busy to the end and feed the one
-# chain that must run after all of them (joining the pieces, drawing Figs. 2b and 3c).
-# Without it the longest job (Fig. 4's measured rates) may start last and run alone, or
-# the drawings wait until the end.  Snakemake starts ready jobs of higher priority first.
+# longest-processing-time rule), then the drawings of those results, and last the many
+# short branch jobs, which keep both cores busy to the end and feed the one chain that
+# must run after all of them (the grid and boundary datasets, Figs. 2b and 3c).  Without
+# it the longest job (Fig. 4's measured rates) may start last and run alone.  Snakemake
+# starts ready jobs of higher priority first.
 PRIORITY = {
     "impurity_fig4": 50,
     "impurity_run": 40,
-    "long_data": 35,  # the data of Figs. 1, 2c and 3a-b: one long job each
-    "drawing": 32,  # the figures of those (ready before the sweeps end)
-    "sweep": 30,  # the sweep and boundary jobs and what joins them into the diagrams
+    "figure_branches": 35,  # the branch files the figures of Secs. 3-4 read
+    "drawing": 32,  # the figures (ready before the sweeps end)
+    "sweep": 30,  # the branch jobs of the sweeps and what joins them into the diagrams
 }

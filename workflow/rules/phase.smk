@@ -1,45 +1,28 @@
-# Phase diagrams of Secs. 3-4: the rod sweep in (v, ell) (Fig. 2b) and the ring sweep in
-# (v, r) (Fig. 3c). One job per (family, v) computes every init's branch of that v; the
-# pieces are assembled into one file per family, and the figures are drawn from it with
-# the boundaries located by continuation (boundaries.smk) as curves.
+# Phase diagrams of Secs. 3-4: the rod in (v, ell) (Fig. 2b) and the ring in (v, r)
+# (Fig. 3c).  One job per family reads the branch files of its v (branches.smk) into the
+# grid dataset results/<family>_phase.nc (at each grid point the state each init follows)
+# and the located boundaries results/<family>_boundaries.nc (the special points of each
+# v); the figures are drawn from them, with the boundaries as curves.
 
 
-rule phase_branch:
-    priority: PRIORITY["sweep"]
-    output:
-        f"results/sweep/{{family}}/{SWEEP_PATTERN}.nc",
-    log:
-        f"logs/sweep/{{family}}/{SWEEP_PATTERN}.log",
-    benchmark:
-        f"benchmarks/sweep/{{family}}/{SWEEP_PATTERN}.tsv"
-    wildcard_constraints:
-        family="rod|ring",
-        v=r"[0-9.eE+-]+",
-    params:
-        job=sweep_job_params,
-    threads: SWEEP_THREADS
-    conda:
-        "../envs/vesicle.yaml"
-    script:
-        "../scripts/phase_point_job.py"
-
-
-rule phase_assemble:
+rule phase_data:
     input:
-        lambda wildcards: sweep_pieces(wildcards.family),
+        sweep=lambda wildcards: sweep_branch_files(wildcards.family),
+        boundaries=lambda wildcards: boundary_branch_files(wildcards.family),
     priority: PRIORITY["sweep"]
     output:
-        "results/{family}_phase.nc",
+        phase="results/{family}_phase.nc",
+        boundaries="results/{family}_boundaries.nc",
     log:
-        "logs/phase/{family}_assemble.log",
+        "logs/phase/{family}_data.log",
     wildcard_constraints:
-        family="rod|ring",
+        family="|".join(FILAMENTS),
     params:
-        job=sweep_assemble_params,
+        job=lambda wildcards: phase_params(wildcards.family),
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/phase_assemble.py"
+        "../scripts/phase_data.py"
 
 
 rule phase_figure_rod:

@@ -1,68 +1,29 @@
 # The ring filament (Sec. 4): Figs. 3a (bending energy against the ring radius) and 3b
 # (ring force against the radius, with the force from dE/dr dashed) at one reduced volume,
-# from the prolate and the oblate branches, each followed up and down in r from its
-# force-free shape. One job computes both branches on the grid of radii into
-# results/ring/fig3ab.nc; one job follows both whole branches through their folds by
-# pseudo-arclength continuation, with their located special points and r_c, into
-# results/ring/fig3a_full.nc; one job draws the two figures from them (Fig. 3a: the whole
-# branches). Fig. 3c is the (v, r) phase diagram of phase.smk.
+# read from the ring's branch file of that v (branches.smk): the prolate and oblate
+# branches, each followed through its folds, with their located special points and r_c.
+# One job writes results/ring/fig3ab.nc (the states at the figure's radii) and draws both
+# figures.  Fig. 3c is the (v, r) phase diagram of phase.smk.
 #
-# Settings: config["ring_figures"] (all optional; defaults below):
+# Settings: config["ring_figures"] (all optional; defaults in common.smk):
 #   v            reduced volume (default 0.7, the paper's)
 #   r            ring radii: {start, stop, step} or a list (default 0.02 to 1.30 by 0.02)
 #   extra_r      more radii, e.g. close to the geometric limits (default 1.305, 1.31,
 #                1.315, 1.318); radii outside [r_min(v), r_max(v)] are recorded infeasible
 #   N            grid intervals (default: config["N"])
-#   insets       shapes drawn above the plots, [{init, r}] (default: six states)
+#   insets       shapes drawn above the plots, [{init, r}] (default: seven states)
 #   energy_ylim  [lo, hi] of Fig. 3a (default [1.5, 4.6]: the parts past the folds; E
 #                diverges at the limits)
-# The whole branches use boundaries.ring.max_wall as the wall budget of one branch.
 #   force_ylim   [lo, hi] of Fig. 3b (default [-10, 12]; f diverges at the limits)
 #   dpi          resolution of the PNGs (default: config["figures"]["dpi"])
 
-include: "ring_common.smk"
 
-
-rule ring_fig3_data:
-    priority: PRIORITY["long_data"]
-    output:
-        "results/ring/fig3ab.nc",
-    log:
-        "logs/ring/fig3ab_data.log",
-    benchmark:
-        "benchmarks/ring/fig3ab_data.tsv"
-    params:
-        mode="data",
-        job=ring_fig_data_params(),
-    conda:
-        "../envs/vesicle.yaml"
-    script:
-        "../scripts/ring_figures.py"
-
-
-rule ring_fig3a_full:
-    priority: PRIORITY["long_data"]
-    output:
-        "results/ring/fig3a_full.nc",
-    log:
-        "logs/ring/fig3a_full.log",
-    benchmark:
-        "benchmarks/ring/fig3a_full.tsv"
-    params:
-        mode="full",
-        job=ring_fig_full_params(),
-    conda:
-        "../envs/vesicle.yaml"
-    script:
-        "../scripts/ring_figures.py"
-
-
-rule ring_fig3_figures:
-    priority: PRIORITY["drawing"]
+rule ring_fig3:
     input:
-        grid="results/ring/fig3ab.nc",
-        full="results/ring/fig3a_full.nc",
+        branch_path("ring", ring_fig_n(), float(ring_fig_setting("v"))),
+    priority: PRIORITY["drawing"]
     output:
+        data="results/ring/fig3ab.nc",
         a_png=report(
             "results/figures/fig3a.png",
             caption="../report/ring_fig3a.rst",
@@ -78,10 +39,19 @@ rule ring_fig3_figures:
         ),
         b_pdf="results/figures/fig3b.pdf",
     log:
-        "logs/ring/fig3ab_figures.log",
+        "logs/ring/fig3.log",
     params:
-        mode="figures",
-        figure=ring_fig_draw_params(),
+        radii=ring_fig_radii(),
+        figure={
+            "insets": [dict(x) for x in ring_fig_setting("insets")],
+            "energy_ylim": ring_fig_setting("energy_ylim"),
+            "force_ylim": ring_fig_setting("force_ylim"),
+            "dpi": int(
+                config["figures"]["dpi"]
+                if ring_fig_setting("dpi") is None
+                else ring_fig_setting("dpi")
+            ),
+        },
     conda:
         "../envs/vesicle.yaml"
     script:
@@ -90,7 +60,6 @@ rule ring_fig3_figures:
 
 TARGETS += [
     "results/ring/fig3ab.nc",
-    "results/ring/fig3a_full.nc",
     "results/figures/fig3a.png",
     "results/figures/fig3a.pdf",
     "results/figures/fig3b.png",

@@ -1,123 +1,22 @@
-# Rod filament figures of Sec. 3: Fig. 1 (ell against f at fixed pressure p = -80,
-# symmetric shapes), Fig. 2a (E_asym - E_sym against ell at v = 0.7, with the special
-# lengths located by continuation: from results/rod_boundaries.nc, see below) and Fig. 2c
-# (f against ell at v = 0.7, symmetric and asymmetric starts), each with shape insets.
+# Rod filament figures of Sec. 3, read from the rod's branch files (branches.smk):
+# Fig. 1 (ell against f at fixed pressure p = -80, symmetric shapes, with the located force
+# maximum and the ranges unstable to an antisymmetric mode), Fig. 2a (E_asym - E_sym
+# against ell at v = 0.7, with the special lengths located on the branches) and Fig. 2c
+# (f against ell at v = 0.7, both starts), each with shape insets.
 #
-# Settings, all optional, under config["rod_figures"] (defaults below):
-#   N                   grid intervals (default: max(config N, 48); tubes need N >= 48)
-#   tol                 steady-state tolerance (default: config tol)
-#   max_wall_per_point  seconds per point (default: config max_wall_per_point)
+# Settings, all optional, under config["rod_figures"] (common.smk):
+#   N                   grid intervals (default: max(N of the rod sweep, 48))
 #   fig1: {pressure: -80.0, ell: {start: 2.0, stop: 5.0, step: 0.1}, insets: [...]}
 #   fig2: {v: 0.7, ell: {start: 3.6, stop: 7.0, step: 0.1}, insets: [...]}
 # (ell may also be a list of rod lengths).
 
 
-_ROD_SECTION = dict(config.get("rod_figures") or {})
-_ROD_FIG1 = dict(_ROD_SECTION.get("fig1") or {})
-_ROD_FIG2 = dict(_ROD_SECTION.get("fig2") or {})
-ROD_FIG = {
-    "n": int(_ROD_SECTION.get("N") or max(sweep_n("rod"), 48)),
-    "tol": float(_ROD_SECTION.get("tol", config["tol"])),
-    "max_wall_per_point": float(
-        _ROD_SECTION.get("max_wall_per_point", config["max_wall_per_point"])
-    ),
-    "fig1": {
-        "pressure": float(_ROD_FIG1.get("pressure", -80.0)),
-        "ell": _ROD_FIG1.get("ell", {"start": 2.0, "stop": 5.0, "step": 0.1}),
-        "insets": [float(x) for x in _ROD_FIG1.get("insets", [2.4, 3.2, 4.0, 4.8])],
-    },
-    "fig2": {
-        "v": float(_ROD_FIG2.get("v", 0.7)),
-        "ell": _ROD_FIG2.get("ell", {"start": 3.6, "stop": 7.0, "step": 0.1}),
-        "insets": [float(x) for x in _ROD_FIG2.get("insets", [4.2, 5.0, 6.0, 7.0])],
-    },
-    "dpi": int(config.get("figures", {}).get("dpi", 150)),
-}
-# The located special lengths of Fig. 2a (vesicle.boundaries.rod_boundaries): read from
-# the v row of results/rod_boundaries.nc (boundaries.smk) when the figure's v and N are
-# those of a boundaries job, else located in the Fig. 2a data job itself.
-_ROD_BOUNDARY_V = [float(x) for x in boundary_setting("rod", "v")]
-ROD_FIG2A_BOUNDARIES = {
-    "source": (
-        "file"
-        if any(abs(x - ROD_FIG["fig2"]["v"]) < 1e-12 for x in _ROD_BOUNDARY_V)
-        and int(boundary_setting("rod", "N")) == ROD_FIG["n"]
-        else "compute"
-    ),
-    "n": ROD_FIG["n"],
-    "tol": float(boundary_setting("rod", "tol")),
-    "max_wall": float(boundary_setting("rod", "max_wall")),
-}
-# what a data job depends on: the figure's own settings and the numerics
-ROD_JOBS = {
-    fig: {
-        "figure": fig,
-        **{k: ROD_FIG[k] for k in ("n", "tol", "max_wall_per_point")},
-        **ROD_FIG[fig],
-    }
-    for fig in ("fig1", "fig2")
-}
-
-
-rule rod_fig1_data:
-    priority: PRIORITY["long_data"]
-    output:
-        "results/rod/fig1.nc",
-    log:
-        "logs/rod/fig1_data.log",
-    benchmark:
-        "benchmarks/rod/fig1_data.tsv"
-    params:
-        task="fig1_data",
-        job=ROD_JOBS["fig1"],
-    conda:
-        "../envs/vesicle.yaml"
-    script:
-        "../scripts/rod_figures.py"
-
-
-rule rod_fig2c_data:
-    priority: PRIORITY["long_data"]
-    output:
-        "results/rod/fig2c.nc",
-    log:
-        "logs/rod/fig2c_data.log",
-    benchmark:
-        "benchmarks/rod/fig2c_data.tsv"
-    params:
-        task="fig2c_data",
-        job=ROD_JOBS["fig2"],
-    conda:
-        "../envs/vesicle.yaml"
-    script:
-        "../scripts/rod_figures.py"
-
-
-rule rod_fig2a_data:
+rule rod_fig1:
     input:
-        branches="results/rod/fig2c.nc",
-        boundaries=(
-            ["results/rod_boundaries.nc"] if ROD_FIG2A_BOUNDARIES["source"] == "file" else []
-        ),
-    priority: PRIORITY["sweep"]
-    output:
-        "results/rod/fig2a.nc",
-    log:
-        "logs/rod/fig2a_data.log",
-    params:
-        task="fig2a_data",
-        job={**ROD_JOBS["fig2"], "boundaries": ROD_FIG2A_BOUNDARIES},
-    conda:
-        "../envs/vesicle.yaml"
-    script:
-        "../scripts/rod_figures.py"
-
-
-rule rod_fig1_plot:
+        branch_path("rod", ROD_FIG["n"], pressure=ROD_FIG["fig1"]["pressure"]),
     priority: PRIORITY["drawing"]
-    input:
-        "results/rod/fig1.nc",
     output:
+        data="results/rod/fig1.nc",
         png=report(
             "results/figures/fig1.png",
             caption="../report/rod_fig1.rst",
@@ -126,59 +25,46 @@ rule rod_fig1_plot:
         ),
         pdf="results/figures/fig1.pdf",
     log:
-        "logs/rod/fig1_plot.log",
+        "logs/rod/fig1.log",
     params:
-        task="plot",
-        dpi=ROD_FIG["dpi"],
+        task="fig1",
+        job={"ell": canonical_grid(ROD_FIG["fig1"]["ell"])},
         insets=ROD_FIG["fig1"]["insets"],
+        dpi=ROD_FIG["dpi"],
     conda:
         "../envs/vesicle.yaml"
     script:
         "../scripts/rod_figures.py"
 
 
-rule rod_fig2a_plot:
-    priority: PRIORITY["sweep"]
+rule rod_fig2:
     input:
-        "results/rod/fig2a.nc",
+        branch_path("rod", ROD_FIG["n"], ROD_FIG["fig2"]["v"]),
+    priority: PRIORITY["drawing"]
     output:
-        png=report(
+        a_data="results/rod/fig2a.nc",
+        c_data="results/rod/fig2c.nc",
+        a_png=report(
             "results/figures/fig2a.png",
             caption="../report/rod_fig2a.rst",
             category="Rod filament (Sec. 3)",
             labels={"figure": "2a"},
         ),
-        pdf="results/figures/fig2a.pdf",
-    log:
-        "logs/rod/fig2a_plot.log",
-    params:
-        task="plot",
-        dpi=ROD_FIG["dpi"],
-        insets=ROD_FIG["fig2"]["insets"],
-    conda:
-        "../envs/vesicle.yaml"
-    script:
-        "../scripts/rod_figures.py"
-
-
-rule rod_fig2c_plot:
-    priority: PRIORITY["drawing"]
-    input:
-        "results/rod/fig2c.nc",
-    output:
-        png=report(
+        a_pdf="results/figures/fig2a.pdf",
+        c_png=report(
             "results/figures/fig2c.png",
             caption="../report/rod_fig2c.rst",
             category="Rod filament (Sec. 3)",
             labels={"figure": "2c"},
         ),
-        pdf="results/figures/fig2c.pdf",
+        c_pdf="results/figures/fig2c.pdf",
     log:
-        "logs/rod/fig2c_plot.log",
+        "logs/rod/fig2.log",
     params:
-        task="plot",
-        dpi=ROD_FIG["dpi"],
+        task="fig2",
+        job={"ell": canonical_grid(ROD_FIG["fig2"]["ell"])},
         insets=ROD_FIG["fig2"]["insets"],
+        dpi=ROD_FIG["dpi"],
     conda:
         "../envs/vesicle.yaml"
     script:

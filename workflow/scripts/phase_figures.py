@@ -1,21 +1,19 @@
-"""Phase-diagram figures from an assembled sweep: Fig. 2b (rod) and Fig. 3c (ring).
+"""Phase-diagram figures from the grid datasets: Fig. 2b (rod) and Fig. 3c (ring).
 
 Fig. 2b, in the (ell, v) plane: the morphology of the lowest-energy converged state at each
-point, the f = 0 boundary read from the sweep (first ell with f > 0), the capped cylinder
-v = 3/ell - 4/ell^3 (dashed), typical shapes drawn at chosen points, and failed or
-unconverged points marked.
+point, the capped cylinder v = 3/ell - 4/ell^3 (dashed), typical shapes drawn at chosen
+points, and failed or unconverged points marked.
 
 Fig. 3c, in the (r, v) plane: the shape (prolate/oblate) of the lowest-energy converged
-state, the radius where the two energies cross, where each branch stops existing or loses
-stability, the geometric limits r_min(v), r_max(v) (dashed), typical shapes and failed
+state, the geometric limits r_min(v), r_max(v) (dashed), typical shapes and failed
 points.
 
-Both are drawn over the region fill with the boundaries located by continuation at each v
-(``results/<family>_boundaries.nc`` of :mod:`vesicle.boundary_curves`): a smooth curve
-(monotone cubic in v) through the located points of each boundary, the points marked,
-each labelled in the legend (the end of the oblate is drawn as two curves: its fold, and
-the pole contact where it ends without one); a v whose locating failed is left out (and
-logged).  The boundaries read from the grid are then drawn as open markers only.
+Both are drawn over the region fill with the boundaries located on the branches at each v
+(``results/<family>_boundaries.nc`` of :mod:`vesicle.boundary_curves`: the special points
+of :mod:`vesicle.special_points`): a smooth curve (monotone cubic in v) through the
+located points of each boundary, the points marked, each labelled in the legend (the end
+of the oblate is drawn as two curves: its fold, and the pole contact where it ends
+without one); a v whose branch computation failed is left out (and logged).
 
 Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring} in.nc out.png
 out.pdf [boundaries.nc]``.
@@ -251,36 +249,7 @@ def rod_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
         ax, ell, v, ds["morphology_min"].transpose("v", "ell").values, names, _ROD_COLOURS
     )
     _limits(ax, ds, "ell")
-    curves = located_curves(ax, bds)
-    ell_free = ds["ell_free"].values
-    ok = np.isfinite(ell_free)
-    grid_style = {"ls": "none", "mfc": "none"} if curves else {"ls": "-"}
-    (line,) = ax.plot(
-        ell_free[ok],
-        v[ok],
-        color="k",
-        marker="o",
-        ms=3,
-        lw=1.2,
-        label="f = 0 (first grid f > 0)",
-        **grid_style,
-    )
-    handles.append(line)
-    handles += curves
-    free = ds["free_pole_distance"].values
-    ok = np.isfinite(free)
-    if ok.any():
-        (line,) = ax.plot(
-            free[ok],
-            v[ok],
-            ls="-",
-            marker=".",
-            color="0.45",
-            ms=3,
-            lw=0.8,
-            label="free prolate length (pole distance)",
-        )
-        handles.append(line)
+    handles += located_curves(ax, bds)
     lo, hi = ax.get_xlim()
     grid = np.linspace(max(2.0, lo), hi, 400)
     (cyl,) = ax.plot(
@@ -308,34 +277,7 @@ def ring_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
         ax, r, v, ds["branch_min"].transpose("v", "r").values, ["prolate", "oblate"], _RING_COLOURS
     )
     _limits(ax, ds, "r")
-    curves = located_curves(ax, bds)
-    lines = (
-        ("r_cross", {"ls": "-", "marker": "o", "color": "k"}, "prolate = oblate energy"),
-        ("r_prolate_end", {"ls": ":", "marker": "^", "color": "tab:blue"}, "prolate ends"),
-        ("r_oblate_start", {"ls": ":", "marker": "v", "color": "tab:orange"}, "oblate ends"),
-        (
-            "r_prolate_stable_end",
-            {"ls": "none", "marker": "^", "mfc": "none", "color": "tab:blue"},
-            "prolate loses stability",
-        ),
-        (
-            "r_oblate_stable_start",
-            {"ls": "none", "marker": "v", "mfc": "none", "color": "tab:orange"},
-            "oblate loses stability",
-        ),
-    )
-    for name, style, label in lines:
-        if name not in ds:
-            continue
-        y = ds[name].values
-        ok = np.isfinite(y)
-        if curves:  # the grid's reading as open markers under the located curves
-            style = {**style, "ls": "none", "mfc": "none"}
-            label = f"{label} (grid)"
-        if ok.any():
-            (h,) = ax.plot(y[ok], v[ok], ms=5, lw=1.0, label=label, **style)
-            handles.append(h)
-    handles += curves
+    handles += located_curves(ax, bds)
     vv = np.linspace(max(1e-3, ax.get_ylim()[0]), min(1.0, ax.get_ylim()[1]), 300)
     lims = np.array([limits.ring_limits(x) for x in vv])
     (h,) = ax.plot(lims[:, 0], vv, "k--", lw=1.0, label=r"geometric limits $r_{min}, r_{max}$")

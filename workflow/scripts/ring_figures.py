@@ -1,20 +1,13 @@
-"""Figs. 3a and 3b of the paper (Sec. 4): a vesicle holding a ring of radius r at v = 0.7.
+"""Figs. 3a and 3b of the paper (Sec. 4): a vesicle holding a ring of radius r at v = 0.7,
+read from the ring's branch file of that v (:mod:`vesicle.ring_branches`).
 
-``data`` mode follows the prolate and the oblate branches over the ring radii with
-:func:`vesicle.ring.ring_branch` and writes them, with dims ``(init, r, s)``, plus the
-summary numbers (the crossing radius, the ends of the branches, the force-free shapes),
-to one netCDF file.
-
-``full`` mode follows each branch whole, through its folds, by pseudo-arclength
-continuation (:func:`vesicle.ring.ring_branch_full`), with its located special points
-(folds, branch points, force zeros) and the located r_c
-(:func:`vesicle.boundaries.ring_boundaries`), dims ``(init, point, s)`` and
-``(init, special)``, into a second file (``results/ring/fig3a_full.nc``).
-
-``figures`` mode draws from the two files
+The figure data ``results/ring/fig3ab.nc`` holds, with dims ``(init, r, s)``, the state of
+each branch's first pass at the figure's radii (:func:`vesicle.ring_branches.grid`) and
+the located r_c and geometric limits.  The figures are drawn from it and from the whole
+branches of the branch file:
 
 * Fig. 3a: the bending energy E(r) on the prolate (circles) and oblate (triangles)
-  branches at the grid radii (filled: linearly stable, open: unstable to a
+  branches at the radii (filled: linearly stable, open: unstable to a
   mirror-antisymmetric mode), the whole branches as lines through their folds (solid
   stable; dashed unstable to an antisymmetric mode; dash-dotted unstable to a symmetric
   mode, past a fold), every located special point (folds X, branch points stars, force
@@ -25,16 +18,12 @@ continuation (:func:`vesicle.ring.ring_branch_full`), with its located special p
 
 Both with the computed meridian shapes of chosen states drawn above the plot.
 
-Usable from Snakemake (``script:``, ``snakemake.params.mode``) or as::
+Usable from Snakemake (``script:``) or as::
 
-    python ring_figures.py data out.nc [--v 0.7] [--n 60]
-    python ring_figures.py full fig3a_full.nc [--v 0.7] [--n 60]
-    python ring_figures.py figures in.nc fig3a.png fig3a.pdf fig3b.png fig3b.pdf \
-        [--full fig3a_full.nc]
+    python ring_figures.py BRANCHES.nc fig3ab.nc fig3a.png fig3a.pdf fig3b.png fig3b.pdf
 """
 
 import argparse
-import json
 import logging
 import string
 import sys
@@ -48,10 +37,9 @@ import numpy as np
 import xarray as xr
 from matplotlib.gridspec import GridSpec
 
-from vesicle import boundaries, limits, ring
-from vesicle.io import STATUS_FLAGS, logged, provenance, status_code, write_netcdf
-from vesicle.sweep import grid_from_spec
-from vesicle.viewer import stability_segments
+from vesicle import ring, ring_branches, special_points
+from vesicle.branch_file import select
+from vesicle.io import logged, provenance, status_code, write_netcdf
 
 log = logging.getLogger("ring_figures")
 
@@ -61,14 +49,6 @@ _STYLE = {
     "oblate": {"color": "#e66101", "marker": "^"},
 }
 
-DATA_DEFAULTS = {
-    "v": 0.7,
-    "r": {"start": 0.02, "stop": 1.30, "step": 0.02},
-    "extra_r": [1.305, 1.31, 1.315, 1.318],
-    "n": 60,
-    "tol": 1e-8,
-    "max_wall_per_point": 60.0,
-}
 DRAW_DEFAULTS = {
     "insets": [
         {"init": "prolate", "r": 0.05},
@@ -88,165 +68,73 @@ DRAW_DEFAULTS = {
 # ----------------------------------------------------------------------------- data
 
 
-def radii(job: dict) -> np.ndarray:
-    """The grid of ring radii: ``r`` ({start, stop, step} or a list) and ``extra_r``."""
-    base = grid_from_spec(job["r"])
-    extra = np.asarray(job.get("extra_r") or [], dtype=float)
-    return np.unique(np.round(np.concatenate((base, extra)), 10))
-
-
-def compute(job: dict) -> xr.Dataset:
-    """Both branches at ``job["v"]`` and their summary numbers, dims (init, r, s)."""
-    v = float(job["v"])
-    rs = radii(job)
-    pieces = {}
-    for init in ring.BRANCHES:
-        log.info("following the %s branch at v=%g over %d radii, N=%d", init, v, rs.size, job["n"])
-        pieces[init] = ring.ring_branch(
-            v,
-            rs,
-            init=init,
-            n=int(job["n"]),
-            tol=float(job["tol"]),
-            max_wall_per_point=float(job["max_wall_per_point"]),
-        )
-        codes = pieces[init]["status"].values
-        log.info(
-            "%s: %s; ends %s",
-            init,
-            ", ".join(f"{int((codes == i).sum())} {s}" for i, s in enumerate(STATUS_FLAGS)),
-            {k: pieces[init].attrs[k] for k in ("lower_end_r", "upper_end_r")},
-        )
-    per_init = {
-        "free_energy": ("energy", "bending energy of the force-free shape of the branch"),
-        "free_equator_radius": ("R0", "equator radius of the force-free shape"),
-        "upper_end_r": ("R0", "largest r reached by the continuation (fold or failure)"),
-        "lower_end_r": ("R0", "smallest r reached by the continuation (fold or failure)"),
-    }
-    summary = {}
-    for key, (units, long_name) in per_init.items():
-        summary[key] = xr.DataArray(
-            [float(pieces[i].attrs[key]) for i in ring.BRANCHES],
-            dims="init",
-            attrs={"units": "8 pi kappa" if units == "energy" else units, "long_name": long_name},
-        )
-    for crit, what in (
-        ("stable", "first loss of linear stability (any mode)"),
-        ("stable_symmetric", "first loss of stability to mirror-symmetric modes"),
-        ("force_zero", "first zero of the ring force past the force-free shape"),
-    ):
-        for side in ("upper", "lower"):
-            summary[f"{side}_{crit}_r"] = xr.DataArray(
-                [ring.branch_limit(pieces[i], side, crit) for i in ring.BRANCHES],
-                dims="init",
-                attrs={"units": "R0", "long_name": f"{what}, {side} side of the branch"},
-            )
+def compute(branches: xr.Dataset, radii) -> xr.Dataset:
+    """The figure data: both branches' first passes at ``radii``, dims (init, r, s), with
+    the located r_c and the geometric limits."""
+    pieces = ring_branches.grid(branches, radii)
     ds = xr.concat([pieces[i] for i in ring.BRANCHES], dim="init", combine_attrs="drop_conflicts")
     ds = ds.assign_coords(
         init=("init", list(ring.BRANCHES), {"units": "1", "long_name": "branch followed"})
     )
-    for key, da in summary.items():
-        ds[key] = da
+    pts = special_points.ring_points(branches)
     ds["r_cross"] = xr.DataArray(
-        ring.crossing_radius(pieces["prolate"], pieces["oblate"]),
-        attrs={"units": "R0", "long_name": "ring radius where the two energies cross"},
-    )
-    r_min, r_max = limits.ring_limits(v)
-    ds["r_min_geom"] = xr.DataArray(r_min, attrs={"units": "R0", "long_name": "geometric r_min"})
-    ds["r_max_geom"] = xr.DataArray(r_max, attrs={"units": "R0", "long_name": "geometric r_max"})
-    keep = {k: ds.attrs[k] for k in ("branch_criterion", "jump_criterion", "stability_method")}
-    ds.attrs = provenance(
-        figure="3a, 3b",
-        v=v,
-        N=int(job["n"]),
-        tol=float(job["tol"]),
-        max_wall_per_point=float(job["max_wall_per_point"]),
-        method="fast",
-        job=job,
-        **keep,
-    )
-    return ds
-
-
-def compute_full(job: dict) -> xr.Dataset:
-    """Both whole branches at ``job["v"]`` (:func:`vesicle.ring.ring_branch_full`: each
-    followed through its folds by pseudo-arclength continuation), dims (init, point, s)
-    and (init, special), with the located r_c and the boundaries of
-    :func:`vesicle.boundaries.ring_boundaries` (JSON in the ``boundaries`` attribute).
-
-    The two branches have different numbers of points: the shorter one is padded with
-    NaN (``point_count`` says how many points each holds)."""
-    v, n = float(job["v"]), int(job["n"])
-    tol, wall = float(job["tol"]), float(job["max_wall"])
-    pieces = {}
-    for init in ring.BRANCHES:
-        pieces[init] = ring.ring_branch_full(v, init, n, tol=tol, max_wall=wall)
-        log.info(
-            "whole %s branch at v=%g: %d points, r in [%.4f, %.4f], %d special points",
-            init,
-            v,
-            pieces[init].sizes["point"],
-            float(pieces[init]["r"].min()),
-            float(pieces[init]["r"].max()),
-            pieces[init].sizes["special"],
-        )
-    located = boundaries.ring_boundaries(v, n, tol=tol, max_wall=wall, branches=pieces)
-    strings = [k for k, da in pieces["prolate"].data_vars.items() if da.dtype.kind == "U"]
-    ds = xr.concat(
-        [pieces[i] for i in ring.BRANCHES],
-        dim="init",
-        join="outer",
-        data_vars="all",
-        fill_value={**dict.fromkeys(pieces["prolate"], np.nan), **dict.fromkeys(strings, "")},
-        combine_attrs="drop_conflicts",
-    )
-    ds = ds.assign_coords(
-        init=("init", list(ring.BRANCHES), {"units": "1", "long_name": "branch followed"})
-    )
-    ds["point_count"] = xr.DataArray(
-        [pieces[i].sizes["point"] for i in ring.BRANCHES],
-        dims="init",
-        attrs={"units": "1", "long_name": "points of the branch (the rest is NaN padding)"},
-    )
-    ds["special_count"] = xr.DataArray(
-        [pieces[i].sizes["special"] for i in ring.BRANCHES],
-        dims="init",
-        attrs={"units": "1", "long_name": "special points of the branch (the rest padding)"},
-    )
-    for side in ("lower", "upper"):
-        ds[f"{side}_end_r"] = xr.DataArray(
-            [float(pieces[i].attrs[f"{side}_end_r"]) for i in ring.BRANCHES],
-            dims="init",
-            attrs={"units": "R0", "long_name": f"{side} end of the whole branch in r"},
-        )
-    ds["r_c"] = xr.DataArray(
-        np.nan if located["r_c"] is None else located["r_c"],
+        np.nan if pts["r_c"] is None else pts["r_c"],
         attrs={
             "units": "R0",
-            "long_name": "located r_c: prolate and oblate energies equal (Brent on two "
-            "Newton solves, first passes)",
+            "long_name": "located r_c: prolate and oblate energies equal (first passes)",
         },
     )
     ds["energy_at_r_c"] = xr.DataArray(
-        np.nan if located["energy_at_r_c"] is None else located["energy_at_r_c"],
+        np.nan if pts["energy_at_r_c"] is None else pts["energy_at_r_c"],
         attrs={"units": "8 pi kappa", "long_name": "bending energy at r_c"},
     )
-    r_min, r_max = limits.ring_limits(v)
-    ds["r_min_geom"] = xr.DataArray(r_min, attrs={"units": "R0", "long_name": "geometric r_min"})
-    ds["r_max_geom"] = xr.DataArray(r_max, attrs={"units": "R0", "long_name": "geometric r_max"})
-    keep = {k: ds.attrs[k] for k in ("continuation", "gauge", "folds") if k in ds.attrs}
+    for key in ("r_min_geom", "r_max_geom"):
+        ds[key] = xr.DataArray(
+            float(branches.attrs[key]), attrs={"units": "R0", "long_name": f"geometric {key[:5]}"}
+        )
     ds.attrs = provenance(
-        figure="3a (whole branches)",
-        v=v,
-        N=n,
-        tol=tol,
-        max_wall=wall,
-        method="vesicle.ring.ring_branch_full, vesicle.boundaries.ring_boundaries",
-        boundaries=json.dumps(located, sort_keys=True, default=str),
-        job=job,
-        **keep,
+        figure="3a, 3b",
+        v=float(branches.attrs["v"]),
+        N=int(branches.attrs["N"]),
+        tol=float(branches.attrs["tol"]),
+        method="vesicle.ring_branches.grid of the ring's branch file",
+        boundaries=pts,
     )
     return ds
+
+
+def full_view(branches: xr.Dataset) -> xr.Dataset:
+    """The whole branches of a branch file for drawing: per init the steps in the order of
+    the arclength (dim ``point``, padded with NaN) and the located special points (dim
+    ``special``), with r_c."""
+    parts = []
+    for init in ring.BRANCHES:
+        steps = select(branches, init, ("free", "step", "bound"))
+        specials = select(branches, init, ("fold", "zero", "branch_point"))
+        one = xr.Dataset(
+            {
+                k: ("point", branches[k].values[steps])
+                for k in ("r", "energy", "stable", "stable_symmetric", "segment")
+            }
+            | {
+                "special_kind": ("special", branches["kind"].values[specials].astype(str)),
+                "special_name": ("special", branches["name"].values[specials].astype(str)),
+                "special_r": ("special", branches["r"].values[specials]),
+                "special_energy": ("special", branches["energy"].values[specials]),
+                "point_count": ((), steps.size),
+                "special_count": ((), specials.size),
+            },
+            coords={"point": np.arange(steps.size), "special": np.arange(specials.size)},
+        )
+        for k in ("stable", "stable_symmetric"):
+            one[k] = one[k].astype(float)
+        parts.append(one)
+    full = xr.concat(parts, dim="init", join="outer")
+    full = full.assign_coords(init=list(ring.BRANCHES))
+    pts = special_points.ring_points(branches)
+    full["r_c"] = np.nan if pts["r_c"] is None else pts["r_c"]
+    full["energy_at_r_c"] = np.nan if pts["energy_at_r_c"] is None else pts["energy_at_r_c"]
+    return full
 
 
 # -------------------------------------------------------------------------- figures
@@ -330,39 +218,6 @@ def _limits_and_footer(ax, ds):
     )
 
 
-#: the special points of a branch drawn on Fig. 3a: variable, marker, legend label
-_SPECIAL = (
-    ("upper_end_r", "X", "end of a branch (fold)"),
-    ("lower_end_r", "X", "end of a branch (fold)"),
-    ("upper_stable_r", "*", "first loss of stability (branch point)"),
-    ("lower_stable_r", "*", "first loss of stability (branch point)"),
-)
-
-
-def _special_points(ax, ds, init, r, e, style, labelled):
-    """Mark the ends and the first losses of stability of a branch on its E(r) curve;
-    ``labelled``: the legend labels already given (each is given once)."""
-    for name, marker, label in _SPECIAL:
-        if name not in ds or r.size < 2:
-            continue
-        x = float(ds[name].sel(init=init))
-        if not (np.isfinite(x) and r.min() <= x <= r.max()):
-            continue
-        ax.plot(
-            [x],
-            [np.interp(x, r, e)],
-            ls="",
-            marker=marker,
-            ms=8,
-            mfc=style["color"],
-            mec="k",
-            mew=0.6,
-            zorder=6,
-            label=None if label in labelled else label,
-        )
-        labelled.add(label)
-
-
 #: line style of a piece of a whole branch by its stability: legend label, dashes
 _KIND_STYLE = {
     "stable": ("stable", "-"),
@@ -392,7 +247,7 @@ def stability_kind(stable, stable_symmetric) -> np.ndarray:
 
 
 def whole_branch(full: xr.Dataset, init: str) -> xr.Dataset:
-    """One branch of the whole-branch dataset, without its padding."""
+    """One branch of :func:`full_view`, without its padding."""
     one = full.sel(init=init)
     k = int(one["point_count"])
     m = int(one["special_count"])
@@ -451,7 +306,7 @@ def draw_located(ax, one: xr.Dataset, color, labelled: set) -> list[tuple[str, f
     return drawn
 
 
-def energy_figure(ds: xr.Dataset, opts: dict, full: xr.Dataset | None = None):
+def energy_figure(ds: xr.Dataset, opts: dict, full: xr.Dataset):
     """Fig. 3a: E(r) on both branches, dashed where unstable.  With ``full`` (the
     whole-branch dataset of :func:`compute_full`) the lines are the whole branches,
     through their folds, styled by the kind of instability, with every located special
@@ -465,14 +320,10 @@ def energy_figure(ds: xr.Dataset, opts: dict, full: xr.Dataset | None = None):
         r, e = one["r"].values[ok], one["energy"].values[ok]
         stable = one["stable"].values[ok] == 1
         style = _STYLE[init]
-        if full is not None and init in full["init"].values:
+        if int(full["point_count"].sel(init=init)) > 1:
             branch = whole_branch(full, init)
             draw_whole_branch(ax, branch, style["color"], kinds_seen)
             draw_located(ax, branch, style["color"], labelled)
-        else:
-            info = one["stable"].values[ok] if "stable" in one else None
-            stability_segments(ax, r, e, info, style["color"])
-            _special_points(ax, ds, init, r, e, style, labelled)
         ax.plot(r[stable], e[stable], ls="", ms=3.5, label=f"{init}, stable", **style)
         ax.plot(
             r[~stable],
@@ -487,7 +338,7 @@ def energy_figure(ds: xr.Dataset, opts: dict, full: xr.Dataset | None = None):
         if kind in kinds_seen:
             label, dashes = _KIND_STYLE[kind]
             ax.plot([], [], color="0.2", lw=1.0, ls=dashes, label=f"line: {label}")
-    if full is not None and np.isfinite(float(full["r_c"])):
+    if np.isfinite(float(full["r_c"])):
         rc, ec = float(full["r_c"]), float(full["energy_at_r_c"])
         ax.plot(
             [rc],
@@ -560,64 +411,43 @@ def force_figure(ds: xr.Dataset, opts: dict):
     return fig
 
 
-def draw(path_in: str, outputs: dict, opts: dict, path_full: str | None = None) -> None:
-    """Figs. 3a and 3b from the grid dataset ``path_in`` and, for Fig. 3a, the
-    whole-branch dataset ``path_full`` (None: the first passes only)."""
-    with xr.open_dataset(path_in) as ds:
-        ds = ds.load()
-    full = None
-    if path_full is not None:
-        with xr.open_dataset(path_full) as f:
-            full = f.load()
+def draw(ds: xr.Dataset, full: xr.Dataset, outputs: dict, opts: dict) -> None:
+    """Figs. 3a and 3b from the figure data ``ds`` and the whole branches ``full``."""
     meta = {"Title": "vesicle ring filament", "Subject": ds.attrs.get("git_commit", "")}
     for key, fn in (("a", energy_figure), ("b", force_figure)):
         fig = fn(ds, opts, full) if key == "a" else fn(ds, opts)
         fig.savefig(outputs[f"{key}_png"], dpi=opts["dpi"], metadata={"Title": meta["Title"]})
         fig.savefig(outputs[f"{key}_pdf"], metadata=meta)
         plt.close(fig)
-    log.info("Figs. 3a, 3b drawn from %s: r_c = %.4f", path_in, float(ds["r_cross"].values))
+    log.info("Figs. 3a, 3b drawn: r_c = %.6f", float(ds["r_cross"].values))
+
+
+def run(branches_path: str, radii, out: str, outputs: dict, opts: dict) -> None:
+    with xr.open_dataset(branches_path) as f:
+        branches = f.load()
+    ds = compute(branches, radii)
+    write_netcdf(ds, out)
+    draw(ds, full_view(branches), outputs, {**DRAW_DEFAULTS, **opts})
 
 
 # --------------------------------------------------------------------------- entry
 
 
 def _run_snakemake(smk) -> None:
-    if smk.params.mode == "data":
-        job = {**DATA_DEFAULTS, **dict(smk.params.job)}
-        write_netcdf(compute(job), smk.output[0])
-    elif smk.params.mode == "full":
-        write_netcdf(compute_full(dict(smk.params.job)), smk.output[0])
-    else:
-        opts = {**DRAW_DEFAULTS, **dict(smk.params.figure)}
-        outputs = {k: getattr(smk.output, k) for k in ("a_png", "a_pdf", "b_png", "b_pdf")}
-        draw(smk.input.grid, outputs, opts, smk.input.get("full"))
+    outputs = {k: getattr(smk.output, k) for k in ("a_png", "a_pdf", "b_png", "b_pdf")}
+    run(smk.input[0], smk.params.radii, smk.output.data, outputs, dict(smk.params.figure))
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    sub = p.add_subparsers(dest="mode", required=True)
-    d = sub.add_parser("data")
-    d.add_argument("out")
-    d.add_argument("--v", type=float, default=DATA_DEFAULTS["v"])
-    d.add_argument("--n", type=int, default=DATA_DEFAULTS["n"])
-    w = sub.add_parser("full")
-    w.add_argument("out")
-    w.add_argument("--v", type=float, default=DATA_DEFAULTS["v"])
-    w.add_argument("--n", type=int, default=DATA_DEFAULTS["n"])
-    f = sub.add_parser("figures")
-    f.add_argument("inp")
-    f.add_argument("outputs", nargs=4, metavar="OUT")
-    f.add_argument("--full", help="the whole-branch dataset (mode full) for Fig. 3a")
+    p.add_argument("branches")
+    p.add_argument("data")
+    p.add_argument("outputs", nargs=4, metavar="OUT")
+    p.add_argument("--r", type=float, nargs="+", default=[0.2, 0.4, 0.6, 0.8, 1.0, 1.2])
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO)
-    if args.mode == "data":
-        write_netcdf(compute({**DATA_DEFAULTS, "v": args.v, "n": args.n}), args.out)
-    elif args.mode == "full":
-        job = {"v": args.v, "n": args.n, "tol": DATA_DEFAULTS["tol"], "max_wall": 600.0}
-        write_netcdf(compute_full(job), args.out)
-    else:
-        outputs = dict(zip(("a_png", "a_pdf", "b_png", "b_pdf"), args.outputs))
-        draw(args.inp, outputs, dict(DRAW_DEFAULTS), args.full)
+    outputs = dict(zip(("a_png", "a_pdf", "b_png", "b_pdf"), args.outputs))
+    run(args.branches, args.r, args.data, outputs, {})
     return 0
 
 

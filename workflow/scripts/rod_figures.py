@@ -1,23 +1,23 @@
-"""Rod filament figures of Sec. 3: data and plots of Figs. 1, 2a and 2c.
+"""Rod filament figures of Sec. 3: Figs. 1, 2a and 2c, read from the rod's branch files.
 
 Tasks (``snakemake.params.task`` from ``workflow/rules/rod.smk``, or the first command-line
 argument)
 
-``fig1_data``   the symmetric branch at fixed area and pressure (p = −80), ``fig1.nc``
-``fig2c_data``  the symmetric and asymmetric branches at v = 0.7 (dim ``init``) with the
-                critical length ℓ_c by every criterion, ``fig2c.nc``
-``fig2a_data``  E_asym − E_sym from ``fig2c.nc``, ``fig2a.nc`` (with the linear stability
-                of both states when the branches carry ``stable``; the curve is drawn
-                dashed where either is unstable, and the special lengths marked)
-``plot``        the figure of an input file (fig1, fig2a or fig2c), PNG and PDF
+``fig1``   the symmetric branch at fixed area and pressure (p = −80) from its branch file:
+           ``fig1.nc`` (the states at the figure's rod lengths, the located force maximum
+           and the ranges in which the symmetric shape is unstable to an antisymmetric
+           mode, one tether growing at the other's expense) and the figure
+``fig2``   the symmetric and asymmetric states at v = 0.7 from its branch file:
+           ``fig2c.nc`` (dim ``init``, with the located critical length ℓ_c),
+           ``fig2a.nc`` (E_asym − E_sym, with the linear stability of both states and the
+           special lengths of :func:`vesicle.special_points.rod_points`) and both figures
 
-Command line: ``python workflow/scripts/rod_figures.py fig1_data OUT.nc '<job json>'``,
-``... fig2a_data IN.nc OUT.nc``, ``... plot IN.nc OUT.png OUT.pdf [insets json]``.
+Command line: ``python workflow/scripts/rod_figures.py fig1 BRANCHES.nc OUT.nc OUT.png
+OUT.pdf '<job json>'``, ``... fig2 BRANCHES.nc A.nc C.nc A.png A.pdf C.png C.pdf '<job>'``.
 """
 
 import json
 import logging
-import math
 import sys
 
 import matplotlib
@@ -28,9 +28,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from vesicle import boundaries, rod
-from vesicle.boundary_curves import BOUNDARIES
-from vesicle.io import logged, provenance, status_code, write_netcdf
+from vesicle import rod, rod_branches, special_points
+from vesicle.families import FAMILIES
+from vesicle.io import jsonable, logged, provenance, status_code, write_netcdf
+from vesicle.sweep import grid_from_spec
 from vesicle.viewer import stability_segments
 
 log = logging.getLogger("rod_figures")
@@ -43,91 +44,85 @@ FORCE_STYLE = {
     "force_eq15": ("^", "Eq. 15 (nodes 1, 2)"),
     "force_energy": ("s", "2 dG/dℓ"),
 }
+ROD_BOUNDARIES = FAMILIES["rod"].boundaries
 
 
-def grid(spec) -> np.ndarray:
-    """Rod lengths from ``{start, stop, step}`` (stop included on the grid) or a list."""
-    if isinstance(spec, dict):
-        start, stop, step = (float(spec[k]) for k in ("start", "stop", "step"))
-        count = math.floor((stop - start) / step + 1e-9) + 1
-        return np.round(start + step * np.arange(count), 10)
-    return np.round(np.asarray(list(spec), dtype=float), 10)
+def _open(path):
+    with xr.open_dataset(path) as ds:
+        return ds.load()
 
 
-def _numerics(job: dict) -> dict:
-    return {k: job[k] for k in ("n", "tol", "max_wall_per_point")}
+def _unstable_ranges(changes: list[dict], sector: str, lo: float, hi: float) -> list[list[float]]:
+    """The ℓ intervals on which ``sector`` is unstable, from the located stability changes
+    (each with the side on which it is unstable)."""
+    cuts = sorted(
+        (c["ell"], c["unstable"])
+        for c in changes
+        if c["sector"] == sector and c["ell"] is not None and c["unstable"]
+    )
+    out, start = [], None
+    for ell, side in cuts:
+        if side == "above" and start is None:
+            start = ell
+        elif side == "below":
+            out.append([lo if start is None else start, ell])
+            start = None
+    if start is not None:
+        out.append([start, hi])
+    return out
 
 
-def fig1_data(job: dict, out: str) -> None:
-    ells = grid(job["ell"])
-    ds = rod.rod_branch(None, ells, init="symmetric", pressure=job["pressure"], **_numerics(job))
-    ds.attrs.update(provenance(figure="1", job=job))
-    good = ds["status"].values == CONVERGED
-    if good.any():
-        k = int(np.nanargmax(np.where(good, ds["force_axial"].values, np.nan)))
-        ds.attrs["ell_at_max_force_axial"] = float(ds["ell"].values[k])
-        ds.attrs["max_force_axial"] = float(ds["force_axial"].values[k])
-    write_netcdf(ds, out)
-    log.info("fig1: %d points, %d converged", ds.sizes["ell"], int(good.sum()))
+def fig1_data(job: dict, branches: xr.Dataset) -> xr.Dataset:
+    ells = grid_from_spec(job["ell"])
+    ds = rod_branches.grid(branches, ells, ["symmetric"])["symmetric"]
+    pts = special_points.rod_points(branches)
+    lo, hi = float(ells[0]), float(ells[-1])
+    ranges = _unstable_ranges(pts["stability_changes"]["symmetric"], "antisymmetric", lo, hi)
+    ds.attrs.update(
+        provenance(
+            figure="1",
+            job=job,
+            pressure=branches.attrs.get("pressure"),
+            N=int(branches.attrs["N"]),
+            tol=float(branches.attrs["tol"]),
+            ell_force_max=pts.get("ell_force_max"),
+            force_max=pts.get("force_max"),
+            force_multiplier_max=pts.get("force_multiplier_max"),
+            antisymmetric_unstable_ranges=ranges,
+            stability_changes=pts["stability_changes"]["symmetric"],
+        )
+    )
+    return ds
 
 
-def fig2c_data(job: dict, out: str) -> None:
-    ells = grid(job["ell"])
-    pair = rod.rod_branches(job["v"], ells, inits=rod.BRANCH_INITS, **_numerics(job))
-    ds = xr.concat([pair[i] for i in rod.BRANCH_INITS], dim="init", combine_attrs="override")
-    ds.attrs = {}
-    ds = ds.assign_coords(
+def fig2_data(job: dict, branches: xr.Dataset) -> tuple[xr.Dataset, xr.Dataset]:
+    """(Fig. 2a's dataset, Fig. 2c's dataset) at the figure's rod lengths."""
+    ells = grid_from_spec(job["ell"])
+    pair = rod_branches.grid(branches, ells, rod.BRANCH_INITS)
+    both = xr.concat([pair[i] for i in rod.BRANCH_INITS], dim="init", combine_attrs="override")
+    both = both.assign_coords(
         init=("init", list(rod.BRANCH_INITS), {"units": "1", "long_name": "initial shape"})
     )
-    ds.attrs.update(provenance(figure="2c", job=job, v=job["v"], N=job["n"], tol=job["tol"]))
-    for key in ("free_pole_distance", "free_energy"):
-        if key in pair["symmetric"].attrs:
-            ds.attrs[key] = pair["symmetric"].attrs[key]
-    sym = pair["symmetric"]
-    for force in ("force_multiplier", "force_axial"):
-        for method, value in rod.critical_lengths(sym, force=force).items():
-            ds.attrs[f"ell_c_{method}_{force}"] = value
-    write_netcdf(ds, out)
-    log.info("fig2c: ell_c (curvature, axial) = %s", ds.attrs.get("ell_c_curvature_force_axial"))
-
-
-def located_lengths(v: float, spec: dict, path: str | None = None) -> dict:
-    """The special lengths of :func:`vesicle.boundaries.rod_boundaries` at ``v``: the v row
-    of the located-boundaries file ``path`` (``results/rod_boundaries.nc``) if given, else
-    located here at ``spec["n"]``, ``spec["tol"]``, ``spec["max_wall"]``.  Returns
-    ``{"values": {name: ell or None}, "details": the JSON-ready answer, "source": ...}``."""
-    names = [name for name, _ in BOUNDARIES["rod"]]
-    if path is not None:
-        with xr.open_dataset(path) as ds:
-            ds = ds.load()
-        near = np.flatnonzero(np.abs(ds["v"].values - v) < 1e-9)
-        if near.size == 0:
-            raise ValueError(f"v = {v} is not among the v of {path}: {ds['v'].values}")
-        row = ds.isel(v=int(near[0]))
-        if int(row["status"]) != 0:
-            raise ArithmeticError(f"the boundaries at v = {v} failed: {row['message'].values}")
-        details = json.loads(str(row["details"].values))
-        source = f"{path} (v = {v}, N = {ds.attrs.get('N')})"
-    else:
-        details = boundaries.rod_boundaries(
-            float(v), int(spec["n"]), tol=float(spec["tol"]), max_wall=float(spec["max_wall"])
-        )
-        source = f"vesicle.boundaries.rod_boundaries (v = {v}, N = {spec['n']})"
-    values = {}
-    for name in names:
-        x = details.get(name)
-        values[name] = None if x is None or not np.isfinite(float(x)) else float(x)
-    return {"values": values, "details": details, "source": source}
-
-
-def fig2a_data(job: dict, src: str, out: str, boundaries_path: str | None = None) -> None:
-    with xr.open_dataset(src) as both:
-        both = both.load()
+    pts = special_points.rod_points(branches)
+    keep = {
+        k: branches.attrs[k] for k in ("free_pole_distance", "free_energy") if k in branches.attrs
+    }
+    both.attrs = provenance(
+        figure="2c",
+        job=job,
+        v=float(branches.attrs["v"]),
+        N=int(branches.attrs["N"]),
+        tol=float(branches.attrs["tol"]),
+        ell_protrusion=pts["ell_protrusion"],
+        ell_protrusion_criterion=pts["ell_protrusion_criterion"],
+        **keep,
+    )
     sym = both.sel(init="symmetric", drop=True)
     asym = both.sel(init="asymmetric", drop=True)
     good = (sym["status"] == CONVERGED) & (asym["status"] == CONVERGED)
     de = (asym["free_energy"] - sym["free_energy"]).where(good)
-    ds = xr.Dataset(
+    names = [name for name, _ in ROD_BOUNDARIES]
+    fig2a = xr.Dataset(
         {
             "energy_difference": de.assign_attrs(
                 units="8 pi kappa",
@@ -139,48 +134,50 @@ def fig2a_data(job: dict, src: str, out: str, boundaries_path: str | None = None
             "asymmetry": asym["asymmetry"],
             "morphology_symmetric": sym["morphology"],
             "morphology_asymmetric": asym["morphology"],
+            "stable_symmetric_state": sym["stable"].assign_attrs(
+                long_name="linear stability of the symmetric state, every mode"
+            ),
+            "stable_asymmetric_state": asym["stable"].assign_attrs(
+                long_name="linear stability of the asymmetric state, every mode"
+            ),
             "rho": both["rho"],
             "z": both["z"],
             "status": both["status"],
-        }
-    )
-    if "stable" in both:  # linear stability of each state, where the branches carry it
-        for init in ("symmetric", "asymmetric"):
-            ds[f"stable_{init}"] = both["stable"].sel(init=init, drop=True)
-    spec = job.get("boundaries")
-    if spec is not None:
-        got = located_lengths(float(both.attrs["v"]), spec, boundaries_path)
-        names = [name for name, _ in BOUNDARIES["rod"]]
-        ds["located_ell"] = xr.DataArray(
-            [np.nan if got["values"][k] is None else got["values"][k] for k in names],
-            dims="special_length",
-            attrs={
-                "units": "R0",
-                "long_name": "rod length of each special length located by continuation "
-                "(vesicle.boundaries.rod_boundaries; NaN: none)",
-            },
-        )
-        ds = ds.assign_coords(
-            special_length=(
+            "located_ell": xr.DataArray(
+                [np.nan if pts.get(k) is None else float(pts[k]) for k in names],
+                dims="special_length",
+                attrs={
+                    "units": "R0",
+                    "long_name": "rod length of each special length located by continuation "
+                    "(vesicle.special_points; NaN: none)",
+                },
+            ),
+            "located_ell_long_name": xr.DataArray(
+                [text for _, text in ROD_BOUNDARIES],
+                dims="special_length",
+                attrs={"units": "1", "long_name": "what each special length is"},
+            ),
+        },
+        coords={
+            "special_length": (
                 "special_length",
                 names,
                 {"units": "1", "long_name": "special length of the symmetric branch"},
             )
+        },
+    )
+    fig2a.attrs.update(
+        provenance(
+            figure="2a",
+            job=job,
+            v=both.attrs["v"],
+            N=both.attrs["N"],
+            tol=both.attrs["tol"],
+            branch_point_type=str(pts.get("branch_point_type")),
+            located_details=json.dumps(jsonable(pts), sort_keys=True),
         )
-        ds["located_ell_long_name"] = xr.DataArray(
-            [text for _, text in BOUNDARIES["rod"]],
-            dims="special_length",
-            attrs={"units": "1", "long_name": "what each special length is"},
-        )
-        ds.attrs["branch_point_type"] = str(got["details"].get("branch_point_type"))
-        ds.attrs["located_source"] = got["source"]
-        ds.attrs["located_details"] = json.dumps(got["details"], sort_keys=True, default=str)
-    ds.attrs.update(provenance(figure="2a", job=job, source=src))
-    for key in ("v", "N", "tol", *(k for k in both.attrs if k in SPECIAL_ELL)):
-        if key in both.attrs:
-            ds.attrs[key] = both.attrs[key]
-    write_netcdf(ds, out)
-    log.info("fig2a: min dE = %s", float(de.min()) if good.any() else math.nan)
+    )
+    return fig2a, both
 
 
 # --------------------------------------------------------------------------- plotting
@@ -253,6 +250,28 @@ def plot_fig1(ds, insets, png, pdf, dpi):
                 label=label,
             )
     _mark_failed(ax, ds["force"].values, ell, ds["status"].values)
+    ranges = json.loads(ds.attrs.get("antisymmetric_unstable_ranges", "[]"))
+    for k, (lo, hi) in enumerate(ranges):
+        ax.axhspan(
+            lo,
+            hi,
+            color="C3",
+            alpha=0.12,
+            lw=0,
+            label="unstable to an antisymmetric mode (located)" if k == 0 else None,
+        )
+    x, f = ds.attrs.get("ell_force_max"), ds.attrs.get("force_max")
+    if x is not None and f is not None and np.isfinite(float(x)):
+        ax.plot(
+            [float(f)],
+            [float(x)],
+            "*",
+            ms=11,
+            mfc="C3",
+            mec="k",
+            mew=0.5,
+            label=f"force maximum f = {float(f):.3f} at ℓ = {float(x):.4f}",
+        )
     ax.set_xlabel("rod force f = F R0 / (4πκ)")
     ax.set_ylabel("pole separation ℓ / R0")
     p = ds.attrs.get("pressure", "")
@@ -267,14 +286,6 @@ def plot_fig1(ds, insets, png, pdf, dpi):
     fig.savefig(pdf)
     plt.close(fig)
 
-
-#: special rod lengths marked on Fig. 2a when the dataset carries them (attributes): label
-SPECIAL_ELL = {
-    "ell_c_curvature_force_axial": "protrusion ℓ_c (grid)",
-    "ell_branch_point": "branch point",
-    "ell_energy_crossing": "equal energies",
-    "ell_metastable_end": "metastable end",
-}
 
 #: the located special lengths (variable ``located_ell``): colour, line style, marker, label
 LOCATED_STYLE = {
@@ -322,7 +333,7 @@ def draw_located(ax, ds) -> list[str]:
 def _unstable_either(ds):
     """0 where either state is linearly unstable, 1 where both are stable, -1 unknown;
     None if the dataset has no stability information."""
-    names = [f"stable_{init}" for init in ("symmetric", "asymmetric")]
+    names = [f"stable_{init}_state" for init in ("symmetric", "asymmetric")]
     if not all(name in ds for name in names):
         return None
     s, a = (ds[name].values for name in names)
@@ -339,13 +350,7 @@ def plot_fig2a(ds, insets, png, pdf, dpi):
     stability = _unstable_either(ds)
     if stability_segments(ax, ell, de, stability, "k"):
         ax.plot([], [], "k--", lw=0.8, label="dashed: a state linearly unstable")
-    located = draw_located(ax, ds)
-    for k, (key, label) in enumerate(SPECIAL_ELL.items()):
-        x = ds.attrs.get(key)
-        if key in located:  # located: drawn above
-            continue
-        if x is not None and np.isfinite(float(x)):
-            ax.axvline(float(x), color=f"C{k + 2}", ls=":", lw=1.0, label=f"{label} = {x:.3g}")
+    draw_located(ax, ds)
     ax.plot(ell[one], de[one], "o", color=COLOURS["asymmetric"], ms=4, label="one tube found")
     ax.plot(
         ell[~one],
@@ -403,10 +408,11 @@ def plot_fig2c(ds, insets, png, pdf, dpi):
         )
         ax.plot(ell, fa, "-", color=COLOURS[init], lw=1.0, label=f"{init} start, axial")
         _mark_failed(ax, ell, sel["force"].values, sel["status"].values)
-    lc = ds.attrs.get("ell_c_curvature_force_axial")
-    if lc is not None and np.isfinite(lc):
+    lc = ds.attrs.get("ell_protrusion")
+    if lc is not None and np.isfinite(float(lc)):
+        lc = float(lc)
         ax.axvline(lc, color="0.3", ls=":", lw=1.0)
-        ax.text(lc, ax.get_ylim()[1] * 0.97, f" ℓ_c = {lc:.2f}", fontsize=8, va="top")
+        ax.text(lc, ax.get_ylim()[1] * 0.97, f" ℓ_c = {lc:.4f} (located)", fontsize=8, va="top")
     ax.set_xlabel("rod length ℓ / R0")
     ax.set_ylabel("rod force f = F R0 / (4πκ)")
     ax.set_title(
@@ -419,50 +425,57 @@ def plot_fig2c(ds, insets, png, pdf, dpi):
     plt.close(fig)
 
 
-def plot(src: str, png: str, pdf: str, insets, dpi: int = 150) -> None:
-    with xr.open_dataset(src) as ds:
-        ds = ds.load()
+def plot(ds: xr.Dataset, png: str, pdf: str, insets, dpi: int = 150) -> None:
     figure = str(ds.attrs.get("figure", ""))
     drawer = {"1": plot_fig1, "2a": plot_fig2a, "2c": plot_fig2c}[figure]
     drawer(ds, [float(x) for x in insets], png, pdf, dpi)
     log.info("figure %s written to %s and %s", figure, png, pdf)
 
 
-def run(task: str, inputs, outputs, job=None, insets=(), dpi=150) -> None:
-    if task == "fig1_data":
-        fig1_data(job, outputs[0])
-    elif task == "fig2c_data":
-        fig2c_data(job, outputs[0])
-    elif task == "fig2a_data":
-        fig2a_data(job or {}, inputs[0], outputs[0], inputs[1] if len(inputs) > 1 else None)
-    elif task == "plot":
-        plot(inputs[0], outputs[0], outputs[1], insets, dpi)
-    else:
-        raise ValueError(f"unknown task {task!r}")
+def fig1(job, branches_path, out, png, pdf, insets, dpi) -> None:
+    ds = fig1_data(job, _open(branches_path))
+    write_netcdf(ds, out)
+    plot(ds, png, pdf, insets, dpi)
+
+
+def fig2(job, branches_path, out_a, out_c, png_a, pdf_a, png_c, pdf_c, insets, dpi) -> None:
+    a, c = fig2_data(job, _open(branches_path))
+    write_netcdf(a, out_a)
+    write_netcdf(c, out_c)
+    plot(a, png_a, pdf_a, insets, dpi)
+    plot(c, png_c, pdf_c, insets, dpi)
 
 
 def _snakemake_main(smk) -> None:
-    params = smk.params
-    job = dict(params.job) if hasattr(params, "job") else None
-    run(
-        params.task,
-        list(smk.input),
-        [smk.output[0], *list(smk.output)[1:]],
-        job=job,
-        insets=list(getattr(params, "insets", [])),
-        dpi=int(getattr(params, "dpi", 150)),
-    )
+    p, o = smk.params, smk.output
+    job = dict(p.job)
+    if p.task == "fig1":
+        fig1(job, smk.input[0], o.data, o.png, o.pdf, p.insets, p.dpi)
+    else:
+        fig2(
+            job,
+            smk.input[0],
+            o.a_data,
+            o.c_data,
+            o.a_png,
+            o.a_pdf,
+            o.c_png,
+            o.c_pdf,
+            p.insets,
+            p.dpi,
+        )
 
 
 def _cli(argv) -> None:
-    task = argv[0]
-    if task in ("fig1_data", "fig2c_data"):
-        run(task, [], [argv[1]], job=json.loads(argv[2]))
-    elif task == "fig2a_data":
-        run(task, [argv[1]], [argv[2]])
+    task, rest = argv[0], argv[1:]
+    job = json.loads(rest[-1])
+    insets = job.get("insets", [])
+    if task == "fig1":
+        fig1(job, *rest[:4], insets, 150)
+    elif task == "fig2":
+        fig2(job, *rest[:7], insets, 150)
     else:
-        insets = json.loads(argv[4]) if len(argv) > 4 else []
-        run(task, [argv[1]], [argv[2], argv[3]], insets=insets)
+        raise ValueError(f"unknown task {task!r}")
 
 
 if __name__ == "__main__":

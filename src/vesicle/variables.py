@@ -1,0 +1,115 @@
+"""The variables of the result files: one name, one unit and one long name each.
+
+Every Dataset the package writes (branch files, phase datasets, boundary datasets, the
+figure data) takes the ``units`` and ``long_name`` of a variable from :data:`VARIABLES`,
+so that a name means the same quantity in the same unit in every file (the units are
+those of :mod:`vesicle.units`).  Where a family computes a quantity its own way (the rod's
+force from 2 dG/dℓ, the ring's from its multiplier), the variable says how in a
+``comment`` attribute, never in its long name.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from .units import UNITS
+
+__all__ = ["VARIABLES", "attrs", "var"]
+
+#: name -> (key of :data:`vesicle.units.UNITS`, long name)
+VARIABLES: dict[str, tuple[str, str]] = {
+    # coordinates and the parameters of a state
+    "v": ("reduced_volume", "reduced volume v = V/(4 pi R0^3/3)"),
+    "ell": ("length", "rod length (pole separation held by the rod)"),
+    "r": ("length", "ring radius (radius of the parallel held by the ring)"),
+    "s": ("dimensionless", "node index along the meridian"),
+    "init": ("dimensionless", "branch the state is taken from"),
+    "point": ("dimensionless", "index of a state of the branch file"),
+    "c0": ("curvature", "spontaneous curvature C0 R0"),
+    # shape
+    "rho": ("length", "distance from the symmetry axis"),
+    "z": ("length", "height along the symmetry axis"),
+    "pole_distance": ("length", "distance between the poles"),
+    "equator_radius": ("length", "radius at mid-height"),
+    "reduced_volume": ("reduced_volume", "reduced volume v of the state"),
+    "asymmetry": (
+        "dimensionless",
+        "mirror asymmetry: rms node-to-mirror-node distance / pole distance",
+    ),
+    "centroid_offset": (
+        "dimensionless",
+        "(area centroid - mid-plane between the poles) / pole distance",
+    ),
+    "pole_curvature": ("curvature", "mean principal curvature at the poles, (H_0 + H_N)/4"),
+    "c2_equator": ("curvature", "meridional curvature C2 at the ring"),
+    "protrusion": (
+        "curvature",
+        "min C2 from a pole to the widest parallel of its lobe (its zero: l_c)",
+    ),
+    "bulb_radius": ("length", "bulb radius, max rho"),
+    "tube_radius": ("length", "median radius of the tube(s), caps excluded"),
+    "tube_length": ("length", "summed axial length of the thin part(s), rho < max rho / 2"),
+    "tube_radius_sec3": ("length", "Sec. 3 tube radius 2(1 - v^(2/3))/(ell - 2 v^(1/3))"),
+    "rho1": ("length", "radius rho1 of Eq. 15 (node 1 from the pole, mean of both poles)"),
+    "rho2": ("length", "radius rho2 of Eq. 15 (node 2 from the pole, mean of both poles)"),
+    "z1": ("length", "z1 of Eq. (ring2): height of the node k away from the ring"),
+    # energies
+    "energy": ("energy", "bending energy (Eq. 1)"),
+    "free_energy": ("energy", "bending energy + p V/(8 pi) at imposed pressure, else = energy"),
+    # multipliers
+    "sigma": ("tension", "surface tension sigma R0^2/kappa (Lagrange multiplier)"),
+    "pressure": ("pressure", "pressure p = P R0^3/kappa (multiplier or imposed)"),
+    "centre_multiplier": ("velocity", "multiplier that pins the centre (pole imbalance or drift)"),
+    # forces, f = F R0/(4 pi kappa)
+    "force": ("force", "filament force f = F R0/(4 pi kappa)"),
+    "force_multiplier": ("force", "filament force f = F R0/(4 pi kappa), Lagrange multiplier"),
+    "force_energy": ("force", "filament force from the energy along the branch, 2 dG/dx"),
+    "force_eq15": ("force", "rod force from the pole curvature at rho1, rho2, Eq. 15"),
+    "force_axial": ("force", "axial force across the body, first integral of the shape eq."),
+    "force_axial_spread": ("force", "max - min of the axial force over the body"),
+    "force_ring2": ("force", "ring force of Eq. (ring2) as printed (one side; estimates f/2)"),
+    "force_kink": ("force", "ring force from the jump of dH/ds across the ring"),
+    # stability
+    "growth_rate": ("rate", "largest growth rate of all modes"),
+    "growth_rate_symmetric": ("rate", "largest growth rate of the mirror-symmetric modes"),
+    "growth_rate_antisymmetric": ("rate", "largest growth rate of the mirror-antisymmetric modes"),
+    "stable": ("dimensionless", "linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
+    "stable_symmetric": ("dimensionless", "linear stability, mirror-symmetric modes only"),
+    # labels
+    "status": ("dimensionless", "status of the point"),
+    "morphology": ("dimensionless", "morphology of the shape"),
+    "branch": ("dimensionless", "shape class: prolate if the pole curvature (H_0+H_N)/4 exceeds 1"),
+    "n_protrusions": ("dimensionless", "number of tubes (-1: unknown)"),
+    "one_tube_source": ("dimensionless", "where the state of the asymmetric init comes from"),
+    "one_tube_branch": ("dimensionless", "1 if the state comes from the one-tube continuation"),
+    # numerics of a point
+    "residual": ("velocity", "final max |v_n|, the steady-state residual"),
+    "steps": ("dimensionless", "Newton iterations of the last solve"),
+    "substeps": ("dimensionless", "continuation points from the previous grid point to this one"),
+    "wall_time": ("seconds", "wall-clock time of the point"),
+    "sim_time": ("time", "simulated (pseudo-)time of the solve (0: Newton)"),
+    # branch files
+    "source": ("dimensionless", "branch of the branch file the state lies on"),
+    "kind": ("dimensionless", "what the state is: a step of the engine, a target, a special point"),
+    "name": ("dimensionless", "test function of a located zero ('' otherwise)"),
+    "locate_status": ("dimensionless", "located, discontinuous or not_located ('' for a step)"),
+    "segment": (
+        "dimensionless",
+        "folds passed from the start of the branch (negative: lower side)",
+    ),
+    "arclength": ("dimensionless", "continuation arclength from the start of the branch"),
+    "tangent_lam": ("dimensionless", "d(parameter)/d(arclength) along the branch"),
+    "message": ("dimensionless", "why a point is what it is ('' if nothing to say)"),
+}
+
+
+def attrs(name: str, **extra) -> dict:
+    """The ``units`` and ``long_name`` of ``name`` (and ``extra``, e.g. a comment)."""
+    units, long_name = VARIABLES[name]
+    return {"units": UNITS[units], "long_name": long_name, **extra}
+
+
+def var(name: str, data, dims, **extra) -> xr.Variable:
+    """The variable ``name`` with its attributes from :data:`VARIABLES`."""
+    return xr.Variable(dims, np.asarray(data), attrs(name, **extra))

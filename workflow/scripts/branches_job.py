@@ -1,0 +1,45 @@
+"""One branch job: the branch file of one family at one v (or pressure).
+
+Called by the ``branches`` rule (``snakemake.params.job``: family, v or pressure, N, tol,
+the targets and the wall budget; ``snakemake.config["dask"]``: where it runs).  The
+computation (:func:`vesicle.sweep.compute_branches`) is submitted through Dask, locally or
+to a ``dask.distributed`` scheduler; a computation that fails is written as a failed
+branch file with its message, so that the grids and the boundaries record the failure
+and go on.
+"""
+
+import json
+import logging
+
+from vesicle import sweep
+from vesicle.io import logged, write_netcdf
+
+
+def main(smk) -> None:
+    job = dict(smk.params.job)
+    dask_cfg = smk.config["dask"]
+    logging.info("job %s: %s", smk.output[0], json.dumps(job))
+    options = {"n": job["n"], "tol": job["tol"], "max_wall": job["max_wall"]}
+    if job.get("pressure") is not None:
+        options["pressure"] = job["pressure"]
+    task = sweep.BranchTask(
+        job["family"],
+        job["v"],
+        tuple(job["targets"]),
+        tuple(sorted(options.items())),
+    )
+    (ds,) = sweep.run_branches(
+        [task],
+        scheduler_address=dask_cfg["scheduler_address"],
+        scheduler=dask_cfg["scheduler"],
+        workers=dask_cfg["workers"],
+    )
+    ds.attrs["job"] = json.dumps(job)
+    write_netcdf(ds, smk.output[0])
+    logging.info("%s: %s", smk.output[0], sweep.describe(ds))
+
+
+if __name__ == "__main__":
+    smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
+    with logged(smk.log[0], "branch job"):
+        main(smk)

@@ -1,0 +1,81 @@
+"""The grid dataset and the located boundaries of one family, read from its branch files.
+
+Called by the ``phase_data`` rule: the branch files of the sweep's v give, at each grid
+point, the state each init follows (:func:`vesicle.sweep.grid_piece`), joined into
+``results/<family>_phase.nc`` with the phase-diagram quantities
+(:func:`vesicle.sweep.derive`, the special points of :mod:`vesicle.special_points`); the
+branch files of the boundaries' v give ``results/<family>_boundaries.nc``
+(:func:`vesicle.boundary_curves.from_branches`).  Nothing is solved here but a grid value
+a branch file does not store (one corrector solve from its nearest state).
+"""
+
+import logging
+
+import xarray as xr
+
+from vesicle import boundary_curves, sweep
+from vesicle.io import logged, provenance, write_netcdf
+
+
+def _open(path):
+    with xr.open_dataset(path) as ds:
+        return ds.load()
+
+
+def main(smk) -> None:
+    job = dict(smk.params.job)
+    family = job["family"]
+    grid = sweep.grid_from_spec(job["grid"])
+    files = {path: _open(path) for path in {*smk.input.sweep, *smk.input.boundaries}}
+    sweep_files = [files[p] for p in smk.input.sweep]
+    pieces = [sweep.grid_piece(family, f, grid, job["inits"]) for f in sweep_files]
+    ds = sweep.assemble(pieces, family)
+    points = {float(f.attrs["v"]): sweep.special_points_of(family, f) for f in sweep_files}
+    ds = sweep.derive(ds, family, points)
+    summary = sweep.summarize(ds)
+    ds.attrs.update(
+        sweep.sweep_attrs(
+            family,
+            job["n"],
+            job["tol"],
+            job["max_wall"],
+            summary=summary,
+            config=smk.config,
+            branch_files=list(smk.input.sweep),
+        )
+    )
+    ds.attrs["description"] = (
+        f"{family} phase diagram of Shibuya, Saito and Hyuga (2000): the states of the "
+        f"branch files of each v at the grid of {sweep.FAMILIES[family].parameter}; "
+        "status flags per point"
+    )
+    write_netcdf(ds, smk.output.phase)
+    logging.info(sweep.format_summary(summary, f"{family} phase"))
+
+    bounds = [boundary_curves.from_branches(family, files[p]) for p in smk.input.boundaries]
+    located = boundary_curves.assemble(bounds, family)
+    located.attrs.update(
+        provenance(
+            family=family,
+            method=f"vesicle.special_points of vesicle.{family}_branches.compute",
+            N=job["boundary_n"],
+            tol=job["tol"],
+            max_wall=job["max_wall"],
+            branch_files=list(smk.input.boundaries),
+        )
+    )
+    write_netcdf(located, smk.output.boundaries)
+    codes = located["status"].values
+    logging.info(
+        "%s boundaries: %d volumes, %d located, %d failed",
+        family,
+        codes.size,
+        int((codes == 0).sum()),
+        int((codes == 1).sum()),
+    )
+
+
+if __name__ == "__main__":
+    smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
+    with logged(smk.log[0], "phase data job"):
+        main(smk)
