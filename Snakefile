@@ -1,15 +1,24 @@
 # Shibuya, Saito and Hyuga (2000): vesicles with filaments and impurities.
 #   snakemake -j 2                                   default run (config/config.yaml)
 #   snakemake -j 2 --configfile config/paper.yaml    the paper's resolution
+#   snakemake -j 2 --directory .test                 the test config
+#   snakemake results/settings.json -j 1             what a config runs
 #   snakemake --report report.html                   figures and captions
-# See docs/pipeline.md.
+# See docs/pipeline.md and config/README.md.
 
 from snakemake.utils import min_version, validate
 
 min_version("8.0")
 
 
-configfile: "config/config.yaml"
+# The config of a run: the files given with --configfile (merged in their order, as asked),
+# or else config/config.yaml of the working directory (`--directory .test` runs
+# .test/config/config.yaml), never config/config.yaml under another file. Every key the
+# config leaves out gets its default from the schema, and from nowhere else
+# (config/README.md).
+if not workflow.overwrite_configfiles:
+
+    configfile: "config/config.yaml"
 
 
 validate(config, schema="workflow/schemas/config.schema.yaml")
@@ -35,6 +44,20 @@ rule all:
     default_target: True
     input:
         TARGETS,
+
+
+# `snakemake results/settings.json -j 1 [--configfile ...]`: what this config runs
+# (run_settings in common.smk; config/README.md)
+rule settings:
+    localrule: True
+    output:
+        "results/settings.json",
+    log:
+        "logs/settings.log",
+    params:
+        settings=run_settings(),
+    run:
+        write_settings(params.settings, output[0], log[0])
 
 
 onsuccess:

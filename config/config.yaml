@@ -1,5 +1,21 @@
 # Default run: the phase diagrams of Secs. 3-4 on coarse grids (a few minutes on 2 cores:
-# `snakemake -j 2`). Every key is described in workflow/schemas/config.schema.yaml.
+# `snakemake -j 2`, which reads this file when no --configfile is given). Every key is
+# described in config/README.md; a key this file leaves out takes the schema's default.
+#
+# What each family of jobs runs with this file (the schema's defaults and nulls resolved;
+# `snakemake results/settings.json -j 1` writes it, tests/test_config.py checks it):
+# runs:
+#   rod:              {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
+#                      ell: {start: 2.0, stop: 6.0, step: 0.25}, inits: [symmetric, asymmetric]}
+#   ring:             {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
+#                      r: {start: 0.05, stop: 1.4, step: 0.05}, inits: [prolate, oblate]}
+#   boundaries.rod:   {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05}}
+#   boundaries.ring:  {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.025}}
+#   rod_figures.fig1: {N: 96, tol: 1.0e-8, ell: {start: 2.0, stop: 5.0, step: 0.1}}
+#   rod_figures.fig2: {N: 96, tol: 1.0e-8, v: 0.7, ell: {start: 3.6, stop: 7.0, step: 0.1}}
+#   ring_figures:     {N: 64, tol: 1.0e-8, v: 0.7, r: {start: 0.02, stop: 1.3, step: 0.02},
+#                      extra_r: [1.305, 1.31, 1.315, 1.318]}
+#   impurity:         {n: 64, rtol: 1.0e-3, t_end: 1.0, n_frames: 121, fig4_n: 32}
 N: 64
 tol: 1.0e-8
 max_wall_per_point: 30.0
@@ -51,6 +67,7 @@ figures:
   dpi: 150
   shape_size: 0.09
 
+# Figs. 1-9: the schema's defaults (rod figures at the rod sweep's N, ring figures at N)
 rod_figures: {}
 ring_figures: {}
 impurity: {}

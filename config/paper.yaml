@@ -1,5 +1,24 @@
-# The paper's resolution, N = 120, on finer grids (under an hour on 2 cores:
-# `snakemake -j 2 --configfile config/paper.yaml`). Keys as in config/config.yaml.
+# The paper's resolution, N = 120 everywhere (the sweeps, the located boundaries, Figs. 1-3,
+# the runs of Figs. 5-9; Fig. 4 is Eq. 26, the growth rates measured on it are at N = 64),
+# on finer grids (under an hour on 2 cores: `snakemake -j 2 --configfile config/paper.yaml`).
+# Every key is described in config/README.md; a key this file leaves out takes the
+# schema's default, never a value of config/config.yaml.
+#
+# What each family of jobs runs with this file (the schema's defaults and nulls resolved;
+# `snakemake results/settings.json -j 1 --configfile config/paper.yaml` writes it,
+# tests/test_config.py checks it):
+# runs:
+#   rod:              {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
+#                      ell: {start: 2.0, stop: 7.0, step: 0.1}, inits: [symmetric, asymmetric]}
+#   ring:             {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
+#                      r: {start: 0.02, stop: 1.4, step: 0.02}, inits: [prolate, oblate]}
+#   boundaries.rod:   {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025}}
+#   boundaries.ring:  {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025}}
+#   rod_figures.fig1: {N: 120, tol: 1.0e-8, ell: {start: 2.0, stop: 5.0, step: 0.1}}
+#   rod_figures.fig2: {N: 120, tol: 1.0e-8, v: 0.7, ell: {start: 3.6, stop: 7.0, step: 0.1}}
+#   ring_figures:     {N: 120, tol: 1.0e-8, v: 0.7, r: {start: 0.02, stop: 1.3, step: 0.02},
+#                      extra_r: [1.305, 1.31, 1.315, 1.318]}
+#   impurity:         {n: 120, rtol: 1.0e-3, t_end: 1.0, n_frames: 201, fig4_n: 64}
 N: 120
 tol: 1.0e-8
 max_wall_per_point: 60.0
@@ -47,8 +66,8 @@ figures:
   dpi: 200
   shape_size: 0.08
 
-# Figs. 1-3 at the paper's N (defaults of workflow/rules/rod.smk and ring.smk otherwise)
+# Figs. 1-3 at the paper's N (the schema's settings otherwise)
 rod_figures: {N: 120}
 ring_figures: {N: 120}
-# Figs. 4-9 at the paper's N (the default config uses N = 64)
+# the runs of Figs. 5-9 at the paper's N (the schema's default is N = 64)
 impurity: {n: 120, t_end: 1.0, n_frames: 201, fig4_n: 64}

@@ -279,14 +279,14 @@ def test_phase_figures_draw_the_located_curves(fake_rod, tmp_path):
 
 
 def _config(**boundaries_section):
-    cfg = yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
+    cfg = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
     cfg["boundaries"] = boundaries_section
     return cfg
 
 
 def test_config_files_pass():
-    for name in ("config.yaml", "paper.yaml", "test.yaml"):
-        cfg = yaml.safe_load((ROOT / "config" / name).read_text())
+    for name in ("config/config.yaml", "config/paper.yaml", ".test/config/config.yaml"):
+        cfg = yaml.safe_load((ROOT / name).read_text())
         assert "rod" in cfg["boundaries"] and "ring" in cfg["boundaries"], name
         validate_config(cfg)
 
@@ -338,7 +338,7 @@ def _snakemake(workdir, *args, timeout=600):
 
 def test_the_figures_depend_on_the_boundaries(tmp_path, job_counts):
     config = tmp_path / "test.yaml"
-    shutil.copy(ROOT / "config" / "test.yaml", config)
+    shutil.copy(ROOT / ".test" / "config" / "config.yaml", config)
     proc = _snakemake(
         tmp_path,
         "-n",
@@ -355,7 +355,7 @@ def test_the_figures_depend_on_the_boundaries(tmp_path, job_counts):
 
 def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
     """Real ring jobs at two volumes, then a third v: one new job, the others untouched."""
-    cfg = yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
+    cfg = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
     cfg["boundaries"]["ring"] = {"v": [0.7, 0.85], "N": 24, "tol": 1e-7, "max_wall": 60.0}
     config = tmp_path / "one.yaml"
     config.write_text(yaml.safe_dump(cfg))

@@ -1,12 +1,21 @@
-"""Checks of a workflow config (vesicle.config.validate_config), with and without Snakemake.
+"""Checks of a workflow config (vesicle.config.validate_config), with and without Snakemake,
+and what a config runs.
 
 Every bad config is refused with the key path and the reason; the shipped configs pass;
 the module's constants are those of the solvers; and ``snakemake -n`` stops on a bad config
 at parse time, before any job.
+
+What a config runs is read from Snakemake itself: the Snakefile's ``settings`` job, run on
+the config as Snakemake loads and merges it, writes the N, grids, inits and tolerances
+that every family of jobs gets.  Each shipped config's header states them (``runs:``),
+config/README.md states those of a config that names no key, and its key table the
+schema's defaults; the tests hold them against each other.
 """
 
 import copy
+import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -23,12 +32,15 @@ from vesicle.config import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-TEST_CONFIG = ROOT / "config" / "test.yaml"
+TEST_CONFIG = ROOT / ".test" / "config" / "config.yaml"
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+CONFIG_README = ROOT / "config" / "README.md"
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile")]
 
 
 def _config(**changes):
-    """config/test.yaml with ``changes``: keys are paths with '__' between the parts."""
+    """The test config (.test/config/config.yaml) with ``changes``: keys are paths with
+    '__' between the parts."""
     cfg = yaml.safe_load(TEST_CONFIG.read_text())
     for key, value in changes.items():
         *parents, last = key.split("__")
@@ -45,9 +57,11 @@ def _problems(cfg):
     return err.value
 
 
-@pytest.mark.parametrize("name", ["config.yaml", "paper.yaml", "test.yaml"])
-def test_shipped_configs_pass(name):
-    validate_config(yaml.safe_load((ROOT / "config" / name).read_text()))
+@pytest.mark.parametrize(
+    "path", ["config/config.yaml", "config/paper.yaml", ".test/config/config.yaml"]
+)
+def test_shipped_configs_pass(path):
+    validate_config(yaml.safe_load((ROOT / path).read_text()))
 
 
 def test_missing_sections_are_not_checked():
@@ -222,3 +236,152 @@ def test_snakemake_refuses_a_bad_config_before_any_job(tmp_path):
     assert "phase_branch" not in message, message  # no job was planned
     assert not (tmp_path / "results").exists()
     assert not (tmp_path / "logs").exists()
+
+
+# --------------------------------------------------------------------------- what a config runs
+
+
+def stated_runs(text: str) -> dict:
+    """The ``runs:`` block of a config's header (comment lines ``# runs:`` and ``#   ...``)
+    or of a ``yaml`` block of config/README.md, as a mapping."""
+    lines = [line[2:] if line.startswith("# ") else line for line in text.splitlines()]
+    start = lines.index("runs:")
+    block = []
+    for line in lines[start + 1 :]:
+        if not line.startswith("  "):
+            break
+        block.append(line)
+    return yaml.safe_load("\n".join(block))
+
+
+def run_settings(workdir: Path, *configfiles: Path) -> dict:
+    """What Snakemake runs: the output of the Snakefile's ``settings`` job run in
+    ``workdir`` with ``configfiles`` (none: the run's own config/config.yaml), the config
+    files read (``config_files``) and every family's settings (``runs``)."""
+    pytest.importorskip("snakemake")
+    cmd = [*SNAKEMAKE, "--directory", str(workdir), "-j", "1", "results/settings.json"]
+    if configfiles:
+        cmd += ["--configfile", *map(str, configfiles)]
+    proc = subprocess.run(
+        cmd, cwd=workdir, capture_output=True, text=True, timeout=300, env=os.environ.copy()
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return json.loads((workdir / "results" / "settings.json").read_text())
+
+
+def _same(value):
+    """A stated or effective value in one spelling: a grid as its values (rounded as the
+    jobs round them), a number as a float."""
+    from vesicle.sweep import grid_from_spec
+
+    if isinstance(value, dict) and set(value) == {"start", "stop", "step"}:
+        return tuple(grid_from_spec(value).tolist())
+    if isinstance(value, list) and all(isinstance(x, int | float) for x in value):
+        return tuple(round(float(x), 10) for x in value)
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def assert_runs(effective: dict, stated: dict, name: str) -> None:
+    """Every family's effective settings are those ``stated``, key for key."""
+    assert sorted(stated) == sorted(effective), f"{name}: families {sorted(stated)}"
+    for family, values in effective.items():
+        assert sorted(stated[family]) == sorted(values), f"{name}: keys of {family}"
+        for key, value in values.items():
+            assert _same(stated[family][key]) == _same(value), (
+                f"{name}: {family}.{key}: the header states {stated[family][key]}, "
+                f"the jobs get {value}"
+            )
+
+
+@pytest.fixture
+def workdir(tmp_path):
+    """A working directory holding a copy of config/: a run that read config/config.yaml
+    besides the config it was given would show it."""
+    shutil.copytree(ROOT / "config", tmp_path / "config")
+    return tmp_path
+
+
+def test_the_default_run_runs_what_config_yaml_states(workdir):
+    """`snakemake -j 2` reads config/config.yaml of the working directory, and only it."""
+    stated = stated_runs((ROOT / "config" / "config.yaml").read_text())
+    got = run_settings(workdir)
+    assert got["config_files"] == ["config/config.yaml"]
+    assert_runs(got["runs"], stated, "config/config.yaml")
+
+
+def test_the_paper_config_runs_what_it_states(workdir):
+    """N = 120 everywhere, the rod included: config/config.yaml's rod.N is not merged in."""
+    stated = stated_runs((ROOT / "config" / "paper.yaml").read_text())
+    paper = workdir / "config" / "paper.yaml"
+    got = run_settings(workdir, paper)
+    assert got["config_files"] == [str(paper)]
+    assert_runs(got["runs"], stated, "config/paper.yaml")
+
+
+def test_the_test_config_runs_what_it_states(tmp_path):
+    """The template's way: `snakemake --directory .test` reads .test/config/config.yaml."""
+    shutil.copytree(ROOT / ".test", tmp_path / ".test")
+    stated = stated_runs(TEST_CONFIG.read_text())
+    got = run_settings(tmp_path / ".test")
+    assert got["config_files"] == ["config/config.yaml"]  # that of the working directory
+    assert_runs(got["runs"], stated, ".test/config/config.yaml")
+
+
+def test_a_config_of_ones_own_gets_the_documented_defaults(workdir):
+    """A config naming only rod.ell runs every other setting at the defaults that
+    config/README.md states, never at a shipped config's values."""
+    mine = workdir / "mine.yaml"
+    ell = {"start": 4.0, "stop": 4.2, "step": 0.1}
+    mine.write_text(yaml.safe_dump({"rod": {"ell": ell}}))
+    got = run_settings(workdir, mine)
+    assert got["config_files"] == [str(mine)]
+    stated = stated_runs(CONFIG_README.read_text())
+    default_run = stated_runs((ROOT / "config" / "config.yaml").read_text())
+    assert stated["rod"]["N"] != default_run["rod"]["N"]  # so that a merge would show
+    stated["rod"]["ell"] = ell
+    assert_runs(got["runs"], stated, "a config naming only rod.ell")
+
+
+def _schema_paths(schema: dict, node: dict, prefix: str = "") -> list[str]:
+    """The key path of every property of the schema (through $ref and allOf)."""
+    paths = []
+    parts = [node, *node.get("allOf", [])]
+    for part in list(parts):
+        if "$ref" in part:
+            parts.append(schema["$defs"][part["$ref"].rsplit("/", 1)[-1]])
+    for part in parts:
+        for key, sub in part.get("properties", {}).items():
+            path = f"{prefix}{key}"
+            paths.append(path)
+            paths += _schema_paths(schema, sub, f"{path}.")
+    return paths
+
+
+def _readme_keys() -> dict:
+    """``{key path: default}`` of the key tables of config/README.md."""
+    keys = {}
+    for line in CONFIG_README.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
+        if len(cells) == 3 and cells[0].startswith("`") and cells[1].startswith("`"):
+            keys[cells[0].strip("`")] = yaml.safe_load(cells[1].strip("`"))
+    return keys
+
+
+def test_the_readme_describes_every_key_with_the_schemas_default():
+    validate = pytest.importorskip("snakemake.utils").validate
+    defaults: dict = {}
+    validate(defaults, str(SCHEMA))
+    keys = _readme_keys()
+    schema = yaml.safe_load(SCHEMA.read_text())
+    for path in _schema_paths(schema, schema):
+        covered = path in keys or any(
+            path.startswith(f"{k}.") or k.startswith(f"{path}.") for k in keys
+        )
+        assert covered, f"config/README.md does not describe {path}"
+    for path, stated in keys.items():
+        value = defaults
+        for part in path.split("."):
+            value = value[part]
+        assert stated == value, f"{path}: config/README.md states {stated}, the schema {value}"

@@ -195,7 +195,7 @@ def _dry_run(tmp_path, cfg, *targets):
 
 @pytest.fixture
 def test_config():
-    return yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
+    return yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
 
 
 def test_fig3a_depends_on_the_whole_branches(tmp_path, test_config, job_counts):

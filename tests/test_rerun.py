@@ -18,7 +18,7 @@ import xarray as xr
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile")]
 TARGET = "results/rod_phase.nc"
-CONFIG = ROOT / "config" / "test.yaml"
+CONFIG = ROOT / ".test" / "config" / "config.yaml"
 # attributes that legitimately differ between runs
 VOLATILE_ATTRS = ("summary", "history", "date_created")
 

@@ -4,10 +4,11 @@ The sweep layer is tested with stand-in branch solvers (the physics is tested el
 failures are recorded and the sweep goes on, infeasible ring radii are not computed, the
 pieces assemble into a self-describing file, the phase boundaries are read correctly.
 
-The workflow: ``snakemake --lint``, a dry run, a real run of config/test.yaml in a
-temporary directory (the repository's results/ is never touched), the report of that run
-(and that the ``workflow`` extra installs what the report needs), the schema refusing a
-typo or a wrong type before any job runs, and a new v that reruns only its own job.
+The workflow: ``snakemake --lint``, a dry run, a real run of the test config
+(.test/config/config.yaml) in a temporary directory (the repository's results/ is never
+touched), the report of that run (and that the ``workflow`` extra installs what the report
+needs), the schema refusing a typo or a wrong type before any job runs, and a new v that
+reruns only its own job.
 """
 
 import importlib.util
@@ -34,7 +35,9 @@ if importlib.util.find_spec("vesicle") is None:
 from vesicle import limits, sweep  # noqa: E402
 from vesicle.io import STATUS_FLAGS, status_attrs, status_code, write_netcdf  # noqa: E402
 
-TEST_CONFIG = ROOT / "config" / "test.yaml"
+TEST_CONFIG = ROOT / ".test" / "config" / "config.yaml"
+#: the configs the repository ships: the default run, the paper's, the test config
+SHIPPED_CONFIGS = ("config/config.yaml", "config/paper.yaml", ".test/config/config.yaml")
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile")]
 MORPHOLOGY = "free elongated symmetric_protrusions asymmetric_protrusion"
@@ -231,10 +234,10 @@ def test_lint(tmp_path):
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
-@pytest.mark.parametrize("name", ["config.yaml", "paper.yaml", "test.yaml"])
-def test_dry_run(tmp_path, name):
-    config = yaml.safe_load((ROOT / "config" / name).read_text())
-    proc = _snakemake(tmp_path, "-n", "--configfile", str(ROOT / "config" / name))
+@pytest.mark.parametrize("path", [*SHIPPED_CONFIGS])
+def test_dry_run(tmp_path, path):
+    config = yaml.safe_load((ROOT / path).read_text())
+    proc = _snakemake(tmp_path, "-n", "--configfile", str(ROOT / path))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     jobs = _jobs(proc.stdout + proc.stderr)
     branches = sorted(out for rule, out in jobs if rule == "phase_branch")
@@ -289,7 +292,7 @@ def test_schema_rejects_a_typo_before_any_job_runs(tmp_path):
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    """A real run of config/test.yaml, in a temporary directory."""
+    """A real run of the test config, in a temporary directory."""
     if not _solvers_available():
         pytest.skip("vesicle.rod / vesicle.ring are not available")
     workdir = tmp_path_factory.mktemp("workflow")

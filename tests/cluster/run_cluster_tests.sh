@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Run the workflow's test configuration (config/test.yaml) three ways and check that the
+# Run the workflow's test configuration (.test/config/config.yaml) three ways and check that the
 # results agree:
 #   1. through a real single-node SLURM cluster (munged, slurmctld, slurmd) with the
 #      profile profiles/slurm (snakemake-executor-plugin-slurm);
@@ -266,7 +266,7 @@ fi
 # point high enough that a busy machine cannot cut a point short (a point cut short ends
 # as not_converged and the branch continues from it, so the results would depend on the
 # load rather than on where the jobs ran). MAX_WALL_PER_POINT= keeps the test config's.
-CONFIGS=("$ROOT/config/test.yaml")
+CONFIGS=("$ROOT/.test/config/config.yaml")
 if [[ -n ${MAX_WALL_PER_POINT-120} ]]; then
     printf 'max_wall_per_point: %s\n' "${MAX_WALL_PER_POINT-120}" >"$TMP/budget.yaml"
     CONFIGS+=("$TMP/budget.yaml")

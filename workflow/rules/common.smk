@@ -1,12 +1,15 @@
 # Shared helpers of the workflow: the checks of the config beyond its schema, the
 # parameter spaces of the sweeps, the per-job parameters, and the environment of the jobs.
-# No rules here.
+# No rules here.  Every setting is read from the validated config, whose defaults the
+# schema filled in (workflow/schemas/config.schema.yaml, the one place of the defaults):
+# a null is resolved here as the schema states (the sweep's N, the top-level tol, ...).
 
 import importlib.util
 import json
 import os
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 from snakemake.exceptions import WorkflowError
@@ -38,6 +41,12 @@ SWEEP_FAMILIES = ("rod", "ring")
 SWEEP_GRID = {"rod": "ell", "ring": "r"}
 
 
+def setting(value, fallback):
+    """A setting whose null means another one (the schema states which): ``fallback`` if
+    ``value`` is None."""
+    return fallback if value is None else value
+
+
 def sweep_space(family):
     """Paramspace of the reduced volumes of a sweep: one job and one file per v."""
     values = [float(v) for v in config[family]["v"]]
@@ -67,8 +76,7 @@ def canonical_grid(spec):
 
 def sweep_n(family):
     """Grid intervals of the sweep of ``family``: its own N, or the top-level one if null."""
-    n = config[family].get("N")
-    return int(config["N"] if n is None else n)
+    return int(setting(config[family]["N"], config["N"]))
 
 
 def sweep_job_params(wildcards):
@@ -113,17 +121,12 @@ def figure_params(family):
 
 
 # The located boundaries (boundaries.smk): their own v grid per family, one job per v.
-BOUNDARY_DEFAULTS = {"max_wall": 300.0}
-
-
 def boundary_setting(family, key):
-    """A setting of the boundaries of ``family``, the sweep's or the top-level one if null."""
-    section = (config.get("boundaries") or {}).get(family) or {}
-    value = section.get(key)
-    if value is not None:
-        return value
+    """A setting of the boundaries of ``family``; v, N and tol null: the sweep's v and N,
+    the top-level tol."""
+    value = config["boundaries"][family][key]
     fallback = {"v": config[family]["v"], "N": sweep_n(family), "tol": config["tol"]}
-    return fallback[key] if key in fallback else BOUNDARY_DEFAULTS[key]
+    return setting(value, fallback.get(key))
 
 
 def boundary_space(family):
@@ -153,6 +156,56 @@ def boundary_job_params(wildcards):
         "tol": float(boundary_setting(family, "tol")),
         "max_wall": float(boundary_setting(family, "max_wall")),
     }
+
+
+def run_settings():
+    """What this config runs (results/settings.json of the Snakefile): the config files
+    read (``config_files``) and, under ``runs``, every family's N, grids, initial shapes and
+    tolerances, from the parameters the rules give their jobs (the files as Snakemake
+    merged them, the schema's defaults, the nulls resolved).  Called once every rule file
+    is included (it reads their settings); each shipped config states ``runs`` in its
+    header (tests/test_config.py)."""
+    settings = {}
+    for family in SWEEP_FAMILIES:
+        grid = SWEEP_GRID[family]
+        settings[family] = {
+            "N": sweep_n(family),
+            "tol": float(config["tol"]),
+            "v": [float(v) for v in config[family]["v"]],
+            grid: canonical_grid(config[family][grid]),
+            "inits": list(config[family]["inits"]),
+        }
+        settings[f"boundaries.{family}"] = {
+            "N": int(boundary_setting(family, "N")),
+            "tol": float(boundary_setting(family, "tol")),
+            "v": [float(v) for v in boundary_setting(family, "v")],
+        }
+    for fig, job in ROD_JOBS.items():
+        settings[f"rod_figures.{fig}"] = {
+            "N": job["n"],
+            "tol": job["tol"],
+            **({"v": job["v"]} if "v" in job else {}),
+            "ell": canonical_grid(job["ell"]),
+        }
+    ring_fig = ring_fig_data_params()
+    settings["ring_figures"] = {
+        "N": ring_fig["n"],
+        "tol": ring_fig["tol"],
+        "v": ring_fig["v"],
+        "r": canonical_grid(ring_fig["r"]),
+        "extra_r": ring_fig["extra_r"],
+    }
+    settings["impurity"] = {
+        key: IMPURITY_SET[key] for key in ("n", "rtol", "t_end", "n_frames", "fig4_n")
+    }
+    return {"config_files": [str(p) for p in workflow.configfiles], "runs": settings}
+
+
+def write_settings(settings, path, log_path):
+    """The ``settings`` job: :func:`run_settings` as JSON into ``path``, the config files
+    into the log."""
+    Path(path).write_text(json.dumps(settings, indent=1) + "\n")
+    Path(log_path).write_text(f"config files read: {settings['config_files']}\n")
 
 
 # Local Dask workers run inside the job, so the job reserves them; a distributed cluster

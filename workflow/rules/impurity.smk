@@ -3,54 +3,14 @@
 # file per figure), each drawn as shapes at three times and as a kymograph, and one
 # summary of the five runs.
 #
-# Settings: config["impurity"] (all optional; defaults below, the paper's setting in
-# docs/impurities.md):
-#   n            grid intervals (default 64; the paper used 120)
-#   t_end        simulated time of every run (default 1.0, in eta R0^4/kappa)
-#   n_frames     frames stored, t = 0 and geometric in [1e-3 t_end, t_end] (default 121)
-#   seed         seed of the random Legendre amplitudes of phi (default 0)
-#   l_noise      largest l of the noise (default 32)
-#   amplitude    bound of the uniform noise amplitudes (default 1e-3)
-#   rtol         local error tolerance of the adaptive integrator (default 1e-3)
-#   max_wall     wall-clock budget of one run, seconds (default 3600)
-#   snapshots    three times for the shape figures, or null: the early stage, the
-#                geometric mean of early and end, and t_end (default null)
-#   fig4_n       N of the simulated growth rates drawn on Fig. 4, or 0 for none (default 32)
-#   fig4_l_max   largest l drawn on Fig. 4 (default 10)
-#   runs         {figN: {b, a2, a4, lam, d, c0, p}} to override the parameter sets
+# Settings: config["impurity"] (defaults: workflow/schemas/config.schema.yaml; the
+# paper's setting in docs/impurities.md; config/README.md): n, t_end, n_frames, seed,
+# l_noise, amplitude, rtol, max_wall, snapshots (null: automatic), fig4_n (0: no
+# simulated rates on Fig. 4), fig4_l_max, and runs: the parameter sets {b, a2, a4, lam,
+# d, c0, p} of Figs. 5-9 (and of any other figure name given).
 
-IMPURITY = config.get("impurity", {}) or {}
-
-# The parameter sets of Figs. 5-9 (REFERENCE.md; a4 = 1, d = 1, c0 = 0 in all).
-IMPURITY_RUNS = {
-    "fig5": {"b": 0.1, "a2": -1.0, "a4": 1.0, "lam": 3.0, "d": 1.0, "c0": 0.0, "p": 0.0},
-    "fig6": {"b": 0.1, "a2": 1.0, "a4": 1.0, "lam": 3.0, "d": 1.0, "c0": 0.0, "p": 0.0},
-    "fig7": {"b": 0.1, "a2": 1.0, "a4": 1.0, "lam": 2.5, "d": 1.0, "c0": 0.0, "p": 0.0},
-    "fig8": {"b": 0.05, "a2": 1.0, "a4": 1.0, "lam": 3.0, "d": 1.0, "c0": 0.0, "p": 0.0},
-    "fig9": {"b": 0.1, "a2": 1.0, "a4": 1.0, "lam": 3.0, "d": 1.0, "c0": 0.0, "p": -40.0},
-}
-for _fig, _prm in (IMPURITY.get("runs") or {}).items():
-    IMPURITY_RUNS[_fig] = {**IMPURITY_RUNS.get(_fig, IMPURITY_RUNS["fig6"]), **_prm}
-
-IMPURITY_DEFAULTS = {
-    "n": 64,
-    "t_end": 1.0,
-    "n_frames": 121,
-    "seed": 0,
-    "l_noise": 32,
-    "amplitude": 1.0e-3,
-    "rtol": 1.0e-3,
-    "max_wall": 3600.0,
-    "snapshots": None,
-    "fig4_n": 32,
-    "fig4_l_max": 10,
-}
-
-
-# the settings in use: the config's value where given, else the default
-IMPURITY_SET = {
-    k: (v if IMPURITY.get(k) is None else IMPURITY[k]) for k, v in IMPURITY_DEFAULTS.items()
-}
+IMPURITY_SET = config["impurity"]
+IMPURITY_RUNS = {fig: dict(prm) for fig, prm in IMPURITY_SET["runs"].items()}
 _RUN_KEYS = ("n", "t_end", "n_frames", "seed", "l_noise", "amplitude", "rtol", "max_wall")
 # what each run depends on: its parameter set and the run settings only
 IMPURITY_JOBS = {
@@ -61,7 +21,7 @@ IMPURITY_PLOTS = {
     fig: {
         "figure": fig,
         "snapshots": IMPURITY_SET["snapshots"],
-        "dpi": config.get("figures", {}).get("dpi", 150),
+        "dpi": config["figures"]["dpi"],
     }
     for fig in IMPURITY_RUNS
 }
@@ -91,7 +51,7 @@ rule impurity_fig4:
         job={
             "n": IMPURITY_SET["fig4_n"],
             "l_max": IMPURITY_SET["fig4_l_max"],
-            "dpi": config.get("figures", {}).get("dpi", 150),
+            "dpi": config["figures"]["dpi"],
         },
     conda:
         "../envs/vesicle.yaml"

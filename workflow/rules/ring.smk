@@ -7,18 +7,11 @@
 # results/ring/fig3a_full.nc; one job draws the two figures from them (Fig. 3a: the whole
 # branches). Fig. 3c is the (v, r) phase diagram of phase.smk.
 #
-# Settings: config["ring_figures"] (all optional; defaults below):
-#   v            reduced volume (default 0.7, the paper's)
-#   r            ring radii: {start, stop, step} or a list (default 0.02 to 1.30 by 0.02)
-#   extra_r      more radii, e.g. close to the geometric limits (default 1.305, 1.31,
-#                1.315, 1.318); radii outside [r_min(v), r_max(v)] are recorded infeasible
-#   N            grid intervals (default: config["N"])
-#   insets       shapes drawn above the plots, [{init, r}] (default: six states)
-#   energy_ylim  [lo, hi] of Fig. 3a (default [1.5, 4.6]: the parts past the folds; E
-#                diverges at the limits)
-# The whole branches use boundaries.ring.max_wall as the wall budget of one branch.
-#   force_ylim   [lo, hi] of Fig. 3b (default [-10, 12]; f diverges at the limits)
-#   dpi          resolution of the PNGs (default: config["figures"]["dpi"])
+# Settings: config["ring_figures"] (defaults: workflow/schemas/config.schema.yaml;
+# config/README.md): v, r ({start, stop, step} or a list), extra_r (radii outside
+# [r_min(v), r_max(v)] are recorded infeasible), N (null: config N), insets,
+# energy_ylim, force_ylim, dpi (null: config figures.dpi). The whole branches use
+# boundaries.ring.max_wall as the wall budget of one branch.
 
 include: "ring_common.smk"
 

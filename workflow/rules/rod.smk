@@ -3,35 +3,33 @@
 # lengths located by continuation: from results/rod_boundaries.nc, see below) and Fig. 2c
 # (f against ell at v = 0.7, symmetric and asymmetric starts), each with shape insets.
 #
-# Settings, all optional, under config["rod_figures"] (defaults below):
-#   N                   grid intervals (default: max(config N, 48); tubes need N >= 48)
-#   tol                 steady-state tolerance (default: config tol)
-#   max_wall_per_point  seconds per point (default: config max_wall_per_point)
-#   fig1: {pressure: -80.0, ell: {start: 2.0, stop: 5.0, step: 0.1}, insets: [...]}
-#   fig2: {v: 0.7, ell: {start: 3.6, stop: 7.0, step: 0.1}, insets: [...]}
-# (ell may also be a list of rod lengths).
+# Settings: config["rod_figures"] (workflow/schemas/config.schema.yaml, which holds the
+# defaults; config/README.md):
+#   N                   grid intervals (null: the N of the rod sweep)
+#   tol                 steady-state tolerance (null: config tol)
+#   max_wall_per_point  seconds per point (null: config max_wall_per_point)
+#   fig1: {pressure, ell, insets}   Fig. 1 (ell: {start, stop, step} or a list)
+#   fig2: {v, ell, insets}          Figs. 2a and 2c
 
 
-_ROD_SECTION = dict(config.get("rod_figures") or {})
-_ROD_FIG1 = dict(_ROD_SECTION.get("fig1") or {})
-_ROD_FIG2 = dict(_ROD_SECTION.get("fig2") or {})
+_ROD_SECTION = config["rod_figures"]
 ROD_FIG = {
-    "n": int(_ROD_SECTION.get("N") or max(sweep_n("rod"), 48)),
-    "tol": float(_ROD_SECTION.get("tol", config["tol"])),
+    "n": int(setting(_ROD_SECTION["N"], sweep_n("rod"))),
+    "tol": float(setting(_ROD_SECTION["tol"], config["tol"])),
     "max_wall_per_point": float(
-        _ROD_SECTION.get("max_wall_per_point", config["max_wall_per_point"])
+        setting(_ROD_SECTION["max_wall_per_point"], config["max_wall_per_point"])
     ),
     "fig1": {
-        "pressure": float(_ROD_FIG1.get("pressure", -80.0)),
-        "ell": _ROD_FIG1.get("ell", {"start": 2.0, "stop": 5.0, "step": 0.1}),
-        "insets": [float(x) for x in _ROD_FIG1.get("insets", [2.4, 3.2, 4.0, 4.8])],
+        "pressure": float(_ROD_SECTION["fig1"]["pressure"]),
+        "ell": _ROD_SECTION["fig1"]["ell"],
+        "insets": [float(x) for x in _ROD_SECTION["fig1"]["insets"]],
     },
     "fig2": {
-        "v": float(_ROD_FIG2.get("v", 0.7)),
-        "ell": _ROD_FIG2.get("ell", {"start": 3.6, "stop": 7.0, "step": 0.1}),
-        "insets": [float(x) for x in _ROD_FIG2.get("insets", [4.2, 5.0, 6.0, 7.0])],
+        "v": float(_ROD_SECTION["fig2"]["v"]),
+        "ell": _ROD_SECTION["fig2"]["ell"],
+        "insets": [float(x) for x in _ROD_SECTION["fig2"]["insets"]],
     },
-    "dpi": int(config.get("figures", {}).get("dpi", 150)),
+    "dpi": int(config["figures"]["dpi"]),
 }
 # The located special lengths of Fig. 2a (vesicle.boundaries.rod_boundaries): read from
 # the v row of results/rod_boundaries.nc (boundaries.smk) when the figure's v and N are

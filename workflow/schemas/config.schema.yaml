@@ -2,7 +2,8 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >-
   Configuration of the vesicle workflow (Shibuya, Saito and Hyuga 2000). Units are the
   paper's: lengths in R0 (area 4 pi R0^2), energy in 8 pi kappa, force F R0/(4 pi kappa),
-  pressure P R0^3/kappa. Every key has a default; an unknown key is an error.
+  pressure P R0^3/kappa. Every key has its default here and nowhere else: a key a config
+  leaves out takes it (config/README.md); an unknown key is an error.
 type: object
 additionalProperties: false
 
@@ -46,7 +47,7 @@ $defs:
         minimum: 16
         multipleOf: 2
         default: null
-        description: Grid intervals of the branches (null - the top-level N).
+        description: Grid intervals of the branches (null - the N of the family's sweep).
       tol:
         type: [number, "null"]
         exclusiveMinimum: 0
@@ -58,6 +59,19 @@ $defs:
         exclusiveMinimum: 0
         default: 300.0
         description: Wall-clock budget of the continuation of one branch, in seconds.
+
+  impurity_run:
+    type: object
+    additionalProperties: false
+    description: One parameter set of the impurity dynamics (Sec. 5; docs/impurities.md).
+    properties:
+      b: {type: number, exclusiveMinimum: 0, description: gradient coefficient}
+      a2: {type: number, description: quadratic coefficient}
+      a4: {type: number, minimum: 0, description: quartic coefficient}
+      lam: {type: number, description: curvature coupling lambda}
+      d: {type: number, exclusiveMinimum: 0, description: mobility}
+      c0: {type: number, description: spontaneous curvature}
+      p: {type: number, description: pressure}
 
 properties:
   N:
@@ -204,6 +218,7 @@ properties:
       rod:
         type: array
         default: []
+        description: Points {v, ell, init?} of the rod phase diagram (Fig. 2b).
         items:
           type: object
           additionalProperties: false
@@ -215,6 +230,7 @@ properties:
       ring:
         type: array
         default: []
+        description: Points {v, r, init?} of the ring phase diagram (Fig. 3c).
         items:
           type: object
           additionalProperties: false
@@ -241,6 +257,7 @@ properties:
         default: 0.09
         description: Size of a drawn typical shape, as a fraction of the axes width.
 
+
   rod_figures:
     type: object
     additionalProperties: false
@@ -251,104 +268,271 @@ properties:
         type: [integer, "null"]
         minimum: 16
         multipleOf: 2
-        description: Grid intervals (null or absent - max(N of the rod sweep, 48)).
-      tol: {type: number, exclusiveMinimum: 0, description: steady-state tolerance}
-      max_wall_per_point: {type: number, exclusiveMinimum: 0, description: seconds per point}
+        default: null
+        description: Grid intervals (null - the N of the rod sweep).
+      tol:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: null
+        description: Steady-state tolerance (null - the top-level tol).
+      max_wall_per_point:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        default: null
+        description: Wall-clock budget of one point, in seconds (null - the top-level one).
       fig1:
         type: object
         additionalProperties: false
+        default: {}
         description: Fig. 1, ell against f at fixed pressure (symmetric shapes).
         properties:
-          pressure: {type: number, description: "pressure p = P R0^3/kappa (default -80)"}
-          ell: {$ref: "#/$defs/grid", description: rod lengths}
-          insets: {type: array, items: {type: number}, description: rod lengths drawn}
+          pressure:
+            type: number
+            default: -80.0
+            description: Pressure p = P R0^3/kappa.
+          ell:
+            $ref: "#/$defs/grid"
+            default: {start: 2.0, stop: 5.0, step: 0.1}
+            description: Rod lengths.
+          insets:
+            type: array
+            items: {type: number}
+            default: [2.4, 3.2, 4.0, 4.8]
+            description: Rod lengths whose shapes are drawn above the plot.
       fig2:
         type: object
         additionalProperties: false
+        default: {}
         description: Figs. 2a and 2c at one reduced volume, both starts.
         properties:
-          v: {type: number, exclusiveMinimum: 0, maximum: 1, description: reduced volume}
-          ell: {$ref: "#/$defs/grid", description: rod lengths}
-          insets: {type: array, items: {type: number}, description: rod lengths drawn}
+          v:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 1
+            default: 0.7
+            description: Reduced volume.
+          ell:
+            $ref: "#/$defs/grid"
+            default: {start: 3.6, stop: 7.0, step: 0.1}
+            description: Rod lengths.
+          insets:
+            type: array
+            items: {type: number}
+            default: [4.2, 5.0, 6.0, 7.0]
+            description: Rod lengths whose shapes are drawn above the plots.
+
   ring_figures:
     type: object
     additionalProperties: false
     default: {}
     description: Settings of the ring figures (Figs. 3a, 3b; workflow/rules/ring.smk).
     properties:
-      v: {type: number, exclusiveMinimum: 0, maximum: 1, description: "reduced volume (0.7)"}
-      r: {$ref: "#/$defs/grid", description: ring radii}
+      v:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.7
+        description: Reduced volume (the paper's 0.7).
+      r:
+        $ref: "#/$defs/grid"
+        default: {start: 0.02, stop: 1.30, step: 0.02}
+        description: Ring radii, in R0.
       extra_r:
         type: array
         items: {type: number}
-        description: more radii, e.g. close to the geometric limits
+        default: [1.305, 1.31, 1.315, 1.318]
+        description: >-
+          More radii, e.g. close to the geometric limits; radii outside
+          [r_min(v), r_max(v)] are recorded as infeasible.
       N:
         type: [integer, "null"]
         minimum: 16
         multipleOf: 2
-        description: grid intervals (null - the top-level N)
+        default: null
+        description: Grid intervals (null - the top-level N).
       insets:
         type: array
-        description: shapes drawn above the plots
+        description: Shapes drawn above the plots.
+        default:
+          - {init: prolate, r: 0.05}
+          - {init: prolate, r: 0.42}
+          - {init: prolate, r: 0.9}
+          - {init: prolate, r: 1.16}
+          - {init: oblate, r: 0.7}
+          - {init: oblate, r: 1.22}
+          - {init: oblate, r: 1.3}
         items:
           type: object
           additionalProperties: false
           required: [init, r]
           properties:
-            init: {enum: [prolate, oblate]}
-            r: {type: number}
+            init: {enum: [prolate, oblate], description: branch}
+            r: {type: number, description: ring radius}
       energy_ylim:
         type: array
         items: {type: number}
         minItems: 2
         maxItems: 2
-        description: "[lo, hi] of Fig. 3a (default [1.5, 4.6]: the parts past the folds)"
-      force_ylim: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
-      dpi: {type: [integer, "null"], minimum: 10, description: PNG resolution}
+        default: [1.5, 4.6]
+        description: >-
+          [lo, hi] of Fig. 3a (the parts past the folds; E diverges at the limits).
+      force_ylim:
+        type: array
+        items: {type: number}
+        minItems: 2
+        maxItems: 2
+        default: [-10.0, 12.0]
+        description: "[lo, hi] of Fig. 3b (f diverges at the limits)."
+      dpi:
+        type: [integer, "null"]
+        minimum: 10
+        default: null
+        description: PNG resolution (null - figures.dpi).
+
   impurity:
     type: object
     additionalProperties: false
     default: {}
-    description: Settings of the impurity simulations (Sec. 5, Figs. 4-9).
+    description: >-
+      Settings of the impurity simulations (Sec. 5, Figs. 4-9; workflow/rules/impurity.smk;
+      the paper's setting in docs/impurities.md).
     properties:
       n:
         type: integer
         minimum: 16
         multipleOf: 2
-        description: "grid intervals (default 64; the paper: 120)"
-      t_end: {type: number, exclusiveMinimum: 0, description: simulated time of every run}
-      n_frames: {type: integer, minimum: 2, description: stored frames}
-      seed: {type: integer, minimum: 0, description: seed of the random amplitudes}
-      l_noise: {type: integer, minimum: 1, description: largest l of the initial noise}
+        default: 64
+        description: Grid intervals of every run (the paper used 120).
+      t_end:
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+        description: Simulated time of every run, in eta R0^4/kappa.
+      n_frames:
+        type: integer
+        minimum: 2
+        default: 121
+        description: Stored frames, t = 0 and geometric in [1e-3 t_end, t_end].
+      seed:
+        type: integer
+        minimum: 0
+        default: 0
+        description: Seed of the random Legendre amplitudes of phi.
+      l_noise:
+        type: integer
+        minimum: 1
+        default: 32
+        description: Largest l of the initial noise.
       amplitude:
         type: number
         minimum: 0
         maximum: 0.5
-        description: bound of the uniform noise amplitudes
-      rtol: {type: number, exclusiveMinimum: 0, description: local error tolerance per step}
-      max_wall: {type: number, exclusiveMinimum: 0, description: wall budget of one run (s)}
+        default: 1.0e-3
+        description: Bound of the uniform noise amplitudes.
+      rtol:
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0e-3
+        description: Local error tolerance of the adaptive integrator, per step.
+      max_wall:
+        type: number
+        exclusiveMinimum: 0
+        default: 3600.0
+        description: Wall-clock budget of one run, in seconds.
       snapshots:
         type: ["null", array]
         items: {type: number}
         minItems: 3
         maxItems: 3
-        description: three times for the shape figures (null - automatic)
+        default: null
+        description: >-
+          Three times for the shape figures (null - the early stage, the geometric mean of
+          early and end, and t_end).
       fig4_n:
         type: integer
         minimum: 0
-        description: N of the simulated rates drawn on Fig. 4 (0 - none)
-      fig4_l_max: {type: integer, minimum: 2, description: largest l on Fig. 4}
+        default: 32
+        description: N of the simulated growth rates drawn on Fig. 4 (0 - none).
+      fig4_l_max:
+        type: integer
+        minimum: 2
+        default: 10
+        description: Largest l drawn on Fig. 4.
       runs:
         type: object
-        description: "parameter sets {figN: {b, a2, a4, lam, d, c0, p}}"
+        default: {}
+        description: >-
+          The parameter sets of the runs, one job and one figure each: Figs. 5-9 (a key
+          left out keeps the figure's value), and any other name (a key left out takes the
+          value of Fig. 6).
+        properties:
+          fig5:
+            description: "Fig. 5: a2 = -1."
+            default: {}
+            allOf: [{$ref: "#/$defs/impurity_run"}]
+            properties:
+              b: {default: 0.1}
+              a2: {default: -1.0}
+              a4: {default: 1.0}
+              lam: {default: 3.0}
+              d: {default: 1.0}
+              c0: {default: 0.0}
+              p: {default: 0.0}
+          fig6:
+            description: "Fig. 6: a2 = 1, lambda = 3."
+            default: {}
+            allOf: [{$ref: "#/$defs/impurity_run"}]
+            properties:
+              b: {default: 0.1}
+              a2: {default: 1.0}
+              a4: {default: 1.0}
+              lam: {default: 3.0}
+              d: {default: 1.0}
+              c0: {default: 0.0}
+              p: {default: 0.0}
+          fig7:
+            description: "Fig. 7: as Fig. 6 with lambda = 2.5."
+            default: {}
+            allOf: [{$ref: "#/$defs/impurity_run"}]
+            properties:
+              b: {default: 0.1}
+              a2: {default: 1.0}
+              a4: {default: 1.0}
+              lam: {default: 2.5}
+              d: {default: 1.0}
+              c0: {default: 0.0}
+              p: {default: 0.0}
+          fig8:
+            description: "Fig. 8: as Fig. 6 with b = 0.05."
+            default: {}
+            allOf: [{$ref: "#/$defs/impurity_run"}]
+            properties:
+              b: {default: 0.05}
+              a2: {default: 1.0}
+              a4: {default: 1.0}
+              lam: {default: 3.0}
+              d: {default: 1.0}
+              c0: {default: 0.0}
+              p: {default: 0.0}
+          fig9:
+            description: "Fig. 9: as Fig. 6 under the pressure p = -40."
+            default: {}
+            allOf: [{$ref: "#/$defs/impurity_run"}]
+            properties:
+              b: {default: 0.1}
+              a2: {default: 1.0}
+              a4: {default: 1.0}
+              lam: {default: 3.0}
+              d: {default: 1.0}
+              c0: {default: 0.0}
+              p: {default: -40.0}
         additionalProperties:
-          type: object
-          additionalProperties: false
+          allOf: [{$ref: "#/$defs/impurity_run"}]
           properties:
-            b: {type: number, exclusiveMinimum: 0}
-            a2: {type: number}
-            a4: {type: number, minimum: 0}
-            lam: {type: number}
-            d: {type: number, exclusiveMinimum: 0}
-            c0: {type: number}
-            p: {type: number}
+            b: {default: 0.1}
+            a2: {default: 1.0}
+            a4: {default: 1.0}
+            lam: {default: 3.0}
+            d: {default: 1.0}
+            c0: {default: 0.0}
+            p: {default: 0.0}

@@ -27,10 +27,13 @@ Both with the computed meridian shapes of chosen states drawn above the plot.
 
 Usable from Snakemake (``script:``, ``snakemake.params.mode``) or as::
 
-    python ring_figures.py data out.nc [--v 0.7] [--n 60]
-    python ring_figures.py full fig3a_full.nc [--v 0.7] [--n 60]
+    python ring_figures.py data out.nc [--v V] [--n N]
+    python ring_figures.py full fig3a_full.nc [--v V] [--n N]
     python ring_figures.py figures in.nc fig3a.png fig3a.pdf fig3b.png fig3b.pdf \
         [--full fig3a_full.nc]
+
+(the other settings, and the defaults of ``--v`` and ``--n``, are those of a config that
+names no key: the schema's, :func:`default_jobs`).
 """
 
 import argparse
@@ -38,6 +41,7 @@ import json
 import logging
 import string
 import sys
+from pathlib import Path
 
 import matplotlib
 
@@ -61,28 +65,42 @@ _STYLE = {
     "oblate": {"color": "#e66101", "marker": "^"},
 }
 
-DATA_DEFAULTS = {
-    "v": 0.7,
-    "r": {"start": 0.02, "stop": 1.30, "step": 0.02},
-    "extra_r": [1.305, 1.31, 1.315, 1.318],
-    "n": 60,
-    "tol": 1e-8,
-    "max_wall_per_point": 60.0,
-}
-DRAW_DEFAULTS = {
-    "insets": [
-        {"init": "prolate", "r": 0.05},
-        {"init": "prolate", "r": 0.42},
-        {"init": "prolate", "r": 0.9},
-        {"init": "prolate", "r": 1.16},
-        {"init": "oblate", "r": 0.7},
-        {"init": "oblate", "r": 1.22},
-        {"init": "oblate", "r": 1.3},
-    ],
-    "energy_ylim": [1.5, 4.6],
-    "force_ylim": [-10.0, 12.0],
-    "dpi": 150,
-}
+#: the workflow's config schema, the one place of the defaults (the command-line modes use
+#: them; under Snakemake the job parameters come complete from the validated config)
+SCHEMA = Path(__file__).resolve().parents[1] / "schemas" / "config.schema.yaml"
+
+
+def default_jobs() -> dict:
+    """The data, whole-branch and drawing parameters of a config that names no key: the
+    schema's defaults, nulls resolved as workflow/rules/ring_common.smk does (N: the
+    top-level N, dpi: figures.dpi)."""
+    from snakemake.utils import validate
+
+    cfg: dict = {}
+    validate(cfg, str(SCHEMA))
+    fig = cfg["ring_figures"]
+    n = int(cfg["N"] if fig["N"] is None else fig["N"])
+    data = {
+        "v": float(fig["v"]),
+        "r": fig["r"],
+        "extra_r": [float(x) for x in fig["extra_r"]],
+        "n": n,
+        "tol": float(cfg["tol"]),
+        "max_wall_per_point": float(cfg["max_wall_per_point"]),
+    }
+    full = {
+        "v": data["v"],
+        "n": n,
+        "tol": data["tol"],
+        "max_wall": float(cfg["boundaries"]["ring"]["max_wall"]),
+    }
+    draw = {
+        "insets": [dict(x) for x in fig["insets"]],
+        "energy_ylim": fig["energy_ylim"],
+        "force_ylim": fig["force_ylim"],
+        "dpi": int(cfg["figures"]["dpi"] if fig["dpi"] is None else fig["dpi"]),
+    }
+    return {"data": data, "full": full, "figures": draw}
 
 
 # ----------------------------------------------------------------------------- data
@@ -91,7 +109,7 @@ DRAW_DEFAULTS = {
 def radii(job: dict) -> np.ndarray:
     """The grid of ring radii: ``r`` ({start, stop, step} or a list) and ``extra_r``."""
     base = grid_from_spec(job["r"])
-    extra = np.asarray(job.get("extra_r") or [], dtype=float)
+    extra = np.asarray(job["extra_r"], dtype=float)
     return np.unique(np.round(np.concatenate((base, extra)), 10))
 
 
@@ -517,8 +535,7 @@ def energy_figure(ds: xr.Dataset, opts: dict, full: xr.Dataset | None = None):
     ax.axhline(2.0, color="0.6", lw=0.6, ls="-.")
     ax.text(0.01, 2.0, "two spheres, E = 2", fontsize=6, color="0.4", va="bottom")
     _label_points(ax, ds, drawn, "energy")
-    if opts.get("energy_ylim"):
-        ax.set_ylim(*opts["energy_ylim"])
+    ax.set_ylim(*opts["energy_ylim"])
     ax.set_ylabel(r"bending energy $E$ [$8\pi\kappa$]")
     ax.legend(fontsize=5.5, loc="upper left", framealpha=0.9)
     fig.suptitle(f"Fig. 3a: energy against ring radius, v = {ds.attrs.get('v')}", fontsize=9)
@@ -552,7 +569,7 @@ def force_figure(ds: xr.Dataset, opts: dict):
         )
     ax.axhline(0.0, color="0.5", lw=0.6)
     _label_points(ax, ds, drawn, "force")
-    ax.set_ylim(*opts.get("force_ylim") or (-10.0, 12.0))
+    ax.set_ylim(*opts["force_ylim"])
     ax.set_ylabel(r"ring force $f = F R_0/(4\pi\kappa)$")
     ax.legend(fontsize=6, loc="lower left", ncol=2)
     fig.suptitle(f"Fig. 3b: ring force against ring radius, v = {ds.attrs.get('v')}", fontsize=9)
@@ -583,27 +600,24 @@ def draw(path_in: str, outputs: dict, opts: dict, path_full: str | None = None) 
 
 def _run_snakemake(smk) -> None:
     if smk.params.mode == "data":
-        job = {**DATA_DEFAULTS, **dict(smk.params.job)}
-        write_netcdf(compute(job), smk.output[0])
+        write_netcdf(compute(dict(smk.params.job)), smk.output[0])
     elif smk.params.mode == "full":
         write_netcdf(compute_full(dict(smk.params.job)), smk.output[0])
     else:
-        opts = {**DRAW_DEFAULTS, **dict(smk.params.figure)}
+        opts = dict(smk.params.figure)
         outputs = {k: getattr(smk.output, k) for k in ("a_png", "a_pdf", "b_png", "b_pdf")}
         draw(smk.input.grid, outputs, opts, smk.input.get("full"))
 
 
 def main(argv=None) -> int:
+    defaults = default_jobs()
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="mode", required=True)
-    d = sub.add_parser("data")
-    d.add_argument("out")
-    d.add_argument("--v", type=float, default=DATA_DEFAULTS["v"])
-    d.add_argument("--n", type=int, default=DATA_DEFAULTS["n"])
-    w = sub.add_parser("full")
-    w.add_argument("out")
-    w.add_argument("--v", type=float, default=DATA_DEFAULTS["v"])
-    w.add_argument("--n", type=int, default=DATA_DEFAULTS["n"])
+    for mode in ("data", "full"):
+        m = sub.add_parser(mode)
+        m.add_argument("out")
+        m.add_argument("--v", type=float, default=defaults[mode]["v"])
+        m.add_argument("--n", type=int, default=defaults[mode]["n"])
     f = sub.add_parser("figures")
     f.add_argument("inp")
     f.add_argument("outputs", nargs=4, metavar="OUT")
@@ -611,13 +625,12 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO)
     if args.mode == "data":
-        write_netcdf(compute({**DATA_DEFAULTS, "v": args.v, "n": args.n}), args.out)
+        write_netcdf(compute({**defaults["data"], "v": args.v, "n": args.n}), args.out)
     elif args.mode == "full":
-        job = {"v": args.v, "n": args.n, "tol": DATA_DEFAULTS["tol"], "max_wall": 600.0}
-        write_netcdf(compute_full(job), args.out)
+        write_netcdf(compute_full({**defaults["full"], "v": args.v, "n": args.n}), args.out)
     else:
         outputs = dict(zip(("a_png", "a_pdf", "b_png", "b_pdf"), args.outputs))
-        draw(args.inp, outputs, dict(DRAW_DEFAULTS), args.full)
+        draw(args.inp, outputs, defaults["figures"], args.full)
     return 0
 
 
