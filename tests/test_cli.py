@@ -126,6 +126,8 @@ R_MAX_07 = limits.ring_limits(0.7)[1]
         (["relax", "--v", "0.7", "--rod", "-1"], "--rod=-1.0", "(0, 100]"),
         (["relax", "--pressure", "-80", "--rod", "0"], "--rod=0.0", "(0, 100]"),
         (["relax", "--v", "0.7", "--rod", "150"], "--rod=150.0", "(0, 100]"),
+        (["relax", "--v", "1", "--rod", "3"], "--rod=3.0", "<= 2 at --v 1: the only vesicle"),
+        (["relax", "--v", "1", "--rod", "2.01", "--method", "explicit"], "--rod=2.01", "sphere"),
         (["relax", "--v", "0.7", "--ring", "5"], "--ring=5.0", f"(0, {R_MAX_07:.6g}] at --v 0.7"),
         (["relax", "--v", "0.7", "--ring", "1.32"], "--ring=1.32", "r_max(v) = 1.31859"),
         (["relax", "--v", "0.7", "--ring", "0"], "--ring=0.0", f"(0, {R_MAX_07:.6g}]"),
@@ -215,6 +217,30 @@ def test_limits_json(capsys):
     assert data["ring_r_min"] == 0.0
     assert data["ring_r_max"] == pytest.approx(1.3186, abs=1e-3)
     assert 3.0 < data["capped_cylinder_ell"] < 5.0
+    assert data["rod_ell_max"] is None  # below v = 1 a rod of any length fits
+    assert main(["limits", "--v", "1", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["rod_ell_max"] == 2.0  # the unit sphere's pole distance
+    assert data["ring_r_min"] == data["ring_r_max"] == 1.0
+
+
+def test_an_impossible_rod_is_refused_before_solving(monkeypatch, capsys):
+    """At v = 1 a rod longer than the unit sphere's diameter is refused with the reason
+    and exit 2, and nothing is solved; a shorter one is released: the free sphere, f = 0."""
+    from vesicle import rod
+
+    monkeypatch.setattr(rod, "relax_rod", lambda *a, **k: pytest.fail("a solve was started"))
+    code, line = _error_line(["relax", "--v", "1.0", "--rod", "3", "--json"], capsys)
+    assert code == 2
+    assert line.startswith("vesicle relax: error: invalid --rod=3.0: must be <= 2 at --v 1"), line
+    assert "unit sphere" in line and "2 apart" in line
+    monkeypatch.undo()
+    assert main(["relax", "--v", "1.0", "--rod", "1.5", "--n", "32", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["converged"] is True
+    assert data["reduced_volume"] == pytest.approx(1.0, abs=1e-9)
+    assert data["pole_distance"] == pytest.approx(2.0, abs=0.02)  # the sphere at N = 32
+    assert data["force_multiplier"] == 0.0
 
 
 def test_stability_json(capsys):

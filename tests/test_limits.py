@@ -17,6 +17,8 @@ from vesicle.limits import (
     check_ring_radius,
     check_rod_length,
     ring_limits,
+    rod_feasibility,
+    rod_length_max,
     two_caps,
     two_caps_shape,
 )
@@ -208,6 +210,9 @@ def test_check_rod_length(bad):
         lambda v: bulb_and_tube(v, 3.0),
         lambda v: two_caps_shape(v, "max"),
         lambda v: check_ring_radius(v, 1.0),
+        rod_length_max,
+        lambda v: rod_feasibility(v, 1.5),
+        lambda v: check_rod_length(1.5, v=v),
     ],
 )
 def test_invalid_volume(bad, fn):
@@ -235,3 +240,88 @@ def test_other_invalid_inputs():
     with pytest.raises(ParameterError) as exc:
         bulb_and_tube(0.7, 0.0)
     assert exc.value.name == "ell_prime"
+
+
+# ----------------------------------------------------------------------------- rod lengths
+
+
+def bulb_and_tube_profile(v, ell, points=4000):
+    """A closed meridian of area 4 pi, reduced volume v and pole distance ell: a sphere of
+    radius R with a tube of radius a (a hemispherical end) along the axis, R and a solved
+    from the exact area and volume of that surface; (rho, z) from pole to pole."""
+    from scipy.optimize import fsolve
+
+    def parts(R, a):
+        zj = math.sqrt(R * R - a * a)  # where the tube leaves the sphere
+        cyl = ell - R - zj - a  # length of the tube's cylinder
+        area = 2 * math.pi * R * (R + zj) + 2 * math.pi * a * cyl + 2 * math.pi * a * a
+        vol = 4 * math.pi * R**3 / 3 + math.pi * a * a * cyl + 2 * math.pi * a**3 / 3
+        return zj, cyl, area, vol
+
+    def eqs(x):
+        _, _, area, vol = parts(*x)
+        return [area / FOUR_PI - 1, vol / (FOUR_PI / 3) - v]
+
+    R, a = fsolve(eqs, [v ** (1 / 3), 2 * (1 - v ** (2 / 3)) / ell], xtol=1e-12)
+    zj, cyl, _, _ = parts(R, a)
+    assert 0 < a < R and cyl > 0
+    top = zj + cyl  # the tube's cap is centred here
+    t = np.linspace(0, math.pi / 2, points)
+    cap = (a * np.sin(t), top + a * np.cos(t))
+    tube = (np.full(points, a), np.linspace(top, zj, points))
+    alpha = np.linspace(math.asin(a / R), math.pi, points)
+    sphere = (R * np.sin(alpha), R * np.cos(alpha))
+    rho = np.concatenate([cap[0], tube[0], sphere[0]])
+    z = np.concatenate([cap[1], tube[1], sphere[1]])
+    return rho, z
+
+
+@pytest.mark.parametrize(("v", "ell"), [(0.5, 40.0), (0.9, 10.0), (0.99, 5.0), (0.999, 3.0)])
+def test_below_v1_a_shape_reaches_any_rod_length(v, ell):
+    """For v < 1 the rod has no upper limit: a bulb with a tube of area 4 pi and volume v
+    has its poles ell apart (its area and volume measured on its meridian)."""
+    rho, z = bulb_and_tube_profile(v, ell)
+    area, vol = revolution_area_volume(rho, z)
+    assert area / FOUR_PI == pytest.approx(1.0, abs=1e-5)
+    assert vol / (FOUR_PI / 3) == pytest.approx(v, abs=1e-5)
+    assert z.max() - z.min() == pytest.approx(ell, rel=1e-12)
+    assert rod_length_max(v) == math.inf
+    assert rod_feasibility(v, ell) == ""
+    assert check_rod_length(ell, v=v) == ell
+
+
+def test_at_v1_the_rod_is_at_most_the_unit_spheres_diameter():
+    """At v = 1 the vesicle is the unit sphere (a capped cylinder longer than 2 already has
+    v < 1, and so does every shape of area 4 pi but the sphere): its poles are 2 apart, a
+    longer rod is refused with the reason, a shorter one is released (feasible)."""
+    rho, z = two_caps_shape(1.0, "max", n=20001)  # the unit sphere
+    area, vol = revolution_area_volume(rho, z)
+    assert area / FOUR_PI == pytest.approx(1.0, abs=1e-8)
+    assert vol / (FOUR_PI / 3) == pytest.approx(1.0, abs=1e-8)
+    assert z.max() - z.min() == pytest.approx(rod_length_max(1.0), abs=1e-12)
+    assert rod_length_max(1.0) == 2.0
+    assert all(capped_cylinder(ell)[1] < 1.0 for ell in (2.001, 2.5, 3.0))
+    for ell in (0.5, 1.0, 1.999, 2.0):
+        assert rod_feasibility(1.0, ell) == ""
+        assert check_rod_length(ell, v=1.0) == ell
+    for ell in (2.0 + 1e-9, 3.0, 50.0):
+        reason = rod_feasibility(1.0, ell)
+        assert "unit sphere" in reason and "2 apart" in reason
+        with pytest.raises(ParameterError) as exc:
+            check_rod_length(ell, v=1.0)
+        assert exc.value.name == "ell" and "<= 2" in str(exc.value) and reason in str(exc.value)
+
+
+def test_relax_rod_refuses_an_impossible_rod_before_solving(monkeypatch):
+    from vesicle import rod
+    from vesicle.dynamics import Problem
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("a solve was started")
+
+    for name in ("_free_state", "_relax_explicit", "_advance"):
+        monkeypatch.setattr(rod, name, no_solve)
+    for method in ("fast", "explicit"):
+        with pytest.raises(ParameterError) as exc:
+            rod.relax_rod(Problem(mode="area_volume", v=1.0, rod=3.0), n=16, method=method)
+        assert exc.value.name == "ell" and "unit sphere" in exc.value.valid

@@ -3,7 +3,8 @@
 Subcommands
 -----------
 relax      relax one vesicle (free, with a rod or with a ring) and print or store the result
-limits     geometric limits at a reduced volume: ring radii and the capped cylinder
+limits     geometric limits at a reduced volume: ring radii, the longest rod, the capped
+           cylinder
 stability  linear stability of the sphere with curvature-coupled impurities (Eqs. 24-26)
 impurity   simulate curvature-coupled impurities from a noisy sphere (Sec. 5)
 plot       draw a stored shape: a ``relax --out`` file, one point of a phase dataset
@@ -24,10 +25,11 @@ Bad input prints one line naming the flag as typed (``--rod``, ``--ring``, ``--v
 ``--n``, ...) and its valid range, and exits with status 2.  Where the range depends on
 another flag the line gives it for that value: the ring radius at ``--v V`` must lie
 between r_min(V) and r_max(V), the radii of the two-spherical-caps limit
-(:func:`vesicle.limits.ring_limits`).  The flags are checked here before any computation;
-a :class:`~vesicle.errors.ParameterError` the library raises later is reported under the
-flag its parameter came from.  This module only parses, checks and calls: the drawing
-and the summaries are in :mod:`vesicle.viewer`.
+(:func:`vesicle.limits.ring_limits`), and a rod at ``--v 1`` must not be longer than 2, the
+pole distance of the unit sphere (:func:`vesicle.limits.rod_feasibility`).  The flags are
+checked here before any computation; a :class:`~vesicle.errors.ParameterError` the library
+raises later is reported under the flag its parameter came from.  This module only parses,
+checks and calls: the drawing and the summaries are in :mod:`vesicle.viewer`.
 """
 
 from __future__ import annotations
@@ -139,6 +141,18 @@ def _check_ring(args) -> None:
         )
 
 
+def _check_rod(args) -> None:
+    """The rod length against the geometric limit at the given --v (longer than 2 at
+    v = 1; :func:`vesicle.limits.rod_feasibility`)."""
+    from .limits import rod_feasibility, rod_length_max
+
+    reason = rod_feasibility(args.v, args.rod)
+    if reason:
+        raise ParameterError(
+            "--rod", args.rod, f"must be <= {rod_length_max(args.v):g} at --v {args.v:g}: {reason}"
+        )
+
+
 def _check_relax(args) -> None:
     if args.v is not None:
         _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
@@ -150,6 +164,8 @@ def _check_relax(args) -> None:
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
     _within("--rod", args.rod, 0.0, _ROD_MAX, lo_open=True, note=" (rod length ell, in R0)")
+    if args.rod is not None and args.v is not None:
+        _check_rod(args)
     if args.ring is not None:
         _check_ring(args)
 
@@ -406,7 +422,8 @@ def build_parser() -> argparse.ArgumentParser:
         "limits",
         help="geometric limits at a reduced volume",
         description=(
-            "Ring radii allowed by area and volume (two spherical caps, Sec. 4) and the "
+            "Ring radii allowed by area and volume (two spherical caps, Sec. 4), the longest "
+            "rod a vesicle can hold (2 at V = 1, no limit below: rod_ell_max) and the "
             "length of the cylinder with hemispherical caps (Sec. 3) at reduced volume V."
         ),
     )
@@ -685,14 +702,17 @@ def _relax(args) -> dict:
 
 
 def _limits(args) -> dict:
-    from .limits import capped_cylinder_ell, ring_limits
+    from .limits import capped_cylinder_ell, ring_limits, rod_length_max
 
     r_min, r_max = ring_limits(args.v)
+    ell_max = rod_length_max(args.v)
     return {
         "v": args.v,
         "ring_r_min": r_min,
         "ring_r_max": r_max,
         "capped_cylinder_ell": capped_cylinder_ell(args.v),
+        # the longest rod the vesicle can hold (null in JSON: no limit below v = 1)
+        "rod_ell_max": ell_max,
     }
 
 

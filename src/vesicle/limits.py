@@ -11,6 +11,19 @@ Cylinder with hemispherical caps (Sec. 3, dashed curve of Fig. 2b)
     sphere).  With :math:`1/\ell = \sin\theta` this is :math:`v = \sin 3\theta`, so the
     inverse is :math:`\ell = 1/\sin(\arcsin(v)/3)`.
 
+Rod lengths (Sec. 3)
+    The rod only pushes: a rod no longer than the pole distance of the free vesicle is
+    released, and the free shape (force 0) is the answer, so no length is too short.  A
+    longer rod must be met by a shape of area :math:`4\pi` and reduced volume :math:`v`
+    whose poles are :math:`\ell` apart.  For :math:`v < 1` one exists for every
+    :math:`\ell`: a bulb of radius :math:`\approx v^{1/3}` carrying a tube along the axis
+    (the bulb and tube below) holds the volume with the area to spare, and the longer the
+    tube the thinner it is, so no length is too long either.  At :math:`v = 1` the
+    isoperimetric inequality leaves the unit sphere alone, whose poles are 2 apart: a rod
+    longer than 2 cannot be held, and :func:`rod_feasibility` refuses it (a rod of length
+    2 touches both poles and does not push).  That is the one geometric limit of the rod;
+    that a thin tube needs a fine enough grid is the solver's concern, not the geometry's.
+
 Bulb and tube (Sec. 3)
     At large force a sphere of radius :math:`v^{1/3}` holds the volume and a thin tube of
     length :math:`\ell'` the remaining area, :math:`2\pi r\ell' = 4\pi(1 - v^{2/3})`, so
@@ -67,6 +80,8 @@ __all__ = [
     "check_ring_radius",
     "check_rod_length",
     "ring_limits",
+    "rod_feasibility",
+    "rod_length_max",
     "two_caps",
     "two_caps_shape",
 ]
@@ -86,15 +101,66 @@ def _check_v(v: object) -> float:
 # ----------------------------------------------------------------------------- Sec. 3
 
 
-def check_rod_length(ell: object) -> float:
-    r"""Return the rod length :math:`\ell` as a float, refusing :math:`\ell \le 0` or non-finite.
+def rod_length_max(v: float) -> float:
+    r"""The longest rod a vesicle of area :math:`4\pi` and reduced volume ``v`` can hold:
+    2 at :math:`v = 1` (the unit sphere), unbounded (``inf``) below (module docstring:
+    a bulb with a thin tube reaches any pole distance).
+
+    Parameters
+    ----------
+    v : float
+        Reduced volume in (0, 1].
+    """
+    v = _check_v(v)
+    return 2.0 if v == 1.0 else math.inf
+
+
+def rod_feasibility(v: float, ell: float) -> str:
+    r"""Why no vesicle of area :math:`4\pi` and reduced volume ``v`` holds a rod of length
+    ``ell``, or ``""`` if one does.
+
+    The one geometric limit is :func:`rod_length_max`: at :math:`v = 1` the only shape is
+    the unit sphere, whose poles are 2 apart, so a rod longer than 2 is impossible; a
+    shorter rod is released (the free sphere, force 0), and for :math:`v < 1` every length
+    is reached by a bulb and a thin tube (module docstring).  A sweep records such a point
+    as ``infeasible`` with this reason and does not solve it.
 
     Raises
     ------
     ParameterError
-        Named ``"ell"``.
+        For ``v`` outside (0, 1] (named ``"v"``) or ``ell`` not positive and finite
+        (``"ell"``).
     """
-    return check_range("ell", ell, 0.0, None, lo_open=True)
+    ell_max = rod_length_max(v)
+    ell = check_rod_length(ell)
+    if ell > ell_max:
+        return (
+            f"the only vesicle of area 4 pi and reduced volume {float(v):g} is the unit "
+            f"sphere, whose poles are {ell_max:g} apart: a longer rod cannot be held (a "
+            "shorter one is released)"
+        )
+    return ""
+
+
+def check_rod_length(ell: object, v: float | None = None) -> float:
+    r"""Return the rod length :math:`\ell` as a float, refusing :math:`\ell \le 0` or
+    non-finite and, with ``v``, a length no vesicle of reduced volume ``v`` can hold
+    (:func:`rod_feasibility`).
+
+    Raises
+    ------
+    ParameterError
+        Named ``"ell"`` (``"v"`` for a bad ``v``); for an impossible length the message
+        gives the longest possible one and why.
+    """
+    ell = check_range("ell", ell, 0.0, None, lo_open=True)
+    if v is not None:
+        reason = rod_feasibility(v, ell)
+        if reason:
+            raise ParameterError(
+                "ell", ell, f"must be <= {rod_length_max(v):g} at v={float(v):g}: {reason}"
+            )
+    return ell
 
 
 def capped_cylinder(ell: float) -> tuple[float, float]:

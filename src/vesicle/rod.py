@@ -964,10 +964,19 @@ def relax_rod(
     -------
     :class:`vesicle.solvers.Result`; a rod shorter than the free vesicle gives the free
     shape with ``rod_force`` 0.
+
+    Raises
+    ------
+    ParameterError
+        Before any solve, for a bad argument or, at fixed area and volume, a rod no
+        vesicle of that v can hold (:func:`vesicle.limits.rod_feasibility`: longer than 2
+        at v = 1).
     """
     if problem.rod is None:
         raise ParameterError("rod", None, "relax_rod needs a problem with a rod length ell")
     ell = _check_ell(problem.rod)
+    if problem.mode == "area_volume":  # a length no vesicle of this v holds, before solving
+        check_rod_length(ell, v=problem.v)
     check_choice("init", init, INIT_NAMES)
     check_choice("method", method, ("fast", "explicit"))
     n = check_n(n)
