@@ -243,6 +243,50 @@ def test_an_impossible_rod_is_refused_before_solving(monkeypatch, capsys):
     assert data["force_multiplier"] == 0.0
 
 
+#: a state of each family that --method explicit accepts, at v = 0.7 (the rod pushes: the
+#: free prolate's poles are less than 4.5 apart; the ring is stepped out from the free
+#: prolate's equator radius 0.42)
+EXPLICIT_CASES = {"free": [], "rod": ["--rod", "4.5"], "ring": ["--ring", "0.9"]}
+
+
+@pytest.mark.parametrize("family", sorted(EXPLICIT_CASES))
+def test_method_explicit_runs_the_explicit_scheme(family, capsys):
+    """What a result says ran, ran: --method explicit takes many explicit steps over a
+    positive simulated time from the start of --method fast, and ends at the fast state's
+    energy to the steady-state tolerance (the explicit scheme keeps its nodes at equal
+    chords, Eq. 10, so the fast state is solved on equal chords too).  N = 16 keeps the
+    explicit scheme's steps (dt ~ 0.03 ds^4) to seconds."""
+    from dataclasses import replace
+
+    from vesicle import ring, rod
+    from vesicle.dynamics import Problem
+    from vesicle.gauge import EQUAL
+    from vesicle.shapes import initial_shape
+    from vesicle.solvers import relax
+
+    n, tol, flags = 16, 1e-6, EXPLICIT_CASES[family]
+    args = ["relax", "--v", "0.7", *flags, "--n", str(n), "--tol", str(tol), "--json"]
+    assert main([*args, "--method", "explicit"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == "explicit" and out["converged"] is True, out
+    assert out["steps"] > 1 and out["sim_time"] > 0.0, out
+    extra = {"rod": float(flags[1])} if family == "rod" else {}
+    extra = {"ring": float(flags[1])} if family == "ring" else extra
+    problem = replace(Problem(mode="area_volume", v=0.7, **extra), gauge=EQUAL)
+    if family == "rod":
+        fast = rod.relax_rod(problem, init="prolate", n=n, tol=tol)
+    elif family == "ring":
+        fast = ring.relax_ring(problem, init="prolate", n=n, tol=tol)
+    else:
+        fast = relax(problem, initial_shape("prolate", n, 0.7), tol=tol)
+    assert fast.converged and fast.method == "fast"
+    assert out["energy"] == pytest.approx(fast.energy, abs=tol)
+    if family != "free":
+        assert out["pole_distance" if family == "rod" else "equator_radius"] == pytest.approx(
+            float(flags[1]), abs=1e-8
+        )
+
+
 def test_stability_json(capsys):
     assert (
         main(

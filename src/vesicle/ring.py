@@ -206,6 +206,12 @@ _DT0 = 1e3
 #: Newton iterations of that solve
 _MAX_STEPS = 60
 
+#: ``method="explicit"``: the ring radius is stepped from the force-free shape's equator
+#: radius to r in stages of at most this (R0), each relaxed for EXPLICIT_STAGE_TIME of
+#: simulated time by the paper's explicit scheme, as :mod:`vesicle.rod` pushes its rod out
+EXPLICIT_RAMP = 0.05
+EXPLICIT_STAGE_TIME = 2e-3
+
 
 # ----------------------------------------------------------------------------------------
 # shape labels and force estimates
@@ -606,9 +612,11 @@ def relax_ring(
         limits :func:`vesicle.limits.ring_limits` (two spherical caps, Sec. 4).
     init : ``"prolate"`` or ``"oblate"``: the branch.
     n : grid intervals.
-    method : ``"fast"``; or ``"explicit"``: the path is followed by continuation and the
-        final point relaxed by the paper's explicit scheme (which cannot follow a branch
-        in reasonable time), whose result is returned.
+    method : ``"fast"``; or ``"explicit"``: the paper's explicit scheme from the same start,
+        the force-free shape, with the ring radius stepped to r in stages of at most
+        :data:`EXPLICIT_RAMP` (each relaxed for :data:`EXPLICIT_STAGE_TIME`) and the state
+        relaxed at r to ``tol``; its steps and simulated time are those of the explicit
+        scheme (slow: meant for small N).
     init_v : reduced volume of the start spheroid (default ``problem.v``).
     tol : steady-state tolerance on max |v_n|.
     max_wall : wall-time budget in seconds.
@@ -619,7 +627,8 @@ def relax_ring(
         status ``converged``, ``branch_lost`` (the branch folds, or ends, before r; the
         state stored is where a solve at r went, labelled by :func:`analyse`),
         ``not_converged`` or ``diverged``.  ``history`` holds the path (``ring_path_r``,
-        ``ring_path_energy``, ``ring_path_force``).
+        ``ring_path_energy``, ``ring_path_force``: the continuation's points, or the
+        explicit scheme's stages).
 
     Raises
     ------
@@ -647,6 +656,10 @@ def relax_ring(
             f"{shape_class(free.geometry)}, status {free.status})"
         )
         return free
+    if method == "explicit":
+        res = _relax_explicit(problem, free, r, tol, t0 + max_wall)
+        res.wall_time = time.perf_counter() - t0
+        return res
     sysr = _RingSystem(v, n, tol, problem.gauge)
     sysr.deadline = t0 + max_wall
     r0 = free.geometry.equator_radius
@@ -672,13 +685,6 @@ def relax_ring(
         res.problem = problem
         res.status = "not_converged"
         res.message = f"the continuation could not start: {side.end_reason}"
-    if method == "explicit" and res.status == "converged":
-        res = explicit(
-            problem,
-            res.contour,
-            tol=tol,
-            max_wall=max(t0 + max_wall - time.perf_counter(), 1.0),
-        )
     res.history = {
         **res.history,
         "ring_path_r": side.r,
@@ -686,6 +692,52 @@ def relax_ring(
         "ring_path_force": side.reduced.get("force", np.zeros(0)),
     }
     res.wall_time = time.perf_counter() - t0
+    return res
+
+
+def _relax_explicit(problem: Problem, free: Result, r: float, tol: float, deadline: float):
+    """The paper's explicit scheme from the start of ``fast``, the force-free shape ``free``:
+    the ring radius stepped from its equator radius r0 to r in equal stages of at most
+    :data:`EXPLICIT_RAMP`, each relaxed for :data:`EXPLICIT_STAGE_TIME` of simulated time
+    (the constraint's restoring term pulls the equator node to the stage's radius), then
+    relaxed at r to ``tol``.  ``steps`` and ``sim_time`` sum those of every stage; the
+    stages are in ``history`` (``ring_path_*``); a stage that diverges or runs out of wall
+    time is returned as it is."""
+    contour = free.contour
+    r0 = float(contour.rho[contour.n // 2])
+    count = max(math.ceil(abs(r - r0) / EXPLICIT_RAMP - 1e-9), 1)
+    path = {"r": [r0], "energy": [free.energy], "force": [0.0]}
+    steps, sim_time = 0, 0.0
+    for k in range(1, count + 1):
+        last = k == count
+        stage = replace(problem, ring=float(r if last else r0 + (r - r0) * k / count))
+        left = max(deadline - time.perf_counter(), 1e-3)
+        if last:
+            res = explicit(stage, contour, tol=tol, max_wall=left)
+        else:
+            res = explicit(
+                stage,
+                contour,
+                tol=tol,
+                max_time=EXPLICIT_STAGE_TIME,
+                max_wall=left,
+                stop_at_tol=False,
+            )
+        steps += res.steps
+        sim_time += res.sim_time
+        path["r"].append(float(stage.ring))
+        path["energy"].append(res.energy)
+        path["force"].append(res.multipliers.get("ring_force", 0.0) / FORCE_UNIT)
+        contour = res.contour
+        if res.status == "diverged" or (not last and time.perf_counter() > deadline):
+            res.status = res.status if res.status == "diverged" else "not_converged"
+            res.message = f"explicit stage {k} of {count} (r = {stage.ring:.6g}): {res.message}"
+            break
+    res.problem = problem
+    res.steps, res.sim_time = steps, sim_time
+    res.history = {**res.history, **{f"ring_path_{key}": np.array(x) for key, x in path.items()}}
+    if res.converged:
+        res.message = f"explicit scheme from the force-free shape (r0 = {r0:.6g}) in {count} stages"
     return res
 
 
