@@ -1,12 +1,15 @@
-# Shared helpers of the workflow: the checks of the config beyond its schema, the
-# parameter spaces of the sweeps, the per-job parameters, and the environment of the jobs.
-# No rules here.
+# Shared helpers of the workflow: the checks of the config beyond its schema, the branch
+# jobs and their parameters, the per-job parameters, and the environment of the jobs.
+# No rules here.  Every setting is read from the validated config, whose defaults the
+# schema filled in (workflow/schemas/config.schema.yaml, the one place of the defaults):
+# a null is resolved here as the schema states (the sweep's N, the top-level tol, ...).
 
 import importlib.util
 import json
 import os
 import sys
 import time
+from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 
@@ -56,78 +59,60 @@ def grid_values(spec):
     return [round(x, 10) for x in spec]
 
 
+def setting(value, fallback):
+    """A setting whose null means another one (the schema states which): ``fallback`` if
+    ``value`` is None."""
+    return fallback if value is None else value
+
+
 def sweep_n(family):
     """Grid intervals of the sweep of ``family``: its own N, or the top-level one if null."""
-    n = config[family].get("N")
-    return int(config["N"] if n is None else n)
-
-
-# The located boundaries: their own v grid per family (null: the sweep's), N and tol.
-BOUNDARY_DEFAULTS = {"max_wall": 300.0}
+    return int(setting(config[family]["N"], config["N"]))
 
 
 def boundary_setting(family, key):
-    """A setting of the boundaries of ``family``, the sweep's or the top-level one if null."""
-    section = (config.get("boundaries") or {}).get(family) or {}
-    value = section.get(key)
-    if value is not None:
-        return value
+    """A setting of the branches of ``family`` (config ``boundaries.<family>``); v, N and
+    tol null: the sweep's v and N, the top-level tol."""
+    value = config["boundaries"][family][key]
     fallback = {"v": config[family]["v"], "N": sweep_n(family), "tol": config["tol"]}
-    return fallback[key] if key in fallback else BOUNDARY_DEFAULTS[key]
+    return setting(value, fallback.get(key))
 
 
 # The settings of the figures of Secs. 3-4 (Figs. 1, 2a, 2c, 3a, 3b).
-_ROD_SECTION = dict(config.get("rod_figures") or {})
-_ROD_FIG1 = dict(_ROD_SECTION.get("fig1") or {})
-_ROD_FIG2 = dict(_ROD_SECTION.get("fig2") or {})
+_ROD_SECTION = config["rod_figures"]
 ROD_FIG = {
-    "n": int(_ROD_SECTION.get("N") or max(sweep_n("rod"), 48)),
+    "n": int(setting(_ROD_SECTION["N"], sweep_n("rod"))),
     "fig1": {
-        "pressure": float(_ROD_FIG1.get("pressure", -80.0)),
-        "ell": _ROD_FIG1.get("ell", {"start": 2.0, "stop": 5.0, "step": 0.1}),
-        "insets": [float(x) for x in _ROD_FIG1.get("insets", [2.4, 3.2, 4.0, 4.8])],
+        "pressure": float(_ROD_SECTION["fig1"]["pressure"]),
+        "ell": _ROD_SECTION["fig1"]["ell"],
+        "insets": [float(x) for x in _ROD_SECTION["fig1"]["insets"]],
     },
     "fig2": {
-        "v": float(_ROD_FIG2.get("v", 0.7)),
-        "ell": _ROD_FIG2.get("ell", {"start": 3.6, "stop": 7.0, "step": 0.1}),
-        "insets": [float(x) for x in _ROD_FIG2.get("insets", [4.2, 5.0, 6.0, 7.0])],
+        "v": float(_ROD_SECTION["fig2"]["v"]),
+        "ell": _ROD_SECTION["fig2"]["ell"],
+        "insets": [float(x) for x in _ROD_SECTION["fig2"]["insets"]],
     },
-    "dpi": int(config.get("figures", {}).get("dpi", 150)),
+    "dpi": int(config["figures"]["dpi"]),
 }
 
-RING_FIG = config.get("ring_figures", {}) or {}
-RING_FIG_DEFAULTS = {
-    "v": 0.7,
-    "r": {"start": 0.02, "stop": 1.30, "step": 0.02},
-    "extra_r": [1.305, 1.31, 1.315, 1.318],
-    "N": None,
-    "insets": [
-        {"init": "prolate", "r": 0.05},
-        {"init": "prolate", "r": 0.42},
-        {"init": "prolate", "r": 0.9},
-        {"init": "prolate", "r": 1.16},
-        {"init": "oblate", "r": 0.7},
-        {"init": "oblate", "r": 1.22},
-        {"init": "oblate", "r": 1.3},
-    ],
-    "energy_ylim": [1.5, 4.6],
-    "force_ylim": [-10.0, 12.0],
-    "dpi": None,
-}
-
-
-def ring_fig_setting(key):
-    value = RING_FIG.get(key)
-    return RING_FIG_DEFAULTS[key] if value is None else value
+RING_FIG = config["ring_figures"]
 
 
 def ring_fig_n():
-    n = ring_fig_setting("N")
-    return int(config["N"] if n is None else n)
+    return int(setting(RING_FIG["N"], config["N"]))
 
 
 def ring_fig_radii():
-    return sorted(set(grid_values(ring_fig_setting("r")) + grid_values(ring_fig_setting("extra_r"))))
+    return sorted(set(grid_values(RING_FIG["r"]) + grid_values(RING_FIG["extra_r"])))
+
+
+def ring_fig_draw_params():
+    return {
+        "insets": [dict(x) for x in RING_FIG["insets"]],
+        "energy_ylim": RING_FIG["energy_ylim"],
+        "force_ylim": RING_FIG["force_ylim"],
+        "dpi": int(setting(RING_FIG["dpi"], config["figures"]["dpi"])),
+    }
 
 
 # --------------------------------------------------------------------------- branch jobs
@@ -173,7 +158,7 @@ def _branch_jobs():
     add("rod", ROD_FIG["n"], ROD_FIG["fig2"]["v"], targets=grid_values(ROD_FIG["fig2"]["ell"]))
     add("rod", ROD_FIG["n"], pressure=ROD_FIG["fig1"]["pressure"],
         targets=grid_values(ROD_FIG["fig1"]["ell"]))
-    add("ring", ring_fig_n(), float(ring_fig_setting("v")), targets=ring_fig_radii())
+    add("ring", ring_fig_n(), float(RING_FIG["v"]), targets=ring_fig_radii())
     return jobs
 
 
@@ -223,6 +208,54 @@ def figure_params(family):
         "dpi": int(config["figures"]["dpi"]),
         "shape_size": float(config["figures"]["shape_size"]),
     }
+
+
+def run_settings():
+    """What this config runs (results/settings.json of the Snakefile): the config files
+    read (``config_files``) and, under ``runs``, every family's N, grids, initial shapes and
+    tolerances, from the parameters the rules give their jobs (the files as Snakemake
+    merged them, the schema's defaults, the nulls resolved).  Each shipped config states
+    ``runs`` in its header (tests/test_config.py)."""
+    settings = {}
+    for family in SWEEP_FAMILIES:
+        grid = SWEEP_GRID[family]
+        settings[family] = {
+            "N": sweep_n(family),
+            "tol": float(boundary_setting(family, "tol")),
+            "v": [float(v) for v in config[family]["v"]],
+            grid: canonical_grid(config[family][grid]),
+            "inits": list(config[family]["inits"]),
+        }
+        settings[f"boundaries.{family}"] = {
+            "N": int(boundary_setting(family, "N")),
+            "tol": float(boundary_setting(family, "tol")),
+            "v": [float(v) for v in boundary_setting(family, "v")],
+        }
+    for fig in ("fig1", "fig2"):
+        settings[f"rod_figures.{fig}"] = {
+            "N": ROD_FIG["n"],
+            "tol": float(boundary_setting("rod", "tol")),
+            **({"v": ROD_FIG[fig]["v"]} if "v" in ROD_FIG[fig] else {}),
+            "ell": canonical_grid(ROD_FIG[fig]["ell"]),
+        }
+    settings["ring_figures"] = {
+        "N": ring_fig_n(),
+        "tol": float(boundary_setting("ring", "tol")),
+        "v": float(RING_FIG["v"]),
+        "r": canonical_grid(RING_FIG["r"]),
+        "extra_r": [float(x) for x in RING_FIG["extra_r"]],
+    }
+    settings["impurity"] = {
+        key: IMPURITY_SET[key] for key in ("n", "rtol", "t_end", "n_frames", "fig4_n")
+    }
+    return {"config_files": [str(p) for p in workflow.configfiles], "runs": settings}
+
+
+def write_settings(settings, path, log_path):
+    """The ``settings`` job: :func:`run_settings` as JSON into ``path``, the config files
+    into the log."""
+    Path(path).write_text(json.dumps(settings, indent=1) + "\n")
+    Path(log_path).write_text(f"config files read: {settings['config_files']}\n")
 
 
 # Local Dask workers run inside the job, so the job reserves them; a distributed cluster

@@ -5,22 +5,15 @@
 # One job writes results/ring/fig3ab.nc (the states at the figure's radii) and draws both
 # figures.  Fig. 3c is the (v, r) phase diagram of phase.smk.
 #
-# Settings: config["ring_figures"] (all optional; defaults in common.smk):
-#   v            reduced volume (default 0.7, the paper's)
-#   r            ring radii: {start, stop, step} or a list (default 0.02 to 1.30 by 0.02)
-#   extra_r      more radii, e.g. close to the geometric limits (default 1.305, 1.31,
-#                1.315, 1.318); radii outside [r_min(v), r_max(v)] are recorded infeasible
-#   N            grid intervals (default: config["N"])
-#   insets       shapes drawn above the plots, [{init, r}] (default: seven states)
-#   energy_ylim  [lo, hi] of Fig. 3a (default [1.5, 4.6]: the parts past the folds; E
-#                diverges at the limits)
-#   force_ylim   [lo, hi] of Fig. 3b (default [-10, 12]; f diverges at the limits)
-#   dpi          resolution of the PNGs (default: config["figures"]["dpi"])
+# Settings: config["ring_figures"] (defaults: workflow/schemas/config.schema.yaml;
+# config/README.md): v, r ({start, stop, step} or a list), extra_r (radii outside
+# [r_min(v), r_max(v)] are recorded infeasible), N (null: config N), insets,
+# energy_ylim, force_ylim, dpi (null: config figures.dpi).
 
 
 rule ring_fig3:
     input:
-        branch_path("ring", ring_fig_n(), float(ring_fig_setting("v"))),
+        branch_path("ring", ring_fig_n(), float(RING_FIG["v"])),
     priority: PRIORITY["drawing"]
     output:
         data="results/ring/fig3ab.nc",
@@ -42,16 +35,7 @@ rule ring_fig3:
         "logs/ring/fig3.log",
     params:
         radii=ring_fig_radii(),
-        figure={
-            "insets": [dict(x) for x in ring_fig_setting("insets")],
-            "energy_ylim": ring_fig_setting("energy_ylim"),
-            "force_ylim": ring_fig_setting("force_ylim"),
-            "dpi": int(
-                config["figures"]["dpi"]
-                if ring_fig_setting("dpi") is None
-                else ring_fig_setting("dpi")
-            ),
-        },
+        figure=ring_fig_draw_params(),
     conda:
         "../envs/vesicle.yaml"
     script:

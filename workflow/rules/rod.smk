@@ -4,11 +4,11 @@
 # against ell at v = 0.7, with the special lengths located on the branches) and Fig. 2c
 # (f against ell at v = 0.7, both starts), each with shape insets.
 #
-# Settings, all optional, under config["rod_figures"] (common.smk):
-#   N                   grid intervals (default: max(N of the rod sweep, 48))
-#   fig1: {pressure: -80.0, ell: {start: 2.0, stop: 5.0, step: 0.1}, insets: [...]}
-#   fig2: {v: 0.7, ell: {start: 3.6, stop: 7.0, step: 0.1}, insets: [...]}
-# (ell may also be a list of rod lengths).
+# Settings: config["rod_figures"] (defaults: workflow/schemas/config.schema.yaml;
+# config/README.md):
+#   N                   grid intervals (null: the N of the rod sweep)
+#   fig1: {pressure, ell, insets}   Fig. 1 (ell: {start, stop, step} or a list)
+#   fig2: {v, ell, insets}          Figs. 2a and 2c
 
 
 rule rod_fig1:

@@ -27,6 +27,7 @@ import argparse
 import logging
 import string
 import sys
+from pathlib import Path
 
 import matplotlib
 
@@ -49,20 +50,25 @@ _STYLE = {
     "oblate": {"color": "#e66101", "marker": "^"},
 }
 
-DRAW_DEFAULTS = {
-    "insets": [
-        {"init": "prolate", "r": 0.05},
-        {"init": "prolate", "r": 0.42},
-        {"init": "prolate", "r": 0.9},
-        {"init": "prolate", "r": 1.16},
-        {"init": "oblate", "r": 0.7},
-        {"init": "oblate", "r": 1.22},
-        {"init": "oblate", "r": 1.3},
-    ],
-    "energy_ylim": [1.5, 4.6],
-    "force_ylim": [-10.0, 12.0],
-    "dpi": 150,
-}
+#: the workflow's config schema, the one place of the defaults (the command line uses its
+#: drawing settings; under Snakemake the job parameters come complete from the config)
+SCHEMA = Path(__file__).resolve().parents[1] / "schemas" / "config.schema.yaml"
+
+
+def default_drawing() -> dict:
+    """The drawing settings of a config that names no key: the schema's defaults, nulls
+    resolved as workflow/rules/common.smk does (dpi: figures.dpi)."""
+    from snakemake.utils import validate
+
+    cfg: dict = {}
+    validate(cfg, str(SCHEMA))
+    fig = cfg["ring_figures"]
+    return {
+        "insets": [dict(x) for x in fig["insets"]],
+        "energy_ylim": fig["energy_ylim"],
+        "force_ylim": fig["force_ylim"],
+        "dpi": int(cfg["figures"]["dpi"] if fig["dpi"] is None else fig["dpi"]),
+    }
 
 
 # ----------------------------------------------------------------------------- data
@@ -427,7 +433,7 @@ def run(branches_path: str, radii, out: str, outputs: dict, opts: dict) -> None:
         branches = f.load()
     ds = compute(branches, radii)
     write_netcdf(ds, out)
-    draw(ds, full_view(branches), outputs, {**DRAW_DEFAULTS, **opts})
+    draw(ds, full_view(branches), outputs, opts)
 
 
 # --------------------------------------------------------------------------- entry
@@ -447,7 +453,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO)
     outputs = dict(zip(("a_png", "a_pdf", "b_png", "b_pdf"), args.outputs))
-    run(args.branches, args.r, args.data, outputs, {})
+    run(args.branches, args.r, args.data, outputs, default_drawing())
     return 0
 
 
