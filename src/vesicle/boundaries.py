@@ -245,8 +245,21 @@ def energy_crossing(
     }
 
 
-def _full(v, init, n, tol, gauge, max_wall) -> xr.Dataset:
-    return ring.ring_branch_full(v, init, n, tol=tol, gauge=gauge, max_wall=max_wall)
+def _full(v, init, n, tol, gauge, max_wall, c0=0.0) -> xr.Dataset:
+    return ring.ring_branch_full(v, init, n, tol=tol, gauge=gauge, max_wall=max_wall, c0=c0)
+
+
+def _check_c0(ds: xr.Dataset, c0: float | None) -> float:
+    """The spontaneous curvature of a given branch dataset (attribute ``c0``, 0 if
+    absent), refused if it is not the ``c0`` asked for."""
+    from .errors import ParameterError
+
+    have = float(ds.attrs.get("c0", 0.0))
+    if c0 is not None and float(c0) != have:
+        raise ParameterError(
+            "c0", c0, f"must be the spontaneous curvature of the given branch, {have:g}"
+        )
+    return have
 
 
 def branch_report(
@@ -258,18 +271,22 @@ def branch_report(
     gauge: Gauge = RING_GAUGE,
     max_wall: float = 1800.0,
     ds: xr.Dataset | None = None,
+    c0: float | None = None,
 ) -> dict:
     """The special points along one whole branch (``vesicle branch ring``): the
     force-free shape, both ends with their reasons, every located special point and the
     stability changes.  ``ds``: an already computed :func:`vesicle.ring.ring_branch_full`
-    dataset of this branch."""
+    dataset of this branch; ``c0``: the spontaneous curvature (default 0, or that of
+    ``ds``, which a different ``c0`` may not contradict)."""
     if ds is None:
-        ds = _full(v, init, n, tol, gauge, max_wall)
+        ds = _full(v, init, n, tol, gauge, max_wall, 0.0 if c0 is None else c0)
+    c0 = _check_c0(ds, c0)
     lower_r, lower_reason = _end(ds, "lower")
     upper_r, upper_reason = _end(ds, "upper")
     return {
         "family": "ring",
         "v": float(ds.attrs["v"]),
+        "c0": c0,
         "init": str(ds.attrs["init"]),
         "N": int(ds.attrs["N"]),
         "free_r": _num(ds.attrs["free_equator_radius"]),
@@ -298,9 +315,12 @@ def ring_boundaries(
     gauge: Gauge = RING_GAUGE,
     max_wall: float = 1800.0,
     branches: dict[str, xr.Dataset] | None = None,
+    c0: float | None = None,
 ) -> dict:
-    """The boundaries of the ring's phase diagram at reduced volume ``v`` and N intervals
-    (``vesicle boundaries ring``), from the two whole branches (module docstring).
+    """The boundaries of the ring's phase diagram at reduced volume ``v``, spontaneous
+    curvature ``c0`` (default 0, or that of ``branches``, which a different ``c0`` may
+    not contradict) and N intervals (``vesicle boundaries ring``), from the two whole
+    branches (module docstring).
 
     Returns a dict with ``r_c`` (and ``energy_at_r_c``), ``prolate_fold``,
     ``prolate_force_zero``, ``oblate_fold`` (None if the lower side of the oblate ends
@@ -311,9 +331,12 @@ def ring_boundaries(
     :func:`vesicle.ring.ring_branch_full` datasets by init.
     """
     t = {} if branches is None else dict(branches)
+    for ds in t.values():
+        c0 = _check_c0(ds, c0)
+    c0 = 0.0 if c0 is None else float(c0)
     for init in ring.BRANCHES:
         if init not in t:
-            t[init] = _full(v, init, n, tol, gauge, max_wall)
+            t[init] = _full(v, init, n, tol, gauge, max_wall, c0)
     pro, obl = t["prolate"], t["oblate"]
     cross = energy_crossing(pro, obl, gauge)
     oblate_fold = _first(obl, "fold", "lower")
@@ -328,6 +351,7 @@ def ring_boundaries(
     return {
         "family": "ring",
         "v": float(pro.attrs["v"]),
+        "c0": c0,
         "N": int(pro.attrs["N"]),
         "r_c": cross["r_c"],
         "energy_at_r_c": cross["energy"],
@@ -484,9 +508,11 @@ def rod_boundaries(
     tol: float = 1e-8,
     max_wall: float = 1800.0,
     gauge: Gauge | None = None,
+    c0: float = 0.0,
 ) -> dict:
-    """The rod's boundaries at reduced volume ``v`` and N intervals (``vesicle boundaries
-    rod``), located on whole branches by the continuation engine (each to
+    """The rod's boundaries at reduced volume ``v``, spontaneous curvature ``c0`` and N
+    intervals (``vesicle boundaries rod``), located on whole branches by the
+    continuation engine (each to
     :data:`vesicle.rod.LOCATE_TOL` in ℓ at the given N; ``ell_energy_crossing`` by Brent's
     method to :data:`XTOL`).
 
@@ -531,7 +557,7 @@ def rod_boundaries(
 
     gauge = POINT_LOAD if gauge is None else gauge
     t0 = time.perf_counter()
-    sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall)
+    sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall, c0=c0)
     if sym.lam.size == 0:
         raise ArithmeticError(f"the symmetric rod branch did not start: {sym.message}")
     ell_free = _first_zero(sym, "force")
@@ -540,6 +566,7 @@ def rod_boundaries(
     out = {
         "family": "rod",
         "v": float(v),
+        "c0": float(c0),
         "N": int(n),
         "ell_free": ell_free,
         "free_pole_distance": float(free.geometry.pole_distance),
@@ -668,11 +695,13 @@ def rod_branch_report(
     tol: float = 1e-8,
     gauge: Gauge | None = None,
     max_wall: float = 1800.0,
+    c0: float = 0.0,
 ) -> tuple[dict, xr.Dataset]:
-    """The special points along one whole rod branch (``vesicle branch rod``):
-    ``symmetric`` (the continuation in ℓ from just below the free shape) or ``asymmetric``
-    (the one-tube branch, switched onto at the symmetric branch point and followed to
-    :data:`vesicle.rod.ELL_MAX`).  Returns (report, the branch as a Dataset)."""
+    """The special points along one whole rod branch (``vesicle branch rod``) at
+    spontaneous curvature ``c0``: ``symmetric`` (the continuation in ℓ from just below
+    the free shape) or ``asymmetric`` (the one-tube branch, switched onto at the
+    symmetric branch point and followed to :data:`vesicle.rod.ELL_MAX`).  Returns
+    (report, the branch as a Dataset)."""
     from . import rod
     from .errors import check_choice
     from .gauge import POINT_LOAD
@@ -680,7 +709,7 @@ def rod_branch_report(
     check_choice("init", init, rod.BRANCH_INITS)
     gauge = POINT_LOAD if gauge is None else gauge
     t0 = time.perf_counter()
-    sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall)
+    sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall, c0=c0)
     sysr, branch = sym_sys, sym
     if init == "asymmetric":
         bps = _branch_points(sym)
@@ -699,6 +728,7 @@ def rod_branch_report(
     report = {
         "family": "rod",
         "v": float(v),
+        "c0": float(c0),
         "init": init,
         "N": int(n),
         "free_pole_distance": float(free.geometry.pole_distance),
@@ -713,5 +743,6 @@ def rod_branch_report(
         "stability_changes": rod_stability_changes(branch),
         "wall_time": wall,
     }
-    ds = _rod_dataset(branch, sysr, init, v, n, {"wall_time_total": wall, "status": branch.status})
+    extra = {"c0": float(c0), "wall_time_total": wall, "status": branch.status}
+    ds = _rod_dataset(branch, sysr, init, v, n, extra)
     return report, ds

@@ -184,6 +184,7 @@ def _check_plot(args) -> None:
 
 def _check_continuation(args) -> None:
     _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
+    _within("--c0", args.c0, -_C0_MAX, _C0_MAX)
     _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
@@ -249,6 +250,7 @@ _FLAGS = {
     "plot": {k: (f"--{k}",) for k in ("v", "ell", "r", "init", "time", "out")},
     "boundaries": {
         "v": ("--v",),
+        "c0": ("--c0",),
         "N": ("--n",),
         "n": ("--n",),
         "tol": ("--tol",),
@@ -256,6 +258,7 @@ _FLAGS = {
     },
     "branch": {
         "v": ("--v",),
+        "c0": ("--c0",),
         "N": ("--n",),
         "n": ("--n",),
         "tol": ("--tol",),
@@ -552,6 +555,12 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
             "metavar": "V",
             "help": "reduced volume in (0, 1]",
         },
+        "--c0": {
+            "type": _float("--c0"),
+            "default": 0.0,
+            "metavar": "C0",
+            "help": "spontaneous curvature C0 R0 (default 0)",
+        },
         "--n": {"type": _int("--n"), "default": 120, "help": "grid intervals, even (default 120)"},
         "--tol": {
             "type": _float("--tol"),
@@ -763,7 +772,7 @@ def _boundaries(args) -> dict:
     from .boundaries import ring_boundaries, rod_boundaries
 
     family = rod_boundaries if args.family == "rod" else ring_boundaries
-    return family(args.v, args.n, tol=args.tol, max_wall=args.max_wall)
+    return family(args.v, args.n, tol=args.tol, max_wall=args.max_wall, c0=args.c0)
 
 
 def _branch(args) -> dict:
@@ -771,13 +780,17 @@ def _branch(args) -> dict:
     if args.family == "rod":
         from .boundaries import rod_branch_report
 
-        out, ds = rod_branch_report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
+        out, ds = rod_branch_report(
+            args.v, init, args.n, tol=args.tol, max_wall=args.max_wall, c0=args.c0
+        )
     else:
         from .boundaries import branch_report
         from .ring import ring_branch_full
 
-        ds = ring_branch_full(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
-        out = branch_report(args.v, init, args.n, ds=ds)
+        ds = ring_branch_full(
+            args.v, init, args.n, tol=args.tol, max_wall=args.max_wall, c0=args.c0
+        )
+        out = branch_report(args.v, init, args.n, ds=ds, c0=args.c0)
     if args.out:
         from .io import write_netcdf
 

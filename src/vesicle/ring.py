@@ -251,6 +251,15 @@ def ring2_force(geo: Geometry, r: float, k: int = RING2_OFFSET) -> tuple[float, 
     f_kink : :math:`-2\pi r\,[\partial_s H]^{0^+}_{0^-}` in units of 4πκ/R0, the
         estimate of the total ring force f.
     z1 : the mean of :math:`|z_{N/2\pm k} - z_{N/2}|` used.
+
+    Spontaneous curvature: neither estimate has a c0 term, at any c0.  The jump
+    :math:`[\partial_s H] = -F n_\rho/(2\pi r\kappa)` comes from integrating the shape
+    equation across the ring, where only :math:`\tilde\Delta H` holds the δ; the c0
+    terms of :math:`v_n` (:math:`2c_0C_1C_2 - \tfrac12 c_0^2 H`, and the σ of Eq. 1) are
+    bounded there and drop out of the jump, which Eq. (ring1) integrates.  c0 enters
+    only the O(z1) bias of Eq. (ring2) and the remainders of the quartic fits, through
+    the curvature of H(s) beside the ring, which the shape equation sets
+    (``docs/ring.md``, spontaneous curvature).
     """
     n = geo.n
     m = n // 2
@@ -293,13 +302,15 @@ def free_shape(
     tol: float = DEFAULT_TOL,
     max_wall: float = 600.0,
     gauge: Gauge = RING_GAUGE,
+    c0: float = 0.0,
 ) -> Result:
     """The force-free shape of a branch: a spheroid of ``init`` (reduced volume ``init_v``,
-    default ``v``) relaxed at fixed area and volume ``v`` by the fast solver."""
+    default ``v``) relaxed at fixed area and volume ``v`` and spontaneous curvature ``c0``
+    by the fast solver."""
     init = _check_init(init)
     n = check_n(n)
     start = spheroid(n, v if init_v is None else init_v, init)
-    problem = Problem(mode="area_volume", v=v, gauge=gauge)
+    problem = Problem(mode="area_volume", v=v, c0=c0, gauge=gauge)
     return fast(problem, start, tol=tol, max_wall=max_wall)
 
 
@@ -314,11 +325,12 @@ TESTS = ("growth_symmetric", "growth_antisymmetric", "force")
 class _RingSystem(FilamentSystem):
     r"""The steady ring problem at reduced volume v and N intervals as a
     :class:`vesicle.continuation.System` in λ = r, on mirror-symmetric states
-    (:class:`vesicle.mirror.FilamentSystem`; the ring row is ρ_{N/2} − r)."""
+    (:class:`vesicle.mirror.FilamentSystem`; the ring row is ρ_{N/2} − r), at
+    spontaneous curvature ``c0``."""
 
-    def __init__(self, v: float, n: int, tol: float, gauge: Gauge):
+    def __init__(self, v: float, n: int, tol: float, gauge: Gauge, c0: float = 0.0):
         self.v = float(v)
-        problem = Problem(mode="area_volume", v=self.v, ring=1.0, gauge=gauge)
+        problem = Problem(mode="area_volume", v=self.v, ring=1.0, gauge=gauge, c0=c0)
         super().__init__(problem, n, tol, param="ring", load="ring_force", jump_tol=JUMP_TOL)
 
     def tests(self) -> dict:
@@ -531,10 +543,12 @@ def _end_reason(sysr: _RingSystem, b) -> str:
     return b.message
 
 
-def _solve(v: float, r: float, rho, z, lam, tol: float, max_wall: float, gauge: Gauge) -> Result:
+def _solve(
+    v: float, r: float, rho, z, lam, tol: float, max_wall: float, gauge: Gauge, c0: float = 0.0
+) -> Result:
     """One Newton-like solve at ring radius r from the given state; an arithmetic
     failure inside the solver is returned as a ``diverged`` result, never raised."""
-    problem = Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge)
+    problem = Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge, c0=c0)
     t0 = time.perf_counter()
     try:
         return fast(
@@ -569,7 +583,7 @@ def _past_the_end(sysr: _RingSystem, side: _Side, r: float, max_wall: float) -> 
     the branch; status ``branch_lost`` if it converged (to another shape: the branch does
     not reach r), else the solver's."""
     rho, z, lam = sysr.unpack(side.x[-1])
-    final = _solve(sysr.v, r, rho, z, lam, sysr.tol, max_wall, sysr.gauge)
+    final = _solve(sysr.v, r, rho, z, lam, sysr.tol, max_wall, sysr.gauge, sysr.problem.c0)
     where = f"branch ends near r={side.end_r:.6g} ({side.end_reason})"
     if final.status == "converged":
         final.status = "branch_lost"
@@ -603,7 +617,8 @@ def relax_ring(
     Parameters
     ----------
     problem : ``area_volume`` problem with ``ring`` set; r must lie within the geometric
-        limits :func:`vesicle.limits.ring_limits` (two spherical caps, Sec. 4).
+        limits :func:`vesicle.limits.ring_limits` (two spherical caps, Sec. 4).  Its
+        ``c0`` acts on the force-free shape and on the whole path to r.
     init : ``"prolate"`` or ``"oblate"``: the branch.
     n : grid intervals.
     method : ``"fast"``; or ``"explicit"``: the path is followed by continuation and the
@@ -638,7 +653,9 @@ def relax_ring(
     n = check_n(n)
     v = float(problem.v)
     r = check_ring_radius(v, problem.ring)
-    free = free_shape(v, init, n, init_v=init_v, tol=tol, max_wall=max_wall, gauge=problem.gauge)
+    free = free_shape(
+        v, init, n, init_v=init_v, tol=tol, max_wall=max_wall, gauge=problem.gauge, c0=problem.c0
+    )
     if free.status != "converged" or shape_class(free.geometry) != init:
         free.problem = problem
         free.status = "branch_lost" if free.status == "converged" else free.status
@@ -647,7 +664,7 @@ def relax_ring(
             f"{shape_class(free.geometry)}, status {free.status})"
         )
         return free
-    sysr = _RingSystem(v, n, tol, problem.gauge)
+    sysr = _RingSystem(v, n, tol, problem.gauge, problem.c0)
     sysr.deadline = t0 + max_wall
     r0 = free.geometry.equator_radius
     x0 = sysr.x_of(free)
@@ -879,8 +896,10 @@ def ring_branch(
     tol: float = 1e-8,
     max_wall_per_point: float = 60.0,
     gauge: Gauge = RING_GAUGE,
+    c0: float = 0.0,
 ) -> xr.Dataset:
-    """The branch of ``init`` at reduced volume ``v`` over the ring radii ``rs``, its nodes
+    """The branch of ``init`` at reduced volume ``v`` and spontaneous curvature ``c0``
+    over the ring radii ``rs``, its nodes
     placed by ``gauge`` (equal chords by default: the ring is tied to node N/2, which they
     keep at mid-arclength for every shape, the mirror-asymmetric perturbations of the
     stability analysis included).
@@ -924,12 +943,12 @@ def ring_branch(
     status[~feasible] = "infeasible"
     messages: dict[str, str] = {}
 
-    free = free_shape(v, init, n, tol=tol, max_wall=max_wall_per_point, gauge=gauge)
+    free = free_shape(v, init, n, tol=tol, max_wall=max_wall_per_point, gauge=gauge, c0=c0)
     free_ok = free.status == "converged" and shape_class(free.geometry) == init
     r0 = free.geometry.equator_radius if free_ok else math.nan
     ends = {"upper": (math.nan, "not followed"), "lower": (math.nan, "not followed")}
     if free_ok:
-        sysr = _RingSystem(v, n, tol, gauge)
+        sysr = _RingSystem(v, n, tol, gauge, c0)
         x0 = sysr.x_of(free)
         for side_name, direction in (("upper", 1), ("lower", -1)):
             idx = [
@@ -1112,6 +1131,7 @@ def ring_branch(
             N=n,
             tol=tol,
             v=v,
+            c0=float(c0),
             init=init,
             method="fast",
             max_wall_per_point=max_wall_per_point,
@@ -1207,8 +1227,10 @@ def ring_branch_full(
     max_points: int | None = None,
     max_wall: float = 1800.0,
     gauge: Gauge = RING_GAUGE,
+    c0: float = 0.0,
 ) -> xr.Dataset:
-    r"""The whole mirror-symmetric branch of ``init`` at reduced volume ``v``: both
+    r"""The whole mirror-symmetric branch of ``init`` at reduced volume ``v`` and
+    spontaneous curvature ``c0`` (attribute ``c0``, read by :func:`solve_on_branch`): both
     directions of r from its force-free shape, each through ``folds`` folds (past the
     first, the part of the branch that turns back, unstable to a mirror-symmetric mode),
     stopping at the next fold, at the bounds ``r_lo`` (default max(r_min(v), 0.02)) and
@@ -1252,7 +1274,7 @@ def ring_branch_full(
     hi = r_max if r_hi is None else float(r_hi)
     if not 0.0 < lo < hi:
         raise ParameterError("r_lo", lo, f"need 0 < r_lo < r_hi = {hi:g}")
-    free = free_shape(v, init, n, tol=tol, max_wall=max_wall, gauge=gauge)
+    free = free_shape(v, init, n, tol=tol, max_wall=max_wall, gauge=gauge, c0=c0)
     if free.status != "converged" or shape_class(free.geometry) != init:
         raise ParameterError(
             "init",
@@ -1261,7 +1283,7 @@ def ring_branch_full(
             f"{shape_class(free.geometry)}, status {free.status})",
         )
     r0 = free.geometry.equator_radius
-    sysr = _RingSystem(v, n, tol, gauge)
+    sysr = _RingSystem(v, n, tol, gauge, c0)
     sysr.stability_on = True
     sysr.deadline = t_start + max_wall
     x0 = sysr.x_of(free)
@@ -1437,6 +1459,7 @@ def ring_branch_full(
             N=n,
             tol=tol,
             v=v,
+            c0=float(c0),
             init=init,
             method="continuation",
             folds=folds,
@@ -1463,9 +1486,9 @@ def ring_branch_full(
 
 
 @functools.lru_cache(maxsize=8)
-def _system_for(v: float, n: int, tol: float, gauge: Gauge) -> _RingSystem:
+def _system_for(v: float, n: int, tol: float, gauge: Gauge, c0: float = 0.0) -> _RingSystem:
     """A continuation system for the fixed-r solves of :func:`solve_on_branch`."""
-    return _RingSystem(v, n, tol, gauge)
+    return _RingSystem(v, n, tol, gauge, c0)
 
 
 def solve_on_branch(
@@ -1473,8 +1496,9 @@ def solve_on_branch(
 ) -> Result:
     """The state at exactly ring radius ``r`` on one segment of a :func:`ring_branch_full`
     branch: Newton's method at fixed r from the state interpolated linearly between the
-    two points of the segment around r.  ``status`` is ``converged`` or
-    ``not_converged``; ``gauge`` must be the branch's."""
+    two points of the segment around r, at the branch's spontaneous curvature (attribute
+    ``c0``, 0 if absent).  ``status`` is ``converged`` or ``not_converged``; ``gauge``
+    must be the branch's."""
     sel = np.flatnonzero(ds["segment"].values == int(segment))
     if sel.size == 0:
         raise ParameterError("segment", segment, "no point of the branch on this segment")
@@ -1495,7 +1519,8 @@ def solve_on_branch(
         return (1 - theta) * val[a] + theta * val[b]
 
     v, n, tol = float(ds.attrs["v"]), int(ds.attrs["N"]), float(ds.attrs["tol"])
-    sysr = _system_for(v, n, tol, gauge)
+    c0 = float(ds.attrs.get("c0", 0.0))
+    sysr = _system_for(v, n, tol, gauge, c0)
     lam = {
         "sigma": mix("sigma"),
         "pressure": mix("pressure"),
@@ -1507,7 +1532,7 @@ def solve_on_branch(
     if x is not None:
         return sysr.result(x, float(r))
     return unsolved(
-        Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge),
+        Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge, c0=c0),
         Contour(rho, z),
         "not_converged",
         f"no converged state at r={r:.10g} on segment {segment}",

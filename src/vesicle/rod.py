@@ -44,16 +44,24 @@ The force (all as f = F R0/(4πκ))
     ``force_axial``
         the axial force carried by the membrane across any parallel, a first integral of
         the shape equation.  With ρ_s = cos ψ, z_s = sin ψ, the Euler–Lagrange equations of
-        Eq. 1 for an axisymmetric surface have the conserved quantity
+        E + σA + pV (E of Eq. 1, spontaneous curvature C0) for an axisymmetric surface
+        have the conserved quantity
 
         .. math::
 
-            \frac{F}{2\pi} = \rho\Big[\kappa\big(\tfrac12 H (C_1 - C_2)\sin\psi
-                - \cos\psi\, \partial_s H\big) + \sigma \sin\psi + \tfrac12 P\rho\Big],
+            \frac{F}{2\pi} = \rho\Big[\kappa\big(\tfrac12 (H - C_0)(C_1 - C_2 - C_0)
+                \sin\psi - \cos\psi\, \partial_s H\big) + \sigma \sin\psi
+                + \tfrac12 P\rho\Big],
 
-        equal to zero on a free vesicle and to F between two poles loaded by ±F; near a
-        pole it reduces to −ρ ∂_s H = F/(2πκ), the content of Eqs. 13–14, and on a long
-        tube of radius R at P = 0 to the tether force 2πκ/R.  It is evaluated on the smooth
+        the momentum conjugate to z of the Lagrangian in s (z is cyclic; the Hamiltonian
+        vanishes because the length of the meridian is free).  σ is the multiplier of
+        E + σA + pV, the σ that :mod:`vesicle.dynamics` reports; in the paper's Eq.-5
+        tension σ′ = σ + C0²/2 the bracket reads ½H(C1 − C2) sin ψ + σ′ sin ψ and the
+        spontaneous curvature adds −κC0 sin²ψ/ρ.  The quantity equals zero on a free
+        vesicle and F between two poles loaded by ±F; near a pole it reduces to
+        −ρ ∂_s H = F/(2πκ), the content of Eqs. 13–14 (the C0 terms vanish there as
+        ρ² log ρ), and on a long tube of radius R at P = 0 (where σ + C0²/2 = 1/(2R²)) to
+        the tether force 2πκ(1/R − C0).  It is evaluated on the smooth
         body of the vesicle (median over the nodes with ρ ≥ ρ_max/2), far from the singular
         poles.  It converges with N to the limit of 2 dE/dℓ, more slowly where thin tubes
         meet the body through narrow necks; the multiplier carries a
@@ -288,17 +296,23 @@ def _symmetrised(contour: Contour) -> Contour:
 def axial_force(result: Result) -> np.ndarray:
     r"""Profile of the axial force f(s) = F(s)/(4π) carried across each parallel.
 
-    The first integral of the shape equation (module docstring):
-    F/(2π) = ρ[½ H (C1 − C2) z_s − ρ_s ∂_s H + σ z_s + ½ p ρ]  (κ = 1), constant along s at
-    equilibrium: 0 for a free vesicle, the rod force between loaded poles.
+    The first integral of the shape equation of Eq. 1 with spontaneous curvature c0
+    (module docstring):
+    F/(2π) = ρ[½ (H − c0)(C1 − C2 − c0) z_s − ρ_s ∂_s H + σ z_s + ½ p ρ]  (κ = 1), with
+    σ and p the multipliers of :mod:`vesicle.dynamics` (σ that of Eq. 1); constant along
+    s at equilibrium: 0 for a free vesicle, the rod force between loaded poles.  At
+    c0 = 0 the first term is ½ H (C1 − C2) z_s.
     """
     geo = result.geometry
+    c0 = float(result.problem.c0)
     t_r, t_z = geo.tangent
     h = geo.h
     hs = geo.ds(h)
+    bend = 0.5 * h * (geo.c1 - geo.c2)
+    if c0 != 0.0:
+        bend = 0.5 * (h - c0) * (geo.c1 - geo.c2 - c0)
     per_2pi = (
-        geo.rho * (0.5 * h * (geo.c1 - geo.c2) * t_z - t_r * hs + result.sigma * t_z)
-        + 0.5 * result.pressure * geo.rho**2
+        geo.rho * (bend * t_z - t_r * hs + result.sigma * t_z) + 0.5 * result.pressure * geo.rho**2
     )
     return 2.0 * math.pi * per_2pi / FORCE_UNIT
 
@@ -319,6 +333,13 @@ def eq15_force(geo: Geometry, nodes: tuple[int, int] = EQ15_NODES) -> dict[str, 
 
     f = [H(ρ2) − H(ρ1)] / [2 log(ρ1/ρ2)], with ρ1, ρ2 the radii of the nodes ``nodes``
     counted from the pole (Eq. 14: H = H0 − (F/2πκ) log ρ/ρ0).
+
+    The spontaneous curvature c0 does not enter: near the pole the first integral of
+    :func:`axial_force` is −ρ cos ψ ∂_s H = F/(2πκ) − ρX, and every term of ρX, the c0
+    terms (−c0 C1 + ½c0²) ρ sin ψ included, vanishes as ρ² log² ρ at
+    the pole (sin ψ ≈ ρH/2, H ∝ log ρ).  So Eq. 14 holds with the same coefficient at
+    any c0, and c0 changes only the O(ρ1² log² ρ1) remainder of the estimate, not its
+    order (``docs/rod.md``, spontaneous curvature).
 
     Returns
     -------
@@ -2168,8 +2189,10 @@ def _rod_settings(sysr: _RodSystem, **kw) -> Settings:
     return sysr.settings(**kw)
 
 
-def _free_for(v: float, n: int, tol: float, gauge: Gauge, max_wall: float) -> Result:
-    problem = Problem(mode="area_volume", v=v, gauge=gauge)
+def _free_for(
+    v: float, n: int, tol: float, gauge: Gauge, max_wall: float, c0: float = 0.0
+) -> Result:
+    problem = Problem(mode="area_volume", v=v, c0=c0, gauge=gauge)
     return _free_state(problem, "prolate", n, None, tol, max_wall)
 
 
@@ -2182,16 +2205,19 @@ def symmetric_run(
     ell_max: float | None = None,
     max_wall: float = 1800.0,
     stability: bool = True,
+    c0: float = 0.0,
 ):
     """The symmetric branch in ℓ by pseudo-arclength continuation (through its folds) from
     just below the free pole distance (the rod pulling, :data:`PULL_START`) to ``ell_max``
     (default the longer of :data:`ELL_MAX` and the free pole distance + :data:`ELL_REACH`),
-    with the test functions :data:`TESTS` located.
+    with the test functions :data:`TESTS` located, at spontaneous curvature ``c0``
+    (C0 R0 of Eq. 1; the system's problem carries it, and :func:`one_tube_run` inherits
+    it from there).
 
     Returns (system, free Result, :class:`vesicle.continuation.Branch`)."""
     t0 = time.perf_counter()
-    free = _free_for(v, n, tol, gauge, max_wall)
-    sysr = _RodSystem(Problem(mode="area_volume", v=v, gauge=gauge), n, tol, gauge)
+    free = _free_for(v, n, tol, gauge, max_wall, c0)
+    sysr = _RodSystem(Problem(mode="area_volume", v=v, c0=c0, gauge=gauge), n, tol, gauge)
     if not free.converged:
         raise ArithmeticError(f"free shape not found: {free.message}")
     sysr.stability_on = stability
@@ -2255,7 +2281,8 @@ def one_tube_run(
     ``targets`` the branch crosses.  With ``specials`` the folds, the branch points and
     the zeros of the test functions (:meth:`_RodSystem.tests`) are located on the way;
     without, only the targets are solved (and the stored scalars are the times of the
-    points).  Returns (full system, Branch)."""
+    points).  The spontaneous curvature is that of ``sym`` (:func:`symmetric_run`'s
+    ``c0``).  Returns (full system, Branch)."""
     full = _RodSystem(sym.problem, sym.n, sym.tol, sym.gauge, sector="full")
     full.stability_on = stability and specials
     full.deadline = time.perf_counter() + max_wall
