@@ -156,6 +156,7 @@ __all__ = [
     "Stability",
     "analyse",
     "branch_code",
+    "branch_force_energy",
     "branch_limit",
     "crossing_radius",
     "energy_force",
@@ -750,6 +751,29 @@ def analyse(result: Result, k: int = RING2_OFFSET, stability: bool = True) -> di
             out.update(stable=-1, stable_symmetric=-1, growth_rate=math.nan)
             out["growth_rate_symmetric"] = math.nan
     return out
+
+
+#: half-width (in r) of the central difference of E along the branch tangent for the
+#: 2 dE/dr of one state (:func:`branch_force_energy`)
+TANGENT_DELTA = 1e-4
+
+
+def branch_force_energy(result: Result) -> float:
+    """f = 2 dE/dr (module docstring) along the branch through one converged,
+    mirror-symmetric ring state: the branch tangent of the steady system at the state
+    (:meth:`vesicle.mirror.FilamentSystem.branch_derivative`, one solve with its Jacobian)
+    and the central difference of E (Eq. 1, at the state's c0) over ± :data:`TANGENT_DELTA`
+    along it, without solving the neighbouring states.  NaN for a state that did not
+    converge or has no ring."""
+    problem = result.problem
+    if problem.ring is None or not result.converged or problem.v is None:
+        return math.nan
+    sysr = _system_for(float(problem.v), result.contour.n, result.tol, problem.gauge, problem.c0)
+    x = sysr.x_of(result)
+    c0 = problem.c0
+    return 2.0 * sysr.branch_derivative(
+        x, float(problem.ring), lambda geo: geo.energy(c0), h=TANGENT_DELTA
+    )
 
 
 # ----------------------------------------------------------------------------------------
