@@ -44,7 +44,8 @@ Three measures of the force
     The total force from the same curvature data done accurately:
     :math:`F = -2\pi r\kappa\,(\partial_s H(0^+) - \partial_s H(0^-))`, the one-sided
     slopes taken from the quartic fits above.  It agrees with the multiplier to
-    ~0.1 % at N ≥ 120 (before the force extremum), which checks the factor 2.
+    ~0.1 % at N ≥ 120 (before the force extremum), which checks the factor 2.  Neither
+    this nor Eq. (ring2) has a spontaneous-curvature term (:func:`ring2_force`).
 
 Branches and their labels
 -------------------------

@@ -32,7 +32,8 @@ The force (all as f = F R0/(4πκ))
     ``force_eq15``
         Eq. 15 from the logarithmic divergence of H at the poles (Eq. 14),
         f = [H(ρ2) − H(ρ1)] / [2 log(ρ1/ρ2)], with ρ1, ρ2 the radii of the nodes
-        (1, 2) next to each pole (:data:`EQ15_NODES`), averaged over the two poles.
+        (1, 2) next to each pole (:data:`EQ15_NODES`), averaged over the two poles; the
+        same at any spontaneous curvature (:func:`eq15_force` says why).
     ``force_energy``
         f = 2 dG/dℓ (G in 8πκ) along the branch: on the symmetric branch G on the
         shapes x ± δ x_ℓ of the branch tangent x_ℓ (one solve with the Jacobian at the
