@@ -65,13 +65,21 @@ def ring_boundaries(
     gauge: Gauge = RING_GAUGE,
     max_wall: float = 1800.0,
     branches: xr.Dataset | None = None,
+    c0: float = 0.0,
 ) -> dict:
-    """The ring's boundaries at reduced volume ``v`` and N intervals:
-    :func:`vesicle.special_points.ring_points` of the ring's branch file (``branches``,
-    if already computed)."""
+    """The ring's boundaries at reduced volume ``v``, spontaneous curvature ``c0`` and N
+    intervals: :func:`vesicle.special_points.ring_points` of the ring's branch file
+    (``branches``, if already computed: its ``c0`` must be the one asked for)."""
     ds = branches
     if ds is None:
-        ds = ring_branches.compute(v, n=n, tol=tol, gauge=gauge, max_wall=max_wall)
+        ds = ring_branches.compute(v, n=n, tol=tol, gauge=gauge, c0=c0, max_wall=max_wall)
+    elif float(ds.attrs.get("c0", 0.0)) != float(c0):
+        from .errors import ParameterError
+
+        have = float(ds.attrs.get("c0", 0.0))
+        raise ParameterError(
+            "c0", c0, f"must be the spontaneous curvature of the branches, {have:g}"
+        )
     return special_points.ring_points(ds)
 
 
@@ -83,10 +91,13 @@ def branch_report(
     tol: float = 1e-8,
     gauge: Gauge = RING_GAUGE,
     max_wall: float = 1800.0,
+    c0: float = 0.0,
 ) -> tuple[dict, xr.Dataset]:
-    """The special points along one whole ring branch (``vesicle branch ring``), and the
-    branch file holding it (that branch only)."""
-    ds = ring_branches.compute(v, n=n, tol=tol, gauge=gauge, inits=(init,), max_wall=max_wall)
+    """The special points along one whole ring branch (``vesicle branch ring``) at
+    spontaneous curvature ``c0``, and the branch file holding it (that branch only)."""
+    ds = ring_branches.compute(
+        v, n=n, tol=tol, gauge=gauge, c0=c0, inits=(init,), max_wall=max_wall
+    )
     return special_points.ring_branch_points(ds, init), ds
 
 
@@ -98,6 +109,7 @@ def rod_branch_report(
     tol: float = 1e-8,
     gauge: Gauge | None = None,
     max_wall: float = 1800.0,
+    c0: float = 0.0,
 ) -> tuple[dict, xr.Dataset]:
     """The special points along one whole rod branch (``vesicle branch rod``):
     ``symmetric`` (from just below the free shape) or ``asymmetric`` (the one-tube branch
@@ -111,6 +123,7 @@ def rod_branch_report(
         n=n,
         tol=tol,
         gauge=POINT_LOAD if gauge is None else gauge,
+        c0=c0,
         one_tube=init == "asymmetric",
         seeded=False,
         max_wall=max_wall,

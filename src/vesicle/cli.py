@@ -211,6 +211,7 @@ def _check_continuation(args) -> None:
     elif args.v is None:
         raise ParameterError("--v", None, "a reduced volume in (0, 1] (or --pressure for rod)")
     _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
+    _within("--c0", args.c0, -_C0_MAX, _C0_MAX)
     _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
@@ -284,6 +285,7 @@ _FLAGS = {
     },
     "branch": {
         "v": ("--v",),
+        "c0": ("--c0",),
         "N": ("--n",),
         "n": ("--n",),
         "tol": ("--tol",),
@@ -581,6 +583,12 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
             "metavar": "V",
             "help": "reduced volume in (0, 1] (required but with boundaries rod --pressure)",
         },
+        "--c0": {
+            "type": _float("--c0"),
+            "default": 0.0,
+            "metavar": "C0",
+            "help": "spontaneous curvature C0 R0 (default 0)",
+        },
         "--n": {"type": _int("--n"), "default": 120, "help": "grid intervals, even (default 120)"},
         "--tol": {
             "type": _float("--tol"),
@@ -802,10 +810,10 @@ def _info(args) -> str:
 def _boundaries(args) -> dict:
     from .boundaries import ring_boundaries, rod_boundaries
 
+    kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
     if args.family == "rod":
-        kw = {"pressure": args.pressure}
-        return rod_boundaries(args.v, args.n, tol=args.tol, max_wall=args.max_wall, **kw)
-    return ring_boundaries(args.v, args.n, tol=args.tol, max_wall=args.max_wall)
+        return rod_boundaries(args.v, args.n, pressure=args.pressure, **kw)
+    return ring_boundaries(args.v, args.n, **kw)
 
 
 def _branch(args) -> dict:
@@ -813,7 +821,7 @@ def _branch(args) -> dict:
 
     init = args.init or _BRANCH_INITS[args.family][0]
     report = rod_branch_report if args.family == "rod" else branch_report
-    out, ds = report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
+    out, ds = report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall, c0=args.c0)
     if args.out:
         from .io import write_netcdf
 

@@ -15,7 +15,8 @@ Pseudo-arclength continuation (Keller 1977; Allgower & Georg 1990, Ch. 2 and 10)
         F(x, λ) = 0,    ⟨t_a, y − y_a⟩_W = h,
 
     whose Jacobian is F_x bordered by the column F_λ and the row W t_a.  That (n+1)² matrix
-    is factorised by :func:`scipy.sparse.linalg.splu` (stable through folds, where F_x
+    is factorised by :func:`scipy.sparse.linalg.splu` after scaling its rows and columns
+    (:class:`ScaledLU`; stable through folds, where F_x
     itself is singular).  At the converged point the same bordered matrix, with the
     previous tangent as border, gives the new tangent from one solve with right-hand side
     e_{n+1} (so that ⟨t, t_a⟩_W > 0: the orientation is kept), and, from its LU, the sign
@@ -198,7 +199,7 @@ class Point:
     s: float
     tests: Mapping[str, float] = field(default_factory=dict)
     #: the LU of [[F_x, F_λ], [row]] here, made on the first chord step from this point
-    chord_lu: spla.SuperLU | None = field(default=None, repr=False)
+    chord_lu: ScaledLU | None = field(default=None, repr=False)
 
     @property
     def y(self) -> np.ndarray:
@@ -352,6 +353,47 @@ def bordered(a: sp.spmatrix, col: np.ndarray, row: np.ndarray) -> sp.csc_matrix:
     return sp.csc_matrix((vals, (rows, cols)), shape=(m + 1, m + 1))
 
 
+class ScaledLU:
+    """The sparse LU of A with its rows and then its columns scaled to a largest entry of
+    about 1 (by powers of 2, which round nothing): M = D_r A D_c is factorised by
+    :func:`scipy.sparse.linalg.splu`, and A x = b is solved as x = D_c M⁻¹ D_r b (Aᵀ x = b
+    as x = D_r M⁻ᵀ D_c b).  The Jacobians of the vesicle's equations hold rows of sizes from
+    1 (the constraints) to 1/Δs⁴ (the bending rows at the shortest chords): unscaled their
+    condition number reaches 1e16 at N = 120, and the tangent of a branch and every
+    quantity taken along it change by parts in 1e4 when the state moves by 1e-12; scaled,
+    by parts in 1e8.  det A has the sign of det M (the scales are positive)."""
+
+    def __init__(self, a: sp.spmatrix):
+        a = sp.csr_matrix(a)
+        self.dr = _power_of_two_inverse(np.asarray(abs(a).max(axis=1).todense()).ravel())
+        a = sp.csc_matrix(sp.diags(self.dr) @ a)
+        self.dc = _power_of_two_inverse(np.asarray(abs(a).max(axis=0).todense()).ravel())
+        self.lu = spla.splu(sp.csc_matrix(a @ sp.diags(self.dc)))
+
+    def solve(self, b: np.ndarray, trans: str = "N") -> np.ndarray:
+        if trans == "N":
+            return self.dc * self.lu.solve(self.dr * b)
+        return self.dr * self.lu.solve(self.dc * b, trans=trans)
+
+    @property
+    def sign(self) -> int:
+        """The sign of det A."""
+        return det_sign(self.lu)
+
+
+def _power_of_two_inverse(x: np.ndarray) -> np.ndarray:
+    """2^−round(log2 x) for x > 0 (1 where x is 0): a scale that makes x about 1."""
+    out = np.ones_like(x)
+    pos = x > 0
+    out[pos] = np.exp2(-np.round(np.log2(x[pos])))
+    return out
+
+
+def factorised(a: sp.spmatrix) -> ScaledLU:
+    """:class:`ScaledLU` of A (raises as ``splu`` does for a singular matrix)."""
+    return ScaledLU(a)
+
+
 def _parity(perm: np.ndarray) -> int:
     """The sign (±1) of a permutation given as an index array."""
     seen = np.zeros(perm.size, dtype=bool)
@@ -410,7 +452,7 @@ def null_vector(jac: sp.spmatrix, basis=None, left_basis=None, seed: int = 0) ->
     rhs = np.zeros(m + 1)
     rhs[-1] = 1.0
     for _ in range(2):
-        lu = spla.splu(bordered(a, b, np.append(c, 0.0)))
+        lu = factorised(bordered(a, b, np.append(c, 0.0)))
         v = lu.solve(rhs)[:m]
         w = lu.solve(rhs, trans="T")[:m]
         c = v / np.linalg.norm(v)
@@ -443,7 +485,7 @@ class _Engine:
     def inner(self, a: np.ndarray, b: np.ndarray) -> float:
         return float(np.sum(self.weights(a.size - 1) * a * b))
 
-    def correct(self, y_pred: np.ndarray, row: np.ndarray, lu: spla.SuperLU | None = None):
+    def correct(self, y_pred: np.ndarray, row: np.ndarray, lu: ScaledLU | None = None):
         """Newton on F(y) = 0, rowᵀ(y − y_pred) = 0 from y_pred; with ``lu`` (a
         factorised bordered matrix with this row) the chord iteration on it.
 
@@ -469,7 +511,7 @@ class _Engine:
                     return None
                 if not chord:
                     f_x, f_lam = sysm.linearise(y[:n], y[n])
-                    lu = spla.splu(bordered(f_x, f_lam, row))
+                    lu = factorised(bordered(f_x, f_lam, row))
                 y = y - lu.solve(np.append(f, row @ (y - y_pred)))
         except CALLBACK_ERRORS:
             return None
@@ -487,7 +529,7 @@ class _Engine:
             else:
                 border = np.zeros(n + 1)
                 border[n] = np.sign(prev_tangent[n]) or self.settings.direction
-            lu = spla.splu(bordered(f_x, f_lam, border))
+            lu = factorised(bordered(f_x, f_lam, border))
         except CALLBACK_ERRORS:
             return None
         rhs = np.zeros(n + 1)
@@ -507,7 +549,7 @@ class _Engine:
             row=row,
             jac=f_x,
             f_lam=f_lam,
-            orientation=det_sign(lu),
+            orientation=lu.sign,
             newton=newton,
             s=s,
         )
@@ -529,11 +571,11 @@ class _Engine:
         return self.point(y, it, a.s + h, a.tangent)
 
     @staticmethod
-    def chord_lu(a: Point) -> spla.SuperLU | None:
+    def chord_lu(a: Point) -> ScaledLU | None:
         """The LU of the bordered matrix at ``a`` (cached on it), None if singular."""
         if a.chord_lu is None:
             try:
-                a.chord_lu = spla.splu(bordered(a.jac, a.f_lam, a.row))
+                a.chord_lu = factorised(bordered(a.jac, a.f_lam, a.row))
             except CALLBACK_ERRORS:
                 return None
         return a.chord_lu

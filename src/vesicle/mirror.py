@@ -36,9 +36,15 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
-from .continuation import CALLBACK_ERRORS, Point, Settings, System, continue_branch
+from .continuation import (
+    CALLBACK_ERRORS,
+    Point,
+    Settings,
+    System,
+    continue_branch,
+    factorised,
+)
 from .dynamics import CENTRE, Problem
 from .geometry import Contour, Geometry
 from .solvers import (
@@ -651,7 +657,7 @@ class FilamentSystem:
         neighbouring states.  NaN if the Jacobian is singular or a shape is bad."""
         try:
             f_x, f_lam = self.jacobian(x, lam)
-            dx = spla.spsolve(sp.csc_matrix(f_x), -np.asarray(f_lam))
+            dx = factorised(f_x).solve(-np.asarray(f_lam))
             if not np.all(np.isfinite(dx)):
                 return math.nan
             vals = []

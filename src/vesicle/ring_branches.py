@@ -194,6 +194,7 @@ def compute(
     n: int = 120,
     tol: float = DEFAULT_TOL,
     gauge: Gauge = RING_GAUGE,
+    c0: float = 0.0,
     targets: Sequence[float] = (),
     folds: int = ring.FULL_FOLDS,
     inits: Sequence[str] = ring.BRANCHES,
@@ -204,7 +205,8 @@ def compute(
     Parameters
     ----------
     v : reduced volume (area and volume fixed).
-    n, tol, gauge : grid intervals, steady-state tolerance, node placement.
+    n, tol, gauge, c0 : grid intervals, steady-state tolerance, node placement and
+        spontaneous curvature.
     targets : ring radii at which states are solved wherever a branch crosses them
         (those outside the geometric limits are left out).
     folds : folds passed on each side before a side stops at the next one.
@@ -224,7 +226,7 @@ def compute(
     systems, runs = {}, {}
     for init in inits:
         t1 = time.perf_counter()
-        free = ring.free_shape(v, init, n, tol=tol, max_wall=max_wall, gauge=gauge)
+        free = ring.free_shape(v, init, n, tol=tol, max_wall=max_wall, gauge=gauge, c0=c0)
         if free.status != "converged" or ring.shape_class(free.geometry) != init:
             info[f"{init}_message"] = (
                 f"no force-free {init} at v={v:g} (the start relaxed to a "
@@ -232,7 +234,7 @@ def compute(
             )
             continue
         r0 = free.geometry.equator_radius
-        sysr = ring._RingSystem(v, n, tol, gauge)
+        sysr = ring._RingSystem(v, n, tol, gauge, c0)
         sysr.stability_on = True
         sysr.deadline = t1 + max_wall
         x0 = sysr.x_of(free)
@@ -304,7 +306,7 @@ def compute(
         v=v,
         N=n,
         tol=tol,
-        c0=0.0,
+        c0=float(c0),
         mode="area_volume",
         gauge=gauge.label(),
         folds=folds,
@@ -445,10 +447,11 @@ def on_grid(
     n: int = 120,
     tol: float = DEFAULT_TOL,
     gauge: Gauge = RING_GAUGE,
+    c0: float = 0.0,
     max_wall: float = 1800.0,
 ) -> xr.Dataset:
     """The states of one branch at the ring radii ``rs``: the branch file of ``v`` with
     those targets and that branch only (:func:`compute`), read by :func:`grid`."""
     check_choice("init", init, ring.BRANCHES)
-    ds = compute(v, n=n, tol=tol, gauge=gauge, targets=rs, inits=(init,), max_wall=max_wall)
+    ds = compute(v, n=n, tol=tol, gauge=gauge, c0=c0, targets=rs, inits=(init,), max_wall=max_wall)
     return grid(ds, rs, [init])[init]

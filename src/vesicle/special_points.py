@@ -601,6 +601,7 @@ def ring_branch_points(ds: xr.Dataset, source: str) -> dict:
     return {
         "family": "ring",
         "v": _num(ds.attrs["v"]),
+        "c0": _num(ds.attrs.get("c0", 0.0)),
         "init": source,
         "N": int(ds.attrs["N"]),
         "free_r": _num(ds.attrs.get(f"{source}_free_equator_radius")),
@@ -638,7 +639,14 @@ def ring_points(ds: xr.Dataset) -> dict:
         e = [float(ds["energy"].values[cross[0]])]
         e += [float(ds["energy"].values[other[0]])] if other.size else []
         e_c = float(np.mean(e))
-    out = {"family": "ring", "v": _num(a["v"]), "N": int(a["N"]), "r_c": r_c, "energy_at_r_c": e_c}
+    out = {
+        "family": "ring",
+        "v": _num(a["v"]),
+        "c0": _num(a.get("c0", 0.0)),
+        "N": int(a["N"]),
+        "r_c": r_c,
+        "energy_at_r_c": e_c,
+    }
     if a.get("r_c_note"):
         out["r_c_note"] = str(a["r_c_note"])
     present = [s for s in ("prolate", "oblate") if f"{s}_free_equator_radius" in a]
@@ -697,6 +705,7 @@ def rod_branch_points(ds: xr.Dataset, source: str, init: str | None = None) -> d
     return {
         "family": "rod",
         "v": _num(ds.attrs.get("v")),
+        "c0": _num(ds.attrs.get("c0", 0.0)),
         "init": init or source,
         "N": int(ds.attrs["N"]),
         "free_pole_distance": _num(ds.attrs["free_pole_distance"]),
