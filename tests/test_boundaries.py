@@ -8,7 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from vesicle import boundaries, cli, ring
+from vesicle import cli, ring, ring_branches, special_points
+from vesicle.branch_file import select
 from vesicle.dynamics import Problem
 from vesicle.io import status_code
 from vesicle.solvers import fast
@@ -21,18 +22,20 @@ H_MIN = 2.5e-4
 
 
 @pytest.fixture(scope="module")
-def prolate():
-    return ring.ring_branch_full(V, "prolate", N)
+def branches():
+    """The ring's branch file at v = 0.7, N = 40: both whole branches."""
+    return ring_branches.compute(V, n=N)
 
 
 @pytest.fixture(scope="module")
-def oblate():
-    return ring.ring_branch_full(V, "oblate", N)
+def found(branches):
+    return special_points.ring_points(branches)
 
 
-@pytest.fixture(scope="module")
-def found(prolate, oblate):
-    return boundaries.ring_boundaries(V, N, branches={"prolate": prolate, "oblate": oblate})
+def _steps(ds, init):
+    """The steps of one branch in the order of the arclength (the force-free shape
+    included)."""
+    return ds.isel(point=select(ds, init, ("free", "step", "bound")))
 
 
 def _natural_end(init: str, r: float, h: float) -> tuple[float, float]:
@@ -68,27 +71,33 @@ def test_fold_agrees_with_the_end_of_natural_continuation(found):
         assert 0.0 < (fold - end) * np.sign(h) <= 2 * step, (init, fold, end, step)
 
 
-def test_the_grid_branch_ends_at_the_located_fold(prolate, oblate):
-    """ring_branch's first pass stops at the fold the full branch locates."""
+def test_the_grid_ends_at_the_located_fold(found):
+    """On a grid the first pass reaches every radius up to the located fold and none past
+    it (branch_lost, the fold named)."""
     rs = np.round(np.arange(0.5, 1.301, 0.05), 10)
-    for full, side in ((prolate, "upper"), (oblate, "lower")):
-        grid = ring.ring_branch(V, rs, init=str(full.attrs["init"]), n=N)
-        assert grid.attrs[f"{side}_end_r"] == pytest.approx(full_fold(full, side), abs=1e-9)
-        assert "fold" in grid.attrs[f"{side}_end_reason"]
-
-
-def full_fold(ds, side):
-    return boundaries.branch_report(V, ds=ds)[f"{side}_fold"]
+    for init, fold, side in (
+        ("prolate", found["prolate_fold"], 1),
+        ("oblate", found["oblate_fold"], -1),
+    ):
+        grid = ring_branches.on_grid(V, rs, init=init, n=N)
+        past = (rs - fold) * side > 0
+        codes = grid["status"].values
+        assert np.all(codes[~past] == status_code("converged"))
+        assert np.all(codes[past] == status_code("branch_lost"))
+        notes = json.loads(grid.attrs["point_messages"])
+        assert all("fold" in notes[f"{r:.10g}"] for r in rs[past])
 
 
 def test_r_c_agrees_with_the_crossing_on_a_fine_grid(found):
     """r_c by root finding on the two branches against the crossing of the energies
-    interpolated linearly from ring_branch on a grid of step 0.01."""
+    interpolated linearly between the grid states of step 0.01."""
     step = 0.01
     rs = np.round(np.arange(0.90, 1.041, step), 10)
-    pro = ring.ring_branch(V, rs, init="prolate", n=N)
-    obl = ring.ring_branch(V, rs, init="oblate", n=N)
-    r_grid = ring.crossing_radius(pro, obl)
+    e = {
+        init: ring_branches.on_grid(V, rs, init=init, n=N)["energy"].values
+        for init in ring.BRANCHES
+    }
+    r_grid = special_points.sign_change(rs, e["prolate"] - e["oblate"], rising=True)
     assert found["r_c"] == pytest.approx(r_grid, abs=step)
     assert found["r_c"] == pytest.approx(0.96, abs=0.01)  # the paper's
     # the energies of independent solves at r_c agree
@@ -97,33 +106,32 @@ def test_r_c_agrees_with_the_crossing_on_a_fine_grid(found):
     assert e_p == pytest.approx(e_o, abs=1e-8)
 
 
-def test_past_the_fold_the_branch_is_unstable_to_a_symmetric_mode(prolate, oblate):
+def test_past_the_fold_the_branch_is_unstable_to_a_symmetric_mode(branches, found):
     """The first pass is stable to mirror-symmetric modes; past the first fold (the part
     that turns back) the largest symmetric growth rate is positive."""
-    for ds, segment, side in ((prolate, 1, "upper"), (oblate, -1, "lower")):
+    for init, segment in (("prolate", 1), ("oblate", -1)):
+        ds = _steps(branches, init)
         seg = ds["segment"].values
         mu = ds["growth_rate_symmetric"].values
-        at_fold = np.abs(ds["r"].values - full_fold(ds, side)) < 1e-9  # neutral there
-        assert np.all(mu[(seg == 0) & ~at_fold] < 0.0)
+        assert np.all(mu[seg == 0] < 0.0)
         past = seg == segment
         assert past.sum() >= 5
         assert np.all(mu[past] > 0.0)
         assert np.all(ds["stable_symmetric"].values[past] == 0)
     # the prolate turns back toward smaller r past its fold
-    r = prolate["r"].values
-    past = prolate["segment"].values == 1
-    assert r[past].max() < found_fold(prolate) and r[past].min() < 1.0
+    ds = _steps(branches, "prolate")
+    r = ds["r"].values
+    past = ds["segment"].values == 1
+    assert r[past].max() < found["prolate_fold"] and r[past].min() < 1.0
 
 
-def found_fold(ds):
-    return full_fold(ds, "upper")
-
-
-def test_the_first_pass_of_the_full_branch_is_the_grid_branch(prolate):
+def test_the_first_pass_is_the_state_of_an_independent_solve():
+    """The grid states of the first pass equal those relax_ring reaches on its own path
+    to each radius (energy to 1e-9)."""
     rs = np.array([0.3, 0.6, 0.9, 1.1])
-    grid = ring.ring_branch(V, rs, init="prolate", n=N)
+    grid = ring_branches.on_grid(V, rs, init="prolate", n=N)
     for r, e in zip(rs, grid["energy"].values, strict=True):
-        res = ring.solve_on_branch(prolate, r, 0)
+        res = ring.relax_ring(Problem(v=V, ring=float(r)), "prolate", n=N)
         assert res.converged
         assert res.energy == pytest.approx(e, abs=1e-9)
 
@@ -168,23 +176,24 @@ def test_known_boundaries_at_v07(found):
 
 def test_the_oblate_ends_by_pole_contact_at_low_v():
     """At v = 0.6 the oblate's lower side ends where its poles meet, not at a fold."""
-    ds = ring.ring_branch_full(0.6, "oblate", N)
-    out = boundaries.branch_report(0.6, ds=ds)
+    ds = ring_branches.compute(0.6, n=N, inits=("oblate",))
+    out = special_points.ring_branch_points(ds, "oblate")
     assert out["lower_fold"] is None
     assert out["lower_end_reason"].startswith("pole contact")
-    assert float(ds["pole_distance"].values[0]) < 1e-3
+    assert float(_steps(ds, "oblate")["pole_distance"].values[0]) < 1e-3
 
 
-def test_the_dataset_is_self_describing(prolate):
-    for name in list(prolate.data_vars) + list(prolate.coords):
-        attrs = prolate[name].attrs
+def test_the_branch_file_is_self_describing(branches):
+    for name in list(branches.data_vars) + list(branches.coords):
+        attrs = branches[name].attrs
         assert "units" in attrs and "long_name" in attrs, name
-    for key in ("N", "v", "init", "upper_end_r", "lower_end_reason", "git_commit"):
-        assert key in prolate.attrs
-    assert prolate["rho"].dims == ("point", "s")
-    assert np.all(np.diff(prolate["arclength"].values) > 0)
-    kinds = set(prolate["special_kind"].values.tolist())
-    assert {"fold", "zero"} <= kinds
+    for key in ("N", "v", "prolate_upper_end_r", "oblate_lower_end_reason", "git_commit"):
+        assert key in branches.attrs
+    assert branches["rho"].dims == ("point", "s")
+    for init in ring.BRANCHES:
+        assert np.all(np.diff(_steps(branches, init)["arclength"].values) > 0)
+    kinds = set(branches["kind"].values.astype(str).tolist())
+    assert {"free", "step", "fold", "zero", "crossing"} <= kinds
 
 
 def test_cli_prints_the_keys(capsys):
@@ -218,11 +227,10 @@ def test_cli_refuses_bad_flags(capsys):
 
 
 def test_grid_points_past_the_fold_are_not_the_branch():
-    """Radii past the fold are reported as branch_lost (the first one with the state a
-    solve there reached, another shape), never as the branch."""
-    ds = ring.ring_branch(V, [1.1, 1.18, 1.2, 1.25], init="prolate", n=N)
+    """Radii past the fold are reported as branch_lost with no state, never as the
+    branch."""
+    ds = ring_branches.on_grid(V, [1.1, 1.18, 1.2, 1.25], init="prolate", n=N)
     codes = ds["status"].values
     assert codes[0] == codes[1] == status_code("converged")
     assert codes[2] == codes[3] == status_code("branch_lost")
-    assert int(ds["branch"].values[2]) == ring.branch_code("oblate")
-    assert np.isnan(ds["energy"].values[3])
+    assert np.isnan(ds["energy"].values[2:]).all()

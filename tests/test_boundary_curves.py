@@ -1,13 +1,13 @@
 """The located boundaries over v (vesicle.boundary_curves) and their place in the workflow.
 
-The ring side runs the real continuation: on a small dedicated grid sweep, every change of
-the lowest-energy shape between neighbouring radii lies within one grid step of the
-located boundary of that v (r_c where both shapes exist on both sides, else the end of a
-branch), and every located r_c inside the grid has such a change next to it.  The rod side
-runs against a stand-in ``rod_boundaries`` with the interface of the real one (and the
-same check of the grid's changes against the real one, once it exists).  Then: dims
-and attributes, a failing v recorded while the others succeed, the config checks, the
-figures drawing the curves, and the workflow: a new boundary v reruns only its own job.
+The ring and the rod run the real continuation: on a small sweep, every change of the
+lowest-energy shape (the morphology of each state, classified on its own) between
+neighbouring grid values lies within one grid step of the located boundary of that v
+(for the ring r_c where both shapes exist on both sides, else the end of a branch), and
+every located r_c inside the grid has such a change next to it.  The rest runs against a
+stand-in branch computation and its special points: dims and attributes, a failing v
+recorded while the others succeed, the config checks, the figures drawing the curves, and
+the workflow: a new boundary v reruns only its own branch job.
 """
 
 import importlib.util
@@ -28,7 +28,7 @@ if importlib.util.find_spec("vesicle") is None:
     sys.path.insert(0, str(ROOT / "src"))
 
 from conftest import load_workflow_script as _script  # noqa: E402
-from vesicle import boundaries, boundary_curves, sweep  # noqa: E402
+from vesicle import boundary_curves, rod_branches, sweep  # noqa: E402
 from vesicle.config import ConfigError, validate_config  # noqa: E402
 from vesicle.io import write_netcdf  # noqa: E402
 from vesicle.units import UNITS  # noqa: E402
@@ -46,10 +46,12 @@ STEP = SWEEP_R["step"]
 @pytest.fixture(scope="module")
 def ring_pair():
     """A small ring grid sweep and the located ring boundaries at the same volumes."""
+    files = []
     grid = sweep.sweep(
-        "ring", SWEEP_V, SWEEP_R, n=N, tol=TOL, max_wall_per_point=10.0, progress=False
+        "ring", SWEEP_V, SWEEP_R, n=N, tol=TOL, max_wall=120.0, progress=False, branch_files=files
     )
-    located = boundary_curves.boundary_curves("ring", SWEEP_V, N, tol=TOL, max_wall=120.0)
+    located = boundary_curves.assemble([boundary_curves.from_branches("ring", f) for f in files])
+    located.attrs["N"] = N
     return grid, located
 
 
@@ -140,11 +142,10 @@ ROD_ELL = {"start": 2.75, "stop": 5.75, "step": 0.25}
 
 def test_rod_grid_changes_lie_within_one_step_of_the_located_curves():
     """Every change of the lowest-energy morphology along ell lies within one grid step of
-    the located boundary it is (runs once vesicle.boundaries.rod_boundaries exists)."""
-    if not hasattr(boundaries, "rod_boundaries"):
-        pytest.skip("vesicle.boundaries.rod_boundaries is not available")
-    grid = sweep.sweep("rod", ROD_V, ROD_ELL, n=N, tol=TOL, max_wall_per_point=10.0)
-    located = boundary_curves.boundary_curves("rod", ROD_V, N, tol=TOL, max_wall=300.0)
+    the located boundary it is."""
+    files = []
+    grid = sweep.sweep("rod", ROD_V, ROD_ELL, n=N, tol=TOL, max_wall=300.0, branch_files=files)
+    located = boundary_curves.assemble([boundary_curves.from_branches("rod", f) for f in files])
     assert (located["status"].values == 0).all(), located["message"].values
     names = str(grid["morphology"].attrs["flag_meanings"]).split()
     ell = grid["ell"].values
@@ -169,10 +170,8 @@ def test_rod_grid_changes_lie_within_one_step_of_the_located_curves():
 # --------------------------------------------------------------------------- rod, stand-in
 
 
-def fake_rod_boundaries(v, n, tol=1e-8, max_wall=1800.0, gauge=None):
-    """The interface of vesicle.boundaries.rod_boundaries; fails at v = 0.75."""
-    if math.isclose(v, 0.75):
-        raise ArithmeticError("stand-in failure at v = 0.75")
+def fake_rod_points(v):
+    """Special points with the keys of vesicle.special_points.rod_points."""
     return {
         "ell_free": 2.0 + 4.0 * (1.0 - v),
         "ell_protrusion": 4.6 + (v - 0.7),
@@ -182,9 +181,19 @@ def fake_rod_boundaries(v, n, tol=1e-8, max_wall=1800.0, gauge=None):
     }
 
 
+def fake_compute(v, targets=(), n=24, **kw):
+    """A stand-in branch computation: fails at v = 0.75, else a file of no state."""
+    if math.isclose(v, 0.75):
+        raise ArithmeticError("stand-in failure at v = 0.75")
+    return xr.Dataset(attrs={"family": "rod", "v": v, "N": n, "wall_time_total": 0.1})
+
+
 @pytest.fixture
 def fake_rod(monkeypatch):
-    monkeypatch.setattr(boundaries, "rod_boundaries", fake_rod_boundaries, raising=False)
+    monkeypatch.setattr(rod_branches, "compute", fake_compute)
+    monkeypatch.setattr(
+        sweep, "special_points_of", lambda family, ds: fake_rod_points(float(ds.attrs["v"]))
+    )
 
 
 def test_rod_failing_v_is_recorded_and_the_others_go_on(fake_rod):
@@ -203,17 +212,8 @@ def test_rod_failing_v_is_recorded_and_the_others_go_on(fake_rod):
     assert "ell" in ds["location"].attrs["long_name"]
 
 
-def test_rod_without_its_locating_function_is_recorded_as_failed(monkeypatch):
-    monkeypatch.delattr(boundaries, "rod_boundaries", raising=False)
-    ds = boundary_curves.boundaries_at("rod", 0.7, 24)
-    assert int(ds["status"].values[0]) == 1
-    assert "no rod_boundaries" in str(ds["message"].values[0])
-
-
-def test_a_missing_key_of_the_answer_is_named(monkeypatch):
-    monkeypatch.setattr(
-        boundaries, "rod_boundaries", lambda v, n, **kw: {"ell_free": 3.0}, raising=False
-    )
+def test_a_missing_key_of_the_special_points_is_named(fake_rod, monkeypatch):
+    monkeypatch.setattr(sweep, "special_points_of", lambda family, ds: {"ell_free": 3.0})
     ds = boundary_curves.boundaries_at("rod", 0.7, 24)
     assert int(ds["status"].values[0]) == 0
     assert "ell_protrusion" in str(ds["message"].values[0])
@@ -223,12 +223,11 @@ def test_assembled_pieces_keep_their_whole_strings(fake_rod, monkeypatch, tmp_pa
     """Pieces read back from netCDF carry their string widths; the assembled file keeps
     every piece's details whole (a shorter first piece once cut the others' JSON)."""
 
-    def answer(v, n, **kw):
-        out = fake_rod_boundaries(v, n)
-        out["note"] = "x" * int(100 * v)  # longer details at larger v
-        return out
+    def answer(family, ds):
+        v = float(ds.attrs["v"])
+        return {**fake_rod_points(v), "note": "x" * int(100 * v)}  # longer at larger v
 
-    monkeypatch.setattr(boundaries, "rod_boundaries", answer, raising=False)
+    monkeypatch.setattr(sweep, "special_points_of", answer)
     pieces = []
     for v in (0.6, 0.9):
         path = tmp_path / f"v{v}.nc"
@@ -349,12 +348,13 @@ def test_the_figures_depend_on_the_boundaries(tmp_path, job_counts):
     )
     assert proc.returncode == 0, proc.stderr
     jobs = job_counts(proc.stdout)
-    assert jobs["boundaries_point"] == 4, jobs  # two v per family
-    assert jobs["boundaries_assemble"] == 2, jobs
+    assert jobs["branches"] == 4, jobs  # two v per family
+    assert jobs["phase_data"] == 2, jobs
 
 
 def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
-    """Real ring jobs at two volumes, then a third v: one new job, the others untouched."""
+    """Real ring branch jobs at two boundary volumes, then a third v: one new branch job,
+    the other branch files untouched."""
     cfg = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
     cfg["boundaries"]["ring"] = {"v": [0.7, 0.85], "N": 24, "tol": 1e-7, "max_wall": 60.0}
     config = tmp_path / "one.yaml"
@@ -362,7 +362,7 @@ def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
     target = "results/ring_boundaries.nc"
     proc = _snakemake(tmp_path, "-j", "2", target, "--configfile", str(config))
     assert proc.returncode == 0, proc.stderr[-3000:]
-    pieces = tmp_path / "results" / "boundaries" / "ring"
+    pieces = tmp_path / "results" / "branches" / "ring" / "N24"
     before = {p.name: p.stat().st_mtime_ns for p in pieces.glob("*.nc")}
     assert sorted(before) == ["v~0.7.nc", "v~0.85.nc"]
     ds = xr.load_dataset(tmp_path / target)
@@ -376,8 +376,7 @@ def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
     config.write_text(yaml.safe_dump(cfg))
     dry = _snakemake(tmp_path, "-n", target, "--configfile", str(config))
     jobs = job_counts(dry.stdout)
-    assert jobs.get("boundaries_point") == 1, dry.stdout
-    assert "phase_branch" not in jobs
+    assert jobs.get("branches") == 1, dry.stdout
     proc = _snakemake(tmp_path, "-j", "2", target, "--configfile", str(config))
     assert proc.returncode == 0, proc.stderr[-3000:]
     for name, mtime in before.items():
@@ -389,11 +388,10 @@ def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
 # --------------------------------------------------------------------------- Figs. 2a, 3a
 
 
-@pytest.mark.parametrize("name", ["ring_figures", "rod_figures"])
-def test_unstable_parts_are_dashed_and_stable_ones_solid(name):
+def test_unstable_parts_are_dashed_and_stable_ones_solid():
     import matplotlib.pyplot as plt
 
-    figures = _script(name)
+    figures = _script("rod_figures")
     fig, ax = plt.subplots()
     x = np.linspace(0.0, 1.0, 6)
     dashed = figures.stability_segments(ax, x, x**2, np.array([1, 1, 1, 0, 0, 1]), "k")
@@ -420,8 +418,8 @@ def test_fig2a_is_dashed_only_where_the_dataset_has_stability(tmp_path):
         attrs={"figure": "2a", "v": 0.7, "ell_branch_point": 4.7},
     )
     assert figures._unstable_either(ds) is None
-    ds["stable_symmetric"] = ("ell", np.array([1, 1, 0, 0]))
-    ds["stable_asymmetric"] = ("ell", np.array([-1, 1, 1, 1]))
+    ds["stable_symmetric_state"] = ("ell", np.array([1, 1, 0, 0]))
+    ds["stable_asymmetric_state"] = ("ell", np.array([-1, 1, 1, 1]))
     np.testing.assert_array_equal(figures._unstable_either(ds), [-1, 1, 0, 0])
     figures.plot_fig2a(ds, [], str(tmp_path / "a.png"), str(tmp_path / "a.pdf"), 50)
     assert (tmp_path / "a.png").stat().st_size > 0

@@ -198,7 +198,7 @@ def test_constants_are_the_solvers():
     from vesicle.dynamics import Problem
     from vesicle.errors import ParameterError
 
-    assert {name: fam.inits for name, fam in sweep.FAMILIES.items()} == FAMILY_INITS
+    assert {name: sweep.FAMILIES[name].inits for name in FAMILY_INITS} == FAMILY_INITS
     assert tuple(rod.BRANCH_INITS) == FAMILY_INITS["rod"]
     assert tuple(ring.BRANCHES) == FAMILY_INITS["ring"]
     assert shapes.N_MIN == N_MIN
@@ -233,7 +233,7 @@ def test_snakemake_refuses_a_bad_config_before_any_job(tmp_path):
     assert proc.returncode != 0, message
     assert "Error validating config" in message, message
     assert "ring.r.stop" in message and "below start" in message, message
-    assert "phase_branch" not in message, message  # no job was planned
+    assert "rule branches" not in message, message  # no job was planned
     assert not (tmp_path / "results").exists()
     assert not (tmp_path / "logs").exists()
 

@@ -1,16 +1,15 @@
 """The whole branches and located special points of Figs. 2a and 3a.
 
-Fig. 3a: the whole-branch dataset (``ring_figures.py full``) holds both sides of each
-branch at v = 0.7 with its folds, the unstable part past the prolate fold (r decreasing
-after it), units and long names; the figure draws those parts in the style of a symmetric
-instability and marks the located points; the figure rule depends on the dataset.
-Fig. 2a: the located lengths are read from the v row of the boundaries file (or the rule
-locates them itself when its v has no row), drawn with the branch point's type; the data
-rule takes ``results/rod_boundaries.nc``.
+Fig. 3a: the whole branches read from the ring's branch file (``ring_figures.full_view``)
+hold both sides of each branch at v = 0.7 with its folds, the unstable part past the
+prolate fold (r decreasing after it); the figure draws those parts in the style of a
+symmetric instability and marks the located points; the figure rule reads the branch file
+of its v.  Fig. 2a: the located lengths are those of the rod's branch file of the figure's
+v, drawn with the branch point's type; the figure rule reads that branch file, the one of
+the sweep when the figure's v is one of the sweep's.
 """
 
 import importlib.util
-import json
 import subprocess
 import sys
 from pathlib import Path
@@ -25,7 +24,7 @@ if importlib.util.find_spec("vesicle") is None:
     sys.path.insert(0, str(ROOT / "src"))
 
 from conftest import load_workflow_script as _script  # noqa: E402
-from vesicle import boundary_curves  # noqa: E402
+from vesicle import boundary_curves, ring_branches, special_points  # noqa: E402
 from vesicle.io import write_netcdf  # noqa: E402
 
 N = 32
@@ -37,13 +36,17 @@ SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snake
 
 
 @pytest.fixture(scope="module")
-def full(tmp_path_factory):
-    """The whole-branch dataset of Fig. 3a at v = 0.7, written and read back."""
-    figures = _script("ring_figures")
-    ds = figures.compute_full({"v": V, "n": N, "tol": 1e-8, "max_wall": 120.0})
-    path = tmp_path_factory.mktemp("fig3a") / "fig3a_full.nc"
-    write_netcdf(ds, path)
+def branches(tmp_path_factory):
+    """The ring's branch file at v = 0.7, written and read back."""
+    path = tmp_path_factory.mktemp("fig3a") / "branches.nc"
+    write_netcdf(ring_branches.compute(V, n=N), path)
     return xr.load_dataset(path)
+
+
+@pytest.fixture(scope="module")
+def full(branches):
+    """Its whole branches as Fig. 3a draws them."""
+    return _script("ring_figures").full_view(branches)
 
 
 def _branch(full, init):
@@ -55,12 +58,14 @@ def _folds(one):
     return np.sort(one["special_r"].values[kinds == "fold"])
 
 
-def test_both_sides_of_each_branch_with_their_folds(full):
+def test_both_sides_of_each_branch_with_their_folds(branches, full):
     assert list(full["init"].values) == ["prolate", "oblate"]
     pro, obl = _branch(full, "prolate"), _branch(full, "oblate")
-    for one in (pro, obl):
+    for init, one in (("prolate", pro), ("oblate", obl)):
         assert np.isfinite(one["r"].values).all()  # the padding is cut off
-        a = one["arclength"].values
+        a = branches["arclength"].values[
+            special_points.select(branches, init, ("free", "step", "bound"))
+        ]
         assert (a < 0).any() and (a > 0).any()  # both sides of the force-free shape
         assert np.all(np.diff(a) > 0)
     # the prolate folds near r = 1.18 and turns back; the oblate folds near r = 0.57
@@ -85,11 +90,11 @@ def test_the_unstable_part_past_the_prolate_fold_is_there(full):
     assert (pro["stable"].values[past] == 0).all()
 
 
-def test_the_dataset_says_what_it_holds(full):
-    for name, da in full.variables.items():
+def test_the_branch_file_says_what_it_holds(branches, full):
+    for name, da in branches.variables.items():
         assert "units" in da.attrs and "long_name" in da.attrs, name
     assert np.isfinite(float(full["r_c"])) and abs(float(full["r_c"]) - 0.966) < 0.02
-    located = json.loads(full.attrs["boundaries"])
+    located = special_points.ring_points(branches)
     assert located["prolate_fold"] == pytest.approx(_folds(_branch(full, "prolate"))[-1])
     kinds = set(_branch(full, "prolate")["special_name"].values) | set(
         _branch(full, "oblate")["special_name"].values
@@ -124,38 +129,6 @@ def test_fig3a_draws_the_whole_branches_and_every_located_point(full):
 
 
 # --------------------------------------------------------------------------- Fig. 2a
-
-
-def _rod_boundaries_file(path, vs, bp_type="supercritical"):
-    names = [name for name, _ in boundary_curves.BOUNDARIES["rod"]]
-    rows, details = [], []
-    for v in vs:
-        answer = {
-            "ell_free": 3.8 + v,
-            "ell_protrusion": 4.5 + v,
-            "ell_branch_point": 4.6 + v,
-            "ell_energy_crossing": 4.6 + v,
-            "ell_metastable_end": None,
-            "branch_point_type": bp_type,
-        }
-        rows.append([np.nan if answer[k] is None else answer[k] for k in names])
-        details.append(json.dumps(answer))
-    k = len(vs)
-    ds = boundary_curves._dataset("rod", vs, rows, [0] * k, [""] * k, details, [1.0] * k)
-    ds.attrs["N"] = N
-    write_netcdf(ds, path)
-    return path
-
-
-def test_the_located_lengths_are_the_row_of_the_figure_v(tmp_path):
-    figures = _script("rod_figures")
-    path = _rod_boundaries_file(tmp_path / "rod_boundaries.nc", [0.6, 0.7, 0.8])
-    got = figures.located_lengths(0.7, {}, str(path))
-    assert got["values"]["ell_branch_point"] == pytest.approx(5.3)
-    assert got["values"]["ell_metastable_end"] is None
-    assert got["details"]["branch_point_type"] == "supercritical"
-    with pytest.raises(ValueError, match="not among"):
-        figures.located_lengths(0.72, {}, str(path))
 
 
 def test_fig2a_marks_the_located_lengths_and_the_branch_point_type(tmp_path):
@@ -198,20 +171,18 @@ def test_config():
     return yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
 
 
-def test_fig3a_depends_on_the_whole_branches(tmp_path, test_config, job_counts):
+def test_fig3a_reads_the_branch_file_of_its_v(tmp_path, test_config, job_counts):
     out = _dry_run(tmp_path, test_config, "results/figures/fig3a.png")
     jobs = job_counts(out)
-    assert jobs.get("ring_fig3a_full") == 1, out
-    assert jobs.get("ring_fig3_data") == 1, out
-    assert "results/ring/fig3a_full.nc" in out
+    assert jobs.get("ring_fig3") == 1 and jobs.get("branches") == 1, out
+    n = test_config.get("ring_figures", {}).get("N") or test_config["N"]
+    assert f"results/branches/ring/N{n}/v~0.7.nc" in out
 
 
-def test_fig2a_takes_the_located_boundaries(tmp_path, test_config, job_counts):
+def test_fig2a_reads_the_sweep_branch_file_of_its_v(tmp_path, test_config, job_counts):
     jobs = job_counts(_dry_run(tmp_path, test_config, "results/rod/fig2a.nc"))
-    assert jobs.get("boundaries_assemble") == 1, jobs
-    assert jobs.get("boundaries_point") == len(test_config["rod"]["v"]), jobs
-    # a v without a row of the boundaries: the figure's job locates them itself
+    assert jobs.get("branches") == 1 and jobs.get("rod_fig2") == 1, jobs
+    # a v of no sweep: its own branch job
     test_config["rod_figures"]["fig2"]["v"] = 0.72
-    jobs = job_counts(_dry_run(tmp_path, test_config, "results/rod/fig2a.nc"))
-    assert "boundaries_assemble" not in jobs and "boundaries_point" not in jobs, jobs
-    assert jobs.get("rod_fig2a_data") == 1, jobs
+    out = _dry_run(tmp_path, test_config, "results/rod/fig2a.nc")
+    assert "v~0.72.nc" in out

@@ -15,7 +15,7 @@ from vesicle.io import write_netcdf
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "inspect.md"
 N = 24
-OPTIONS = {"n": N, "tol": 1e-7, "max_wall_per_point": 30.0}
+OPTIONS = {"n": N, "tol": 1e-7, "max_wall": 120.0}
 
 
 def python_blocks(text: str) -> list[str]:
@@ -25,13 +25,13 @@ def python_blocks(text: str) -> list[str]:
 
 def _phase_file(path: Path, family: str, vs, grid) -> None:
     ds = sweep.sweep(family, vs, grid, scheduler="synchronous", progress=False, **OPTIONS)
-    config = {"N": N, family: {"v": vs, sweep.FAMILIES[family].grid: grid}}
+    config = {"N": N, family: {"v": vs, sweep.FAMILIES[family].parameter: grid}}
     ds.attrs.update(
         sweep.sweep_attrs(
             family,
             N,
             OPTIONS["tol"],
-            OPTIONS["max_wall_per_point"],
+            OPTIONS["max_wall"],
             summary=sweep.summarize(ds),
             config=config,
         )

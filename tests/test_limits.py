@@ -319,7 +319,7 @@ def test_relax_rod_refuses_an_impossible_rod_before_solving(monkeypatch):
     def no_solve(*args, **kwargs):
         raise AssertionError("a solve was started")
 
-    for name in ("_free_state", "_relax_explicit", "_advance"):
+    for name in ("_free_state", "_relax_explicit", "symmetric_run"):
         monkeypatch.setattr(rod, name, no_solve)
     for method in ("fast", "explicit"):
         with pytest.raises(ParameterError) as exc:

@@ -77,27 +77,28 @@ def test_killed_sweep_reruns_only_the_unfinished_part(reference, tmp_path):
     log = tmp_path / "snakemake.log"
     with open(log, "w") as out:
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
-    pieces = tmp_path / "results" / "sweep" / "rod"
+    pieces = tmp_path / "results" / "branches" / "rod"
     deadline = time.time() + 300
-    # kill as soon as Snakemake has registered one finished sweep job
+    # kill as soon as Snakemake has registered one finished branch job
     while time.time() < deadline and proc.poll() is None:
         text = log.read_text()
-        if re.search(r"\b[1-9]\d* of \d+ steps", text) and any(pieces.glob("*.nc")):
+        if re.search(r"\b[1-9]\d* of \d+ steps", text) and any(pieces.rglob("*.nc")):
             break
         time.sleep(0.1)
-    os.killpg(proc.pid, signal.SIGKILL)
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    done = sorted(p.name for p in pieces.glob("*.nc"))
+    done = sorted(p.name for p in pieces.rglob("*.nc"))
     assert done, "no piece finished before the kill"
     assert not (tmp_path / TARGET).exists()
     # no half-written file is left under a final name
-    for p in pieces.glob("*.nc"):
+    for p in pieces.rglob("*.nc"):
         xr.load_dataset(p)
-    mtimes = {p.name: p.stat().st_mtime_ns for p in pieces.glob("*.nc")}
+    mtimes = {p: p.stat().st_mtime_ns for p in pieces.rglob("*.nc")}
 
     snakemake(tmp_path, "--unlock")
     res = snakemake(tmp_path, "--rerun-incomplete")
     assert res.returncode == 0
-    for name, mtime in mtimes.items():  # finished pieces were not recomputed
-        assert (pieces / name).stat().st_mtime_ns == mtime, name
+    for path, mtime in mtimes.items():  # finished pieces were not recomputed
+        assert path.stat().st_mtime_ns == mtime, path
     xr.testing.assert_identical(comparable(reference / TARGET), comparable(tmp_path / TARGET))

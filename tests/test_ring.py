@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from vesicle import cli
+from vesicle import cli, ring_branches, special_points
 from vesicle.dynamics import Problem
 from vesicle.errors import ParameterError
 from vesicle.geometry import Contour
@@ -16,14 +16,9 @@ from vesicle.io import STATUS_FLAGS, status_code
 from vesicle.limits import ring_limits, two_caps
 from vesicle.ring import (
     analyse,
-    crossing_radius,
-    energy_force,
     free_shape,
     linear_stability,
-    oblate_lower_end,
-    prolate_upper_end,
     relax_ring,
-    ring_branch,
     shape_class,
 )
 from vesicle.shapes import sphere
@@ -36,13 +31,24 @@ CONVERGED = status_code("converged")
 
 
 @pytest.fixture(scope="module")
-def prolate():
-    return ring_branch(V, GRID, init="prolate", n=N)
+def branches():
+    """The ring's branch file at v = 0.7, N = 48, with states at the radii of GRID."""
+    return ring_branches.compute(V, n=N, targets=GRID)
 
 
 @pytest.fixture(scope="module")
-def oblate():
-    return ring_branch(V, GRID, init="oblate", n=N)
+def points(branches):
+    return special_points.ring_points(branches)
+
+
+@pytest.fixture(scope="module")
+def prolate(branches):
+    return ring_branches.grid(branches, GRID, ["prolate"])["prolate"]
+
+
+@pytest.fixture(scope="module")
+def oblate(branches):
+    return ring_branches.grid(branches, GRID, ["oblate"])["oblate"]
 
 
 def _at(ds, r):
@@ -177,7 +183,7 @@ def test_antisymmetric_growth_rate_matches_a_dynamic_run(prolate):
 # ------------------------------------------------------------------------ the branches
 
 
-def test_both_branches_exist_at_r_one_with_the_crossing_between(prolate, oblate):
+def test_both_branches_exist_at_r_one_with_the_crossing_between(prolate, oblate, points):
     """Sec. 4: prolate and oblate shapes coexist around r = 1 at v = 0.7; the prolate is
     lower below the crossing r_c = 0.96 and higher above it."""
     for ds, code in ((prolate, 0), (oblate, 1)):
@@ -187,7 +193,7 @@ def test_both_branches_exist_at_r_one_with_the_crossing_between(prolate, oblate)
             assert int(point.branch) == code
     assert float(_at(prolate, 0.9).energy) < float(_at(oblate, 0.9).energy)
     assert float(_at(prolate, 1.0).energy) > float(_at(oblate, 1.0).energy)
-    assert crossing_radius(prolate, oblate) == pytest.approx(0.96, abs=0.02)
+    assert points["r_c"] == pytest.approx(0.96, abs=0.02)
 
 
 def test_energy_grows_with_r_on_the_prolate(prolate):
@@ -198,36 +204,40 @@ def test_energy_grows_with_r_on_the_prolate(prolate):
     assert np.all(prolate["force"].values[sel] > 0)
 
 
-def test_prolate_branch_ends_and_is_never_replaced(prolate):
+def test_prolate_branch_ends_and_is_never_replaced(prolate, points):
     """Past the end of the prolate branch no point is stored as a converged prolate, and
     no converged point of the followed branch carries the other label."""
     ok = prolate["status"].values == CONVERGED
     assert np.all(prolate["branch"].values[ok] == 0)
-    end = prolate_upper_end(prolate, "exists")
+    end = points["prolate_fold"]
     assert 1.15 < end < 1.22
     beyond = prolate["r"].values > end
-    lost = {status_code(s) for s in ("branch_lost", "not_converged", "diverged")}
+    lost = {status_code(s) for s in ("branch_lost", "infeasible")}
     assert set(prolate["status"].values[beyond].tolist()) <= lost
     # the force-free (energy-maximum) prolate, the paper's r = 1.14
-    assert prolate_upper_end(prolate, "force_zero") == pytest.approx(1.14, abs=0.01)
+    assert points["prolate_force_zero"] == pytest.approx(1.14, abs=0.01)
 
 
-def test_oblate_branch_lower_end(oblate):
+def test_oblate_branch_lower_end(oblate, points):
     ok = oblate["status"].values == CONVERGED
     assert np.all(oblate["branch"].values[ok] == 1)
-    end = oblate_lower_end(oblate, "exists")
+    end = points["oblate_end"]
     assert 0.5 < end < 0.65
     assert np.all(oblate["status"].values[oblate["r"].values < end] != CONVERGED)
 
 
-def test_each_side_of_a_branch_ends_at_its_located_fold(prolate, oblate):
+def test_each_side_of_a_branch_ends_at_its_located_fold(branches, points, prolate, oblate):
     """The first pass stops at the fold (located, not the last of a halving cascade), and
     the grid radii past it are not of the branch."""
-    for ds, side in ((prolate, "upper"), (oblate, "lower")):
-        assert ds.attrs[f"{side}_end_reason"].startswith("fold")
-        assert "continuation" in ds.attrs
-    assert prolate.attrs["upper_end_r"] == pytest.approx(1.1837, abs=1e-3)
-    assert oblate.attrs["lower_end_r"] == pytest.approx(0.5714, abs=1e-3)
+    assert points["prolate_upper_end_reason"] == "fold"
+    assert points["oblate_end_reason"] == "fold"
+    assert "continuation" in branches.attrs
+    assert points["prolate_fold"] == pytest.approx(1.1837, abs=1e-3)
+    assert points["oblate_fold"] == pytest.approx(0.5714, abs=1e-3)
+    past = prolate["r"].values > points["prolate_fold"]
+    assert np.all(prolate["status"].values[past] != CONVERGED)
+    past = oblate["r"].values < points["oblate_fold"]
+    assert np.all(oblate["status"].values[past] != CONVERGED)
 
 
 def test_relax_ring_past_the_fold_is_branch_lost():
@@ -288,12 +298,6 @@ def test_curvature_estimates_of_the_force():
     assert past["force_ring2"] > 1.3 * past["force"] / 2
 
 
-def test_energy_force_is_exact_for_a_parabola():
-    r = np.array([0.1, 0.15, 0.3, 0.32, 0.5])
-    f = energy_force(r, 3.0 * r**2 + r, np.zeros(r.size, dtype=int))
-    np.testing.assert_allclose(f, 2.0 * (6.0 * r + 1.0), rtol=1e-12, atol=0.0)
-
-
 # -------------------------------------------------------------------- geometric limits
 
 
@@ -311,7 +315,7 @@ def test_ring_outside_the_limits_is_refused():
 
 
 def test_infeasible_radii_are_flagged_not_raised():
-    ds = ring_branch(0.8, [0.3, 0.6, 1.35], init="prolate", n=32)
+    ds = ring_branches.on_grid(0.8, [0.3, 0.6, 1.35], init="prolate", n=32)
     codes = ds["status"].values
     assert codes[0] == codes[2] == status_code("infeasible")
     assert codes[1] == CONVERGED
@@ -349,7 +353,7 @@ def test_ring_stops_at_two_joined_caps_above_two_spheres_volume():
     v = 0.8
     r_min, _ = ring_limits(v)
     caps = two_caps(v, "min")
-    ds = ring_branch(v, [r_min + 5e-4, 0.44, 0.46, 0.5], init="prolate", n=N)
+    ds = ring_branches.on_grid(v, [r_min + 5e-4, 0.44, 0.46, 0.5], init="prolate", n=N)
     assert np.all(ds["status"].values == CONVERGED)
     f = ds["force"].values
     assert np.all(np.diff(f) > 0)  # the inward force grows without bound toward r_min

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from vesicle import rod
+from vesicle import rod_branches
 from vesicle.cli import main
 from vesicle.dynamics import Problem
 from vesicle.gauge import POINT_LOAD
@@ -61,12 +61,13 @@ def test_ell_free_is_the_free_prolate_pole_distance(boundaries):
 
 
 def test_branch_point_matches_the_two_separate_starts(boundaries):
-    """Where the separately seeded one-tube branch (rod_branches, one_tube="seed") first
+    """Where the one-tube branch from a seeded start (computed without the switch) first
     has the lower energy, the symmetric branch's located branch point lies within one grid
     step."""
     step = 0.05
     ells = np.round(np.arange(4.4, 4.85, step), 10)
-    b = rod.rod_branches(V, ells, n=N, one_tube="seed")
+    ds = rod_branches.compute(V, n=N, targets=ells, one_tube=False)
+    b = rod_branches.grid(ds, ells)
     sym, asym = b["symmetric"], b["asymmetric"]
     lower = (asym["one_tube_branch"].values == 1) & (
         asym["energy"].values < sym["energy"].values - 1e-9
@@ -91,7 +92,7 @@ def test_supercritical_branch_point_energy_crossing(boundaries):
 
 
 def test_free_shape_point_has_negative_growth_rates():
-    ds = rod.rod_branch(V, [3.0, 3.5], n=N)
+    ds = rod_branches.on_grid(V, [3.0, 3.5], n=N)
     assert np.all(ds["force"].values == 0.0)
     for name in ("growth_rate", "growth_rate_symmetric", "growth_rate_antisymmetric"):
         values = ds[name].values
@@ -104,7 +105,7 @@ def test_stability_of_a_pushed_symmetric_point_switches_at_the_branch_point(boun
     """Just below and just above the located branch point the antisymmetric growth rate
     has opposite signs (the point is a zero, not an interpolation)."""
     ell = boundaries["ell_branch_point"]
-    ds = rod.rod_branch(V, [ell - 0.01, ell + 0.01], n=N)
+    ds = rod_branches.on_grid(V, [ell - 0.01, ell + 0.01], n=N)
     g = ds["growth_rate_antisymmetric"].values
     assert g[0] < 0.0 < g[1]
     assert math.isfinite(ds["growth_rate_symmetric"].values[1])
@@ -146,5 +147,5 @@ def test_branch_asymmetric_is_the_switched_one_tube_branch(tmp_path, capsys):
         assert ds["ell"].attrs["units"] and ds["energy"].attrs["long_name"]
         k = int(np.argmin(np.abs(ell - 4.8)))
         e_one = float(ds["energy"].values[k])
-    sym = rod.rod_branch(V, [float(ell[k])], n=N)
+    sym = rod_branches.on_grid(V, [float(ell[k])], n=N)
     assert e_one < float(sym["energy"].values[0]) - 1e-4

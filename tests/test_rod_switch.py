@@ -1,10 +1,11 @@
-"""The asymmetric branch of rod_branches switched onto at the symmetric branch point: its
-source, its mirror asymmetry and energy, and its agreement with the seeded start."""
+"""The asymmetric init of the rod's grid: the one-tube branch switched onto at the
+symmetric branch point, its source, its mirror asymmetry and energy, and its agreement
+with the one-tube branch from a seeded start, computed without the switch."""
 
 import numpy as np
 import pytest
 
-from vesicle import rod
+from vesicle import rod, rod_branches
 from vesicle.io import status_code
 
 V = 0.7
@@ -15,15 +16,22 @@ SOURCES = rod.ONE_TUBE_SOURCES
 GOOD = status_code("converged")
 
 
+def _grids(ells, **kw):
+    ds = rod_branches.compute(V, n=N, targets=ells, **kw)
+    out = rod_branches.grid(ds, ells)
+    bp = rod_branches._branch_point(ds)
+    out["asymmetric"].attrs["ell_branch_point"] = np.nan if bp is None else bp
+    return out
+
+
 @pytest.fixture(scope="module")
 def switched():
-    return rod.rod_branches(V, ELLS, n=N, max_wall_per_point=20)
+    return _grids(ELLS)
 
 
 @pytest.fixture(scope="module")
 def seeded():
-    b = rod.rod_branches(V, ELLS[2:], inits=("asymmetric",), n=N, one_tube="seed")
-    return b["asymmetric"]
+    return _grids(ELLS[2:], one_tube=False)["asymmetric"]
 
 
 def test_above_the_branch_point_the_state_is_the_switched_one_tube(switched):
@@ -69,10 +77,9 @@ def test_switched_branch_agrees_with_the_seeded_start(switched, seeded):
     )
 
 
-def test_no_branch_point_keeps_the_seeded_start():
-    """Rods all below the branch point: no switch, the symmetric state (as the seeded
-    start merges with it there)."""
-    b = rod.rod_branches(V, (4.0, 4.3), n=N)
-    asym = b["asymmetric"]
-    assert not np.isfinite(float(asym.attrs["ell_branch_point"]))
-    assert np.all(asym["one_tube_source"].values != SOURCES.index("switched_branch"))
+def test_rods_below_the_branch_point_keep_the_symmetric_state():
+    """Rods all below the branch point: the symmetric state (a seeded start merges with
+    it there), never the switched branch."""
+    asym = _grids((4.0, 4.3))["asymmetric"]
+    assert float(asym.attrs["ell_branch_point"]) > 4.3
+    assert np.all(asym["one_tube_source"].values == 0)

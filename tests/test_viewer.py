@@ -32,7 +32,7 @@ def files(tmp_path_factory):
         main(["relax", "--v", "0.7", "--rod", "4.5", *common, "--out", str(paths["relax_rod"])])
         == 0
     )
-    options = {"n": 24, "tol": 1e-7, "max_wall_per_point": 30.0}
+    options = {"n": 24, "tol": 1e-7, "max_wall": 120.0}
     options.update(scheduler="synchronous", progress=False)
     rod = sweep.sweep("rod", [0.7, 0.85], [3.0, 4.0], **options)
     write_netcdf(rod, paths["rod_phase"])

@@ -32,70 +32,24 @@ SRC = ROOT / "src"
 if importlib.util.find_spec("vesicle") is None:
     sys.path.insert(0, str(SRC))
 
-from vesicle import limits, sweep  # noqa: E402
-from vesicle.io import STATUS_FLAGS, status_attrs, status_code, write_netcdf  # noqa: E402
+from vesicle import limits, rod_branches, sweep  # noqa: E402
+from vesicle.io import STATUS_FLAGS, status_code, write_netcdf  # noqa: E402
 
 TEST_CONFIG = ROOT / ".test" / "config" / "config.yaml"
 #: the configs the repository ships: the default run, the paper's, the test config
 SHIPPED_CONFIGS = ("config/config.yaml", "config/paper.yaml", ".test/config/config.yaml")
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 SNAKEMAKE = [sys.executable, "-m", "snakemake", "--snakefile", str(ROOT / "Snakefile")]
-MORPHOLOGY = "free elongated symmetric_protrusions asymmetric_protrusion"
 
 
 # --------------------------------------------------------------------------- stand-ins
 
 
-def fake_rod_branch(v, ells, init="symmetric", n=120, tol=1e-8, pressure=None, **kw):
-    """Free below ell0 = 2 + 4 (1 - v), pushed (f = ell - ell0) above; fails at v = 0.5."""
+def failing_at_half(v, targets=(), **kw):
+    """The rod's branch computation, failing at v = 0.5."""
     if math.isclose(v, 0.5):
         raise RuntimeError("stand-in failure")
-    ells = np.asarray(ells, float)
-    ell0 = 2.0 + 4.0 * (1.0 - v)
-    force = np.where(ells > ell0, ells - ell0, 0.0)
-    morph = np.where(ells > ell0, 1, 0).astype(np.int8)
-    s = np.linspace(0.0, 1.0, n + 1)
-    shape = np.sin(np.pi * s)[None, :] * np.ones((ells.size, 1))
-    status = np.full(ells.size, status_code("converged"), np.int8)
-    status[-1] = status_code("not_converged")
-    return xr.Dataset(
-        {
-            "energy": ("ell", 1.0 + force**2 + (0.01 if init == "asymmetric" else 0.0)),
-            "force": ("ell", force),
-            "pole_distance": ("ell", np.maximum(ells, ell0)),
-            "morphology": (
-                "ell",
-                morph,
-                {"flag_values": np.arange(4, dtype=np.int8), "flag_meanings": MORPHOLOGY},
-            ),
-            "status": ("ell", status, status_attrs()),
-            "wall_time": ("ell", np.full(ells.size, 0.01)),
-            "rho": (("ell", "s"), shape),
-            "z": (("ell", "s"), shape),
-        },
-        coords={"ell": ells, "s": s},
-    )
-
-
-CALLED_RS = []
-
-
-def fake_ring_branch(v, rs, init="prolate", n=120, tol=1e-8, **kw):
-    """Prolate energy rises with r, oblate falls: they cross at r = 0.9."""
-    rs = np.asarray(rs, float)
-    CALLED_RS.append((v, rs.copy()))
-    prolate = init == "prolate"
-    return xr.Dataset(
-        {
-            "energy": ("r", 1.0 + (rs - 0.9) if prolate else 1.0 - (rs - 0.9)),
-            "force": ("r", rs - 0.4 if prolate else rs - 1.2),
-            "branch": ("r", np.full(rs.size, 0 if prolate else 1, np.int8)),
-            "stable": ("r", np.ones(rs.size, np.int8)),
-            "status": ("r", np.zeros(rs.size, np.int8), status_attrs()),
-            "wall_time": ("r", np.full(rs.size, 0.01)),
-        },
-        coords={"r": rs},
-    )
+    return rod_branches.compute(v, targets=targets, **kw)
 
 
 # --------------------------------------------------------------------------- sweep layer
@@ -116,28 +70,21 @@ def test_grid_from_spec():
 
 
 def test_failure_is_recorded_and_the_sweep_continues(tmp_path):
-    ds = sweep.sweep(
-        "rod",
-        [0.5, 0.75, 0.9],
-        {"start": 2.0, "stop": 4.0, "step": 0.5},
-        n=8,
-        solver=fake_rod_branch,
-        progress=False,
-    )
-    assert dict(ds.sizes) == {"v": 3, "ell": 5, "init": 2, "s": 9}
+    grid = {"start": 2.5, "stop": 4.5, "step": 1.0}
+    ds = sweep.sweep("rod", [0.5, 0.75], grid, n=24, compute=failing_at_half, progress=False)
+    assert dict(ds.sizes) == {"v": 2, "ell": 3, "init": 2, "s": 25}
     failed = ds["status"].sel(v=0.5)
     assert (failed == status_code("failed")).all()
     assert "stand-in failure" in str(ds["branch_message"].sel(v=0.5, init="symmetric").values)
-    assert np.isnan(ds["rho"].sel(v=0.5)).all()
-    assert (ds["status"].sel(v=0.75, ell=2.0) == status_code("converged")).all()
+    assert (ds["status"].sel(v=0.75) == status_code("converged")).all()
     summary = sweep.summarize(ds)
-    assert summary["points"] == 30
-    assert summary["status"]["failed"] == 10
-    assert summary["status"]["not_converged"] == 4
-    assert summary["median_wall_per_point"] == pytest.approx(0.01)
-    # f = 0 boundary: the first grid ell with f > 0; the free length from the pole distance
-    assert ds["ell_free"].sel(v=0.75).item() == 3.5
-    assert ds["free_pole_distance"].sel(v=0.75).item() == pytest.approx(3.0)
+    assert summary["points"] == 12
+    assert summary["status"]["failed"] == 6
+    assert summary["median_wall_per_point"] > 0
+    # the f = 0 boundary: the located zero of the force, the free prolate's pole distance
+    assert ds["ell_free"].sel(v=0.75).item() == pytest.approx(
+        ds["free_pole_distance"].sel(v=0.75).item(), abs=1e-6
+    )
     assert np.isnan(ds["ell_free"].sel(v=0.5).item())
     assert ds["ell_capped_cylinder"].sel(v=0.75).item() == pytest.approx(
         limits.capped_cylinder_ell(0.75)
@@ -152,25 +99,24 @@ def test_failure_is_recorded_and_the_sweep_continues(tmp_path):
 
 
 def test_ring_radii_outside_the_geometric_limits_are_not_computed():
-    CALLED_RS.clear()
     grid = {"start": 0.1, "stop": 1.4, "step": 0.1}
-    ds = sweep.sweep("ring", [0.65], grid, n=8, solver=fake_ring_branch, progress=False)
-    r_min, r_max = limits.ring_limits(0.65)
-    for _, rs in CALLED_RS:
-        assert rs.min() >= r_min and rs.max() <= r_max
+    ds = sweep.sweep("ring", [0.75], grid, n=24, progress=False, scheduler="synchronous")
+    r_min, r_max = limits.ring_limits(0.75)
     outside = (ds["r"] < r_min) | (ds["r"] > r_max)
+    assert outside.any()
     assert (ds["status"].where(outside, -1).isin([-1, status_code("infeasible")])).all()
-    assert ds["r_cross"].item() == pytest.approx(0.9)
-    assert ds["r_free_prolate"].item() == pytest.approx(0.4)
-    assert ds["branch_min"].sel(r=0.8).item() == 0  # prolate lower below r_c
-    assert ds["branch_min"].sel(r=1.0).item() == 1
+    assert (ds["status"].where(~outside, -1) != status_code("infeasible")).all()
     assert ds["r_max_geom"].item() == pytest.approx(r_max)
+    rc = ds["r_cross"].item()
+    assert 0.9 < rc < 1.1
+    assert ds["branch_min"].sel(r=0.8).item() == 0  # prolate lower below r_c
+    assert ds["branch_min"].sel(r=1.2).item() == 1
 
 
 def test_distributed_scheduler_gives_the_same_result():
     distributed = pytest.importorskip("distributed")
-    grid = [2.0, 3.0, 4.0]
-    local = sweep.sweep("rod", [0.75], grid, n=8, solver=fake_rod_branch, progress=False)
+    grid = [3.0, 4.0]
+    local = sweep.sweep("rod", [0.75], grid, n=24, compute=failing_at_half, progress=False)
     with distributed.LocalCluster(
         n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0"
     ) as cluster:
@@ -178,8 +124,8 @@ def test_distributed_scheduler_gives_the_same_result():
             "rod",
             [0.5, 0.75],
             grid,
-            n=8,
-            solver=fake_rod_branch,
+            n=24,
+            compute=failing_at_half,
             scheduler_address=cluster.scheduler_address,
         )
     xr.testing.assert_equal(remote["energy"].sel(v=[0.75]), local["energy"])
@@ -240,13 +186,11 @@ def test_dry_run(tmp_path, path):
     proc = _snakemake(tmp_path, "-n", "--configfile", str(ROOT / path))
     assert proc.returncode == 0, proc.stdout + proc.stderr
     jobs = _jobs(proc.stdout + proc.stderr)
-    branches = sorted(out for rule, out in jobs if rule == "phase_branch")
-    expected = sorted(
-        f"results/sweep/{family}/v~{float(v)}.nc"
-        for family in ("rod", "ring")
-        for v in config[family]["v"]
-    )
-    assert branches == expected
+    branches = {out for rule, out in jobs if rule == "branches"}
+    for family in ("rod", "ring"):  # one branch job per v of each sweep, at its N
+        n = config[family].get("N") or config.get("N", 48)
+        for v in config[family]["v"]:
+            assert f"results/branches/{family}/N{n}/v~{float(v):.10g}.nc" in branches
     assert not (tmp_path / "results").exists()
 
 
@@ -254,7 +198,8 @@ def test_schema_fills_defaults(tmp_path):
     (tmp_path / "empty.yaml").write_text("{}\n")
     proc = _snakemake(tmp_path, "-n", "--configfile", str(tmp_path / "empty.yaml"))
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert len([j for j in _jobs(proc.stdout + proc.stderr) if j[0] == "phase_branch"]) == 8
+    # the schema's 4 v per family at N = 48, the figures' v among them, and Fig. 1's pressure
+    assert len([j for j in _jobs(proc.stdout + proc.stderr) if j[0] == "branches"]) == 9
 
 
 @pytest.mark.parametrize(
@@ -340,7 +285,7 @@ def test_real_run_files_explain_themselves(run_dir):
             stored = json.loads(nc.getncattr("config"))
             assert stored["N"] == config["N"]
             assert nc.getncattr("N") == (config[family].get("N") or config["N"])
-            for key in ("vesicle_version", "git_commit", "N", "tol", "max_wall_per_point"):
+            for key in ("vesicle_version", "git_commit", "N", "tol", "max_wall"):
                 assert key in nc.ncattrs(), key
     for family in ("rod", "ring"):  # the located boundaries, one entry per v
         path = run_dir / "results" / f"{family}_boundaries.nc"
@@ -353,7 +298,7 @@ def test_real_run_files_explain_themselves(run_dir):
     for name in ("fig2b_rod_phase", "fig3c_ring_phase"):
         for ext in ("png", "pdf"):
             assert (figures / f"{name}.{ext}").stat().st_size > 1000
-    assert (run_dir / "logs" / "phase" / "rod_assemble.log").read_text().count("points") >= 1
+    assert (run_dir / "logs" / "phase" / "rod_data.log").read_text().count("points") >= 1
 
 
 def test_workflow_extra_installs_what_the_report_needs():
@@ -400,20 +345,36 @@ def test_new_v_reruns_only_its_own_job(run_dir, tmp_path):
     dry = _snakemake(workdir, "-n", "--configfile", str(bigger))
     assert dry.returncode == 0, dry.stdout + dry.stderr
     jobs = _jobs(dry.stdout + dry.stderr)
-    assert [out for rule, out in jobs if rule == "phase_branch"] == [
-        f"results/sweep/rod/v~{new_v}.nc"
+    n = config["rod"].get("N") or config["N"]
+    assert [out for rule, out in jobs if rule == "branches"] == [
+        f"results/branches/rod/N{n}/v~{new_v}.nc"
     ]
-    phase_jobs = [(rule, out) for rule, out in jobs if rule.startswith("phase_")]
-    assert {rule for rule, _ in phase_jobs} == {
-        "phase_branch",
-        "phase_assemble",
-        "phase_figure_rod",
-    }, jobs
-    assert not any("ring" in out for _, out in phase_jobs), jobs
+    assert {rule for rule, _ in jobs} == {"branches", "phase_data", "phase_figure_rod", "all"}
+    assert not any("ring" in out for _, out in jobs), jobs
     # and running it leaves the other volumes' files alone
-    old = {p: p.stat().st_mtime_ns for p in (workdir / "results" / "sweep").rglob("*.nc")}
+    old = {p: p.stat().st_mtime_ns for p in (workdir / "results" / "branches").rglob("*.nc")}
     proc = _snakemake(workdir, "-j", "2", "--configfile", str(bigger), timeout=600)
     assert proc.returncode == 0, proc.stdout[-5000:] + proc.stderr[-5000:]
     assert all(p.stat().st_mtime_ns == t for p, t in old.items())
     with xr.open_dataset(workdir / "results" / "rod_phase.nc") as ds:
         assert new_v in ds["v"].values
+
+
+def test_every_variable_has_one_unit_and_one_long_name_across_the_files(run_dir):
+    """Every netCDF file the run writes (branch files, grid and boundary datasets, figure
+    data, impurity runs): a variable name means one quantity, in one unit, everywhere."""
+    seen: dict[str, dict[tuple[str, str], list[str]]] = {}
+    files = sorted((run_dir / "results").rglob("*.nc"))
+    assert len(files) >= 15, files
+    for path in files:
+        with netCDF4.Dataset(path) as nc:
+            for name, variable in nc.variables.items():
+                units = str(getattr(variable, "units", ""))
+                long_name = str(getattr(variable, "long_name", ""))
+                where = seen.setdefault(name, {})
+                where.setdefault((units, long_name), []).append(str(path.relative_to(run_dir)))
+    clashes = {name: where for name, where in seen.items() if len(where) > 1}
+    assert not clashes, json.dumps(
+        {k: {" | ".join(key): v[:2] for key, v in w.items()} for k, w in clashes.items()},
+        indent=1,
+    )

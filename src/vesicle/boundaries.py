@@ -113,7 +113,8 @@ def rod_branch_report(
 ) -> tuple[dict, xr.Dataset]:
     """The special points along one whole rod branch (``vesicle branch rod``):
     ``symmetric`` (from just below the free shape) or ``asymmetric`` (the one-tube branch
-    switched onto at the symmetric branch point); and the branch file."""
+    switched onto at the symmetric branch point); and that branch's states of the branch
+    file."""
     from .errors import check_choice
     from .rod import BRANCH_INITS
 
@@ -131,4 +132,5 @@ def rod_branch_report(
     source = "symmetric" if init == "symmetric" else "one_tube"
     if init == "asymmetric" and not branch_file.select(ds, source).size:
         raise ArithmeticError("no branch point on the symmetric branch: no one-tube branch")
-    return special_points.rod_branch_points(ds, source, init), ds
+    report = special_points.rod_branch_points(ds, source, init)
+    return report, ds.isel(point=branch_file.select(ds, source))

@@ -161,6 +161,9 @@ def from_branches(family: str, branches) -> xr.Dataset:
     answer = sweep.special_points_of(family, branches)
     locations = [_location(answer.get(name)) for name in names]
     notes = [f"{key}: {answer[key]}" for key in _NOTES if answer.get(key)]
+    missing = [name for name in names if name not in answer]
+    if missing:
+        notes.append(f"not given by the special points: {', '.join(missing)}")
     details = json.dumps(jsonable(answer), sort_keys=True)
     log.info(
         "%s boundaries at v=%g: %s",

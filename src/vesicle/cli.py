@@ -21,10 +21,11 @@ boundaries ``boundaries ring``: the phase boundaries of the ring at one reduced 
 branch     ``branch ring``: the special points along one whole branch (``--out`` stores
            the branch as netCDF)
 
-Bad input prints one line naming the flag as typed (``--rod``, ``--ring``, ``--v``,
-``--n``, ...) and its valid range, and exits with status 2.  Where the range depends on
-another flag the line gives it for that value: the ring radius at ``--v V`` must lie
-between r_min(V) and r_max(V), the radii of the two-spherical-caps limit
+The computations run with one BLAS/OpenMP thread unless ``VESICLE_THREADS`` says otherwise
+(:mod:`vesicle.threads`).  Bad input prints one line naming the flag as typed (``--rod``,
+``--ring``, ``--v``, ``--n``, ...) and its valid range, and exits with status 2.  Where the
+range depends on another flag the line gives it for that value: the ring radius at
+``--v V`` must lie between r_min(V) and r_max(V), the radii of the two-spherical-caps limit
 (:func:`vesicle.limits.ring_limits`), and a rod at ``--v 1`` must not be longer than 2, the
 pole distance of the unit sphere (:func:`vesicle.limits.rod_feasibility`).  The flags are
 checked here before any computation; a :class:`~vesicle.errors.ParameterError` the library
@@ -44,6 +45,7 @@ import numpy as np
 from .errors import ParameterError
 from .families import FAMILIES, FILAMENTS
 from .io import jsonable
+from .threads import limits
 
 
 def _float(name):
@@ -879,7 +881,8 @@ def main(argv=None) -> int:
     }
     try:
         _CHECKS.get(args.command, lambda _: None)(args)
-        out = handlers[args.command](args)
+        with limits():
+            out = handlers[args.command](args)
     except ParameterError as exc:
         message = _message(args.command, args, exc)
         print(f"vesicle {args.command}: error: {message}", file=sys.stderr)

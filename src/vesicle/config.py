@@ -20,8 +20,9 @@ config stops the run at parse time, before any job starts:
 
 Every problem is reported with its key path (``ring.r.stop``, ``rod.v[1]``,
 ``typical_shapes.ring[0].init``) and the reason.  The module imports nothing heavy, so
-that checking a config costs nothing at Snakefile parse time; its constants are tested
-against the solvers' own (``vesicle.sweep.FAMILIES``, ``vesicle.shapes.N_MIN``).
+that checking a config costs nothing at Snakefile parse time; the families come from
+the registry (:mod:`vesicle.families`), its other constants are tested against the
+solvers' own (``vesicle.shapes.N_MIN``).
 """
 
 from __future__ import annotations
@@ -30,15 +31,14 @@ import math
 from collections.abc import Mapping, Sequence
 from numbers import Real
 
+from .families import FAMILIES, FILAMENTS
+
 __all__ = ["FAMILY_INITS", "ROD_LENGTH_MAX", "ConfigError", "validate_config"]
 
-#: the initial shapes of each sweep family (as in :data:`vesicle.sweep.FAMILIES`)
-FAMILY_INITS: dict[str, tuple[str, ...]] = {
-    "rod": ("symmetric", "asymmetric"),
-    "ring": ("prolate", "oblate"),
-}
+#: the initial shapes of each sweep family (the registry :data:`vesicle.families.FAMILIES`)
+FAMILY_INITS: dict[str, tuple[str, ...]] = {name: FAMILIES[name].inits for name in FILAMENTS}
 #: the grid key of each sweep family
-FAMILY_GRID = {"rod": "ell", "ring": "r"}
+FAMILY_GRID = {name: FAMILIES[name].parameter for name in FILAMENTS}
 #: the longest rod a problem accepts (:class:`vesicle.dynamics.Problem`)
 ROD_LENGTH_MAX = 100.0
 #: the smallest number of grid intervals (:data:`vesicle.shapes.N_MIN`)

@@ -133,6 +133,7 @@ from .solvers import (
     fast,
     unsolved,
 )
+from .threads import limited
 from .units import FORCE_UNIT
 
 __all__ = [
@@ -603,6 +604,7 @@ def _at_radius(sysr: _RingSystem, x: np.ndarray, lam: float, r: float) -> np.nda
     return x if abs(lam - r) <= 1e-12 else sysr.solve_at(x, r)
 
 
+@limited
 def relax_ring(
     problem: Problem,
     init: str = "prolate",

@@ -37,6 +37,7 @@ from .io import provenance, status_attrs, status_code
 from .limits import ring_limits
 from .shapes import check_n
 from .solvers import DEFAULT_TOL
+from .threads import limited
 from .units import FORCE_UNIT
 from .variables import attrs as var_attrs
 from .variables import var
@@ -71,6 +72,9 @@ TANGENT_DELTA = 1e-4
 TANGENT_MIN = 1e-3
 
 _SAME = 1e-9
+
+#: two located special points of one kind (and test) closer than this in r are one
+_SAME_R = 1e-6
 
 
 def tangent_force_energy(sysr, x: np.ndarray, tangent: np.ndarray) -> float:
@@ -161,11 +165,18 @@ def _side_rows(source: str, sysr, side, t0: float) -> list[Row]:
         )
         row.scalars["wall_time"] = wall
         rows.append(row)
+    seen: list[tuple[str, str, float]] = []
+    first_special = len(rows)
     for (q, _index, passed), s_q in zip(side.special, side.special_s):
         if q.kind == "zero" and q.name == "force" and _index == 0 and abs(q.lam - side.r[0]) < 1e-6:
             continue  # the force-free start itself
         if q.kind == "bound":
             continue  # the run's last step
+        if q.kind != "target" and any(
+            (k, n) == (q.kind, q.name or "") and abs(r - q.lam) < _SAME_R for k, n, r in seen
+        ):
+            continue  # found again at a restart from a fold
+        seen.append((q.kind, q.name or "", float(q.lam)))
         p = q.point
         rows.append(
             _row(
@@ -185,9 +196,17 @@ def _side_rows(source: str, sysr, side, t0: float) -> list[Row]:
                 tests={k: float(v) for k, v in dict(p.tests).items()},
             )
         )
+    steps, specials = rows[:first_special], rows[first_special:]
+    s = np.array([abs(r.arclength) for r in steps])
+    walls = np.array([r.scalars.get("wall_time", math.nan) for r in steps])
+    where = [int(np.searchsorted(s, abs(r.arclength))) for r in specials]
+    for r, k in zip(specials, where):  # its share of the step it was solved in
+        k = min(k, len(steps) - 1)
+        r.scalars["wall_time"] = float(walls[k]) / max(where.count(k), 1) if steps else math.nan
     return rows
 
 
+@limited
 def compute(
     v: float,
     *,
@@ -253,6 +272,7 @@ def compute(
             for direction in (-1, 1)
         ]
         start = _row(init, "free", sysr, x0, r0, None, 0, sysr.reduce(x0, r0), arclength=0.0)
+        start.scalars["wall_time"] = free.wall_time
         rows.append(start)
         for side in sides:
             if side.r.size:
@@ -439,6 +459,7 @@ def _grid_dataset(ds, rs, states, status, messages, init) -> xr.Dataset:
     return out
 
 
+@limited
 def on_grid(
     v: float,
     rs: Sequence[float],

@@ -127,6 +127,7 @@ from .limits import check_rod_length
 from .mirror import FilamentSystem, linear_stability
 from .shapes import INIT_NAMES, check_n, initial_shape, resample
 from .solvers import DEFAULT_TOL, Result, explicit, fast, unsolved
+from .threads import limited
 from .units import AREA_SPHERE, FORCE_UNIT
 
 __all__ = [
@@ -702,6 +703,7 @@ def one_tube_seed(
 # --------------------------------------------------------------------------- one state
 
 
+@limited
 def relax_rod(
     problem: Problem,
     init: str = "prolate",

@@ -47,6 +47,7 @@ from .gauge import POINT_LOAD, Gauge
 from .io import provenance, status_attrs, status_code
 from .shapes import check_n
 from .solvers import DEFAULT_TOL
+from .threads import limited
 from .variables import attrs as var_attrs
 from .variables import var
 
@@ -179,9 +180,11 @@ def _branch_rows(source: str, sysr, branch, t0: float) -> list[Row]:
         row.scalars["wall_time"] = float(times[i]) - last if math.isfinite(times[i]) else math.nan
         last = float(times[i]) if math.isfinite(times[i]) else last
         rows.append(row)
+    last_step = len(rows) - 1
+    first_special = len(rows)
     for q in branch.special:
         if q.kind == "bound":
-            rows[-1].kind = "bound"
+            rows[last_step].kind = "bound"
             continue
         p = q.point
         rows.append(
@@ -201,7 +204,20 @@ def _branch_rows(source: str, sysr, branch, t0: float) -> list[Row]:
                 tangent_lam=float(p.tangent_lam),
             )
         )
+    _share_wall_times(rows[:first_special], rows[first_special:])
     return rows
+
+
+def _share_wall_times(steps: list[Row], specials: list[Row]) -> None:
+    """The wall time of a state solved between two steps of a run (a target, a special
+    point): its share of the wall time of the step it was solved in, the one that ends
+    after it."""
+    s = np.array([r.arclength for r in steps])
+    walls = np.array([r.scalars.get("wall_time", math.nan) for r in steps])
+    where = [int(np.searchsorted(s, r.arclength)) for r in specials]
+    for r, k in zip(specials, where):
+        k = min(k, len(steps) - 1)
+        r.scalars["wall_time"] = float(walls[k]) / max(where.count(k), 1)
 
 
 def _free_row(free, problem, sysr) -> Row:
@@ -218,6 +234,7 @@ def _free_row(free, problem, sysr) -> Row:
 # --------------------------------------------------------------------------- the branches
 
 
+@limited
 def compute(
     v: float | None = None,
     *,
@@ -249,8 +266,9 @@ def compute(
         whichever is longest).
     one_tube : follow the one-tube branch from the branch point; ``one_tube_reach``: only
         this far past the branch point (default: to ``ell_max``).
-    seeded : where the switched branch misses targets above the branch point, follow a
-        seeded one-tube branch through them.
+    seeded : where the switched branch misses targets above the branch point (without
+        ``one_tube``: every target above the free pole distance), follow a seeded
+        one-tube branch through them (``one_tube_seeded``).
     stability : growth rates at every state.
     max_wall : wall-time budget of the whole computation, seconds.
 
@@ -288,6 +306,7 @@ def compute(
         free=free,
     )
     rows = [_free_row(free, problem, sysr)]
+    rows[0].scalars["wall_time"] = free.wall_time
     rows += _branch_rows("symmetric", sysr, sym, t0)
     info = {
         "symmetric_end": float(sym.lam[-1]) if sym.lam.size else math.nan,
@@ -348,8 +367,8 @@ def compute(
         if crossing["ell"] is not None and crossing["x_symmetric"] is None:
             # a supercritical branch point: the crossing is the branch point itself
             info["energy_crossing_at"] = float(crossing["ell"])
-    if seeded and one_tube:
-        floor = bp.lam if bp is not None else free_len
+    if seeded:
+        floor = bp.lam if (bp is not None and one_tube) else free_len
         missing = [t for t in wanted if t > floor and round(t, 10) not in reached]
         if missing and v is not None:
             rows += _seeded_rows(problem, n, float(v), missing, tol, left())
@@ -414,7 +433,15 @@ def _seeded_rows(problem, n, v, missing, tol, max_wall) -> list[Row]:
         branch = continue_branch(
             full.system, full.x_of(seed), start, settings, check=full.check, reduce=full.reduce
         )
-        rows += _branch_rows("one_tube_seeded", full, branch, t0)
+        run = _branch_rows("one_tube_seeded", full, branch, t0)
+        for r in run:  # the runs leave the seed both ways: arclength signed by direction
+            r.arclength *= direction
+            r.tangent_lam *= direction
+        if run and rows:
+            run = run[1:]  # the seed, stored by the first run
+        elif run and any(abs(start - t) <= _SAME * max(1.0, t) for t in missing):
+            run[0].kind = "target"  # the seed is the state at a requested rod length
+        rows += run
     return [r for r in rows if r.kind != "step" or r.scalars["asymmetry"] > rod.ASYMMETRY_THRESHOLD]
 
 
@@ -490,7 +517,7 @@ def grid(
         for ell in ells:
             state, msg = symmetric_state(ell)
             source = 0
-            if init == "asymmetric" and bp is not None and ell > bp:
+            if init == "asymmetric" and (bp is None or ell > bp):
                 for code, branch in ((1, "one_tube"), (2, "one_tube_seeded")):
                     j = _first_at(ds, branch, ell)
                     if _held(ds, j) and ds["asymmetry"].values[j] > rod.ASYMMETRY_THRESHOLD:
@@ -616,6 +643,7 @@ def _grid_dataset(ds, ells, states, sources, messages, init) -> xr.Dataset:
     return out
 
 
+@limited
 def on_grid(
     v: float | None,
     ells: Sequence[float],

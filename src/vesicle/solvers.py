@@ -58,6 +58,7 @@ from .errors import ParameterError, check_range
 from .gauge import EQUAL, Gauge
 from .geometry import Contour, Geometry
 from .jacobian import banded_fd, colour_groups
+from .threads import limited
 
 #: integrator names accepted by :func:`relax` and ``--method``
 METHODS = ("explicit", "fast")
@@ -667,6 +668,7 @@ def fast(
     return _result("fast", problem, rho, z, lam, status, residual, steps, t, t0, tol, hist, message)
 
 
+@limited
 def relax(
     problem: Problem,
     contour: Contour,

@@ -12,4 +12,5 @@ dependencies:
   - distributed >=2024.1
   - matplotlib >=3.8
   - pandas
+  - threadpoolctl >=3.1
   - pyyaml

@@ -31,8 +31,9 @@ try:
 except ConfigError as _exc:
     raise WorkflowError(f"Error validating config: {_exc}") from None
 
-# One BLAS thread per job (unless set by the user), so that `snakemake -j C` uses C cores.
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+# One BLAS thread per job (unless set by the user), so that `snakemake -j C` uses C cores;
+# VESICLE_THREADS is the limit the package's entry points apply (vesicle.threads).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VESICLE_THREADS"):
     os.environ.setdefault(_var, str(config["dask"]["blas_threads"]))
 
 from vesicle.families import FAMILIES, FILAMENTS
