@@ -250,3 +250,135 @@ def test_explicit_and_implicit_agree_on_a_short_run():
     si = shape_spectrum(im.rho[-1], im.z[-1], 12)
     assert np.max(np.abs(se - si)) < 0.01 * np.max(np.abs(se))
     assert abs(ex.diagnostics["phi_integral"][-1]) < 1e-15
+
+
+# ----------------------------------------------------------------------------- linear algebra
+
+
+def test_bordered_lu_solves_a_bordered_banded_system():
+    """The banded LU with its Schur border (vesicle.banded) against a dense solve, for a
+    random matrix whose leading block is banded only after its rows and columns are sorted."""
+    from vesicle.banded import BandPattern, BorderedLU
+
+    rng = np.random.default_rng(5)
+    n, m, k = 60, 2, 3
+    node = np.arange(n) // 2  # two unknowns per node, rows and columns shuffled
+    perm_r, perm_c = rng.permutation(n), rng.permutation(n)
+    rows, cols = np.nonzero(np.abs(node[:, None] - node[None, :]) <= k)
+    rows, cols = perm_r[rows], perm_c[cols]
+    a = np.zeros((n + m, n + m))
+    a[rows, cols] = rng.standard_normal(len(rows))
+    a[perm_r, perm_c] += 8.0  # a regular leading block
+    a[:n, n:] = rng.standard_normal((n, m))
+    a[n:, :n] = rng.standard_normal((m, n))
+    key_r = np.empty(n)
+    key_r[perm_r] = node
+    key_c = np.empty(n)
+    key_c[perm_c] = node
+    pattern = BandPattern(key_r, key_c, rows, cols)
+    assert pattern.kl <= 2 * k + 1 and pattern.ku <= 2 * k + 1
+    ab = pattern.zeros()
+    ab.flat[pattern.index(rows, cols)] = a[rows, cols]
+    np.testing.assert_array_equal(pattern.dense(ab), a[:n, :n])
+    lu = BorderedLU(pattern, ab, a[:n, n:], a[n:, :n])
+    rhs = rng.standard_normal(n + m)
+    np.testing.assert_allclose(lu.solve(rhs), np.linalg.solve(a, rhs), rtol=1e-10, atol=1e-12)
+    with pytest.raises(ValueError):
+        pattern.index([perm_r[0]], [perm_c[-1]])  # outside the band
+    singular = pattern.zeros()
+    with pytest.raises(RuntimeError):
+        BorderedLU(pattern, singular, a[:n, n:], a[n:, :n])
+
+
+def _implicit_state(n: int = 16):
+    """An adaptive-gauge state with shape and φ well away from the sphere (Fig. 5
+    parameters), its system and packed unknowns."""
+    import vesicle.impurities as imp
+    from vesicle.gauge import DEFAULT
+
+    params = ImpurityParams(0.1, -1.0, 1.0, 3.0, 1.0)
+    c = legendre(n, {2: 0.1, 3: 0.05})
+    phi = legendre_field(c, {2: 0.3, 3: 0.2, 4: -0.2})
+    rho, z, phi = DEFAULT.place(c.rho, c.z, fields=(phi,))
+    sysm = imp._ImplicitSystem(params, n)
+    return sysm, sysm.lay.pack(rho, z, phi, 0.3, 0.01)
+
+
+def test_step_matrix_is_the_jacobian_of_the_residual():
+    """M/Δt + K as assembled in band storage with its border (coloured forward differences,
+    three colours for the gauge's W, analytic multiplier columns and constraint rows)
+    equals the dense central-difference Jacobian of the residual, column by column, plus
+    the mass part; and the bordered solve solves it."""
+    sysm, y = _implicit_state()
+    lin = sysm.linearisation(y)
+    dt = 1e-3
+    a = sysm.matrix(lin, dt).toarray()
+    k = a - sysm.matrix(lin, 1e300).toarray()  # the mass part M/Δt alone
+    dense = np.empty_like(a)
+    eps = 1e-7
+    for j in range(len(y)):
+        yp, ym = y.copy(), y.copy()
+        yp[j] += eps
+        ym[j] -= eps
+        dense[:, j] = (sysm.residual(yp)[0] - sysm.residual(ym)[0]) / (2 * eps)
+    scale = np.max(np.abs(dense), axis=1, keepdims=True)
+    assert np.max(np.abs(a - k - dense) / scale) < 1e-4
+    # the mass part has the rows of the normal and φ equations only
+    lay = sysm.lay
+    assert not np.any(k[lay.row_gauge : lay.row_phi]) and not np.any(k[lay.n_local :])
+    x = sysm.solve(lin, dt)
+    assert np.max(np.abs(a @ x + lin.res)) < 1e-12 * np.max(np.abs(lin.res)) * np.max(np.abs(a))
+
+
+def test_extrapolated_step_is_second_order_for_any_stiffness():
+    """The adaptive step 2y₂ − y₁ is a W-method: second order whether its stiffness K is
+    the Jacobian at the step's start or that of another state (here with φ 30 % larger),
+    while the two half steps y₂ alone are first order.  Global errors over a fixed time
+    with 1, 2, 4 steps against 128 steps (N = 16, Δt small enough for the asymptotic
+    regime of the stiffest mode)."""
+    sysm, y0 = _implicit_state()
+    for _ in range(3):  # multipliers and gauge consistent with the state: off the initial layer
+        y0 = sysm.extrapolated_step(sysm.linearisation(y0), 1e-5)[0]
+    lay = sysm.lay
+    other = y0.copy()
+    other[lay.off_phi : lay.off_w] *= 1.3
+    k_other = sysm.linearisation(other).stiff
+    span = 1e-6
+
+    def run(m, stiff=None, part=0):
+        y = y0
+        for _ in range(m):
+            lin = sysm.linearisation(y)
+            if stiff is not None:
+                lin.stiff = stiff
+            y = sysm.extrapolated_step(lin, span / m)[part]
+        return y
+
+    ref = run(128)
+
+    def err(y):
+        return np.max(np.abs((y - ref)[: lay.off_w]))
+
+    for stiff in (None, k_other):
+        e = [err(run(m, stiff)) for m in (1, 2, 4)]
+        assert 3.6 < e[0] / e[1] < 4.4 and 3.6 < e[1] / e[2] < 4.4, e
+    e = [err(run(m, None, 2)) for m in (1, 2, 4)]
+    assert 1.6 < e[0] / e[1] < 2.4 and 1.6 < e[1] / e[2] < 2.4, e
+
+
+def test_reused_stiffness_keeps_the_run():
+    """Adaptive steps that reuse the stiffness of an earlier step start (while no unknown
+    has moved by more than ``reuse``) give the run of a new stiffness at every step: the
+    same domain counts and dominant modes in every frame, φ within rtol = 1e-3 of its
+    amplitude in every frame, with fewer Jacobians than steps."""
+    params = ImpurityParams(0.1, -1.0, 1.0, 3.0, 1.0)
+    runs = [
+        run_from_noise(params, n=N, t_end=0.06, seed=3, n_frames=25, reuse=r) for r in (0.0, 1e-2)
+    ]
+    fresh, reused = runs
+    assert fresh.stats["jacobians"] >= fresh.stats["steps"]
+    assert reused.stats["jacobians"] < 0.9 * reused.stats["steps"]
+    for key in ("domain_count", "dominant_mode"):
+        np.testing.assert_array_equal(fresh.diagnostics[key], reused.diagnostics[key])
+    amp = np.max(np.abs(fresh.phi), axis=1)
+    assert np.max(np.abs(fresh.phi - reused.phi).max(axis=1) / amp) < 1e-3

@@ -72,16 +72,29 @@ Time integrators
         (φ − φ_old)/Δt − v_t ∂_sφ + φ H v_n − d Δ̃μ = 0.
 
     Every row of node i depends on unknowns of nodes i−4..i+4 only, so the Jacobian is
-    banded with φ as a third per-node field; it is built by central coloured finite
-    differences (:func:`vesicle.jacobian.colour_groups` and ``banded_fd``: 3 fields × 9
-    colours × 2 = 54 perturbed states, evaluated in one vectorised call whatever N), plus
-    the analytic mass part (the 1/Δt terms), the multiplier columns and the constraint
-    rows, and factorised by sparse LU.  With ``dt`` given the step is fixed (first order in
-    time, L-stable).
+    banded with φ (and the gauge's W) as further per-node fields.  Its banded part, the
+    stiffness K, is built by forward coloured finite differences
+    (:func:`vesicle.jacobian.colour_groups` and ``banded_fd``: 3 fields × 9 colours and
+    3 colours for W, 30 perturbed states evaluated in one vectorised call whatever N);
+    the mass part (the 1/Δt terms), the multiplier columns and the constraint rows are
+    analytic.  The matrix M/Δt + K is factorised in LAPACK band storage, rows and
+    unknowns sorted by node (half-bandwidth 19), the multipliers and constraints as a
+    bordered system (:mod:`vesicle.banded`).  With ``dt`` given the step is fixed (first
+    order in time, L-stable).
     Otherwise the step is adaptive: one step of Δt and two of Δt/2 give an error estimate
-    (their difference) and the extrapolated, second-order, L-stable result 2y_{Δt/2} − y_Δt;
-    the error per step is held below ``rtol`` times the amplitude of φ and of the shape
-    deviation (plus ``atol``).  A linearised step meets the constraints to O(Δy²) only;
+    (their difference) and the extrapolated result 2y_{Δt/2} − y_Δt; the error per step
+    is held below ``rtol`` times the amplitude of φ and of the shape deviation (plus
+    ``atol``).  All three solves of a step use one stiffness K, with the residual, mass
+    and border of the point each starts from: a linearly implicit Euler step with any
+    fixed matrix W has the expansion y + Δt f + Δt² G_W + O(Δt³), and the Δt² term
+    cancels in the extrapolation, so the scheme is a W-method of order 2 for any K
+    (``test_extrapolated_step_is_second_order_for_any_stiffness``).  K is the Jacobian
+    at the step's start or, while no local unknown has moved by more than
+    :data:`JACOBIAN_REUSE` since, at an earlier start; a step rejected with such an older
+    K is retried with a new one.  With the exact K the stability function
+    R(z) = 2/(1 − z/2)² − 1/(1 − z) is that of the extrapolated implicit Euler method,
+    |R| ≤ 1 on the left half-plane and R(−∞) = 0 (L-stable); with K off by a relative δ in
+    a stiff mode, R(−∞) ≈ −δ.  A linearised step meets the constraints to O(Δy²) only;
     after every accepted step the nodes are moved along the exact gradient of the discrete
     area until A = 4π and the centre is re-pinned (:func:`project_constraints`), so the
     area is at its target to round-off throughout a run.
@@ -117,9 +130,9 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from scipy.special import eval_legendre
 
+from .banded import BandPattern, BorderedLU
 from .dynamics import (
     Problem,
     bending_velocity,
@@ -174,6 +187,11 @@ DOMAIN_THRESHOLD = 0.1
 
 #: largest Legendre degree stored in the spectra (and at most N/2)
 L_MAX_SPECTRUM = 40
+
+#: adaptive steps reuse the stiffness of an earlier step start while no local unknown
+#: (ρ, z in R0, φ in R0⁻², W) has moved by more than this since (:func:`simulate`): at
+#: N = 64 a quarter to a third of the steps of Figs. 5-9, without extra rejections
+JACOBIAN_REUSE = 1e-2
 
 
 # ----------------------------------------------------------------------------- parameters
@@ -452,8 +470,33 @@ class _Layout:
         return rho, z, phi, y[:, self.off_lam, None], y[:, self.off_lam + 1, None], w
 
 
+class _Linearisation:
+    """A linearisation of the step at one state y: the right-hand side ``res`` (steady
+    local rows and constraint rows), the banded stiffness ``stiff`` (band storage of
+    :class:`vesicle.banded.BandPattern`, possibly from another state, see
+    :meth:`_ImplicitSystem.relinearise`), and the analytic parts at y: the mass entries
+    ``mass`` (the 1/Δt terms), the multiplier columns ``cols`` and the constraint rows
+    ``rows``."""
+
+    __slots__ = ("cols", "geo", "mass", "res", "rows", "stiff", "y")
+
+    def __init__(self, y, res, geo, stiff, mass, cols, rows):
+        self.y = y
+        self.res = res
+        self.geo = geo
+        self.stiff = stiff
+        self.mass = mass
+        self.cols = cols
+        self.rows = rows
+
+
 class _ImplicitSystem:
-    """Residual, Jacobian and linearly implicit steps of the coupled system."""
+    """Residual, Jacobian and linearly implicit steps of the coupled system.
+
+    The matrix of a step, M/Δt + K, is the bordered banded matrix of
+    :mod:`vesicle.banded`: its local block (the rows and unknowns of the nodes, sorted by
+    node) has a half-bandwidth of about 4 fields × ``BAND`` nodes, its border are the two
+    multiplier columns (σ, drift) and the two constraint rows (area, centre)."""
 
     def __init__(self, params: ImpurityParams, n: int, gauge: Gauge = DEFAULT_GAUGE):
         self.params = params
@@ -462,9 +505,42 @@ class _ImplicitSystem:
         lay = self.lay
         row_node = np.concatenate((np.arange(n + 1), gauge.row_nodes(n), np.arange(n + 1)))
         fields = ((1, n - 1, 0), (0, n, lay.off_z), (0, n, lay.off_phi))
-        if lay.n_w:
-            fields = (*fields, (0, n - 1, lay.off_w))
         self.groups = colour_groups(row_node, fields, max(BAND, gauge.band))
+        if lay.n_w:
+            # W_j enters only the gauge rows of nodes j, j + 1 and the smoothing rows of
+            # chords j − 1..j + 1 (vesicle.gauge): three colours suffice
+            self.groups += colour_groups(row_node, ((0, n - 1, lay.off_w),), 1)
+        # the band pattern: rows and unknowns sorted by node, then by field
+        n_rho, n_g = n - 1, n - 1 + lay.n_w
+        row_kind = np.concatenate(
+            (np.zeros(n + 1), np.ones(n - 1), np.full(lay.n_w, 2.0), np.full(n + 1, 3.0))
+        )
+        col_node = np.concatenate(
+            (np.arange(1, n), np.arange(n + 1), np.arange(n + 1), np.arange(lay.n_w))
+        )
+        col_kind = np.concatenate(
+            (np.zeros(n_rho), np.ones(n + 1), np.full(n + 1, 2.0), np.full(lay.n_w, 3.0))
+        )
+        assert len(row_kind) == len(row_node) == lay.n_local == len(col_node)
+        assert n_g == lay.row_phi - lay.row_gauge
+        fd_rows = np.concatenate([g[1] for g in self.groups])
+        fd_cols = np.concatenate([g[2] for g in self.groups])
+        inner = np.arange(1, n)
+        nodes = np.arange(n + 1)
+        m_rows = np.concatenate(
+            (inner, nodes, lay.row_phi + nodes, lay.row_phi + inner, lay.row_phi + nodes)
+        )
+        m_cols = np.concatenate(
+            (inner - 1, lay.off_z + nodes, lay.off_phi + nodes, inner - 1, lay.off_z + nodes)
+        )
+        self.pattern = BandPattern(
+            row_node + row_kind / 8.0,
+            col_node + col_kind / 8.0,
+            np.concatenate((fd_rows, m_rows)),
+            np.concatenate((fd_cols, m_cols)),
+        )
+        self._fd_index = self.pattern.index(fd_rows, fd_cols)
+        self._mass_index = self.pattern.index(m_rows, m_cols)
 
     # local rows, vectorised over columns of y -------------------------------------------
     def local_steady(self, y: np.ndarray):
@@ -486,38 +562,36 @@ class _ImplicitSystem:
         cons = [vals["sigma"] / AREA_SPHERE, vals["drift"]]
         return np.concatenate((loc, cons)), geo, vn
 
-    def stiffness(self, y: np.ndarray, f_loc: np.ndarray, geo: Geometry):
-        """∂(steady rows)/∂y: central coloured finite differences of step 1e-6 Δs
-        (:func:`vesicle.jacobian.banded_fd`, all perturbed states in one vectorised call),
-        the multiplier columns and the constraint rows."""
-        lay = self.lay
-        n = lay.n
-        eps = 1e-6 * float(np.min(geo.chords))
-        r, c, v = banded_fd(
-            lambda yb: self.local_steady(yb)[0], y, f_loc, self.groups, eps=eps, batched=True
-        )
-        rows_all, cols_all, vals_all = [r], [c], [v]
-        nodes = np.arange(n + 1)
-        # −v_n depends on σ through +σH and on the drift through −drift·n_z
-        rows_all += [nodes, nodes]
-        cols_all += [np.full(n + 1, lay.off_lam), np.full(n + 1, lay.off_lam + 1)]
-        vals_all += [geo.h, -geo.normal[1]]
-        grads = constraint_gradients(geo, self.problem)
-        for a, (name, scale) in enumerate((("sigma", AREA_SPHERE), ("drift", 1.0))):
-            gr, gz = grads[name]
-            g = np.concatenate((gr[1:-1], gz)) / scale
-            nz = np.nonzero(g)[0]
-            rows_all.append(np.full(len(nz), lay.n_local + a))
-            cols_all.append(nz)
-            vals_all.append(g[nz])
-        return sp.csc_matrix(
-            (np.concatenate(vals_all), (np.concatenate(rows_all), np.concatenate(cols_all))),
-            shape=(lay.size, lay.size),
-        )
+    def stiffness(self, y: np.ndarray, f_loc: np.ndarray, geo: Geometry) -> np.ndarray:
+        """∂(steady local rows)/∂(local unknowns) in band storage: forward coloured finite
+        differences of step 1e-7 Δs (:func:`vesicle.jacobian.banded_fd`, all perturbed
+        states in one vectorised call; 30 with the adaptive gauge).  The multiplier
+        columns and the constraint rows, analytic, are in :meth:`point`.
 
-    def mass(self, y: np.ndarray, geo: Geometry) -> sp.csc_matrix:
-        """∂/∂y of the 1/Δt terms at r = r_old: n·δr in the normal rows and
-        δφ − (t·δr)∂_sφ + φH(n·δr) in the φ rows."""
+        Forward differences agree with central ones to 3e-7, 2e-6 and 4e-6 of the largest
+        entry of each row at N = 32, 64, 120: far below what the steps need, since they
+        are second order for any K (module docstring) and use K of the step's start
+        also at its midpoint."""
+        eps = 1e-7 * float(np.min(geo.chords))
+        _, _, v = banded_fd(
+            lambda yb: self.local_steady(yb)[0],
+            y,
+            f_loc,
+            self.groups,
+            eps=eps,
+            central=False,
+            batched=True,
+        )
+        ab = self.pattern.zeros()
+        ab.flat[self._fd_index] = v
+        return ab
+
+    def point(self, y: np.ndarray, res: np.ndarray, geo: Geometry):
+        """The analytic parts of the linearisation at y: the mass entries (∂/∂y of the 1/Δt
+        terms at r = r_old: n·δr in the normal rows and δφ − (t·δr)∂_sφ + φH(n·δr) in the
+        φ rows), the multiplier columns (−v_n depends on σ through +σH and on the drift
+        through −drift·n_z) and the constraint rows (the exact gradients of the area and
+        of the centre)."""
         lay = self.lay
         n = lay.n
         _, _, phi, _, _, _ = lay.unpack(y)
@@ -525,39 +599,69 @@ class _ImplicitSystem:
         t_r, t_z = geo.tangent
         phi_s = geo.ds(phi, +1)
         ph = phi * geo.h
-        inner = np.arange(1, n)
-        nodes = np.arange(n + 1)
-        rows = [inner, nodes, lay.row_phi + nodes, lay.row_phi + inner, lay.row_phi + nodes]
-        cols = [inner - 1, lay.off_z + nodes, lay.off_phi + nodes, inner - 1, lay.off_z + nodes]
-        vals = [
-            n_r[inner],
-            n_z,
-            np.ones(n + 1),
-            (-t_r * phi_s + ph * n_r)[inner],
-            -t_z * phi_s + ph * n_z,
-        ]
-        return sp.csc_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(lay.size, lay.size),
+        mass = np.concatenate(
+            (
+                n_r[1:-1],
+                n_z,
+                np.ones(n + 1),
+                (-t_r * phi_s + ph * n_r)[1:-1],
+                -t_z * phi_s + ph * n_z,
+            )
         )
+        cols = np.zeros((lay.n_local, 2))
+        cols[: n + 1, 0] = geo.h
+        cols[: n + 1, 1] = -n_z
+        rows = np.zeros((2, lay.n_local))
+        grads = constraint_gradients(geo, self.problem)
+        for a, (name, scale) in enumerate((("sigma", AREA_SPHERE), ("drift", 1.0))):
+            gr, gz = grads[name]
+            rows[a, : lay.off_phi] = np.concatenate((gr[1:-1], gz)) / scale
+        return mass, cols, rows
 
-    def linearisation(self, y: np.ndarray):
-        """(right-hand side, stiffness, mass) at y."""
+    def linearisation(self, y: np.ndarray) -> _Linearisation:
+        """The linearisation at y, with the stiffness at y."""
         res, geo, _ = self.residual(y)
         stiff = self.stiffness(y, res[: self.lay.n_local], geo)
-        return res, stiff, self.mass(y, geo)
+        return _Linearisation(y, res, geo, stiff, *self.point(y, res, geo))
 
-    @staticmethod
-    def factor(lin, dt: float) -> spla.SuperLU:
+    def relinearise(self, lin: _Linearisation, y: np.ndarray) -> _Linearisation:
+        """The linearisation at y with the stiffness of ``lin`` (from another state) and
+        the residual and analytic parts at y."""
+        res, geo, _ = self.residual(y)
+        return _Linearisation(y, res, geo, lin.stiff, *self.point(y, res, geo))
+
+    def factor(self, lin: _Linearisation, dt: float) -> BorderedLU:
         """LU of the matrix M/Δt + K of a linearly implicit Euler step from ``lin``."""
-        _, stiff, mass = lin
-        return spla.splu((stiff + mass / dt).tocsc())
+        ab = lin.stiff.copy()
+        ab.flat[self._mass_index] += lin.mass / dt
+        return BorderedLU(self.pattern, ab, lin.cols, lin.rows)
 
-    @staticmethod
-    def solve(lin, dt: float) -> np.ndarray:
+    def solve(self, lin: _Linearisation, dt: float) -> np.ndarray:
         """The increment of one linearly implicit Euler step of size dt from the point of
         ``lin``: (M/Δt + K) Δy = −R."""
-        return _ImplicitSystem.factor(lin, dt).solve(-lin[0])
+        return self.factor(lin, dt).solve(-lin.res)
+
+    def extrapolated_step(self, lin: _Linearisation, dt: float):
+        """One adaptive step from the state of ``lin``: (2y₂ − y₁, y₁, y₂) with y₁ one
+        linearly implicit Euler step of dt and y₂ two of dt/2, all three solves with the
+        stiffness of ``lin`` and the residual, mass and border of the point they start
+        from (module docstring)."""
+        y = lin.y
+        y1 = y + self.solve(lin, dt)
+        ym = y + self.solve(lin, 0.5 * dt)
+        y2 = ym + self.solve(self.relinearise(lin, ym), 0.5 * dt)
+        return 2.0 * y2 - y1, y1, y2
+
+    def matrix(self, lin: _Linearisation, dt: float) -> sp.csc_matrix:
+        """M/Δt + K of ``lin`` as a sparse matrix in the order of the unknowns (for checks)."""
+        lay = self.lay
+        ab = lin.stiff.copy()
+        ab.flat[self._mass_index] += lin.mass / dt
+        out = np.zeros((lay.size, lay.size))
+        out[: lay.n_local, : lay.n_local] = self.pattern.dense(ab)
+        out[: lay.n_local, lay.n_local :] = lin.cols
+        out[lay.n_local :, : lay.n_local] = lin.rows
+        return sp.csc_matrix(out)
 
 
 def _bad_state(rho: np.ndarray, z: np.ndarray, phi: np.ndarray, gauge: Gauge = EQUAL) -> str:
@@ -942,6 +1046,7 @@ def simulate(
     init: dict[str, Any] | None = None,
     gauge: Gauge = DEFAULT_GAUGE,
     frozen: bool = False,
+    reuse: float = JACOBIAN_REUSE,
 ) -> ImpurityRun:
     r"""Integrate Eqs. 19 and 22 from (``contour``, ``phi``) and record the state at ``times``.
 
@@ -968,6 +1073,10 @@ def simulate(
         e.g. the small perturbations of the sphere in :func:`linear_mode_rate`, it changes
         the linearised dynamics only by the drift of the Jacobian, of the order of the
         perturbation.
+    reuse : adaptive steps (``dt`` None): the stiffness K of an earlier step start is used
+        again while no local unknown (ρ, z, φ, W) has moved by more than ``reuse`` since
+        it was built (0: a new K at every step start); a step rejected with an older K is
+        retried with a new one at the same Δt (module docstring).
 
     Returns
     -------
@@ -1049,6 +1158,9 @@ def simulate(
         y[lay.off_lam :] = lam0
         h = dt if dt is not None else dt0
         frozen_lu = None  # the first step's LU, with ``frozen``
+        lin = None  # the linearisation at the start of the adaptive step
+        y_k = None  # the state whose stiffness ``lin`` carries
+        stats["jacobians"] = 0
         while k_next < len(times):
             if stats["steps"] >= max_steps or time.perf_counter() - t_wall > max_wall:
                 status, message = "stopped", "step or wall-time budget reached"
@@ -1061,20 +1173,24 @@ def simulate(
                     if frozen and abs(step - dt) <= 1e-9 * dt:
                         if frozen_lu is None:
                             lin = sysm.linearisation(y)
-                            frozen_lu, res = sysm.factor(lin, dt), lin[0]
+                            stats["jacobians"] += 1
+                            frozen_lu, res = sysm.factor(lin, dt), lin.res
                         else:
                             res = sysm.residual(y)[0]
                         y_new = y + frozen_lu.solve(-res)
                     else:
                         y_new = y + sysm.solve(sysm.linearisation(y), step)
+                        stats["jacobians"] += 1
                     err = 0.0
                 else:
-                    lin = sysm.linearisation(y)
-                    y1 = y + sysm.solve(lin, step)
-                    ym = y + sysm.solve(lin, 0.5 * step)
-                    y2 = ym + sysm.solve(sysm.linearisation(ym), 0.5 * step)
-                    y_new = 2.0 * y2 - y1
-                    err = _error_norm(lay, y1, y2, y, rtol, atol)
+                    if lin is None or lin.y is not y:  # a rejected step keeps its start
+                        if lin is not None and _moved(lay, y, y_k) <= reuse:
+                            lin = sysm.relinearise(lin, y)
+                        else:
+                            lin, y_k = sysm.linearisation(y), y
+                            stats["jacobians"] += 1
+                    y_new, y1, y2 = sysm.extrapolated_step(lin, step)
+                    err = _error_norm(lay, y1, y2, y, rtol, atol, lin.geo)
             except (RuntimeError, ValueError) as exc:  # singular matrix
                 y_new, err = None, math.inf
                 failure = f"linear solve failed: {exc}"
@@ -1083,6 +1199,10 @@ def simulate(
             bad = failure or ("step error not finite" if not math.isfinite(err) else "")
             if bad or err > 1.0:
                 stats["rejected"] += 1
+                if dt is None and y_k is not y:  # retried with the stiffness of its start
+                    lin, y_k = sysm.linearisation(y), y
+                    stats["jacobians"] += 1
+                    continue
                 if dt is not None or step < 1e-14:
                     status, message = "diverged", bad or "step error above tolerance"
                     break
@@ -1129,15 +1249,30 @@ def simulate(
     )
 
 
-def _error_norm(lay: _Layout, y1: np.ndarray, y2: np.ndarray, y0: np.ndarray, rtol, atol):
+def _moved(lay: _Layout, y: np.ndarray, y_k: np.ndarray) -> float:
+    """The largest change of a local unknown (ρ, z, φ, W) between two states."""
+    return float(np.max(np.abs(y[: lay.off_lam] - y_k[: lay.off_lam])))
+
+
+def _error_norm(
+    lay: _Layout,
+    y1: np.ndarray,
+    y2: np.ndarray,
+    y0: np.ndarray,
+    rtol,
+    atol,
+    geo: Geometry | None = None,
+):
     """max over φ and the shape of |y2 − y1| / (rtol · amplitude + atol), gauge-invariant:
     the shape by the normal component of the node difference, φ after removing the change
     that a tangential shift of the nodes alone makes (∂_sφ t·δr), both in the frame of the
-    step's start (node motion along the curve is the gauge's, not the dynamics')."""
+    step's start (node motion along the curve is the gauge's, not the dynamics'); ``geo``
+    is the geometry of y0 if at hand."""
     r1, z1, p1, *_ = lay.unpack(y1)
     r2, z2, p2, *_ = lay.unpack(y2)
     r0, z0, p0, *_ = lay.unpack(y0)
-    geo = Geometry(r0, z0)
+    if geo is None:
+        geo = Geometry(r0, z0)
     (n_r, n_z), (t_r, t_z) = geo.normal, geo.tangent
     d_r, d_z = r2 - r1, z2 - z1
     amp_phi = float(np.max(np.abs(p0)))
