@@ -543,21 +543,23 @@ class _ImplicitSystem:
         self._mass_index = self.pattern.index(m_rows, m_cols)
 
     # local rows, vectorised over columns of y -------------------------------------------
-    def local_steady(self, y: np.ndarray):
+    def local_steady(self, y: np.ndarray, geo: Geometry | None = None):
         """Local rows without the 1/Δt terms: [−v_n, gauge, −dΔ̃μ], for y of shape (size,)
-        or (k, size) (a batch of states, one per row)."""
+        or (k, size) (a batch of states, one per row); ``geo``: the geometry of y's nodes
+        if at hand."""
         lay = self.lay
         rho, z, phi, sigma, drift, w = lay.unpack(y)
-        geo = Geometry(rho, z)
+        if geo is None:
+            geo = Geometry(rho, z)
         vn = normal_velocity(geo, phi, self.params, sigma, drift)
         mu = chemical_potential(geo, phi, self.params)
         gauge = lay.gauge.rows(rho, z, w)
         lap = self.params.d * geo.laplace_beltrami(mu)
         return np.concatenate((-vn, gauge, -lap), axis=-1), geo, vn
 
-    def residual(self, y: np.ndarray):
+    def residual(self, y: np.ndarray, geo: Geometry | None = None):
         """Steady local rows and the constraint rows at y (the right-hand side of a step)."""
-        loc, geo, vn = self.local_steady(y)
+        loc, geo, vn = self.local_steady(y, geo)
         vals = constraint_values(geo, self.problem)
         cons = [vals["sigma"] / AREA_SPHERE, vals["drift"]]
         return np.concatenate((loc, cons)), geo, vn
@@ -618,16 +620,18 @@ class _ImplicitSystem:
             rows[a, : lay.off_phi] = np.concatenate((gr[1:-1], gz)) / scale
         return mass, cols, rows
 
-    def linearisation(self, y: np.ndarray) -> _Linearisation:
+    def linearisation(self, y: np.ndarray, geo: Geometry | None = None) -> _Linearisation:
         """The linearisation at y, with the stiffness at y."""
-        res, geo, _ = self.residual(y)
+        res, geo, _ = self.residual(y, geo)
         stiff = self.stiffness(y, res[: self.lay.n_local], geo)
         return _Linearisation(y, res, geo, stiff, *self.point(y, res, geo))
 
-    def relinearise(self, lin: _Linearisation, y: np.ndarray) -> _Linearisation:
+    def relinearise(
+        self, lin: _Linearisation, y: np.ndarray, geo: Geometry | None = None
+    ) -> _Linearisation:
         """The linearisation at y with the stiffness of ``lin`` (from another state) and
         the residual and analytic parts at y."""
-        res, geo, _ = self.residual(y)
+        res, geo, _ = self.residual(y, geo)
         return _Linearisation(y, res, geo, lin.stiff, *self.point(y, res, geo))
 
     def factor(self, lin: _Linearisation, dt: float) -> BorderedLU:
@@ -1160,6 +1164,8 @@ def simulate(
         frozen_lu = None  # the first step's LU, with ``frozen``
         lin = None  # the linearisation at the start of the adaptive step
         y_k = None  # the state whose stiffness ``lin`` carries
+        retry = False  # the step is retried with a new stiffness
+        geo_y = geo  # the geometry of y's nodes
         stats["jacobians"] = 0
         while k_next < len(times):
             if stats["steps"] >= max_steps or time.perf_counter() - t_wall > max_wall:
@@ -1172,23 +1178,25 @@ def simulate(
                 if dt is not None:
                     if frozen and abs(step - dt) <= 1e-9 * dt:
                         if frozen_lu is None:
-                            lin = sysm.linearisation(y)
+                            lin = sysm.linearisation(y, geo_y)
                             stats["jacobians"] += 1
                             frozen_lu, res = sysm.factor(lin, dt), lin.res
                         else:
-                            res = sysm.residual(y)[0]
+                            res = sysm.residual(y, geo_y)[0]
                         y_new = y + frozen_lu.solve(-res)
                     else:
-                        y_new = y + sysm.solve(sysm.linearisation(y), step)
+                        y_new = y + sysm.solve(sysm.linearisation(y, geo_y), step)
                         stats["jacobians"] += 1
                     err = 0.0
                 else:
-                    if lin is None or lin.y is not y:  # a rejected step keeps its start
-                        if lin is not None and _moved(lay, y, y_k) <= reuse:
-                            lin = sysm.relinearise(lin, y)
+                    # a rejected step keeps its start, and its stiffness unless retried
+                    if lin is None or lin.y is not y or (retry and y_k is not y):
+                        if not retry and lin is not None and _moved(lay, y, y_k) <= reuse:
+                            lin = sysm.relinearise(lin, y, geo_y)
                         else:
-                            lin, y_k = sysm.linearisation(y), y
+                            lin, y_k = sysm.linearisation(y, geo_y), y
                             stats["jacobians"] += 1
+                    retry = False
                     y_new, y1, y2 = sysm.extrapolated_step(lin, step)
                     err = _error_norm(lay, y1, y2, y, rtol, atol, lin.geo)
             except (RuntimeError, ValueError) as exc:  # singular matrix
@@ -1200,8 +1208,7 @@ def simulate(
             if bad or err > 1.0:
                 stats["rejected"] += 1
                 if dt is None and y_k is not y:  # retried with the stiffness of its start
-                    lin, y_k = sysm.linearisation(y), y
-                    stats["jacobians"] += 1
+                    retry = True
                     continue
                 if dt is not None or step < 1e-14:
                     status, message = "diverged", bad or "step error above tolerance"
@@ -1215,6 +1222,7 @@ def simulate(
             amp = max(float(np.max(np.abs(phi_n))), 1e-300)
             stats["max_phi_shift"] = max(stats["max_phi_shift"], abs(shift) / amp)
             y = lay.pack(rho_n, z_n, phi_n, s_n, d_n)
+            geo_y = geo
             rho, z, phi, sigma = rho_n, z_n, phi_n, float(s_n)
             t = float(target) if hit else t + step
             stats["steps"] += 1
@@ -1342,14 +1350,14 @@ def linear_mode_rate(
         ),
         simulate(params, ref, np.zeros(n + 1), times, dt=dt, frozen=frozen),
     )
+    k = int(fit_from * steps)
     amps = []
-    for run in runs:
-        d = [shape_spectrum(r, z, l)[l] for r, z in zip(run.rho, run.z)]
-        q = [field_spectrum(r, z, p, l)[l] for r, z, p in zip(run.rho, run.z, run.phi)]
+    for run in runs:  # the frames of the fit
+        d = [shape_spectrum(r, z, l)[l] for r, z in zip(run.rho[k:], run.z[k:])]
+        q = [field_spectrum(*f, l)[l] for f in zip(run.rho[k:], run.z[k:], run.phi[k:])]
         amps.append(up[0] * np.asarray(d) + up[1] * np.asarray(q))
     a = amps[0] - amps[1]
-    k = int(fit_from * steps)
-    slope = float(np.polyfit(times[k:], np.log(np.abs(a[k:])), 1)[0])
+    slope = float(np.polyfit(times[k:], np.log(np.abs(a)), 1)[0])
     corrected = (1.0 - math.exp(-slope * dt)) / dt
     return {
         "l": l,

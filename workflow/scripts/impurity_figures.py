@@ -16,21 +16,26 @@ import logging
 import math
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
-from matplotlib.collections import LineCollection
-from matplotlib.colors import Normalize
 
 from vesicle.impurities import ImpurityParams, linear_mode_rate, run_from_noise
 from vesicle.io import logged, write_netcdf
 from vesicle.stability import growth_rates, most_unstable_mode
 
 log = logging.getLogger("impurity_figures")
+
+
+def _pyplot():
+    """matplotlib.pyplot on the Agg backend, imported by the drawing jobs only (a run job
+    does not draw: the import costs about 1 s of CPU)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
 
 #: l* and what the text of Sec. 5 says about each figure (REFERENCE.md)
 PAPER = {
@@ -89,6 +94,10 @@ def _snapshot_indices(ds: xr.Dataset, snapshots) -> list[int]:
 
 def shapes_figure(ds: xr.Dataset, snapshots, png: str, pdf: str, dpi: int, name: str) -> None:
     """The meridian cross-section (both halves) coloured by phi at three times."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import Normalize
+
+    plt = _pyplot()
     idx = _snapshot_indices(ds, snapshots)
     phi_all = np.concatenate([ds["phi"].values[i] for i in idx])
     vmax = float(np.max(np.abs(phi_all))) or 1.0
@@ -139,6 +148,7 @@ def shapes_figure(ds: xr.Dataset, snapshots, png: str, pdf: str, dpi: int, name:
 
 def kymograph_figure(ds: xr.Dataset, png: str, dpi: int, name: str) -> None:
     """phi(s/L, t) and the dominant mode and domain count against time (log time)."""
+    plt = _pyplot()
     t = ds["time"].values
     keep = t > 0
     prm = _params(ds)
@@ -213,6 +223,7 @@ def kymograph_figure(ds: xr.Dataset, png: str, dpi: int, name: str) -> None:
 def fig4(job: dict, png: str, pdf: str, rates_out: str) -> None:
     """beta+-(l) of Eq. 26: (a) a2 = 1, (b) a2 = -2; lambda = 0 solid, lambda = 2 dashed;
     open stars: beta+ measured in the simulation at N = job['n']."""
+    plt = _pyplot()
     base = {"b": 0.1, "a4": 1.0, "d": 1.0, "c0": 0.0, "p": 0.0}
     l_max = int(job["l_max"])
     ls = np.arange(1, l_max + 1)
