@@ -367,17 +367,17 @@ def test_extrapolated_step_is_second_order_for_any_stiffness():
 
 
 def test_reused_stiffness_keeps_the_run():
-    """Adaptive steps that reuse the stiffness of an earlier step start (while no unknown
-    has moved by more than ``reuse``) give the run of a new stiffness at every step: the
+    """Adaptive steps that reuse the stiffness of an earlier point (while no unknown has
+    moved by more than ``reuse``) give the run of a new stiffness at every solve: the
     same domain counts and dominant modes in every frame, φ within rtol = 1e-3 of its
-    amplitude in every frame, with fewer Jacobians than steps."""
+    amplitude in every frame, with less than half the Jacobians."""
     params = ImpurityParams(0.1, -1.0, 1.0, 3.0, 1.0)
     runs = [
         run_from_noise(params, n=N, t_end=0.06, seed=3, n_frames=25, reuse=r) for r in (0.0, 1e-2)
     ]
     fresh, reused = runs
-    assert fresh.stats["jacobians"] >= fresh.stats["steps"]
-    assert reused.stats["jacobians"] < 0.9 * reused.stats["steps"]
+    assert fresh.stats["jacobians"] >= 2 * fresh.stats["steps"]
+    assert reused.stats["jacobians"] < fresh.stats["jacobians"] / 2
     for key in ("domain_count", "dominant_mode"):
         np.testing.assert_array_equal(fresh.diagnostics[key], reused.diagnostics[key])
     amp = np.max(np.abs(fresh.phi), axis=1)

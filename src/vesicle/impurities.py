@@ -84,14 +84,19 @@ Time integrators
     Otherwise the step is adaptive: one step of Δt and two of Δt/2 give an error estimate
     (their difference) and the extrapolated result 2y_{Δt/2} − y_Δt; the error per step
     is held below ``rtol`` times the amplitude of φ and of the shape deviation (plus
-    ``atol``).  All three solves of a step use one stiffness K, with the residual, mass
-    and border of the point each starts from: a linearly implicit Euler step with any
-    fixed matrix W has the expansion y + Δt f + Δt² G_W + O(Δt³), and the Δt² term
-    cancels in the extrapolation, so the scheme is a W-method of order 2 for any K
+    ``atol``).  Each solve uses the residual, mass and border of the point it starts
+    from and a stiffness K: a linearly implicit Euler step with any fixed matrix W has
+    the expansion y + Δt f + Δt² G_W + O(Δt³), and the Δt² term cancels in the
+    extrapolation, so the scheme is a W-method of order 2 for any K
     (``test_extrapolated_step_is_second_order_for_any_stiffness``).  K is the Jacobian
-    at the step's start or, while no local unknown has moved by more than
-    :data:`JACOBIAN_REUSE` since, at an earlier start; a step rejected with such an older
-    K is retried with a new one.  With the exact K the stability function
+    at the point of the solve (the step's start for the two solves from there, the
+    midpoint for the last) or, while no local unknown has moved by more than
+    :data:`JACOBIAN_REUSE` since, at the last point where one was built; a step
+    rejected with an older K at its start is retried with a new one.  (The start's K at
+    the midpoint too, one Jacobian per step, is as fast but less accurate: the
+    extrapolation weighs the half step from the midpoint twice, and the rtol = 1e-3
+    runs of Figs. 5 and 6 at N = 64 ended 10-20 % further from an rtol = 1e-5 run in
+    F(t = 1).)  With the exact K the stability function
     R(z) = 2/(1 − z/2)² − 1/(1 − z) is that of the extrapolated implicit Euler method,
     |R| ≤ 1 on the left half-plane and R(−∞) = 0 (L-stable); with K off by a relative δ in
     a stiff mode, R(−∞) ≈ −δ.  A linearised step meets the constraints to O(Δy²) only;
@@ -188,9 +193,10 @@ DOMAIN_THRESHOLD = 0.1
 #: largest Legendre degree stored in the spectra (and at most N/2)
 L_MAX_SPECTRUM = 40
 
-#: adaptive steps reuse the stiffness of an earlier step start while no local unknown
-#: (ρ, z in R0, φ in R0⁻², W) has moved by more than this since (:func:`simulate`): at
-#: N = 64 a quarter to a third of the steps of Figs. 5-9, without extra rejections
+#: adaptive steps reuse the stiffness built at an earlier point while no local unknown
+#: (ρ, z in R0, φ in R0⁻², W) has moved by more than this since (:func:`simulate`):
+#: at N = 64 it spares a third of the Jacobians of Fig. 6 (840 for 626 steps), without
+#: extra rejections (at 3e-2 and 1e-1 rejected steps start)
 JACOBIAN_REUSE = 1e-2
 
 
@@ -645,16 +651,22 @@ class _ImplicitSystem:
         ``lin``: (M/Δt + K) Δy = −R."""
         return self.factor(lin, dt).solve(-lin.res)
 
-    def extrapolated_step(self, lin: _Linearisation, dt: float):
-        """One adaptive step from the state of ``lin``: (2y₂ − y₁, y₁, y₂) with y₁ one
-        linearly implicit Euler step of dt and y₂ two of dt/2, all three solves with the
-        stiffness of ``lin`` and the residual, mass and border of the point they start
-        from (module docstring)."""
+    def extrapolated_step(
+        self, lin: _Linearisation, dt: float, y_k: np.ndarray | None = None, reuse=math.inf
+    ):
+        """One adaptive step from the state of ``lin``: (2y₂ − y₁, y₁, y₂, the
+        linearisation at the midpoint, the state whose stiffness it carries), y₁ one
+        linearly implicit Euler step of dt and y₂ two of dt/2, each solve with the
+        residual, mass and border of the point it starts from.  The two solves from y use
+        the stiffness of ``lin`` (built at ``y_k``, default y); the one from the midpoint
+        a new stiffness unless the midpoint is within ``reuse`` of ``y_k`` (default: the
+        stiffness of ``lin`` there too).  Module docstring."""
         y = lin.y
         y1 = y + self.solve(lin, dt)
         ym = y + self.solve(lin, 0.5 * dt)
-        y2 = ym + self.solve(self.relinearise(lin, ym), 0.5 * dt)
-        return 2.0 * y2 - y1, y1, y2
+        lin_m, y_km = _linearise(self, lin, ym, y if y_k is None else y_k, reuse)
+        y2 = ym + self.solve(lin_m, 0.5 * dt)
+        return 2.0 * y2 - y1, y1, y2, lin_m, y_km
 
     def matrix(self, lin: _Linearisation, dt: float) -> sp.csc_matrix:
         """M/Δt + K of ``lin`` as a sparse matrix in the order of the unknowns (for checks)."""
@@ -1077,10 +1089,11 @@ def simulate(
         e.g. the small perturbations of the sphere in :func:`linear_mode_rate`, it changes
         the linearised dynamics only by the drift of the Jacobian, of the order of the
         perturbation.
-    reuse : adaptive steps (``dt`` None): the stiffness K of an earlier step start is used
-        again while no local unknown (ρ, z, φ, W) has moved by more than ``reuse`` since
-        it was built (0: a new K at every step start); a step rejected with an older K is
-        retried with a new one at the same Δt (module docstring).
+    reuse : adaptive steps (``dt`` None): the stiffness K built at an earlier point is
+        used again while no local unknown (ρ, z, φ, W) has moved by more than ``reuse``
+        since (0: a new K at the start and at the midpoint of every step); a step
+        rejected with an older K at its start is retried with a new one at the same Δt
+        (module docstring).
 
     Returns
     -------
@@ -1191,13 +1204,11 @@ def simulate(
                 else:
                     # a rejected step keeps its start, and its stiffness unless retried
                     if lin is None or lin.y is not y or (retry and y_k is not y):
-                        if not retry and lin is not None and _moved(lay, y, y_k) <= reuse:
-                            lin = sysm.relinearise(lin, y, geo_y)
-                        else:
-                            lin, y_k = sysm.linearisation(y, geo_y), y
-                            stats["jacobians"] += 1
+                        lin, y_k = _linearise(sysm, None if retry else lin, y, y_k, reuse, geo_y)
+                        stats["jacobians"] += y_k is y
                     retry = False
-                    y_new, y1, y2 = sysm.extrapolated_step(lin, step)
+                    y_new, y1, y2, lin_m, y_km = sysm.extrapolated_step(lin, step, y_k, reuse)
+                    stats["jacobians"] += y_km is lin_m.y
                     err = _error_norm(lay, y1, y2, y, rtol, atol, lin.geo)
             except (RuntimeError, ValueError) as exc:  # singular matrix
                 y_new, err = None, math.inf
@@ -1223,6 +1234,8 @@ def simulate(
             stats["max_phi_shift"] = max(stats["max_phi_shift"], abs(shift) / amp)
             y = lay.pack(rho_n, z_n, phi_n, s_n, d_n)
             geo_y = geo
+            if dt is None:  # the latest stiffness goes on to the next step
+                lin, y_k = lin_m, y_km
             rho, z, phi, sigma = rho_n, z_n, phi_n, float(s_n)
             t = float(target) if hit else t + step
             stats["steps"] += 1
@@ -1260,6 +1273,22 @@ def simulate(
 def _moved(lay: _Layout, y: np.ndarray, y_k: np.ndarray) -> float:
     """The largest change of a local unknown (ρ, z, φ, W) between two states."""
     return float(np.max(np.abs(y[: lay.off_lam] - y_k[: lay.off_lam])))
+
+
+def _linearise(
+    sysm: _ImplicitSystem,
+    lin: _Linearisation | None,
+    y: np.ndarray,
+    y_k: np.ndarray | None,
+    reuse: float,
+    geo: Geometry | None = None,
+):
+    """(the linearisation at y, the state whose stiffness it carries): with the stiffness
+    of ``lin`` (built at ``y_k``) while no local unknown of y is more than ``reuse`` away
+    from y_k, else with a new one."""
+    if lin is not None and y_k is not None and _moved(sysm.lay, y, y_k) <= reuse:
+        return sysm.relinearise(lin, y, geo), y_k
+    return sysm.linearisation(y, geo), y
 
 
 def _error_norm(
