@@ -414,15 +414,19 @@ def arclength_spectrum(phi: np.ndarray, l_max: int, contour: Contour | None = No
 
 def project_constraints(rho: np.ndarray, z: np.ndarray, area: float = AREA_SPHERE):
     """Move the nodes along the exact gradient of the discrete area until A = ``area``
-    (two Newton iterations, quadratic convergence), then shift z so that
-    (z_0 + z_N)/2 = 0: the projection onto the constraints after a linearised step."""
+    (at most two Newton iterations, quadratic convergence; none once A is within four
+    rounding units of the target), then shift z so that (z_0 + z_N)/2 = 0: the
+    projection onto the constraints after a linearised step."""
     rho = rho.copy()
     z = z.copy()
     for _ in range(2):
         geo = Geometry(rho, z)
+        gap = area - geo.area
+        if abs(gap) <= 4.0 * np.finfo(float).eps * area:
+            break
         gr, gz = geo.area_gradient()
         gr[0] = gr[-1] = 0.0
-        c = (area - geo.area) / float(gr @ gr + gz @ gz)
+        c = gap / float(gr @ gr + gz @ gz)
         rho = rho + c * gr
         z = z + c * gz
     z = z - 0.5 * (z[0] + z[-1])
