@@ -95,7 +95,7 @@ Time integrators
     rejected with an older K at its start is retried with a new one.  (The start's K at
     the midpoint too, one Jacobian per step, is as fast but less accurate: the
     extrapolation weighs the half step from the midpoint twice, and the rtol = 1e-3
-    runs of Figs. 5 and 6 at N = 64 ended 10-20 % further from an rtol = 1e-5 run in
+    runs of Figs. 5 and 6 at N = 64 ended 9-19 % further from an rtol = 1e-5 run in
     F(t = 1).)  With the exact K the stability function
     R(z) = 2/(1 − z/2)² − 1/(1 − z) is that of the extrapolated implicit Euler method,
     |R| ≤ 1 on the left half-plane and R(−∞) = 0 (L-stable); with K off by a relative δ in
