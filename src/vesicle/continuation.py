@@ -344,7 +344,7 @@ def bordered(a: sp.spmatrix, col: np.ndarray, row: np.ndarray) -> sp.csc_matrix:
     """The (m+1)² matrix [[A, col], [rowᵀ]] for an (m, m) A and a row of length m+1, as
     CSC (zero entries of the border are not stored)."""
     m = a.shape[0]
-    coo = sp.coo_matrix(a)
+    coo = a.tocoo() if sp.issparse(a) else sp.coo_matrix(a)
     ic = np.flatnonzero(col)
     ir = np.flatnonzero(row)
     rows = np.concatenate((coo.row, ic, np.full(ir.size, m)))
@@ -361,14 +361,24 @@ class ScaledLU:
     1 (the constraints) to 1/Δs⁴ (the bending rows at the shortest chords): unscaled their
     condition number reaches 1e16 at N = 120, and the tangent of a branch and every
     quantity taken along it change by parts in 1e4 when the state moves by 1e-12; scaled,
-    by parts in 1e8.  det A has the sign of det M (the scales are positive)."""
+    by parts in 1e8.  det A has the sign of det M (the scales are positive).  The scales
+    are applied to the stored entries of the CSC matrix (no sparse products)."""
 
     def __init__(self, a: sp.spmatrix):
-        a = sp.csr_matrix(a)
-        self.dr = _power_of_two_inverse(np.asarray(abs(a).max(axis=1).todense()).ravel())
-        a = sp.csc_matrix(sp.diags(self.dr) @ a)
-        self.dc = _power_of_two_inverse(np.asarray(abs(a).max(axis=0).todense()).ravel())
-        self.lu = spla.splu(sp.csc_matrix(a @ sp.diags(self.dc)))
+        a = a if sp.isspmatrix_csc(a) else sp.csc_matrix(a)
+        a.sum_duplicates()
+        n_rows, n_cols = a.shape
+        cols = np.repeat(np.arange(n_cols), np.diff(a.indptr))
+        mag = np.abs(a.data)
+        row_max = np.zeros(n_rows)
+        np.maximum.at(row_max, a.indices, mag)
+        self.dr = _power_of_two_inverse(row_max)
+        data = a.data * self.dr[a.indices]
+        col_max = np.zeros(n_cols)
+        np.maximum.at(col_max, cols, np.abs(data))
+        self.dc = _power_of_two_inverse(col_max)
+        data *= self.dc[cols]
+        self.lu = spla.splu(sp.csc_matrix((data, a.indices, a.indptr), shape=a.shape))
 
     def solve(self, b: np.ndarray, trans: str = "N") -> np.ndarray:
         if trans == "N":
@@ -570,6 +580,30 @@ class _Engine:
         y, it = out
         return self.point(y, it, a.s + h, a.tangent)
 
+    def step_between(self, a: Point, b: Point, sigma: float) -> Point | None:
+        """The corrected point at σ from ``a`` on the run from a to b (0 < σ < b.s − a.s):
+        predicted by the cubic Hermite interpolant of the two points and their tangents
+        (error O(h⁴), against O(σ²) along a's tangent alone, so the corrector converges
+        in one or two iterations), moved along a's tangent onto the hyperplane of
+        :meth:`step`'s corrector at σ and corrected there: the same point as
+        :meth:`step`, from a better start.  None on failure."""
+        h = b.s - a.s
+        t = sigma / h
+        y_pred = (
+            (2 * t**3 - 3 * t**2 + 1) * a.y
+            + (t**3 - 2 * t**2 + t) * h * a.tangent
+            + (-2 * t**3 + 3 * t**2) * b.y
+            + (t**3 - t**2) * h * b.tangent
+        )
+        # on a's hyperplane at σ exactly (⟨row, tangent⟩ = 1), as the iterates of
+        # :meth:`step`: the location's bracket is in that parameter
+        y_pred += (sigma - a.row @ (y_pred - a.y)) * a.tangent
+        out = self.correct(y_pred, a.row)
+        if out is None:
+            return self.step(a, sigma)
+        y, it = out
+        return self.point(y, it, a.s + sigma, a.tangent)
+
     @staticmethod
     def chord_lu(a: Point) -> ScaledLU | None:
         """The LU of the bordered matrix at ``a`` (cached on it), None if singular."""
@@ -598,7 +632,8 @@ class _Engine:
         """The zero of ``value`` between a and b (values of opposite signs there).
 
         Illinois iteration on σ ∈ (0, h) (bisection if not ``smooth``), each iterate the
-        corrector at fixed σ from a.  Returns (point, status)."""
+        corrector at fixed σ from a, predicted by :meth:`step_between`.  Returns (point,
+        status)."""
         st = self.settings
         h = b.s - a.s
         v_a, v_b = value(a), value(b)
@@ -617,7 +652,7 @@ class _Engine:
                 sigma = min(max(sigma, lo[0] + 1e-3 * width), hi[0] - 1e-3 * width)
             else:
                 sigma = 0.5 * (lo[0] + hi[0])
-            p = self.step(a, sigma)
+            p = self.step_between(a, b, sigma)
             if p is None:
                 break
             v = value(p)

@@ -267,7 +267,14 @@ def jacobian_step(n: int, chord_min: float | None = None) -> float:
     return eps
 
 
-def linear_stability(result: Result, eps: float | None = None, jac=None) -> Stability:
+def linear_stability(
+    result: Result,
+    eps: float | None = None,
+    jac=None,
+    *,
+    mirror: bool | None = None,
+    parities: tuple[int, ...] = (1, -1),
+) -> Stability:
     """Eigenvalues of the linearised constrained dynamics at ``result`` (module docstring).
 
     At a mirror-symmetric state the pencil commutes with the mirror, so it is split into
@@ -282,29 +289,37 @@ def linear_stability(result: Result, eps: float | None = None, jac=None) -> Stab
         :func:`jacobian_step`).
     jac : the Jacobian of the :class:`vesicle.solvers.FastSystem` rows at this state
         with step ``eps``, if already computed (sparse or dense); else computed here.
+    mirror : whether the state is mirror-symmetric, if the caller knows (a state of a
+        continuation on the symmetric sector is, to round-off); None: checked on the
+        computed matrices (the commutator with the mirror).
+    parities : the sectors solved at a mirror-symmetric state (+1, −1 or both): the
+        rates of the others are left out (a test function needs one sector).
     """
     problem = result.problem
     jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps, jac)
     n = geo.n
-    y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
+    symmetric = mirror
+    if symmetric is None:
+        y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
 
-    # equivariance: J P_y = P_e J (and B), checked on the computed matrices; the signed
-    # permutations are applied by indexing (no dense products: they would go through a
-    # multithreaded BLAS for nothing)
-    def commutator(a):
-        right = a[:, y_to] * y_sign  # A P_y
-        left = np.empty_like(a)
-        left[e_to] = e_sign[:, None] * a  # P_e A
-        return float(np.max(np.abs(right - left)))
+        # equivariance: J P_y = P_e J (and B), checked on the computed matrices; the
+        # signed permutations are applied by indexing (no dense products: they would go
+        # through a multithreaded BLAS for nothing)
+        def commutator(a):
+            right = a[:, y_to] * y_sign  # A P_y
+            left = np.empty_like(a)
+            left[e_to] = e_sign[:, None] * a  # P_e A
+            return float(np.max(np.abs(right - left)))
 
-    scale = float(np.max(np.abs(jac)))
-    symmetric = commutator(jac) <= 1e-6 * scale and commutator(b) <= 1e-9
+        scale = float(np.max(np.abs(jac)))
+        symmetric = commutator(jac) <= 1e-6 * scale and commutator(b) <= 1e-9
     rates, parity = [], []
     if symmetric:
-        for par in (1, -1):
+        for par in parities:
             qy, qe_t = _sector_projectors(problem.multipliers(), problem.gauge.extra(n), n, par)
             if qy.shape[1] != qe_t.shape[0]:
                 symmetric = False
+                rates, parity = [], []
                 break
 
             def restrict(a, qy=qy, qe_t=qe_t):
@@ -333,6 +348,21 @@ ROW_TOL = 1e-10
 #: the stability results kept per system (test functions, reductions and locations reuse
 #: them)
 STABILITY_CACHE = 32
+
+
+def _basis_map(q: sp.spmatrix) -> tuple[np.ndarray, np.ndarray]:
+    """(the basis vector each row of the sector basis ``q`` belongs to, −1 if none; its
+    weight there): a sector basis has at most one entry per row."""
+    csr = sp.csr_matrix(q)
+    counts = np.diff(csr.indptr)
+    if np.any(counts > 1):
+        raise ValueError("a sector basis has at most one entry per row")
+    target = np.full(csr.shape[0], -1)
+    weight = np.zeros(csr.shape[0])
+    rows = np.flatnonzero(counts)
+    target[rows] = csr.indices[csr.indptr[rows]]
+    weight[rows] = csr.data[csr.indptr[rows]]
+    return target, weight
 
 
 class OutOfTime(RuntimeError):
@@ -401,6 +431,8 @@ class FilamentSystem:
             self.qy = sp.identity(lay.size, format="csc")
             self.qe = sp.identity(lay.size, format="csc")
         self.qe_t = sp.csr_matrix(self.qe.T)
+        self._e_map = _basis_map(self.qe)
+        self._y_map = _basis_map(self.qy)
         # the antisymmetric sectors (null vectors of symmetry-breaking branch points)
         self.qy_anti = sp.csc_matrix(sector_basis(y_to, y_sign, -1))
         self.qe_anti = sp.csc_matrix(sector_basis(e_to, e_sign, -1))
@@ -418,7 +450,7 @@ class FilamentSystem:
         self.stability_on = False
         self._state_cache: tuple | None = None
         self._jac_cache: tuple | None = None
-        self._stab: dict[bytes, Stability | None] = {}
+        self._stab: dict[bytes, dict[int, tuple]] = {}
         self.system = System(self.residual, self.jacobian, self.norm)
 
     # --- states -------------------------------------------------------------------------
@@ -471,7 +503,19 @@ class FilamentSystem:
         return jac
 
     def jacobian(self, x: np.ndarray, lam: float):
-        return self.qe_t @ self.full_jacobian(x, lam) @ self.qy, self.f_lam
+        """F_x in the system's sector, Q_eᵀ F_y Q_y, and F_λ.  Every unknown and every
+        equation of the whole space belongs to one basis vector of a sector (with weight
+        1 or ±1/√2) or to none, so the restriction maps each stored entry of F_y to one
+        entry (or none) of F_x: no sparse products."""
+        jac = self.full_jacobian(x, lam)
+        if self.sector == "full":
+            return jac, self.f_lam
+        coo = jac.tocoo()
+        p, q = self._e_map[0][coo.row], self._y_map[0][coo.col]
+        keep = (p >= 0) & (q >= 0)
+        data = (coo.data * self._e_map[1][coo.row] * self._y_map[1][coo.col])[keep]
+        shape = (self.qe.shape[1], self.qy.shape[1])
+        return sp.csc_matrix((data, (p[keep], q[keep])), shape=shape), self.f_lam
 
     def norm(self, f_s: np.ndarray) -> float:
         """The criterion of :func:`vesicle.solvers.fast` as one number (≤ 1: converged):
@@ -547,24 +591,48 @@ class FilamentSystem:
             tol=self.tol,
         )
 
-    def stability(self, x: np.ndarray, lam: float) -> Stability | None:
-        """:func:`linear_stability` of the state (None if it fails), cached."""
+    def stability(
+        self, x: np.ndarray, lam: float, parities: tuple[int, ...] = (1, -1)
+    ) -> Stability | None:
+        """:func:`linear_stability` of the state (None if it fails), cached per mirror
+        sector: on the symmetric sector the state is mirror-symmetric and ``parities``
+        says which sectors are wanted (each solved once per state); on all states the
+        whole pencil."""
         key = np.append(x, lam).tobytes()
-        if key not in self._stab:
+        have = self._stab.setdefault(key, {})
+        if len(self._stab) > STABILITY_CACHE:
+            self._stab.pop(next(iter(self._stab)))
+        symmetric = self.sector == "symmetric"
+        wanted = tuple(parities) if symmetric else (0,)
+        missing = tuple(p for p in wanted if p not in have)
+        if missing:
             try:
-                st = linear_stability(self.result(x, lam), None, self.full_jacobian(x, lam))
+                st = linear_stability(
+                    self.result(x, lam),
+                    None,
+                    self.full_jacobian(x, lam),
+                    mirror=symmetric,
+                    parities=missing if symmetric else (1, -1),
+                )
             except CALLBACK_ERRORS:
-                st = None
-            if len(self._stab) >= STABILITY_CACHE:
-                self._stab.pop(next(iter(self._stab)))
-            self._stab[key] = st
-        return self._stab[key]
+                return None
+            for p in missing:
+                sel = st.parity == p
+                have[p] = (st.rates[sel], st.parity[sel], st.margin)
+        parts = [have[p] for p in wanted]
+        mu = np.concatenate([r for r, _, _ in parts])
+        par = np.concatenate([q for _, q, _ in parts])
+        order = np.argsort(-mu)
+        return Stability(rates=mu[order], parity=par[order], margin=max(m for *_, m in parts))
 
     def rate_test(self, which: str):
-        """A test function: the growth rate ``which`` (a :class:`Stability` property)."""
+        """A test function: the growth rate ``which`` (a :class:`Stability` property),
+        from the one mirror sector it needs."""
+        parities = {"growth_rate_symmetric": (1,), "growth_rate_antisymmetric": (-1,)}
+        need = parities.get(which, (1, -1))
 
         def fn(p: Point) -> float:
-            st = self.stability(p.x, p.lam)
+            st = self.stability(p.x, p.lam, need)
             return math.nan if st is None else float(getattr(st, which))
 
         return fn
