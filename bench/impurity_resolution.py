@@ -63,7 +63,7 @@ def run_one(fig: str, n: int, t_end: float, n_frames: int) -> dict:
         frames[f"{run.times[i]:.4g}"] = {
             "domains": int(dg["domain_count"][i]),
             "mode": int(dg["dominant_mode"][i]),
-            "energy": float(dg["energy"][i]),
+            "free_energy": float(dg["free_energy"][i]),
             "pole_distance": float(geo.pole_distance),
             "max_rho": float(np.max(run.rho[i])),
         }

@@ -116,14 +116,19 @@ def timed(fn):
     return time.process_time() - t0, out
 
 
+def _free_energy(run):
+    """F per frame (the code before named it ``energy``)."""
+    dg = run.diagnostics
+    return dg["free_energy"] if "free_energy" in dg else dg["energy"]
+
+
 def compare_runs(old, new) -> dict:
     """Agreement of two ImpurityRun: the discrete summary keys, the continuous ones, and the
     energy frame by frame."""
     so, sn = old.summary(), new.summary()
     differ = [k for k in DISCRETE if so.get(k) != sn.get(k)]
     cont = {k: (so[k], sn[k]) for k in CONTINUOUS}
-    eo = old.diagnostics["energy"]
-    en = new.diagnostics["energy"]
+    eo, en = _free_energy(old), _free_energy(new)
     same_frames = len(eo) == len(en)
     falls_o = np.diff(eo) <= 0
     falls_n = np.diff(en) <= 0 if same_frames else falls_o
@@ -220,10 +225,10 @@ def main(argv=None) -> int:
                     n_frames=len(results["new"].times),
                     rtol=1e-5,
                 )
-                e_ref = ref.diagnostics["energy"][-1]
+                e_ref = _free_energy(ref)[-1]
                 row["accuracy"] = {
                     tag: {
-                        "energy_end_error": float(results[tag].diagnostics["energy"][-1] - e_ref),
+                        "energy_end_error": float(_free_energy(results[tag])[-1] - e_ref),
                         "max_phi_diff": float(np.max(np.abs(results[tag].phi - ref.phi))),
                     }
                     for tag in ("old", "new")

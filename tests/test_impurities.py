@@ -206,8 +206,20 @@ def test_noise_run_conserves_phi_and_area_and_is_self_describing():
         assert ds[name].dims == ("time", "s")
     for name in ("shape_spectrum", "phi_spectrum"):
         assert ds[name].dims == ("time", "l")
-    for name in ("dominant_mode", "domain_count", "area", "phi_integral", "energy"):
+    for name in ("dominant_mode", "domain_count", "area", "phi_integral", "energy", "free_energy"):
         assert ds[name].dims == ("time",)
+    # energy is the bending part of F (Eq. 1), free_energy the whole of Eqs. 1 and 16-18
+    last = Geometry(ds["rho"].values[-1], ds["z"].values[-1])
+    parts = free_energy(last, ds["phi"].values[-1], run.params)
+    assert float(ds["energy"][-1]) == pytest.approx(last.energy(run.params.c0), rel=1e-12)
+    assert float(ds["free_energy"][-1]) == pytest.approx(parts["total"], rel=1e-12)
+    assert float(ds["free_energy"][-1] - ds["energy"][-1]) == pytest.approx(
+        parts["gradient"] + parts["bulk"] + parts["coupling"] + parts["pressure"], abs=1e-12
+    )
+    # s/L of the nodes: 0 and 1 at the poles, increasing; j/N where the nodes are equidistant
+    frac = ds["arclength_fraction"].values
+    assert np.all(frac[:, 0] == 0) and np.allclose(frac[:, -1], 1) and np.all(np.diff(frac) > 0)
+    assert np.array_equal(ds["s"].values, np.arange(N + 1))
     for name in list(ds.data_vars) + list(ds.coords):
         assert ds[name].attrs.get("units") and ds[name].attrs.get("long_name"), name
     assert ds.attrs["seed"] == 3 and ds.attrs["N"] == N

@@ -40,7 +40,7 @@ import xarray as xr
 from . import sweep
 from .families import FAMILIES, FILAMENTS
 from .io import jsonable, provenance
-from .units import UNITS
+from .variables import attrs
 
 __all__ = [
     "BOUNDARIES",
@@ -77,72 +77,36 @@ def _dataset(family, vs, locations, status, messages, details, walls) -> xr.Data
     names = [name for name, _ in BOUNDARIES[family]]
     long_names = [text for _, text in BOUNDARIES[family]]
     grid = FAMILY_GRID[family]
-    what = "rod length" if family == "rod" else "ring radius"
     return xr.Dataset(
         {
             "location": xr.Variable(
                 ("v", "boundary"),
                 np.asarray(locations, float).reshape(len(vs), len(names)),
-                {
-                    "units": UNITS["length"],
-                    "long_name": f"{what} {grid} at which the boundary lies (NaN: none at v)",
-                },
+                attrs("location", comment=f"the {family}'s control parameter is {grid}"),
             ),
             "status": xr.Variable(
                 "v",
                 np.asarray(status, np.int8),
-                {
-                    "units": UNITS["dimensionless"],
-                    "long_name": "outcome of locating the boundaries at v",
-                    "flag_values": np.arange(len(STATUS), dtype=np.int8),
-                    "flag_meanings": " ".join(STATUS),
-                },
+                attrs(
+                    "status",
+                    flag_values=np.arange(len(STATUS), dtype=np.int8),
+                    flag_meanings=" ".join(STATUS),
+                ),
             ),
-            "message": xr.Variable(
-                "v",
-                np.array(messages, dtype=object),
-                {
-                    "units": UNITS["dimensionless"],
-                    "long_name": "error of a failed v, or the notes of the locating function",
-                },
-            ),
-            "details": xr.Variable(
-                "v",
-                np.array(details, dtype=object),
-                {
-                    "units": UNITS["dimensionless"],
-                    "long_name": "answer of the locating function at v (JSON)",
-                },
-            ),
+            "message": xr.Variable("v", np.array(messages, dtype=object), attrs("message")),
+            "details": xr.Variable("v", np.array(details, dtype=object), attrs("details")),
             "wall_time": xr.Variable(
                 "v",
                 np.asarray(walls, float),
-                {"units": UNITS["seconds"], "long_name": "wall time of locating the boundaries"},
+                attrs("wall_time", comment="wall time of locating the boundaries at v"),
             ),
             "boundary_long_name": xr.Variable(
-                "boundary",
-                np.array(long_names, dtype=object),
-                {"units": UNITS["dimensionless"], "long_name": "what each boundary is"},
+                "boundary", np.array(long_names, dtype=object), attrs("boundary_long_name")
             ),
         },
         coords={
-            "v": (
-                "v",
-                np.asarray(vs, float),
-                {
-                    "units": UNITS["reduced_volume"],
-                    "long_name": "reduced volume v = V/(4 pi R0^3/3)",
-                },
-            ),
-            "boundary": (
-                "boundary",
-                np.array(names, dtype=object),
-                {
-                    "units": UNITS["dimensionless"],
-                    "long_name": f"boundary of the {family} phase diagram (Fig. "
-                    f"{'2b' if family == 'rod' else '3c'})",
-                },
-            ),
+            "v": ("v", np.asarray(vs, float), attrs("v")),
+            "boundary": ("boundary", np.array(names, dtype=object), attrs("boundary")),
         },
         attrs={"family": family, "grid": grid},
     )

@@ -821,7 +821,8 @@ class ImpurityRun:
     # ---------------------------------------------------------------- diagnostics
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:
-        """Per-frame spectra, modes, domain counts, area, volume, ∫φ dA and energy."""
+        """Per-frame spectra, modes, domain counts, area, volume, ∫φ dA, the bending energy
+        (``energy``), F (``free_energy``, Eqs. 1 and 16-18) and each node's s/L."""
         if self._diag is None:
             keys = (
                 "shape_spectrum",
@@ -834,6 +835,8 @@ class ImpurityRun:
                 "volume",
                 "phi_integral",
                 "energy",
+                "free_energy",
+                "arclength_fraction",
                 "phi_max",
                 "shape_amplitude",
             )
@@ -852,7 +855,10 @@ class ImpurityRun:
                 out["area"].append(geo.area)
                 out["volume"].append(geo.volume)
                 out["phi_integral"].append(geo.integrate(phi))
-                out["energy"].append(free_energy(geo, phi, self.params)["total"])
+                parts = free_energy(geo, phi, self.params)
+                out["energy"].append(parts["bending"])
+                out["free_energy"].append(parts["total"])
+                out["arclength_fraction"].append(geo.arclength / geo.arclength[-1])
                 out["phi_max"].append(float(np.max(np.abs(phi))))
                 out["shape_amplitude"].append(_shape_amplitude(rho, z))
             self._diag = {k: np.asarray(v) for k, v in out.items()}
@@ -932,9 +938,9 @@ class ImpurityRun:
         import xarray as xr
 
         from .io import provenance, var
+        from .variables import var as named
 
         dg = self.diagnostics
-        u = np.arange(self.n + 1) / self.n
         geo_len = [Geometry(r, z).arclength[-1] for r, z in zip(self.rho, self.z)]
         ls = np.arange(self.l_max + 1)
         t = ("time",)
@@ -942,9 +948,10 @@ class ImpurityRun:
         tl = ("time", "l")
         ds = xr.Dataset(
             {
-                "rho": var(self.rho, ts, "length", "distance of the node from the symmetry axis"),
-                "z": var(self.z, ts, "length", "height of the node along the symmetry axis"),
-                "phi": var(self.phi, ts, "concentration", "impurity field phi = Phi R0^2 (Eq. 23)"),
+                "rho": named("rho", self.rho, ts),
+                "z": named("z", self.z, ts),
+                "phi": named("phi", self.phi, ts),
+                "arclength_fraction": named("arclength_fraction", dg["arclength_fraction"], ts),
                 "shape_spectrum": var(
                     dg["shape_spectrum"],
                     tl,
@@ -981,11 +988,12 @@ class ImpurityRun:
                 "phi_integral": var(
                     dg["phi_integral"], t, "dimensionless", "integral of phi dA (Eq. 20)"
                 ),
-                "energy": var(
-                    dg["energy"],
+                "energy": named("energy", dg["energy"], t, comment="with c0: (H - c0)^2"),
+                "free_energy": named(
+                    "free_energy",
+                    dg["free_energy"],
                     t,
-                    "energy",
-                    "free energy: bending + impurity (Eqs. 17-18) + coupling (Eq. 16) + pV",
+                    comment="bending + impurity (Eqs. 17-18) + coupling (Eq. 16) + pV",
                 ),
                 "phi_max": var(dg["phi_max"], t, "concentration", "max |phi| over the nodes"),
                 "shape_amplitude": var(
@@ -994,14 +1002,14 @@ class ImpurityRun:
                     "length",
                     "max |r - mean r| of the node distance r from the origin",
                 ),
-                "sigma": var(self.sigma, t, "tension", "surface tension (area multiplier)"),
+                "sigma": named("sigma", self.sigma, t),
                 "contour_length": var(
                     np.asarray(geo_len), t, "length", "arclength L of the meridian"
                 ),
             },
             coords={
                 "time": var(self.times, "time", "time", "simulated time"),
-                "s": var(u, "s", "dimensionless", "relative arclength s/L from the bottom pole"),
+                "s": named("s", np.arange(self.n + 1), "s"),
                 "l": var(ls, "l", "dimensionless", "Legendre degree"),
             },
         )

@@ -22,6 +22,7 @@ import xarray as xr
 
 from . import __version__
 from .units import UNITS
+from .variables import attrs as variable_attrs
 
 _GIT_COMMIT: str | None = None
 
@@ -49,8 +50,7 @@ def status_attrs() -> dict:
     return {
         "flag_values": np.arange(len(STATUS_FLAGS), dtype=np.int8),
         "flag_meanings": " ".join(STATUS_FLAGS),
-        "long_name": "status of the point",
-        "units": "1",
+        **variable_attrs("status"),
     }
 
 

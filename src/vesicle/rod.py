@@ -129,6 +129,7 @@ from .shapes import INIT_NAMES, check_n, initial_shape, resample
 from .solvers import DEFAULT_TOL, Result, explicit, fast, unsolved
 from .threads import limited
 from .units import AREA_SPHERE, FORCE_UNIT
+from .variables import attrs as variable_attrs
 
 __all__ = [
     "BRANCH_INITS",
@@ -391,9 +392,7 @@ def morphology_attrs() -> dict:
     return {
         "flag_values": np.arange(len(MORPHOLOGIES), dtype=np.int8),
         "flag_meanings": " ".join(MORPHOLOGIES),
-        "long_name": "morphology: free (rod not touching), elongated (no neck), "
-        "symmetric_protrusions (a tube at both poles), asymmetric_protrusion (one tube)",
-        "units": "1",
+        **variable_attrs("morphology"),
     }
 
 

@@ -520,11 +520,9 @@ def _derive_rod(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
     inits = list(ds["init"].values)
     if {"symmetric", "asymmetric"} <= set(inits):
         good = (ds["status"] == _GOOD).all("init")
-        de = ds["energy"].sel(init="asymmetric") - ds["energy"].sel(init="symmetric")
-        ds["energy_difference"] = de.where(good).assign_attrs(
-            units="8 pi kappa",
-            long_name="energy of the asymmetric minus the symmetric branch (Fig. 2a)",
-        )
+        g = ds["free_energy"] if "free_energy" in ds else ds["energy"]
+        de = g.sel(init="asymmetric") - g.sel(init="symmetric")
+        ds["energy_difference"] = de.where(good).assign_attrs(var_attrs("energy_difference"))
     return ds
 
 
@@ -586,11 +584,7 @@ def _derive_ring(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
     rows = [points.get(v, {}) for v in vs]
     for name, long_name in FAMILIES["ring"].boundaries:
         ds[name] = _per_v([r.get(name) for r in rows], name, long_name)
-    ds["r_cross"] = _per_v(
-        [r.get("r_c") for r in rows],
-        "r_cross",
-        "ring radius where the prolate and oblate energies cross (r_c)",
-    )
+    ds["r_cross"] = _per_v([r.get("r_c") for r in rows], "r_cross", VARIABLES["r_cross"][1])
     lims = np.array([limits.ring_limits(v) for v in vs])
     for init in ("prolate", "oblate"):
         lo = [r.get(f"{init}_lower_end") for r in rows]
@@ -614,8 +608,8 @@ def _derive_ring(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
         ds[f"r_free_{init}"] = _per_v(
             [r.get(f"{init}_free_r") for r in rows], "", f"ring radius of the force-free {init}"
         )
-    ds["r_min_geom"] = ("v", lims[:, 0], {"units": "R0", "long_name": "geometric lower limit of r"})
-    ds["r_max_geom"] = ("v", lims[:, 1], {"units": "R0", "long_name": "geometric upper limit of r"})
+    ds["r_min_geom"] = ("v", lims[:, 0], var_attrs("r_min_geom"))
+    ds["r_max_geom"] = ("v", lims[:, 1], var_attrs("r_max_geom"))
     return ds
 
 

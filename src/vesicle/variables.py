@@ -23,8 +23,8 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "v": ("reduced_volume", "reduced volume v = V/(4 pi R0^3/3)"),
     "ell": ("length", "rod length (pole separation held by the rod)"),
     "r": ("length", "ring radius (radius of the parallel held by the ring)"),
-    "s": ("dimensionless", "node index along the meridian"),
-    "init": ("dimensionless", "branch the state is taken from"),
+    "s": ("dimensionless", "node index j along the meridian, 0 at the bottom pole"),
+    "init": ("dimensionless", "branch (or initial shape) the state is taken from"),
     "point": ("dimensionless", "index of a state of the branch file"),
     "c0": ("curvature", "spontaneous curvature C0 R0"),
     # shape
@@ -56,9 +56,17 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "z1": ("length", "z1 of Eq. (ring2): height of the node k away from the ring"),
     # energies
     "energy": ("energy", "bending energy (Eq. 1)"),
-    "free_energy": ("energy", "bending energy + p V/(8 pi) at imposed pressure, else = energy"),
+    "free_energy": (
+        "energy",
+        "free energy the dynamics lowers: bending energy (Eq. 1) + the impurity terms "
+        "(Eqs. 16-18, with impurities) + p V/(8 pi) (at imposed pressure)",
+    ),
+    "energy_difference": (
+        "energy",
+        "free energy of the asymmetric minus the symmetric state (Fig. 2a)",
+    ),
     # multipliers
-    "sigma": ("tension", "surface tension sigma R0^2/kappa (Lagrange multiplier)"),
+    "sigma": ("tension", "surface tension sigma R0^2/kappa (multiplier of the area)"),
     "pressure": ("pressure", "pressure p = P R0^3/kappa (multiplier or imposed)"),
     "centre_multiplier": ("velocity", "multiplier that pins the centre (pole imbalance or drift)"),
     # forces, f = F R0/(4 pi kappa)
@@ -77,8 +85,12 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "stable": ("dimensionless", "linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
     "stable_symmetric": ("dimensionless", "linear stability, mirror-symmetric modes only"),
     # labels
-    "status": ("dimensionless", "status of the point"),
-    "morphology": ("dimensionless", "morphology of the shape"),
+    "status": ("dimensionless", "status of the entry (its codes: flag_meanings)"),
+    "morphology": (
+        "dimensionless",
+        "morphology: free (rod not touching), elongated (no neck), "
+        "symmetric_protrusions (a tube at both poles), asymmetric_protrusion (one tube)",
+    ),
     "branch": ("dimensionless", "shape class: prolate if the pole curvature (H_0+H_N)/4 exceeds 1"),
     "n_protrusions": ("dimensionless", "number of tubes (-1: unknown)"),
     "one_tube_source": ("dimensionless", "where the state of the asymmetric init comes from"),
@@ -87,7 +99,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "residual": ("velocity", "final max |v_n|, the steady-state residual"),
     "steps": ("dimensionless", "Newton iterations of the last solve"),
     "substeps": ("dimensionless", "continuation points from the previous grid point to this one"),
-    "wall_time": ("seconds", "wall-clock time of the point"),
+    "wall_time": ("seconds", "wall-clock time spent on the entry"),
     "sim_time": ("time", "simulated (pseudo-)time of the solve (0: Newton)"),
     # branch files
     "source": ("dimensionless", "branch of the branch file the state lies on"),
@@ -100,7 +112,28 @@ VARIABLES: dict[str, tuple[str, str]] = {
     ),
     "arclength": ("dimensionless", "continuation arclength from the start of the branch"),
     "tangent_lam": ("dimensionless", "d(parameter)/d(arclength) along the branch"),
-    "message": ("dimensionless", "why a point is what it is ('' if nothing to say)"),
+    "message": (
+        "dimensionless",
+        "why an entry is what it is: the error of a failure, or notes ('' if nothing to say)",
+    ),
+    # boundary datasets and figure data
+    "boundary": (
+        "dimensionless",
+        "boundary of the phase diagram (Fig. 2b, 3c): boundary_long_name",
+    ),
+    "boundary_long_name": ("dimensionless", "what each boundary is"),
+    "location": (
+        "length",
+        "control parameter (rod length ell, ring radius r) at which the boundary lies "
+        "(NaN: none at v)",
+    ),
+    "details": ("dimensionless", "the special points located at v (JSON)"),
+    "r_cross": ("length", "ring radius where the prolate and oblate energies cross (r_c)"),
+    "r_min_geom": ("length", "geometric lower limit of the ring radius r at v"),
+    "r_max_geom": ("length", "geometric upper limit of the ring radius r at v"),
+    # impurity runs
+    "phi": ("concentration", "impurity field phi = Phi R0^2 (Eq. 23)"),
+    "arclength_fraction": ("dimensionless", "arclength of the node from the bottom pole, s/L"),
 }
 
 

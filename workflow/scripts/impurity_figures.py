@@ -160,9 +160,10 @@ def kymograph_figure(ds: xr.Dataset, png: str, dpi: int, name: str) -> None:
     # each time normalised by its own max |phi|, so that the selection of the pattern out of
     # the noise is visible as well as the coarsening (max |phi| is the grey curve, right)
     scaled = phi / np.maximum(np.max(np.abs(phi), axis=1, keepdims=True), 1e-300)
+    s_over_l = ds["arclength_fraction"].values[keep]
     mesh = ax0.pcolormesh(
-        ds["s"].values,
-        t[keep],
+        s_over_l,
+        np.broadcast_to(t[keep][:, None], s_over_l.shape),
         scaled,
         cmap="RdBu_r",
         vmin=-1.0,

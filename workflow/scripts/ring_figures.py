@@ -41,6 +41,7 @@ from matplotlib.gridspec import GridSpec
 from vesicle import ring, ring_branches, special_points
 from vesicle.branch_file import select
 from vesicle.io import logged, provenance, status_code, write_netcdf
+from vesicle.variables import attrs
 
 log = logging.getLogger("ring_figures")
 
@@ -80,15 +81,12 @@ def compute(branches: xr.Dataset, radii) -> xr.Dataset:
     pieces = ring_branches.grid(branches, radii)
     ds = xr.concat([pieces[i] for i in ring.BRANCHES], dim="init", combine_attrs="drop_conflicts")
     ds = ds.assign_coords(
-        init=("init", list(ring.BRANCHES), {"units": "1", "long_name": "branch followed"})
+        init=("init", list(ring.BRANCHES), attrs("init"))
     )
     pts = special_points.ring_points(branches)
     ds["r_cross"] = xr.DataArray(
         np.nan if pts["r_c"] is None else pts["r_c"],
-        attrs={
-            "units": "R0",
-            "long_name": "located r_c: prolate and oblate energies equal (first passes)",
-        },
+        attrs=attrs("r_cross", comment="first passes of both branches"),
     )
     ds["energy_at_r_c"] = xr.DataArray(
         np.nan if pts["energy_at_r_c"] is None else pts["energy_at_r_c"],
@@ -96,7 +94,7 @@ def compute(branches: xr.Dataset, radii) -> xr.Dataset:
     )
     for key in ("r_min_geom", "r_max_geom"):
         ds[key] = xr.DataArray(
-            float(branches.attrs[key]), attrs={"units": "R0", "long_name": f"geometric {key[:5]}"}
+            float(branches.attrs[key]), attrs=attrs(key)
         )
     ds.attrs = provenance(
         figure="3a, 3b",

@@ -32,6 +32,7 @@ from vesicle import rod, rod_branches, special_points
 from vesicle.families import FAMILIES
 from vesicle.io import jsonable, logged, provenance, status_code, write_netcdf
 from vesicle.sweep import grid_from_spec
+from vesicle.variables import attrs
 from vesicle.viewer import stability_segments
 
 log = logging.getLogger("rod_figures")
@@ -101,7 +102,7 @@ def fig2_data(job: dict, branches: xr.Dataset) -> tuple[xr.Dataset, xr.Dataset]:
     pair = rod_branches.grid(branches, ells, rod.BRANCH_INITS)
     both = xr.concat([pair[i] for i in rod.BRANCH_INITS], dim="init", combine_attrs="override")
     both = both.assign_coords(
-        init=("init", list(rod.BRANCH_INITS), {"units": "1", "long_name": "initial shape"})
+        init=("init", list(rod.BRANCH_INITS), attrs("init"))
     )
     pts = special_points.rod_points(branches)
     keep = {
@@ -124,10 +125,7 @@ def fig2_data(job: dict, branches: xr.Dataset) -> tuple[xr.Dataset, xr.Dataset]:
     names = [name for name, _ in ROD_BOUNDARIES]
     fig2a = xr.Dataset(
         {
-            "energy_difference": de.assign_attrs(
-                units="8 pi kappa",
-                long_name="energy of the asymmetric minus the symmetric state (Fig. 2a)",
-            ),
+            "energy_difference": de.assign_attrs(attrs("energy_difference")),
             "energy_symmetric": sym["energy"].assign_attrs(long_name="energy, symmetric start"),
             "energy_asymmetric": asym["energy"].assign_attrs(long_name="energy, asymmetric start"),
             "one_tube_branch": asym["one_tube_branch"],
