@@ -211,3 +211,42 @@ def test_info_of_a_relax_file_and_an_impurity_run(files, capsys):
     out = _info(capsys, files["impurity"])
     assert "time: 0 to 0.005 (5 frames)" in out
     assert "dims time=5, s=25" in out and "b=0.1" in out
+
+
+def test_info_of_branch_files_and_a_boundary_dataset(tmp_path, capsys):
+    """``vesicle info`` recognises a branch file, a failed branch file and a boundary
+    dataset, and reports what each holds: the sources with their states and the special
+    points located on them; the failure's message; each boundary's located range."""
+    from vesicle import boundary_curves, ring_branches
+
+    ring = ring_branches.compute(0.7, n=24, tol=1e-7, targets=[0.5, 1.0], max_wall=120.0)
+    paths = {"branches": tmp_path / "ring_v0.7.nc", "failed": tmp_path / "failed.nc"}
+    write_netcdf(ring, paths["branches"])
+    task = sweep.tasks_for("ring", [0.8], n=24, tol=1e-7, max_wall=1.0)[0]
+    write_netcdf(sweep.failed_branches(task, "no force-free prolate"), paths["failed"])
+    paths["boundaries"] = tmp_path / "ring_boundaries.nc"
+    write_netcdf(boundary_curves.from_branches("ring", ring), paths["boundaries"])
+    kinds = {k: viewer.file_kind(viewer.open_result(p)) for k, p in paths.items()}
+    assert kinds == {"branches": "branches", "failed": "branches", "boundaries": "boundaries"}
+
+    assert main(["info", str(paths["branches"])]) == 0
+    out = capsys.readouterr().out
+    assert "ring branch file" in out and "v=0.7" in out and "N=24" in out
+    for src in dict.fromkeys(ring["source"].values.astype(str)):
+        count = int((ring["source"].values.astype(str) == src).sum())
+        assert re.search(rf"{src}: {count} states, r ", out), (src, out)
+    special = ring["kind"].values.astype(str)
+    assert "special points:" in out
+    assert out.count(" at r=") == int(
+        np.isin(special, ["step", "target", "free"], invert=True).sum()
+    )
+
+    assert main(["info", str(paths["failed"])]) == 0
+    out = capsys.readouterr().out
+    assert "failed: no force-free prolate" in out and "states" not in out
+
+    assert main(["info", str(paths["boundaries"])]) == 0
+    out = capsys.readouterr().out
+    assert "ring boundary dataset" in out and "status of the v: 1 located" in out
+    for name in boundary_curves.from_branches("ring", ring)["boundary"].values.astype(str):
+        assert f"  {name}: " in out

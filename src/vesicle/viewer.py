@@ -130,13 +130,19 @@ def open_result(path: str | Path) -> xr.Dataset:
 
 
 def file_kind(ds: xr.Dataset) -> str:
-    """The kind of a result file: ``relax``, ``rod_phase``, ``ring_phase`` or ``impurity``.
+    """The kind of a result file: ``relax``, ``rod_phase``, ``ring_phase``, ``impurity``,
+    ``branches`` (a branch file, :mod:`vesicle.branch_file`) or ``boundaries`` (a boundary
+    dataset, :mod:`vesicle.boundary_curves`).
 
     Raises
     ------
     ParameterError
         Named ``FILE`` when the dataset is none of these.
     """
+    if ("source" in ds and "kind" in ds) or ("point" in ds.dims and "failed" in ds.attrs):
+        return "branches"
+    if "location" in ds and "boundary" in ds.dims:
+        return "boundaries"
     if "rho" in ds and "z" in ds:
         dims = set(ds["rho"].dims)
         if "time" in dims and "phi" in ds:
@@ -151,7 +157,8 @@ def file_kind(ds: xr.Dataset) -> str:
         "FILE",
         ds.encoding.get("source", "dataset"),
         "must be a vesicle result: a 'vesicle relax --out' file, a phase dataset "
-        "(dims v, ell|r, init, s) or an impurity run (dims time, s)",
+        "(dims v, ell|r, init, s), an impurity run (dims time, s), a branch file "
+        "(dims point, s) or a boundary dataset (dims v, boundary)",
     )
 
 
@@ -547,9 +554,15 @@ def describe(ds: xr.Dataset, name: str = "") -> str:
         "rod_phase": "rod phase dataset",
         "ring_phase": "ring phase dataset",
         "impurity": "impurity run ('vesicle impurity --out')",
+        "branches": f"{ds.attrs.get('family', '')} branch file",
+        "boundaries": f"{ds.attrs.get('family', '')} boundary dataset",
     }[kind]
     lines = [f"{name + ': ' if name else ''}{label}; dims {dims}"]
-    if kind in _GRID:
+    if kind == "branches":
+        lines += _describe_branches(ds)
+    elif kind == "boundaries":
+        lines += _describe_boundaries(ds)
+    elif kind in _GRID:
         grid = _GRID[kind]
         lines.append(
             f"v: {_range(ds['v'].values)}; {grid}: {_range(ds[grid].values)}; "
@@ -576,6 +589,62 @@ def describe(ds: xr.Dataset, name: str = "") -> str:
     if prov:
         lines.append("made by: " + ", ".join(prov))
     return "\n".join(lines)
+
+
+def _describe_branches(ds: xr.Dataset) -> list[str]:
+    """Per source: the states and the parameter range; the located special points; the
+    states that are linearly unstable."""
+    at = ", ".join(
+        f"{k}={ds.attrs[k]}" for k in ("v", "pressure", "N", "tol", "c0") if k in ds.attrs
+    )
+    lines = [f"at {at}; wall time {float(ds.attrs.get('wall_time_total', math.nan)):.3g} s"]
+    if int(ds.attrs.get("failed", 0)):
+        lines.append(f"failed: {ds.attrs.get('message', '')}")
+        return lines
+    par = str(ds.attrs.get("parameter", "ell"))
+    source = ds["source"].values.astype(str)
+    kind = ds["kind"].values.astype(str)
+    names = ds["name"].values.astype(str)
+    lam = ds[par].values
+    stable = ds["stable"].values if "stable" in ds else None
+    for src in dict.fromkeys(source):
+        on = source == src
+        text = f"{src}: {int(on.sum())} states, {par} {np.nanmin(lam[on]):.6g} to "
+        text += f"{np.nanmax(lam[on]):.6g}"
+        if stable is not None:
+            text += f", {int((stable[on] == 0).sum())} linearly unstable"
+        lines.append(text)
+    special = [
+        f"{src} {k}{' ' + nm if nm else ''} at {par}={x:.8g}"
+        for src, k, nm, x in zip(source, kind, names, lam)
+        if k not in ("step", "target", "free")
+    ]
+    if special:
+        lines.append("special points: " + "; ".join(special))
+    return lines
+
+
+def _describe_boundaries(ds: xr.Dataset) -> list[str]:
+    """The v range, the status counts, and each boundary's located range."""
+    status = ds["status"]
+    meanings = str(status.attrs.get("flag_meanings", "")).split()
+    codes = status.values.astype(int)
+    counts = ", ".join(
+        f"{int((codes == i).sum())} {m}" for i, m in enumerate(meanings) if (codes == i).any()
+    )
+    lines = [f"v: {_range(ds['v'].values)}; status of the v: {counts}"]
+    grid = str(ds.attrs.get("grid", ""))
+    for b in ds["boundary"].values:
+        loc = ds["location"].sel(boundary=b).values.astype(float)
+        ok = np.isfinite(loc)
+        if ok.any():
+            lines.append(
+                f"  {b}: located at {int(ok.sum())} of {loc.size} v, {grid} "
+                f"{loc[ok].min():.6g} to {loc[ok].max():.6g}"
+            )
+        else:
+            lines.append(f"  {b}: none located")
+    return lines
 
 
 def stability_segments(ax, x, y, stable, color, lw=0.8):
