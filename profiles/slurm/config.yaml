@@ -11,7 +11,7 @@
 # Site settings are best given on the command line (or in a profile of your own), e.g.
 #   --default-resources slurm_account=myproject slurm_partition=compute
 # (that replaces the whole default-resources list below, so repeat mem_mb and runtime),
-# or per rule: --set-resources phase_branch:slurm_partition=long.
+# or per rule: --set-resources branches:slurm_partition=long.
 # Without slurmdbd (no sacct): --slurm-status-command squeue.
 
 executor: slurm
@@ -34,15 +34,16 @@ default-resources:
   - runtime=30
 
 # Budgets of the rules in workflow/rules/*.smk, from their wall-clock limits in the
-# configs: a phase_branch job follows every init's branch of one reduced volume, at most
-# max_wall_per_point seconds per grid point (config/paper.yaml: 2 x 51 points x 60 s);
-# rod_fig*_data and ring_fig3_data follow branches over 35 to 70 points; an impurity run
-# has max_wall (3600 s by default). A rule not listed gets default-resources.
+# configs: a branches job continues every branch of one family at one v, at most
+# boundaries.<family>.max_wall seconds (config/paper.yaml: 600 s); phase_data assembles
+# a grid and its boundaries from the branch files; the figure rules read branch files
+# and draw; an impurity run has max_wall (3600 s by default). A rule not listed gets
+# default-resources.
 set-resources:
-  phase_branch:
+  branches:
     mem_mb: 2000
-    runtime: 120
-  phase_assemble:
+    runtime: 30
+  phase_data:
     mem_mb: 2000
     runtime: 15
   phase_figure_rod:
@@ -51,28 +52,13 @@ set-resources:
   phase_figure_ring:
     mem_mb: 2000
     runtime: 15
-  rod_fig1_data:
-    mem_mb: 2000
-    runtime: 120
-  rod_fig2a_data:
-    mem_mb: 2000
-    runtime: 120
-  rod_fig2c_data:
-    mem_mb: 2000
-    runtime: 120
-  rod_fig1_plot:
+  rod_fig1:
     mem_mb: 2000
     runtime: 15
-  rod_fig2a_plot:
+  rod_fig2:
     mem_mb: 2000
     runtime: 15
-  rod_fig2c_plot:
-    mem_mb: 2000
-    runtime: 15
-  ring_fig3_data:
-    mem_mb: 2000
-    runtime: 180
-  ring_fig3_figures:
+  ring_fig3:
     mem_mb: 2000
     runtime: 15
   impurity_run:
