@@ -61,6 +61,7 @@ References
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -200,6 +201,8 @@ class Point:
     tests: Mapping[str, float] = field(default_factory=dict)
     #: the LU of [[F_x, F_λ], [row]] here, made on the first chord step from this point
     chord_lu: ScaledLU | None = field(default=None, repr=False)
+    #: the LU of [[F_x, F_λ], [e_λ]] here, made on the first fixed-λ solve from this point
+    lam_lu: ScaledLU | None = field(default=None, repr=False)
 
     @property
     def y(self) -> np.ndarray:
@@ -580,25 +583,37 @@ class _Engine:
         y, it = out
         return self.point(y, it, a.s + h, a.tangent)
 
-    def step_between(self, a: Point, b: Point, sigma: float) -> Point | None:
-        """The corrected point at σ from ``a`` on the run from a to b (0 < σ < b.s − a.s):
-        predicted by the cubic Hermite interpolant of the two points and their tangents
-        (error O(h⁴), against O(σ²) along a's tangent alone, so the corrector converges
-        in one or two iterations), moved along a's tangent onto the hyperplane of
-        :meth:`step`'s corrector at σ and corrected there: the same point as
-        :meth:`step`, from a better start.  None on failure."""
+    @staticmethod
+    def hermite(a: Point, b: Point, sigma: float) -> np.ndarray:
+        """The cubic Hermite interpolant at σ from a of the run from a to b (0 ≤ σ ≤
+        b.s − a.s), from the two points and their tangents: error O(h⁴) against O(σ²)
+        along a's tangent alone."""
         h = b.s - a.s
         t = sigma / h
-        y_pred = (
+        return (
             (2 * t**3 - 3 * t**2 + 1) * a.y
             + (t**3 - 2 * t**2 + t) * h * a.tangent
             + (-2 * t**3 + 3 * t**2) * b.y
             + (t**3 - t**2) * h * b.tangent
         )
+
+    def step_between(self, a: Point, b: Point, sigma: float) -> Point | None:
+        """The corrected point at σ from ``a`` on the run from a to b (0 < σ < b.s − a.s):
+        predicted by :meth:`hermite` (so that the corrector converges in one or two
+        iterations), moved along a's tangent onto the hyperplane of :meth:`step`'s
+        corrector at σ and corrected there: the same point as :meth:`step`, from a better
+        start.  The chord iteration on a's bordered matrix first (that start is close
+        enough for it to converge at once, and no new Jacobian is made), full Newton if
+        it fails.  None on failure."""
+        y_pred = self.hermite(a, b, sigma)
         # on a's hyperplane at σ exactly (⟨row, tangent⟩ = 1), as the iterates of
         # :meth:`step`: the location's bracket is in that parameter
         y_pred += (sigma - a.row @ (y_pred - a.y)) * a.tangent
-        out = self.correct(y_pred, a.row)
+        out = None
+        if self.chord_lu(a) is not None:
+            out = self.correct(y_pred, a.row, a.chord_lu)
+        if out is None:
+            out = self.correct(y_pred, a.row)
         if out is None:
             return self.step(a, sigma)
         y, it = out
@@ -615,18 +630,42 @@ class _Engine:
         return a.chord_lu
 
     def at_lam(self, a: Point, b: Point, lam: float) -> Point | None:
-        """The point at exactly λ = ``lam`` between a and b, by a corrector at fixed λ from
-        the linear interpolation of a and b in λ."""
+        """The point at exactly λ = ``lam`` between a and b, by a corrector at fixed λ.
+
+        The start is :meth:`hermite` at the σ where its λ equals ``lam`` (a few secant
+        steps on the cubic λ(σ), from the linear interpolation in λ), its λ set to
+        ``lam``; the chord iteration on a's matrix bordered by e_λ (factorised once per
+        point, for every target between a and b), full Newton if that fails."""
+        h = b.s - a.s
         theta = (lam - a.lam) / (b.lam - a.lam)
-        y_pred = (1.0 - theta) * a.y + theta * b.y
+        lo, hi = 0.0, h  # a bracket of the σ sought (λ(σ) − lam changes sign there)
+        f_lo, f_hi = a.lam - lam, b.lam - lam
+        sigma = theta * h
+        for _ in range(6):
+            f = self.hermite(a, b, sigma)[-1] - lam
+            if abs(f) <= 1e-12 * max(1.0, abs(lam)):
+                break
+            if (f > 0) == (f_lo > 0):
+                lo, f_lo = sigma, f
+            else:
+                hi, f_hi = sigma, f
+            sigma = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        y_pred = self.hermite(a, b, sigma)
         y_pred[-1] = lam
         row = np.zeros(a.y.size)
         row[-1] = 1.0
-        out = self.correct(y_pred, row)
+        out = None
+        if a.lam_lu is None:
+            with contextlib.suppress(CALLBACK_ERRORS):
+                a.lam_lu = factorised(bordered(a.jac, a.f_lam, row))
+        if a.lam_lu is not None:
+            out = self.correct(y_pred, row, a.lam_lu)
+        if out is None:
+            out = self.correct(y_pred, row)
         if out is None:
             return None
         y, it = out
-        return self.point(y, it, a.s + theta * (b.s - a.s), a.tangent)
+        return self.point(y, it, a.s + sigma, a.tangent)
 
     def locate(self, a: Point, b: Point, value: Callable[[Point], float], smooth: bool):
         """The zero of ``value`` between a and b (values of opposite signs there).
