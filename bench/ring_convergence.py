@@ -1,18 +1,25 @@
 """The numbers of docs/ring.md: the ring filament of Sec. 4 at N = 60, 120, 240.
 
-For each N: the force-free prolate and oblate at v = 0.7; both branches over the ring
-radii 0.02..1.30 (step 0.02) plus radii close to the geometric upper limit, with the
-crossing radius r_c, the ends of the branches (fold, loss of stability, zero of the force),
-the force extrema and the agreement of the three force measures; the closing ring at
-v = 0.7 and 0.65 (two almost spherical halves, E → 2 E_free(√2 v)); the ring that cannot
-close at v = 0.8 (it stops at r_min, two joined caps).  Prints Markdown tables; ``--json``
-also stores every number.
+For each N: the force-free prolate and oblate at v = 0.7; the ring's branch file at
+v = 0.7 (:func:`vesicle.ring_branches.compute`, the ring radii 0.02..1.30 (step 0.02)
+plus radii close to the geometric upper limit as targets) and the first passes of both
+branches at those radii (:func:`vesicle.ring_branches.grid`), with the crossing radius
+r_c, the ends of the branches (fold, loss of stability, zero of the force) and the
+largest radius reached as located on the branch file
+(:func:`vesicle.special_points.ring_points`), the force extrema and the agreement of the
+three force measures on the grid; the closing ring at v = 0.7 and 0.65 (two almost
+spherical halves, E → 2 E_free(√2 v)); the ring that cannot close at v = 0.8 (it stops
+at r_min, two joined caps).  Prints Markdown tables; ``--json`` also stores every number.
 
     python bench/ring_convergence.py [--n 60 120 240] [--json ring.json]
     python bench/ring_convergence.py --from-json ring.json      # the tables only
 
-The branch ends are located to 1e-5 in r (the smallest continuation substep is lowered
-from its default for this purpose).
+The special points are located by the continuation engine at the package's defaults
+(folds and zeros to :data:`vesicle.ring.LOCATE_TOL` in r, r_c to
+:data:`vesicle.special_points.XTOL`), as ``vesicle boundaries ring`` locates them.  2 dE/dr
+is given two ways: by three-point differences of E over the grid states of a first pass
+and its force-free shape (docs/ring.md), and as stored for each state (``force_energy``,
+from the branch's tangent).
 """
 
 from __future__ import annotations
@@ -24,15 +31,11 @@ import time
 
 import numpy as np
 
-from vesicle import ring
+from vesicle import ring, ring_branches, special_points
+from vesicle.branch_file import select
+from vesicle.io import status_code
 from vesicle.limits import ring_limits, two_caps
-from vesicle.ring import (
-    branch_limit,
-    crossing_radius,
-    free_shape,
-    linear_stability,
-    ring_branch,
-)
+from vesicle.ring import free_shape, linear_stability
 
 V = 0.7
 GRID = np.round(np.arange(0.02, 1.3001, 0.02), 10)
@@ -42,6 +45,10 @@ CONVERGED = 0
 
 def _ok(ds, code):
     return (ds["status"].values == CONVERGED) & (ds["branch"].values == code)
+
+
+def _num(x) -> float:
+    return math.nan if x is None else float(x)
 
 
 def _extremum(r, f, kind):
@@ -66,14 +73,97 @@ def _half_reduced_volume(rho, z):
     return vol / (4 * math.pi / 3 * (area / (4 * math.pi)) ** 1.5)
 
 
+def grid_force_energy(r: np.ndarray, energy: np.ndarray) -> np.ndarray:
+    """f = 2 dE/dr over the states of one first pass at the radii r (docs/ring.md, "Three
+    forces"): three-point (second-order) differences on the non-uniform grid, centred
+    inside and one-sided at the ends; NaN for a lone point, first order for a pair."""
+    order = np.argsort(r)
+    x, y = np.asarray(r, float)[order], np.asarray(energy, float)[order]
+    d = np.full(x.size, np.nan)
+    if x.size == 2:
+        d[:] = (y[1] - y[0]) / (x[1] - x[0])
+    elif x.size > 2:
+        a, b = x[1] - x[0], x[2] - x[1]
+        d[0] = (
+            -(2 * a + b) / (a * (a + b)) * y[0]
+            + (a + b) / (a * b) * y[1]
+            - a / (b * (a + b)) * y[2]
+        )
+        a, b = x[-1] - x[-2], x[-2] - x[-3]
+        d[-1] = (
+            (2 * a + b) / (a * (a + b)) * y[-1]
+            - (a + b) / (a * b) * y[-2]
+            + a / (b * (a + b)) * y[-3]
+        )
+        h1, h2 = x[1:-1] - x[:-2], x[2:] - x[1:-1]
+        d[1:-1] = (
+            -h2 / (h1 * (h1 + h2)) * y[:-2]
+            + (h2 - h1) / (h1 * h2) * y[1:-1]
+            + h1 / (h2 * (h1 + h2)) * y[2:]
+        )
+    out = np.empty(x.size)
+    out[order] = 2.0 * d
+    return out
+
+
+def _first_pass_force_energy(grid, ok, branches, init) -> np.ndarray:
+    """2 dE/dr by :func:`grid_force_energy` at the converged grid states ``ok`` of one
+    branch's first pass, the force-free shape of the branch file included."""
+    r = np.append(grid["r"].values[ok], float(branches.attrs[f"{init}_free_equator_radius"]))
+    e = np.append(grid["energy"].values[ok], float(branches.attrs[f"{init}_free_energy"]))
+    return grid_force_energy(r, e)[:-1]
+
+
+def _instability(points: dict, init: str, side: str):
+    """The located stability change on the first pass of ``init`` nearest to its
+    force-free shape on ``side`` past which the branch is unstable (any mirror sector),
+    from ``stability_changes`` of :func:`vesicle.special_points.ring_points`; None if
+    there is none."""
+    unstable = "above" if side == "upper" else "below"
+    rs = [
+        c["r"]
+        for c in points["stability_changes"].get(init, [])
+        if c["segment"] == 0
+        and c["side"] == side
+        and c["unstable"] == unstable
+        and c["r"] is not None
+    ]
+    if not rs:
+        return None
+    return min(rs) if side == "upper" else max(rs)
+
+
+def _fill_bound_states(grid, bf, init: str) -> list[float]:
+    """Where :func:`vesicle.ring_branches.grid` gives ``branch_lost`` at a radius at which
+    the branch file stores a state of the first pass of ``init`` all the same (the last
+    step of a side that stopped at its bound, e.g. r = ring.R_SMALLEST), that state is put
+    into ``grid`` (in place); returns those radii."""
+    lost = np.flatnonzero(grid["status"].values == status_code("branch_lost"))
+    idx = select(bf, init, ("step", "bound"))
+    idx = idx[bf["segment"].values[idx] == 0]
+    filled = []
+    for k in lost:
+        r = float(grid["r"].values[k])
+        hit = idx[np.abs(bf["r"].values[idx] - r) <= 1e-9 * max(1.0, r)]
+        if not hit.size:
+            continue
+        row = bf.isel(point=int(hit[0]))
+        for name in grid.data_vars:
+            if name in row.variables and name != "status":
+                grid[name].values[k] = row[name].values
+        grid["status"].values[k] = CONVERGED
+        filled.append(r)
+    return filled
+
+
 def branches(n):
     rs = np.unique(np.concatenate((GRID, NEAR_RMAX)))
-    out = {}
-    for init in ring.BRANCHES:
-        t0 = time.perf_counter()
-        out[init] = ring_branch(V, rs, init=init, n=n, max_wall_per_point=120.0)
-        out[init].attrs["bench_wall"] = time.perf_counter() - t0
-    return out
+    t0 = time.perf_counter()
+    ds = ring_branches.compute(V, n=n, targets=rs)
+    wall = time.perf_counter() - t0
+    grids = ring_branches.grid(ds, rs)
+    filled = {init: _fill_bound_states(g, ds, init) for init, g in grids.items()}
+    return ds, grids, wall, filled
 
 
 def measure(n):
@@ -90,14 +180,36 @@ def measure(n):
             "pole_distance": g.pole_distance,
             "growth_rate": st.growth_rate,
         }
-    ds = branches(n)
+    bf, ds, wall, filled = branches(n)
+    res["filled_from_bound"] = filled
     p, o = ds["prolate"], ds["oblate"]
-    res["wall_branches"] = {k: d.attrs["bench_wall"] for k, d in ds.items()}
-    res["r_c"] = crossing_radius(p, o)
-    for name, d, side in (("prolate_up", p, "upper"), ("prolate_down", p, "lower")):
-        res[name] = {c: branch_limit(d, side, c) for c in ring.LIMIT_CRITERIA}
-    for name, d, side in (("oblate_down", o, "lower"), ("oblate_up", o, "upper")):
-        res[name] = {c: branch_limit(d, side, c) for c in ring.LIMIT_CRITERIA}
+    res["wall_branches"] = {k: _num(bf.attrs.get(f"{k}_wall_time")) for k in ring.BRANCHES}
+    res["wall_branch_file"] = wall
+    pts = special_points.ring_points(bf)
+    res["r_c"] = _num(pts["r_c"])
+    res["energy_at_r_c"] = _num(pts["energy_at_r_c"])
+    # the ends of the first passes, located on the branch file
+    res["prolate_up"] = {
+        "exists": _num(pts["prolate_upper_end"]),
+        "fold": _num(pts["prolate_fold"]),
+        "stable": _num(_instability(pts, "prolate", "upper")),
+        "force_zero": _num(pts["prolate_force_zero"]),
+    }
+    res["prolate_down"] = {
+        "exists": _num(pts["prolate_lower_end"]),
+        "reason": pts["prolate_lower_end_reason"],
+    }
+    res["oblate_down"] = {
+        "exists": _num(pts["oblate_end"]),
+        "reason": pts["oblate_end_reason"],
+        "fold": _num(pts["oblate_fold"]),
+        "stable": _num(_instability(pts, "oblate", "lower")),
+        "force_zero": _num(pts["oblate_force_zero"]),
+    }
+    res["oblate_up"] = {
+        "exists": _num(pts["oblate_upper_end"]),
+        "reason": pts["oblate_upper_end_reason"],
+    }
     # force extrema
     okp, oko = _ok(p, 0), _ok(o, 1)
     rp, fp = p["r"].values[okp], p["force"].values[okp]
@@ -111,40 +223,39 @@ def measure(n):
     def rel(a, b, sel):
         return float(np.max(np.abs(a[sel] - b[sel]) / np.abs(b[sel])))
 
-    fe_p = p["force_energy"].values[okp]
+    def at(x, y, r_x, radii):
+        return {
+            f"{r:.2f}": float(x[np.isclose(r_x, r)][0] / y[np.isclose(r_x, r)][0])
+            for r in radii
+            if np.isclose(r_x, r).any()
+        }
+
+    fe_p = _first_pass_force_energy(p, okp, bf, "prolate")
+    ft_p = p["force_energy"].values[okp]
     f2_p = p["force_ring2"].values[okp]
     fk_p = p["force_kink"].values[okp]
     before = (rp >= 0.5) & (rp <= r_fmax - 0.05)
     res["agree_prolate"] = {
         "range": [0.5, r_fmax - 0.05],
         "fE_vs_f": rel(fe_p, fp, before),
+        "fE_tangent_vs_f": rel(ft_p, fp, before),
         "ring2x2_vs_fE": rel(2 * f2_p, fe_p, before),
         "kink_vs_f": rel(fk_p, fp, before),
-        "ring2x2_over_fE_at": {
-            f"{r:.2f}": float(2 * f2_p[np.isclose(rp, r)][0] / fe_p[np.isclose(rp, r)][0])
-            for r in (0.6, 0.8, 1.0, 1.1)
-            if np.isclose(rp, r).any()
-        },
-        "kink_over_f_at": {
-            f"{r:.2f}": float(fk_p[np.isclose(rp, r)][0] / fp[np.isclose(rp, r)][0])
-            for r in (0.6, 0.8, 1.0, 1.1)
-            if np.isclose(rp, r).any()
-        },
+        "ring2x2_over_fE_at": at(2 * f2_p, fe_p, rp, (0.6, 0.8, 1.0, 1.1)),
+        "kink_over_f_at": at(fk_p, fp, rp, (0.6, 0.8, 1.0, 1.1)),
     }
-    fe_o = o["force_energy"].values[oko]
+    fe_o = _first_pass_force_energy(o, oko, bf, "oblate")
+    ft_o = o["force_energy"].values[oko]
     f2_o = o["force_ring2"].values[oko]
     fk_o = o["force_kink"].values[oko]
     before_o = (ro >= r_fmin + 0.05) & (ro <= 1.16)
     res["agree_oblate"] = {
         "range": [r_fmin + 0.05, 1.16],
         "fE_vs_f": rel(fe_o, fo, before_o),
+        "fE_tangent_vs_f": rel(ft_o, fo, before_o),
         "ring2x2_vs_fE": rel(2 * f2_o, fe_o, before_o),
         "kink_vs_f": rel(fk_o, fo, before_o),
-        "ring2x2_over_fE_at": {
-            f"{r:.2f}": float(2 * f2_o[np.isclose(ro, r)][0] / fe_o[np.isclose(ro, r)][0])
-            for r in (1.14, 1.0, 0.9, 0.8)
-            if np.isclose(ro, r).any()
-        },
+        "ring2x2_over_fE_at": at(2 * f2_o, fe_o, ro, (1.14, 1.0, 0.9, 0.8)),
     }
     # energies at chosen radii, both branches
     res["E_at"] = {
@@ -163,7 +274,10 @@ def measure(n):
     res["shrink"] = {}
     for v, dsv in ((V, p), (0.65, None)):
         if dsv is None:
-            dsv = ring_branch(v, np.round(np.arange(0.02, 0.4001, 0.02), 10), "prolate", n=n)
+            rs65 = np.round(np.arange(0.02, 0.4001, 0.02), 10)
+            bf65 = ring_branches.compute(v, n=n, targets=rs65, inits=("prolate",))
+            dsv = ring_branches.grid(bf65, rs65, ["prolate"])["prolate"]
+            res["filled_from_bound"]["prolate_v0.65"] = _fill_bound_states(dsv, bf65, "prolate")
         okv = dsv["status"].values == CONVERGED
         r = dsv["r"].values[okv]
         e = dsv["energy"].values[okv]
@@ -195,19 +309,22 @@ def measure(n):
             )
         )
     )
-    d8 = ring_branch(v8, rs8, "prolate", n=n)
+    bf8 = ring_branches.compute(v8, n=n, targets=rs8, inits=("prolate",))
+    d8 = ring_branches.grid(bf8, rs8, ["prolate"])["prolate"]
+    pts8 = special_points.ring_points(bf8)
     ok8 = d8["status"].values == CONVERGED
     j = int(np.argmin(np.where(ok8, d8["r"].values, np.inf)))
     res["v08"] = {
         "r_min_geom": r_min8,
-        "lower_end_r": float(d8.attrs["lower_end_r"]),
+        "lower_end_r": _num(pts8["prolate_lower_end"]),
+        "lower_end_reason": pts8["prolate_lower_end_reason"],
         "smallest_grid_r": float(d8["r"].values[j]),
         "E": float(d8["energy"].values[j]),
         "f": float(d8["force"].values[j]),
         "pole_distance": float(d8["pole_distance"].values[j]),
         "two_caps_pole_distance": 2 * caps.height,
         "two_caps_E": 2.0 * caps.x**2,
-        "free_r_eq": float(d8.attrs["free_equator_radius"]),
+        "free_r_eq": _num(pts8["prolate_free_r"]),
     }
     res["wall_total"] = time.perf_counter() - t_start
     return res
@@ -249,10 +366,11 @@ def report(all_res):
     print(head)
     print(sep)
     row("crossing radius r_c", "0.96", lambda r: r["r_c"])
+    row("E at r_c [8πκ]", "–", lambda r: r["energy_at_r_c"], 5)
     row("prolate: f = 0 again (E maximum)", "1.14 (jump)", lambda r: r["prolate_up"]["force_zero"])
     row("prolate: fold (branch ends)", "–", lambda r: r["prolate_up"]["exists"])
     row(
-        "prolate: antisymmetric instability from",
+        "prolate: antisymmetric instability from (located)",
         "–",
         lambda r: r["prolate_up"]["stable"],
     )
@@ -260,10 +378,20 @@ def report(all_res):
     row("prolate: force maximum f", "–", lambda r: r["prolate_fmax"][1], 3)
     row("oblate: fold (branch ends), lower", "–", lambda r: r["oblate_down"]["exists"])
     row("oblate: f = 0 again (E maximum), lower", "–", lambda r: r["oblate_down"]["force_zero"])
-    row("oblate: antisymmetric instability below", "–", lambda r: r["oblate_down"]["stable"])
+    row(
+        "oblate: antisymmetric instability below (located)",
+        "–",
+        lambda r: r["oblate_down"]["stable"],
+    )
     row("oblate: force minimum at r", "–", lambda r: r["oblate_fmin"][0])
     row("oblate: force minimum f", "–", lambda r: r["oblate_fmin"][1], 3)
-    row("oblate: largest r reached", "≈ r_max", lambda r: r["oblate_up"]["exists"], 5)
+    row(
+        "oblate: largest r reached (end of the run)",
+        "≈ r_max",
+        lambda r: r["oblate_up"]["exists"],
+        5,
+    )
+    row("oblate: largest grid radius reached", "≈ r_max", lambda r: r["oblate_reached_grid"], 5)
     row("geometric r_max (two caps)", "dashed curve", lambda r: r["r_max_geom"], 5)
     row("prolate: smallest r reached", "→ 0", lambda r: r["prolate_down"]["exists"], 3)
     for rr in ("0.60", "0.90", "1.00", "1.10", "1.20"):
@@ -277,6 +405,12 @@ def report(all_res):
         "agree",
         lambda r: r["agree_prolate"]["fE_vs_f"],
         5,
+    )
+    row(
+        "prolate: max rel. dev. 2dE/dr from the tangent vs f (same)",
+        "agree",
+        lambda r: r["agree_prolate"]["fE_tangent_vs_f"],
+        7,
     )
     row(
         "prolate: max rel. dev. 2×Eq.(ring2) vs 2dE/dr (same)",
@@ -302,6 +436,12 @@ def report(all_res):
         "agree",
         lambda r: r["agree_oblate"]["fE_vs_f"],
         5,
+    )
+    row(
+        "oblate: max rel. dev. 2dE/dr from the tangent vs f (same)",
+        "agree",
+        lambda r: r["agree_oblate"]["fE_tangent_vs_f"],
+        7,
     )
     row(
         "oblate: max rel. dev. 2×Eq.(ring2) vs 2dE/dr (same)",
@@ -360,6 +500,7 @@ def report(all_res):
     print(sep)
     row("wall time, prolate branch [s]", "–", lambda r: r["wall_branches"]["prolate"], 1)
     row("wall time, oblate branch [s]", "–", lambda r: r["wall_branches"]["oblate"], 1)
+    row("wall time, the v = 0.7 branch file [s]", "–", lambda r: r["wall_branch_file"], 1)
     row("wall time, all of this N [s]", "–", lambda r: r["wall_total"], 1)
 
 
@@ -375,7 +516,6 @@ def main():
         with open(args.from_json) as fh:
             report(json.load(fh))
         return
-    ring.STEP_MIN = 1e-5  # locate the ends of the branches finely
     results = []
     for n in args.n:
         results.append(measure(n))

@@ -9,17 +9,21 @@ and the Richardson extrapolation from the last three N.
 
 For every N it computes
 
-* v = 0.7: the symmetric and the asymmetric (one-tube) branches from the free length to
-  ℓ = 7 in steps of 0.05, with the four force estimates, E_asym − E_sym and ℓ_c by every
-  criterion of :func:`vesicle.rod.critical_length` and every force estimate;
-* p = −80 (area and pressure fixed): the symmetric branch from ℓ = 2 to 5 in steps of 0.05
-  and the maximum of each force estimate (parabola through the largest value and its
-  neighbours);
+* v = 0.7: the rod's branch file (:func:`vesicle.rod_branches.compute`, every requested
+  ℓ from 3.5 to 7 in steps of 0.05 a target) and its symmetric and asymmetric grids
+  (:func:`vesicle.rod_branches.grid`), with the four force estimates, E_asym − E_sym, the
+  special points of :func:`vesicle.special_points.rod_points` (ℓ_free, ℓ_protrusion, the
+  branch point, the energy crossing, the metastable end) and ℓ_c by the grid criteria of
+  docs/rod.md (curvature, lines, neck) for every force estimate;
+* p = −80 (area and pressure fixed): the branch file of the symmetric branch with
+  targets from ℓ = 2 to 5 in steps of 0.05, the maximum of each force estimate on the
+  grid (parabola through the largest value and its neighbours) and the located force
+  maximum (``ell_force_max``, ``force_max`` of :func:`vesicle.special_points.rod_points`);
 * the bulb and tube radii of the one-tube shape at ℓ = 6, 7, 8, 9 against the Sec. 3
-  formulas;
+  formulas (:func:`vesicle.rod.relax_rod`);
 
-writes the branches as netCDF and all numbers as JSON into ``--out`` (default
-``bench/out``), and prints the tables of docs/rod.md (Markdown).
+writes the branch files and the grids as netCDF and all numbers as JSON into ``--out``
+(default ``bench/out``), and prints the tables of docs/rod.md (Markdown).
 """
 
 from __future__ import annotations
@@ -31,20 +35,49 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
+from vesicle import rod_branches, special_points
 from vesicle.dynamics import Problem
 from vesicle.gauge import Gauge
-from vesicle.io import status_code, write_netcdf
+from vesicle.io import jsonable, status_code, write_netcdf
 from vesicle.limits import capped_cylinder_ell
-from vesicle.rod import analyse, critical_lengths, relax_rod, rod_branch, rod_branches
+from vesicle.rod import BRANCH_INITS, MORPHOLOGIES, analyse, relax_rod
 
-FORCES = ("force", "force_axial", "force_energy", "force_eq15")
+#: the four force estimates of the tables (multiplier / axial / 2 dG/dℓ / Eq. 15)
+FORCES = ("force_multiplier", "force_axial", "force_energy", "force_eq15")
+FORCE_LABELS = {
+    "force_multiplier": "multiplier",
+    "force_axial": "axial",
+    "force_energy": "2 dE/dℓ",
+    "force_eq15": "Eq. 15",
+}
 TABLE_ELLS = (3.9, 4.0, 4.2, 4.4, 4.6, 4.8, 5.0, 5.5, 6.0, 6.5, 7.0)
 TUBE_ELLS = (6.0, 7.0, 8.0, 9.0)
+#: the ℓ_c criteria on a grid of states (docs/rod.md, "Critical protrusion length")
+CRITERIA = ("curvature", "lines", "neck")
+#: the located special lengths reported (keys of :func:`vesicle.special_points.rod_points`)
+LOCATED = (
+    "ell_free",
+    "ell_protrusion",
+    "ell_branch_point",
+    "ell_energy_crossing",
+    "ell_metastable_end",
+)
+#: wall-time budget of one branch file, seconds
+MAX_WALL = 1800.0
+PROTRUDED = (
+    MORPHOLOGIES.index("symmetric_protrusions"),
+    MORPHOLOGIES.index("asymmetric_protrusion"),
+)
 
 
 def _good(ds):
     return ds["status"].values == status_code("converged")
+
+
+def _num(x) -> float:
+    return math.nan if x is None else float(x)
 
 
 def _maximum(ell, f):
@@ -59,50 +92,136 @@ def _maximum(ell, f):
     return float(ell[k] + x), float(c - b * b / (4 * a))
 
 
+# --------------------------------------------------------------------------- ℓ_c on a grid
+# The grid criteria of docs/rod.md ("Critical protrusion length"): read from f(ℓ) at the
+# grid's states, not located on the branch.  The located ℓ_c of the package is
+# ``ell_protrusion`` (vesicle.special_points).
+
+
+def _most_negative_curvature(ell: np.ndarray, f: np.ndarray, after: float) -> float:
+    """Vertex of the parabola through the three-point second differences of f around their
+    minimum (at interior points beyond ``after``): sub-grid location of the most negative
+    f''(ℓ); NaN if there is no interior point beyond ``after``."""
+    h1, h2 = np.diff(ell)[:-1], np.diff(ell)[1:]
+    d2 = 2.0 * (h1 * f[2:] - (h1 + h2) * f[1:-1] + h2 * f[:-2]) / (h1 * h2 * (h1 + h2))
+    x = ell[1:-1]
+    ok = x >= after - 1e-12
+    if ok.sum() < 1:
+        return math.nan
+    k = int(np.flatnonzero(ok)[np.argmin(d2[ok])])
+    if k == 0 or k == len(x) - 1:
+        return float(x[k])
+    xs, ys = x[k - 1 : k + 2], d2[k - 1 : k + 2]
+    a, b, _ = np.polyfit(xs - xs[1], ys, 2)
+    if a <= 0:
+        return float(x[k])
+    return float(np.clip(xs[1] - b / (2.0 * a), xs[0], xs[2]))
+
+
+def grid_critical_lengths(ds, force: str) -> dict[str, float]:
+    """ℓ_c on the symmetric grid ``ds`` by each criterion of docs/rod.md (NaN where one
+    does not apply), from the converged states and the force estimate ``force``:
+
+    ``curvature``: the ℓ of the most negative f''(ℓ) of the pushed states (f > 0), from
+    three-point second differences beyond the steepest point of a cubic spline through
+    f(ℓ), refined by a parabola through the minimum; ``lines``: the intersection of the
+    spline's tangents at the steepest point and at the mildest point beyond it (the last
+    grid interval left out); ``neck``: the first ℓ whose state has a protrusion."""
+    good = _good(ds) & np.isfinite(ds[force].values)
+    ell = np.asarray(ds["ell"].values, float)[good]
+    f = np.asarray(ds[force].values, float)[good]
+    morph = np.asarray(ds["morphology"].values)[good]
+    order = np.argsort(ell)
+    ell, f, morph = ell[order], f[order], morph[order]
+    out = dict.fromkeys(CRITERIA, math.nan)
+    prot = np.isin(morph, PROTRUDED)
+    if prot.any():
+        out["neck"] = float(ell[int(np.argmax(prot))])
+    pushed = f > 0
+    ell, f = ell[pushed], f[pushed]
+    if len(ell) < 5:
+        return out
+    spline = CubicSpline(ell, f)
+    fine = np.linspace(ell[0], ell[-1], 4001)
+    slope = spline(fine, 1)
+    i_steep = int(np.argmax(slope))
+    hi = len(fine) - max(1, len(fine) // (len(ell) - 1))  # leave the last interval out
+    if hi <= i_steep + 1:
+        return out
+    out["curvature"] = _most_negative_curvature(ell, f, float(fine[i_steep]))
+    i_mild = i_steep + int(np.argmin(slope[i_steep:hi]))
+    s1, s2 = slope[i_steep], slope[i_mild]
+    if s1 > s2:
+        x1, y1 = fine[i_steep], float(spline(fine[i_steep]))
+        x2, y2 = fine[i_mild], float(spline(fine[i_mild]))
+        out["lines"] = float((y2 - y1 + s1 * x1 - s2 * x2) / (s1 - s2))
+    return out
+
+
+# --------------------------------------------------------------------------- the runs
+
+
+def _located(points: dict) -> dict:
+    out = {k: _num(points.get(k)) for k in LOCATED}
+    out["branch_point_type"] = points.get("branch_point_type")
+    out["energy_crossing_method"] = points.get("energy_crossing_method")
+    return out
+
+
 def v07(n: int, out: Path) -> dict:
     ells = np.round(np.arange(3.5, 7.0 + 1e-9, 0.05), 10)
     t0 = time.perf_counter()
-    branches = rod_branches(0.7, ells, n=n, max_wall_per_point=120.0)
-    res = {"wall": time.perf_counter() - t0}
-    for init, ds in branches.items():
+    branches = rod_branches.compute(0.7, n=n, targets=ells, max_wall=MAX_WALL)
+    res = {"wall_compute": time.perf_counter() - t0}
+    write_netcdf(branches, out / f"rod_v07_branches_N{n}.nc")
+    grids = rod_branches.grid(branches, ells, BRANCH_INITS)
+    res["wall"] = time.perf_counter() - t0
+    for init, ds in grids.items():
         write_netcdf(ds, out / f"rod_v07_{init}_N{n}.nc")
         res[f"{init}_failed"] = int((~_good(ds)).sum())
-    sym, asym = branches["symmetric"], branches["asymmetric"]
-    res["free_length"] = float(sym.attrs["free_pole_distance"])
+    sym, asym = grids["symmetric"], grids["asymmetric"]
+    points = special_points.rod_points(branches)
+    res["located"] = _located(points)
+    res["free_length"] = float(branches.attrs["free_pole_distance"])
     res["capped_cylinder_length"] = capped_cylinder_ell(0.7)
     res["table"] = {}
     for ell in TABLE_ELLS:
         row = {}
         for name, ds in (("sym", sym), ("asym", asym)):
             d = ds.sel(ell=ell)
-            for f in (*FORCES, "energy"):
+            for f in ("force", *FORCES, "energy"):
                 row[f"{name}_{f}"] = float(d[f])
             row[f"{name}_morphology"] = int(d["morphology"])
             row[f"{name}_asymmetry"] = float(d["asymmetry"])
+            row[f"{name}_one_tube_branch"] = int(d["one_tube_branch"])
         row["dE"] = row["asym_energy"] - row["sym_energy"]
         res["table"][f"{ell:.2f}"] = row
-    res["ell_c"] = {f: critical_lengths(sym, force=f) for f in FORCES}
+    res["ell_c"] = {f: grid_critical_lengths(sym, f) for f in FORCES}
     de = (asym["energy"] - sym["energy"]).where(_good(asym) & _good(sym))
     one = asym["one_tube_branch"].values == 1
     res["one_tube_from"] = float(asym["ell"].values[one].min()) if one.any() else math.nan
     k = int(np.nanargmin(de.values))
     res["dE_min"] = {"ell": float(de["ell"].values[k]), "dE": float(de.values[k])}
-    res["dE_crossing"] = _crossing(de["ell"].values, de.values)
+    # the first + to − sign change of E_asym − E_sym on the grid (linear interpolation);
+    # the located crossing is res["located"]["ell_energy_crossing"]
+    res["dE_crossing"] = special_points.sign_change(de["ell"].values, de.values, rising=False)
     return res
-
-
-def _crossing(ell, d):
-    """First ℓ where d changes sign from + to − (linear interpolation), NaN if none."""
-    for i in range(len(ell) - 1):
-        if np.isfinite(d[i]) and np.isfinite(d[i + 1]) and d[i] > 0 >= d[i + 1]:
-            return float(ell[i] + d[i] * (ell[i + 1] - ell[i]) / (d[i] - d[i + 1]))
-    return math.nan
 
 
 def p80(n: int, out: Path) -> dict:
     ells = np.round(np.arange(2.0, 5.0 + 1e-9, 0.05), 10)
     t0 = time.perf_counter()
-    ds = rod_branch(None, ells, init="symmetric", n=n, pressure=-80.0, max_wall_per_point=120.0)
+    branches = rod_branches.compute(
+        pressure=-80.0,
+        n=n,
+        targets=ells,
+        ell_max=float(ells[-1]),
+        one_tube=False,
+        seeded=False,
+        max_wall=MAX_WALL,
+    )
+    write_netcdf(branches, out / f"rod_p80_branches_N{n}.nc")
+    ds = rod_branches.grid(branches, ells, ["symmetric"])["symmetric"]
     write_netcdf(ds, out / f"rod_p80_N{n}.nc")
     good = _good(ds)
     res = {"wall": time.perf_counter() - t0, "failed": int((~good).sum())}
@@ -110,7 +229,11 @@ def p80(n: int, out: Path) -> dict:
     for f in FORCES:
         where, fmax = _maximum(ell, ds[f].values[good])
         res[f] = {"ell_max": where, "f_max": fmax, "f_end": float(ds[f].values[good][-1])}
-    prot = np.isin(ds["morphology"].values[good], [2, 3])
+    points = special_points.rod_points(branches)
+    res["located"] = {
+        k: _num(points.get(k)) for k in ("ell_force_max", "force_max", "force_multiplier_max")
+    }
+    prot = np.isin(ds["morphology"].values[good], PROTRUDED)
     res["ell_protrusion"] = float(ell[prot][0]) if prot.any() else math.nan
     res["sigma_end"] = float(ds["sigma"].values[good][-1])
     res["tether_force"] = math.sqrt(2.0 * res["sigma_end"]) / 2.0
@@ -140,54 +263,93 @@ def tubes(n: int) -> dict:
     return res
 
 
+def _fmt(x: float, spec: str) -> str:
+    return "–" if not math.isfinite(x) else format(x, spec)
+
+
+def _header(ns, first: str) -> list[str]:
+    return [
+        f"| {first} | " + " | ".join(f"N = {n}" for n in ns) + " |",
+        "|---|" + "---|" * len(ns),
+    ]
+
+
 def markdown(results: dict) -> str:
     ns = sorted(results, key=int)
-    lines = ["### v = 0.7, symmetric branch: f(ℓ) (multiplier / axial / 2dE/dℓ / Eq. 15)", ""]
-    lines.append("| ℓ | " + " | ".join(f"N = {n}" for n in ns) + " |")
-    lines.append("|---|" + "---|" * len(ns))
-    for ell in TABLE_ELLS:
-        key = f"{ell:.2f}"
+    lines = []
+    have = {part: all(part in results[n] for n in ns) for part in ("v07", "p80", "tubes")}
+    if have["v07"]:
+        lines += ["### v = 0.7, symmetric branch: f(ℓ) (multiplier / axial / 2dE/dℓ / Eq. 15)", ""]
+        lines += _header(ns, "ℓ")
+        for ell in TABLE_ELLS:
+            key = f"{ell:.2f}"
+            cells = []
+            for n in ns:
+                row = results[n]["v07"]["table"][key]
+                cells.append(" / ".join(_fmt(row["sym_" + f], ".3f") for f in FORCES))
+            lines.append(f"| {ell:.2f} | " + " | ".join(cells) + " |")
+        lines += ["", "### v = 0.7, asymmetric branch (one tube): f(ℓ), same cells", ""]
+        lines += _header(ns, "ℓ")
+        for ell in TABLE_ELLS:
+            key = f"{ell:.2f}"
+            rows = [results[n]["v07"]["table"][key] for n in ns]
+            if not all(r["asym_one_tube_branch"] == 1 for r in rows):
+                continue
+            cells = [" / ".join(_fmt(r["asym_" + f], ".3f") for f in FORCES) for r in rows]
+            lines.append(f"| {ell:.2f} | " + " | ".join(cells) + " |")
+        lines += ["", "### ℓ_c at v = 0.7 on the 0.05 grid (curvature / lines / neck)", ""]
+        lines += _header(ns, "force used")
+        for f in FORCES:
+            cells = []
+            for n in ns:
+                c = results[n]["v07"]["ell_c"][f]
+                cells.append(
+                    " / ".join(_fmt(c[m], ".2f" if m == "neck" else ".3f") for m in CRITERIA)
+                )
+            lines.append(f"| {FORCE_LABELS[f]} | " + " | ".join(cells) + " |")
+        lines += ["", "### v = 0.7, located (vesicle.special_points.rod_points)", ""]
+        lines += _header(ns, "")
+        for key in LOCATED:
+            cells = [_fmt(results[n]["v07"]["located"][key], ".7f") for n in ns]
+            lines.append(f"| `{key}` | " + " | ".join(cells) + " |")
+        cells = [str(results[n]["v07"]["located"]["branch_point_type"]) for n in ns]
+        lines.append("| `branch_point_type` | " + " | ".join(cells) + " |")
+        lines += ["", "### E_asym − E_sym at v = 0.7", ""]
+        lines += _header(ns, "ℓ")
+        for ell in TABLE_ELLS:
+            key = f"{ell:.2f}"
+            cells = [_fmt(results[n]["v07"]["table"][key]["dE"], "+.5f") for n in ns]
+            lines.append(f"| {ell:.2f} | " + " | ".join(cells) + " |")
+        cells = [_fmt(results[n]["v07"]["one_tube_from"], ".2f") for n in ns]
+        lines.append("| one tube from ℓ | " + " | ".join(cells) + " |")
+        cells = [_fmt(results[n]["v07"]["dE_crossing"], ".3f") for n in ns]
+        lines.append("| + to − on the grid | " + " | ".join(cells) + " |")
+    if have["p80"]:
+        lines += ["", "### p = −80: maximum force (ℓ at max, f_max)", ""]
+        lines += _header(ns, "force")
+        for f in FORCES:
+            cells = []
+            for n in ns:
+                d = results[n]["p80"][f]
+                cells.append(f"{d['ell_max']:.3f}, {d['f_max']:.3f}")
+            lines.append(f"| {FORCE_LABELS[f]} | " + " | ".join(cells) + " |")
         cells = []
         for n in ns:
-            row = results[n]["v07"]["table"][key]
-            cells.append(" / ".join(f"{row['sym_' + f]:.3f}" for f in FORCES))
-        lines.append(f"| {ell:.2f} | " + " | ".join(cells) + " |")
-    lines += ["", "### ℓ_c at v = 0.7 (curvature / lines / neck)", ""]
-    lines.append("| force | " + " | ".join(f"N = {n}" for n in ns) + " |")
-    lines.append("|---|" + "---|" * len(ns))
-    for f in FORCES:
-        cells = []
+            d = results[n]["p80"]["located"]
+            cells.append(f"{_fmt(d['ell_force_max'], '.3f')}, {_fmt(d['force_max'], '.3f')}")
+        lines.append("| located (`ell_force_max`, `force_max`) | " + " | ".join(cells) + " |")
+    if have["tubes"]:
+        lines += ["", "### one tube at v = 0.7: bulb and tube radii", ""]
+        lines.append("| ℓ | N | ρ_max | v^(1/3) | r_tube | 2(1−v^(2/3))/ℓ′ | 1/√(2σ) |")
+        lines.append("|---|---|---|---|---|---|---|")
         for n in ns:
-            c = results[n]["v07"]["ell_c"][f]
-            cells.append(" / ".join(f"{c[m]:.3f}" for m in ("curvature", "lines", "neck")))
-        lines.append(f"| {f} | " + " | ".join(cells) + " |")
-    lines += ["", "### E_asym − E_sym at v = 0.7", ""]
-    lines.append("| ℓ | " + " | ".join(f"N = {n}" for n in ns) + " |")
-    lines.append("|---|" + "---|" * len(ns))
-    for ell in TABLE_ELLS:
-        key = f"{ell:.2f}"
-        cells = [f"{results[n]['v07']['table'][key]['dE']:+.5f}" for n in ns]
-        lines.append(f"| {ell:.2f} | " + " | ".join(cells) + " |")
-    lines += ["", "### p = −80: maximum force (ℓ at max, f_max)", ""]
-    lines.append("| force | " + " | ".join(f"N = {n}" for n in ns) + " |")
-    lines.append("|---|" + "---|" * len(ns))
-    for f in FORCES:
-        cells = []
-        for n in ns:
-            d = results[n]["p80"][f]
-            cells.append(f"{d['ell_max']:.3f}, {d['f_max']:.3f}")
-        lines.append(f"| {f} | " + " | ".join(cells) + " |")
-    lines += ["", "### one tube at v = 0.7: bulb and tube radii", ""]
-    lines.append("| ℓ | N | ρ_max | v^(1/3) | r_tube | 2(1−v^(2/3))/ℓ′ | 1/√(2σ) |")
-    lines.append("|---|---|---|---|---|---|---|")
-    for n in ns:
-        for ell in TUBE_ELLS:
-            d = results[n]["tubes"][f"{ell:.1f}"]
-            lines.append(
-                f"| {ell:.1f} | {n} | {d['bulb_radius']:.4f} | {d['bulb_radius_sec3']:.4f} | "
-                f"{d['tube_radius']:.4f} | {d['tube_radius_sec3']:.4f} | "
-                f"{d['tether_radius']:.4f} |"
-            )
+            for ell in TUBE_ELLS:
+                d = results[n]["tubes"][f"{ell:.1f}"]
+                lines.append(
+                    f"| {ell:.1f} | {n} | {d['bulb_radius']:.4f} | {d['bulb_radius_sec3']:.4f} | "
+                    f"{d['tube_radius']:.4f} | {d['tube_radius_sec3']:.4f} | "
+                    f"{d['tether_radius']:.4f} |"
+                )
     return "\n".join(lines)
 
 
@@ -329,9 +491,10 @@ def main(argv=None) -> None:
             results[n]["tubes"] = tubes(n)
         results[n]["wall"] = time.perf_counter() - t0
         print(f"N = {n}: {results[n]['wall']:.0f} s", flush=True)
-    (args.out / "rod_convergence.json").write_text(json.dumps(results, indent=1, default=str))
-    if not args.skip:
-        print(markdown(results))
+    (args.out / "rod_convergence.json").write_text(
+        json.dumps(jsonable(results), indent=1, default=str)
+    )
+    print(markdown(results))
 
 
 if __name__ == "__main__":

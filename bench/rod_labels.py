@@ -3,11 +3,15 @@
     PYTHONPATH=src python bench/rod_labels.py run --n 48 --v 0.6 0.65 ... --ell 2:6:0.25 --out DIR
     PYTHONPATH=src python bench/rod_labels.py compare DIR_A DIR_B
 
-``run`` computes both branches of :func:`vesicle.rod.rod_branches` at each v (one process,
-the points of one v in increasing ℓ, as a pipeline job does) and writes
-``DIR/v<v>_N<N>.nc``; it prints per v the failed points of each branch (status other
-than converged) and the label of every ℓ: the morphology of the lower-energy converged
-state, as Fig. 2b decides (:func:`vesicle.sweep.derive`; ties go to the symmetric state).
+``run`` computes the rod's branch file of each v with the grid's ℓ as targets
+(:func:`vesicle.rod_branches.compute`, one process, as a pipeline branch job does), reads
+the symmetric and asymmetric states at each ℓ from it (:func:`vesicle.rod_branches.grid`)
+and writes them as ``DIR/v<v>_N<N>.nc`` (dims init, ell); it prints per v the failed
+points of each init (status other than converged) and the label of every ℓ: the
+morphology of the lower-energy converged state, as Fig. 2b decides
+(``morphology_min`` of :func:`vesicle.sweep.derive`; ties go to the symmetric state).
+``--max-wall`` is the wall-time budget per ℓ of the grid (the branch file's budget is
+that times the number of ℓ).
 ``compare`` prints the labels of two runs at their shared (v, ℓ) and counts the
 differences.
 """
@@ -22,13 +26,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from vesicle import rod_branches, sweep
 from vesicle.io import status_code, write_netcdf
-from vesicle.rod import MORPHOLOGIES, rod_branches
+from vesicle.rod import BRANCH_INITS, MORPHOLOGIES
 
 #: one letter per morphology (and "x": nothing converged)
 LETTERS = {-1: "x", 0: "f", 1: "e", 2: "s", 3: "a"}
 GOOD = status_code("converged")
-UNRESOLVED = status_code("unresolved")
 
 
 def _grid(text: str) -> np.ndarray:
@@ -39,14 +43,10 @@ def _grid(text: str) -> np.ndarray:
 
 def labels(ds: xr.Dataset) -> np.ndarray:
     """Morphology code of the lower-energy converged state per ℓ (-1: none converged, or
-    one state unresolved, as :func:`vesicle.sweep.derive` decides); ``ds`` has dims
-    (init, ell)."""
-    good = ds["status"].values == GOOD
-    energy = np.where(good & np.isfinite(ds["energy"].values), ds["energy"].values, np.inf)
-    idx = np.argmin(energy, axis=0)
-    morph = np.take_along_axis(ds["morphology"].values, idx[None], 0)[0]
-    decided = good.any(axis=0) & ~(ds["status"].values == UNRESOLVED).any(axis=0)
-    return np.where(decided, morph, -1)
+    one state unresolved): ``morphology_min`` of :func:`vesicle.sweep.derive`; ``ds`` has
+    dims (init, ell) and the attribute ``v``."""
+    piece = ds[["energy", "status", "morphology"]].expand_dims(v=[float(ds.attrs["v"])])
+    return sweep.derive(piece, "rod", {})["morphology_min"].isel(v=0).values
 
 
 def run(args) -> None:
@@ -55,10 +55,13 @@ def run(args) -> None:
     ells = _grid(args.ell)
     for v in args.v:
         t0 = time.perf_counter()
-        b = rod_branches(v, ells, n=args.n, max_wall_per_point=args.max_wall)
+        branches = rod_branches.compute(
+            v, n=args.n, targets=ells, max_wall=args.max_wall * len(ells)
+        )
+        b = rod_branches.grid(branches, ells, BRANCH_INITS)
         wall = time.perf_counter() - t0
-        ds = xr.concat([b[k] for k in ("symmetric", "asymmetric")], dim="init")
-        ds = ds.assign_coords(init=["symmetric", "asymmetric"])
+        ds = xr.concat([b[k] for k in BRANCH_INITS], dim="init", combine_attrs="drop")
+        ds = ds.assign_coords(init=list(BRANCH_INITS))
         ds.attrs = {"v": v, "N": args.n, "wall_time": wall}
         write_netcdf(ds, out / f"v{v:g}_N{args.n}.nc")
         fails = {k: int((b[k]["status"].values != GOOD).sum()) for k in b}
