@@ -386,12 +386,12 @@ def report(all_res):
     row("oblate: force minimum at r", "–", lambda r: r["oblate_fmin"][0])
     row("oblate: force minimum f", "–", lambda r: r["oblate_fmin"][1], 3)
     row(
-        "oblate: largest r reached (end of the run)",
+        "oblate: largest r reached (the largest grid radius)",
         "≈ r_max",
-        lambda r: r["oblate_up"]["exists"],
+        lambda r: r["oblate_reached_grid"],
         5,
     )
-    row("oblate: largest grid radius reached", "≈ r_max", lambda r: r["oblate_reached_grid"], 5)
+    row("oblate: end of the run (upper side)", "≈ r_max", lambda r: r["oblate_up"]["exists"], 5)
     row("geometric r_max (two caps)", "dashed curve", lambda r: r["r_max_geom"], 5)
     row("prolate: smallest r reached", "→ 0", lambda r: r["prolate_down"]["exists"], 3)
     for rr in ("0.60", "0.90", "1.00", "1.10", "1.20"):
