@@ -1,26 +1,32 @@
 r"""Look at stored results: draw one shape of a file, or say what a file holds.
 
-Three kinds of file are understood (:func:`file_kind`):
+The kinds of file (:func:`file_kind`) whose shapes can be drawn (:data:`KINDS`):
 
 ``relax``
     One shape, as written by ``vesicle relax --out`` (:func:`vesicle.io.result_to_dataset`):
     ``rho``, ``z``, ``H`` along ``s`` and the scalars of the solve.
 ``rod_phase``, ``ring_phase``
     A phase dataset of the workflow (``results/rod_phase.nc``, dims ``v, ell, init, s``;
-    ``results/ring_phase.nc``, dims ``v, r, init, s``) or one of its per-v pieces
-    (``results/sweep/rod/v~0.7.nc``): the contour ``rho``, ``z`` of every point and its
-    ``energy``, ``force`` and ``status``.
+    ``results/ring_phase.nc``, dims ``v, r, init, s``): the contour ``rho``, ``z`` of
+    every point and its ``energy``, ``force`` and ``status``.
 ``impurity``
     An impurity run, as written by ``vesicle impurity --out``
     (:meth:`vesicle.impurities.ImpurityRun.to_dataset`): ``rho``, ``z``, ``phi`` along
     ``time, s``.
+
+and two more that :func:`describe` reports on: ``branches``, a branch file
+(``results/branches/<family>/N<N>/v~<v>.nc``, :mod:`vesicle.branch_file`), and
+``boundaries``, a boundary dataset (``results/<family>_boundaries.nc``,
+:mod:`vesicle.boundary_curves`).
 
 :func:`select_shape` picks one shape (the nearest grid value of ``v`` and ``ell`` or ``r``,
 an init, or the nearest time) and says which point it took; :func:`plot_shape` draws it,
 the meridian coloured by the mean curvature :math:`H = C_1 + C_2` (by :math:`\phi` for an
 impurity run) beside the surface of revolution in 3-D, with the energy, the force and the
 status in the title; :func:`describe` gives a few lines on the dims, the grid ranges, the
-status counts and the provenance of a file.
+status counts and the provenance of a file (of a branch file: per branch its states,
+range and unstable count, and the special points; of a boundary dataset: the status of
+each v and each boundary's located range).
 
 A bad selection raises :class:`vesicle.errors.ParameterError` named ``v``, ``ell``, ``r``,
 ``init``, ``time`` or ``out``, with the valid range read from the file.

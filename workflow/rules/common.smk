@@ -280,7 +280,8 @@ WORKFLOW_START = time.perf_counter()
 
 def sweep_summaries():
     """One line per assembled phase dataset: point count, count per status, median wall
-    time per point (from the ``summary`` attribute that phase_assemble.py stores)."""
+    time per point (from the ``summary`` attribute that workflow/scripts/phase_data.py
+    stores)."""
     import sys
 
     import netCDF4
@@ -309,7 +310,7 @@ def sweep_summaries():
 PRIORITY = {
     "impurity_fig4": 50,
     "impurity_run": 40,
-    "figure_branches": 35,  # the branch files the figures of Secs. 3-4 read
+    "figure_branches": 35,  # not used by a rule: every branch job runs at "sweep"
     "drawing": 32,  # the figures (ready before the sweeps end)
     "sweep": 30,  # the branch jobs of the sweeps and what joins them into the diagrams
 }
