@@ -1,6 +1,6 @@
 """Free prolate and oblate vesicles at v = 0.6-0.9: energy, pole distance and equator radius
 at N = 60, 120, 240, the observed order of convergence and the Richardson-extrapolated
-N → ∞ values.  Prints a Markdown table (the one in README.md).
+N → ∞ values.  Prints a Markdown table (the one in docs/benchmarks.md).
 
     python bench/free_shapes.py [--v 0.6 0.7 0.8 0.9] [--n 60 120 240]
 """

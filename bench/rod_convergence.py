@@ -3,7 +3,7 @@
     PYTHONPATH=src python bench/rod_convergence.py [--n 60 120 240] [--out DIR]
     PYTHONPATH=src python bench/rod_convergence.py --table --n 60 120 240 480 [--v 0.95]
 
-``--table`` prints only the convergence table of the README: energy and forces of a set
+``--table`` prints only the convergence table of docs/rod.md: energy and forces of a set
 of points (v from 0.6 to 0.95, ℓ up to 7, both starts) at each N, with the observed order
 and the Richardson extrapolation from the last three N.
 

@@ -32,7 +32,7 @@ u and, continued through the axis, odd about each pole (ρ odd, z even).  Two ga
     size and its spacing in log ρ falls as 1/N: the stencils keep their order there (with
     b ∝ 1/N the region would shrink as 1/N at a fixed spacing in log ρ, an O(1) relative
     error on an area ∝ N^{−2}, and the energies converge at order 2.5-3 instead of 4;
-    README, the rod's convergence).  Below N_b the grading grows as b N_b/N, so that a
+    docs/rod.md, convergence in N).  Below N_b the grading grows as b N_b/N, so that a
     coarse grid still puts a few nodes on each e-fold of ρ at a loaded pole (the thin
     tubes of v = 0.95 are resolved from N = 96 on, and a rod state at N = 24 passes the
     resolution check; with b fixed there they do not).
@@ -84,7 +84,7 @@ DEFAULT_STRENGTH = 1.0
 DEFAULT_AXIS = 0.0
 
 #: the grading b toward the axis of the gauge for poles under a point force, the same at
-#: every N ≥ 120 (README, the rod's convergence): b = π/12 puts about N b/M ≈ N/60 nodes
+#: every N ≥ 120 (docs/rod.md, convergence in N): b = π/12 puts about N b/M ≈ N/60 nodes
 #: on each e-fold of ρ below ρ ~ b/μ (M the monitor length, ≈ 15 for the rod states);
 #: energies at N = 120 within 1e-4 of their limit from v = 0.6 to 0.95, orders 3.1-4.3
 POINT_LOAD_AXIS = np.pi / 12.0
@@ -355,7 +355,7 @@ def axis_floor(n: int, exponent: float = DEFAULT_FLOOR) -> float:
     shrinks as N^{−1−p} (measured with p = 3/2: 1.3e-3, 2.6e-4, 4.9e-5 at N = 120, 240,
     480, v = 0.7, ℓ = 4.6).  p = 1 and 5/4 leave the core of the log singularity too
     coarse (rod energies at N = 120 up to 1.7e-4 from their limit, orders 2.65-3.46),
-    p = 2 makes the Jacobian too ill-conditioned for the branch tangent (README, the
+    p = 2 makes the Jacobian too ill-conditioned for the branch tangent (docs/rod.md, the
     rod's convergence)."""
     return (np.pi / n) ** exponent
 

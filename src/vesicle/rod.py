@@ -470,7 +470,7 @@ def converging_force(multiplier: float, axial: float, energy: float = math.nan) 
     point load).  The first integral, evaluated on the body, carries the truncation error
     of every neck between the pole and the body; 2 dG/dℓ converges with the energy.  At
     v = 0.95, ℓ = 7 (tubes of radius 0.014) N = 120 puts the first integral 1.1 % below
-    its limit and 2 dG/dℓ 0.08 % above it; at v ≤ 0.9 both are within 1.5e-4 (README)."""
+    its limit and 2 dG/dℓ 0.08 % above it; at v ≤ 0.9 both are within 1.5e-4 (docs/rod.md)."""
     if multiplier == 0.0:
         return 0.0
     if math.isfinite(energy):
