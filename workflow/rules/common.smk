@@ -310,7 +310,6 @@ def sweep_summaries():
 PRIORITY = {
     "impurity_fig4": 50,
     "impurity_run": 40,
-    "figure_branches": 35,  # not used by a rule: every branch job runs at "sweep"
     "drawing": 32,  # the figures (ready before the sweeps end)
     "sweep": 30,  # the branch jobs of the sweeps and what joins them into the diagrams
 }
