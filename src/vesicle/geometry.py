@@ -182,8 +182,10 @@ class Geometry:
         return self.volume / (VOLUME_SPHERE * ra**3)
 
     def energy(self, c0: float = 0.0) -> float:
-        """Bending energy (κ/2)∫(H − c0)² dA of Eq. 1 in units of 8πκ."""
-        return float(self.ops.w @ (self.rho * (self.h - c0) ** 2 * self.g)) / 8.0
+        """Bending energy (κ/2)∫(H − c0)² dA of Eq. 1 in units of 8πκ (for a batch of
+        contours, one per row, the array of their energies)."""
+        e = ((self.rho * (self.h - c0) ** 2 * self.g) @ self.ops.w) / 8.0
+        return float(e) if np.ndim(e) == 0 else e
 
     @cached_property
     def arclength(self) -> np.ndarray:

@@ -50,6 +50,7 @@ from .solvers import (
     effective_tol,
     roundoff_noise,
 )
+from .units import VOLUME_SPHERE
 
 __all__ = [
     "FilamentSystem",
@@ -661,6 +662,40 @@ class FilamentSystem:
         except CALLBACK_ERRORS:
             return math.nan
         return (vals[0] - vals[1]) / (2.0 * h)
+
+    # --- the reduced volume as a second parameter (vesicle.traced_boundaries) -------------
+    def set_volume(self, v: float) -> None:
+        """Hold the reduced volume at v: the problem (and its FastSystem's) becomes the one
+        at v, so the volume row is V/(v V_sphere) − 1, exactly the steady problem at v;
+        the cached states, Jacobians and stability results are dropped when v changes."""
+        v = float(v)
+        if self.problem.v == v:
+            return
+        self.problem = replace(self.problem, v=v)
+        self.sysm.problem = self.problem
+        self._state_cache = None
+        self._jac_cache = None
+        self._stab.clear()
+
+    @property
+    def i_volume(self) -> int:
+        """The row of the volume constraint in the whole space."""
+        return self.lay.n_local + self.lay.names.index("pressure")
+
+    def volume_derivative(self, x: np.ndarray, lam: float) -> np.ndarray:
+        """∂F/∂v of the continuation residual at (x, λ), exact: only the volume row
+        (V − v V_sphere)/(v V_sphere) depends on v, with derivative −V/(v² V_sphere)."""
+        geo = self._state(x, lam)[2]
+        d = np.zeros(self.lay.size)
+        d[self.i_volume] = -geo.volume / (self.problem.v**2 * VOLUME_SPHERE)
+        return self.qe_t @ d
+
+    def jacobian_at(self, y: np.ndarray) -> sp.csc_matrix:
+        """F_y of the whole space at any whole-space state y (also mirror-asymmetric, off
+        the sector), with the step :meth:`full_jacobian` uses; not cached."""
+        f, geo, _ = self.sysm.residual(y, y, 0.0)
+        eps = jacobian_step(self.n, float(np.min(geo.chords)))
+        return self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=eps)
 
     def solve_at(self, x: np.ndarray, lam: float, **kw) -> np.ndarray | None:
         """The state at exactly λ by Newton's method from x (None if it does not
