@@ -484,6 +484,7 @@ def rod_boundaries(
     tol: float = 1e-8,
     max_wall: float = 1800.0,
     gauge: Gauge | None = None,
+    runs: dict | None = None,
 ) -> dict:
     """The rod's boundaries at reduced volume ``v`` and N intervals (``vesicle boundaries
     rod``), located on whole branches by the continuation engine (each to
@@ -525,6 +526,10 @@ def rod_boundaries(
     stable), ``symmetric_stable_ranges``, ``stability_changes`` (symmetric and one-tube
     runs),
     ``special_points`` and the wall time.
+
+    ``runs``, if given, receives the runs the boundaries were read from:
+    ``runs["symmetric"] = (system, Branch)`` and, past a branch point,
+    ``runs["one_tube"] = (system, Branch)`` (their special points carry the states).
     """
     from . import rod
     from .gauge import POINT_LOAD
@@ -534,6 +539,8 @@ def rod_boundaries(
     sym_sys, free, sym = rod.symmetric_run(v, n, tol=tol, gauge=gauge, max_wall=max_wall)
     if sym.lam.size == 0:
         raise ArithmeticError(f"the symmetric rod branch did not start: {sym.message}")
+    if runs is not None:
+        runs["symmetric"] = (sym_sys, sym)
     ell_free = _first_zero(sym, "force")
     ell_prot = _first_zero(sym, "protrusion", rising=False)
     bps = _branch_points(sym)
@@ -573,6 +580,8 @@ def rod_boundaries(
             ell_max=min(hi, ell_bp + ROD_ONE_TUBE_REACH),
             max_wall=remaining,
         )
+        if runs is not None:
+            runs["one_tube"] = (full, one)
         changes["one_tube"] = rod_stability_changes(one)
         specials["one_tube"] = [_point_dict(q, full.reduce) for q in one.special]
         folds = [float(q.lam) for q in one.specials("fold") if q.status == "located"]

@@ -19,6 +19,9 @@ boundaries ``boundaries ring``: the phase boundaries of the ring at one reduced 
            stability changes; :mod:`vesicle.boundaries`)
 branch     ``branch ring``: the special points along one whole branch (``--out`` stores
            the branch as netCDF)
+curves     ``curves rod|ring``: the boundaries of Fig. 2b or 3c as curves in v, traced by
+           two-parameter continuation from one located point each
+           (:mod:`vesicle.traced_boundaries`; ``--out`` stores them as netCDF)
 
 Bad input prints one line naming the flag as typed (``--rod``, ``--ring``, ``--v``,
 ``--n``, ...) and its valid range, and exits with status 2.  Where the range depends on
@@ -200,6 +203,23 @@ def _check_continuation(args) -> None:
 _BRANCH_INITS = {"ring": ("prolate", "oblate"), "rod": ("symmetric", "asymmetric")}
 
 
+def _check_curves(args) -> None:
+    _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
+    _within("--v-min", args.v_min, 0.0, 1.0, lo_open=True, note=" (reduced volume)")
+    _within("--v-max", args.v_max, 0.0, 1.0, lo_open=True, note=" (reduced volume)")
+    if args.v_max <= args.v_min:
+        raise ParameterError("--v-max", args.v_max, f"must exceed --v-min = {args.v_min:g}")
+    _within(
+        "--v-start",
+        args.v_start,
+        args.v_min,
+        args.v_max,
+        note=" (the start volume lies in [--v-min, --v-max])",
+    )
+    _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
+    _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+
+
 _CHECKS = {
     "relax": _check_relax,
     "limits": _check_limits,
@@ -208,6 +228,7 @@ _CHECKS = {
     "plot": _check_plot,
     "boundaries": _check_continuation,
     "branch": _check_continuation,
+    "curves": _check_curves,
 }
 
 #: the flags a library parameter name can come from, per subcommand (several: the one
@@ -261,6 +282,15 @@ _FLAGS = {
         "tol": ("--tol",),
         "max_wall": ("--max-wall",),
         "init": ("--init",),
+    },
+    "curves": {
+        "v_min": ("--v-min",),
+        "v_max": ("--v-max",),
+        "v_start": ("--v-start",),
+        "N": ("--n",),
+        "n": ("--n",),
+        "tol": ("--tol",),
+        "max_wall": ("--max-wall",),
     },
 }
 
@@ -604,6 +634,43 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         metavar="F.nc",
         help="also write the whole branch (ring_branch_full, rod_branch_full) as netCDF",
     )
+    cv = sub.add_parser(
+        "curves",
+        help="phase boundaries as curves in v, by two-parameter continuation (ring, rod)",
+        description=(
+            "Trace the boundaries of Fig. 2b (rod, in (v, ell)) or Fig. 3c (ring, in (v, r)) "
+            "over [--v-min, --v-max]: each is started from the point the per-v location "
+            "(vesicle boundaries) finds at --v-start and followed in v by two-parameter "
+            "continuation (folds and branch points by minimally augmented systems, force "
+            "zeros and pole contact as conditions, energy crossings as two-state systems), "
+            "every v of the paper grid (0.5, 0.525, ..., 0.95) in the range solved exactly. "
+            "Prints {boundary: {v: [...], location: [...], ...}, metadata: {...}}."
+        ),
+    )
+    cv.add_argument("family", choices=("ring", "rod"), help="the filament: ring or rod")
+    cv.add_argument("--n", type=_int("--n"), default=120, help="grid intervals N (default 120)")
+    cv.add_argument("--v-min", type=_float("--v-min"), default=0.5, help="default 0.5")
+    cv.add_argument("--v-max", type=_float("--v-max"), default=0.95, help="default 0.95")
+    cv.add_argument(
+        "--v-start",
+        type=_float("--v-start"),
+        default=0.7,
+        help="reduced volume of the located start points (default 0.7)",
+    )
+    cv.add_argument(
+        "--tol",
+        type=_float("--tol"),
+        default=1e-8,
+        help="steady-state tolerance on max |v_n| (default 1e-8)",
+    )
+    cv.add_argument(
+        "--max-wall",
+        type=_float("--max-wall"),
+        default=1800.0,
+        help="wall-time budget per system in seconds (default 1800)",
+    )
+    cv.add_argument("--json", action="store_true", help="print one JSON object")
+    cv.add_argument("--out", default=None, metavar="F.nc", help="also write the curves as netCDF")
 
 
 def _relax(args) -> dict:
@@ -786,6 +853,26 @@ def _branch(args) -> dict:
     return out
 
 
+def _curves(args) -> dict:
+    from .traced_boundaries import to_json, traced_boundaries
+
+    ds = traced_boundaries(
+        args.family,
+        (args.v_min, args.v_max),
+        args.n,
+        args.tol,
+        v_start=args.v_start,
+        max_wall=args.max_wall,
+    )
+    out = to_json(ds)
+    if args.out:
+        from .io import write_netcdf
+
+        write_netcdf(ds, args.out)
+        out["metadata"]["out"] = args.out
+    return out
+
+
 def _print_rows(rows) -> None:
     for row in rows:
         print("    " + ", ".join(f"{k} {_fmt(v)}" for k, v in row.items()))
@@ -796,6 +883,13 @@ def _fmt(v) -> str:
 
 
 def _print_human(command: str, out) -> None:
+    if command == "curves":
+        for name, row in out.items():
+            if name == "metadata":
+                continue
+            pairs = ", ".join(f"({v:.4g}, {x:.8g})" for v, x in zip(row["v"], row["location"]))
+            print(f"{name} [{row['method']}]: {pairs or 'not traced'}")
+        return
     if command in ("boundaries", "branch"):
         for k, v in out.items():
             if isinstance(v, dict):
@@ -832,6 +926,7 @@ def main(argv=None) -> int:
         "info": _info,
         "boundaries": _boundaries,
         "branch": _branch,
+        "curves": _curves,
     }
     try:
         _CHECKS.get(args.command, lambda _: None)(args)

@@ -140,6 +140,9 @@ class Settings:
     locate_tol : the bound on the error in λ of every located point.
     max_locate : corrector solves allowed to locate one special point.
     store_x : keep the full x of every point in :attr:`Branch.x`.
+    chord_targets : with ``newton="chord"``, a target (or bound) is solved by chord
+        iterations on the LU of [[F_x, F_λ], [e_λ]] at the point before it (no Jacobian
+        per iteration; full Newton if they fail); off: full Newton.
     """
 
     mode: str = "arclength"
@@ -163,6 +166,7 @@ class Settings:
     locate_tol: float = 1e-8
     max_locate: int = 80
     store_x: bool = True
+    chord_targets: bool = False
 
     def __post_init__(self):
         if self.mode not in ("arclength", "natural"):
@@ -199,6 +203,9 @@ class Point:
     tests: Mapping[str, float] = field(default_factory=dict)
     #: the LU of [[F_x, F_λ], [row]] here, made on the first chord step from this point
     chord_lu: spla.SuperLU | None = field(default=None, repr=False)
+    #: the LU of [[F_x, F_λ], [e_λ]] here, made on the first chord solve at a fixed λ
+    #: from this point (``Settings.chord_targets``)
+    fixed_lu: spla.SuperLU | None = field(default=None, repr=False)
 
     @property
     def y(self) -> np.ndarray:
@@ -543,7 +550,17 @@ class _Engine:
         y_pred[-1] = lam
         row = np.zeros(a.y.size)
         row[-1] = 1.0
-        out = self.correct(y_pred, row)
+        out = None
+        if self.settings.newton == "chord" and self.settings.chord_targets:
+            if a.fixed_lu is None:
+                try:
+                    a.fixed_lu = spla.splu(bordered(a.jac, a.f_lam, row))
+                except CALLBACK_ERRORS:
+                    a.fixed_lu = None
+            if a.fixed_lu is not None:
+                out = self.correct(y_pred, row, a.fixed_lu)
+        if out is None:
+            out = self.correct(y_pred, row)
         if out is None:
             return None
         y, it = out
