@@ -300,6 +300,10 @@ class _Piece:
     meta: dict = field(default_factory=dict)
 
 
+#: how far past the ends of the v range a run goes (its last point is dropped)
+_END_MARGIN = 1e-7
+
+
 def _settings(weights: np.ndarray, v_min: float, v_max: float, grid, **kw) -> Settings:
     base = {
         "mode": "arclength",
@@ -311,9 +315,11 @@ def _settings(weights: np.ndarray, v_min: float, v_max: float, grid, **kw) -> Se
         "max_newton": MAX_NEWTON,
         "target_newton": TARGET_NEWTON,
         "max_steps": MAX_POINTS,
-        "lam_min": float(v_min),
-        "lam_max": float(v_max),
-        "targets": tuple(float(g) for g in grid if v_min < g < v_max),
+        # the ends of the range a margin out, so that a grid volume at an end is a target
+        # (solved at exactly it) like the others; points past the ends are dropped
+        "lam_min": float(v_min) - _END_MARGIN,
+        "lam_max": float(v_max) + _END_MARGIN,
+        "targets": tuple(float(g) for g in grid if v_min <= g <= v_max),
         "x_weight": weights,
         "lam_weight": 1.0,
         "detect_folds": True,
@@ -325,13 +331,15 @@ def _settings(weights: np.ndarray, v_min: float, v_max: float, grid, **kw) -> Se
     return Settings(**base)
 
 
-def _points(branch: Branch) -> list[tuple[float, np.ndarray, bool]]:
+def _points(branch: Branch, v_range=None) -> list[tuple[float, np.ndarray, bool]]:
     """(v, z, on_grid) of the regular points and the targets of a traced run, in the order
-    of the arclength."""
+    of the arclength (the points past the ends of ``v_range`` dropped)."""
     pts = [(float(s), float(v), z, False) for s, v, z in zip(branch.s, branch.lam, branch.x)]
     for q in branch.special:
         if q.kind in ("target", "bound") and q.status == "located":
             pts.append((float(q.point.s), float(q.lam), q.x, q.kind == "target"))
+    if v_range is not None:
+        pts = [p for p in pts if v_range[0] <= p[1] <= v_range[1]]
     pts.sort(key=lambda p: p[0])
     out = []
     for _, v, z, grid in pts:
@@ -344,7 +352,7 @@ def _points(branch: Branch) -> list[tuple[float, np.ndarray, bool]]:
 
 def _end_reason(branch: Branch) -> str:
     if branch.status == "bound":
-        return f"end of the range, v={branch.lam[-1]:.10g}"
+        return f"end of the range, v={branch.lam[-1]:.6g}"
     return branch.message
 
 
@@ -377,7 +385,11 @@ class _Curve:
     def weights(self) -> np.ndarray:
         return np.concatenate([f.fs.x_weight for f in self.fams] + [np.ones(1)])
 
+    v_range: tuple[float, float] | None = None
+
     def run(self, z0, v0, v_min, v_max, grid, direction, tests=None, stop_at=(), **kw):
+        if self.v_range is None:
+            self.v_range = (v_min, v_max)
         if isinstance(self.ext, MinimallyAugmented):
             # every residual of [F; g] costs a Jacobian (for g): full Newton converges in
             # fewer of them than chord iterations do (measured: 114 against 224 Jacobians
@@ -399,8 +411,8 @@ class _Curve:
     def piece(self, lower: Branch | None, upper: Branch | None, label: str) -> _Piece:
         """The points of the two runs from one start, in the order of v along the curve
         (the start once); either run may be None (a piece traced one way)."""
-        low = _points(lower)[::-1] if lower is not None else []
-        up = _points(upper) if upper is not None else []
+        low = _points(lower, self.v_range)[::-1] if lower is not None else []
+        up = _points(upper, self.v_range) if upper is not None else []
         pts = low + up[1:] if low and up else low + up
         v = np.array([p[0] for p in pts])
         loc = np.array([float(p[1][-1]) for p in pts])
@@ -619,8 +631,9 @@ def _lobe_min_node(geo: Geometry, exclude: int | None = None) -> tuple[int, floa
     return int(j), float(c2[j])
 
 
-#: pieces of the protrusion curve per direction, at most
-MAX_PIECES = 12
+#: pieces of the protrusion curve per direction, at most (at N = 120 the node of the
+#: smallest C2 moves by one node every 0.02-0.05 in v)
+MAX_PIECES = 80
 
 
 def _protrusion(fam_factory, x0, ell0, v0, v_min, v_max, grid) -> tuple[list[_Piece], dict]:
@@ -812,6 +825,8 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
 # the Dataset
 # ----------------------------------------------------------------------------------------
 def _scalars(states) -> tuple[float, float, float]:
+    if not states:
+        return math.nan, math.nan, math.nan
     fam, x = states[0]
     geo = fam.geometry(x)
     return geo.energy(fam.fs.problem.c0), fam.force(x), geo.pole_distance
@@ -999,7 +1014,63 @@ def traced_boundaries(
     t0 = time.perf_counter()
     fn = _rod_curves if family == "rod" else _ring_curves
     pieces, info = fn(v0, v_min, v_max, grid, int(n), float(tol), float(max_wall))
+    _fall_back(family, pieces, info, grid, (v_min, v_max), int(n), float(tol), float(max_wall))
     return _dataset(family, pieces, info, grid, n, tol, (v_min, v_max), time.perf_counter() - t0)
+
+
+def _designed_end(reason: str) -> bool:
+    """An end that is the boundary's own (the range, the contact's fold in v), not a
+    failure of the tracing."""
+    return reason.startswith("end of the range") or "fold in v" in reason or "joins" in reason
+
+
+def _fall_back(family, pieces, info, grid, v_range, n, tol, max_wall) -> None:
+    """Where a curve ends inside the range for a reason that is not its own (a failed
+    corrector, a shape check, the pieces of ``ell_protrusion`` used up), the grid volumes
+    past its end are located per v (the family's function of :mod:`vesicle.boundaries`)
+    and added as a piece of their own; ``fallback`` in the Dataset lists them."""
+    fn = boundaries.rod_boundaries if family == "rod" else boundaries.ring_boundaries
+    answers: dict[float, dict | None] = {}
+    for name, _ in BOUNDARIES[family]:
+        ps = pieces.get(name)
+        if not ps or "lower_cut" in info.get(name, {}):
+            continue
+        lo = min(float(p.v.min()) for p in ps if p.v.size)
+        hi = max(float(p.v.max()) for p in ps if p.v.size)
+        todo = []
+        if not _designed_end(ps[0].lower_end):
+            todo += [g for g in grid if v_range[0] <= g < lo - 1e-9]
+        if not _designed_end(ps[-1].upper_end):
+            todo += [g for g in grid if hi + 1e-9 < g <= v_range[1]]
+        if not todo:
+            continue
+        got = []
+        for g in todo:
+            if g not in answers:
+                try:
+                    answers[g] = fn(g, n, tol=tol, max_wall=max_wall)
+                except (ArithmeticError, ParameterError, ValueError) as exc:
+                    answers[g] = {"error": f"{type(exc).__name__}: {exc}"}
+            x = answers[g].get(name)
+            if x is not None:
+                got.append((g, float(x)))
+        info[name]["fallback"] = (
+            "per-v location at v = "
+            + ", ".join(f"{g:g}" for g in todo)
+            + f" (the curve ends: {ps[0].lower_end if todo[0] < lo else ps[-1].upper_end})"
+        )
+        if got:
+            v = np.array([a for a, _ in got])
+            piece = _Piece(
+                v=v,
+                location=np.array([b for _, b in got]),
+                states=[[] for _ in got],
+                on_grid=np.ones(v.size, bool),
+                lower_end="per-v location",
+                upper_end="per-v location",
+                label="per-v location (the tracing ended)",
+            )
+            pieces[name] = sorted([*ps, piece], key=lambda p: float(p.v.min()))
 
 
 def to_json(ds: xr.Dataset) -> dict:
