@@ -120,6 +120,35 @@ def test_branch_point_curve_is_a_zero_of_the_antisymmetric_growth_rate():
     assert at_end.x[-1] == pytest.approx(located[0].lam, abs=1e-6)
 
 
+def test_pitchfork_coefficient_predicts_the_one_tube_branch():
+    """At the rod's branch point (v = 0.7, N = 40) the pitchfork coefficient c of
+    ℓ − ℓ_bp = c a² has the sign of the one-tube branch's direction (the switched run of
+    vesicle.rod) and its size: a, the antisymmetric part of the run's first state (a
+    ≈ 0.01) in the units of the null vector, gives (ℓ − ℓ_bp)/a² within 1 % of c (the
+    next states, a = 0.10-0.18, within the a⁴ term: 7-15 %)."""
+    n, v0 = 40, 0.7
+    sym_sys, _, sym = rod.symmetric_run(v0, n, ell_max=4.9)
+    q = next(p for p in sym.specials("zero", "growth_antisymmetric") if p.status == "located")
+    fam = tb._VolumeFamily(
+        rod._RodSystem(sym_sys.problem, n, sym_sys.tol, sym_sys.gauge, "symmetric")
+    )
+    ext = MinimallyAugmented(fam.family, fam.block("antisymmetric"), g_tol=tb.G_TOL)
+    curve = tb._Curve(ext, [fam], [q.x.size])
+    b = curve.run(np.append(q.x, q.lam), v0, 0.69, 0.71, (0.7,), 1)
+    piece = curve.piece(None, b, "branch point")
+    piece.on_grid[:] = False
+    piece.on_grid[0] = True
+    c = tb._criticality(fam, ext, piece)[0]
+    full, one = rod.one_tube_run(sym_sys, q, amplitude=0.005, ell_max=q.lam + 0.1, stability=False)
+    _, w, _ = ext.test(piece.states[0][0][1], piece.location[0], v0)
+    phi = np.asarray(fam.fs.qy_anti @ w).ravel()
+    phi = phi / np.max(np.abs(phi))
+    y = np.asarray(full.qy @ one.x[0]).ravel()
+    a = float(phi @ y) / float(phi @ phi)
+    assert np.sign(c) == np.sign(one.lam[1] - q.lam) == 1.0  # supercritical, as per-v says
+    assert (one.lam[0] - q.lam) / a**2 == pytest.approx(c, rel=1e-2)
+
+
 @pytest.mark.parametrize(
     "argv",
     [

@@ -16,6 +16,7 @@ from vesicle.two_parameter import (
     Family,
     JacobianBlock,
     MinimallyAugmented,
+    pitchfork_coefficient,
     trace,
     trace_both,
 )
@@ -245,3 +246,20 @@ def test_crossing_of_two_families():
         assert np.max(np.abs(lam - (b.lam + b.lam**2))) < 1e-9
     (t,) = [q for q in hi.special if q.kind == "target"]
     assert t.x[-1] == pytest.approx(2.0, abs=1e-10)
+
+
+@pytest.mark.parametrize("mu", [1.0, 0.04])
+def test_pitchfork_coefficient_of_the_analytic_pitchfork(mu):
+    """On R = [a − λ − b², b(a² − μ) − b³] the branch from λ* = √μ is
+    λ − λ* = b² (1 − 2λ*)/(2λ*) + O(b⁴): c = −1/2 at μ = 1 (toward smaller λ), 3/2 at
+    μ = 0.04 (toward larger λ)."""
+    lam = math.sqrt(mu)
+    c = pitchfork_coefficient(
+        lambda y: whole_residual(y, lam, mu),
+        np.array([lam, 0.0]),
+        np.array([0.0, 1.0]),
+        np.array([0.0, 1.0]),
+        np.array([1.0, 0.0]),
+        lambda r: np.array([r[0], 0.0]),
+    )
+    assert c == pytest.approx((1 - 2 * lam) / (2 * lam), rel=1e-5)

@@ -72,10 +72,11 @@ from types import SimpleNamespace
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 import xarray as xr
 
 from . import boundaries
-from .continuation import Branch, Settings
+from .continuation import CALLBACK_ERRORS, Branch, Settings
 from .errors import ParameterError, check_choice, check_range
 from .geometry import Geometry
 from .io import provenance, var
@@ -86,6 +87,7 @@ from .two_parameter import (
     Family,
     JacobianBlock,
     MinimallyAugmented,
+    pitchfork_coefficient,
     trace,
 )
 from .units import FORCE_UNIT
@@ -338,8 +340,8 @@ def _points(branch: Branch, v_range=None) -> list[tuple[float, np.ndarray, bool]
     for q in branch.special:
         if q.kind in ("target", "bound") and q.status == "located":
             pts.append((float(q.point.s), float(q.lam), q.x, q.kind == "target"))
-    if v_range is not None:
-        pts = [p for p in pts if v_range[0] <= p[1] <= v_range[1]]
+    if v_range is not None:  # the targets are solved at their v to round-off
+        pts = [p for p in pts if v_range[0] - 1e-10 <= p[1] <= v_range[1] + 1e-10]
     pts.sort(key=lambda p: p[0])
     out = []
     for _, v, z, grid in pts:
@@ -723,6 +725,7 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
         piece, _, _ = curve.both(np.append(x0, q.lam), v0, v_min, v_max, grid, name)
         pieces[name] = [piece]
         info[name] = {"method": method, "start_location": float(q.lam)}
+        piece.meta["system"] = (fam, ext)
         return piece
 
     def fold_of(sector):
@@ -755,9 +758,12 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
             "start_location": float(q.lam),
             **meta,
         }
+    if bp is not None:
+        fam, ext = bp.meta["system"]
+        bp.meta["pitchfork"] = _criticality(fam, ext, bp)
     if kind == "supercritical":
         if bp is not None:
-            pieces["ell_energy_crossing"] = [bp]
+            pieces["ell_energy_crossing"] = [_same_type(bp, kind, info, "ell_energy_crossing")]
             info["ell_energy_crossing"] = {
                 "method": "branch point (supercritical at the start: the energies meet "
                 "there; " + str(start["energy_crossing_method"]) + ")",
@@ -771,13 +777,17 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
         )
         if q is not None:
             sector = "antisymmetric" if q.name == "growth_antisymmetric" else "symmetric"
-            traced(
+            end_piece = traced(
                 "ell_metastable_end",
                 q,
                 fold_of(sector),
                 f"rising zero of the {sector} growth rate (supercritical at the start): "
                 f"minimally augmented {sector} block",
             )
+            if bp is not None:
+                pieces["ell_metastable_end"] = [
+                    _within_type(end_piece, bp, kind, info, "ell_metastable_end")
+                ]
     elif kind == "subcritical" and "one_tube" in runs:
         full_sys, one = runs["one_tube"]
         q = _special(one, "fold", (), start["ell_metastable_end"])
@@ -821,6 +831,95 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
     return pieces, info
 
 
+def _criticality(fam: _VolumeFamily, ext: MinimallyAugmented, piece: _Piece) -> np.ndarray:
+    """c of ℓ − ℓ_bp = c a² (:func:`vesicle.two_parameter.pitchfork_coefficient`, a the
+    amplitude along the antisymmetric null vector scaled to a largest entry 1) at the
+    grid points of the branch-point curve (NaN elsewhere): c > 0 supercritical (the
+    one-tube branch toward longer rods), c < 0 subcritical."""
+    fs = fam.fs
+    out = np.full(piece.v.size, np.nan)
+    for k, (st, v, ell, grid) in enumerate(
+        zip(piece.states, piece.v, piece.location, piece.on_grid)
+    ):
+        if not grid:
+            continue
+        x = st[0][1]
+        try:
+            _, w, psi = ext.test(x, ell, v)
+            phi = np.asarray(fs.qy_anti @ w).ravel()
+            scale = float(np.max(np.abs(phi)))
+            phi = phi / scale
+            left = np.asarray(fs.qe_anti @ psi).ravel()
+            f_x, f_lam, _ = fam.jacobian(x, ell, v)
+            lu = spla.splu(sp.csc_matrix(f_x))
+            y_lam = fs.lift(-lu.solve(np.asarray(f_lam)))
+            y = fs.lift(x)
+
+            def whole(yy):
+                return fs.sysm.residual(yy, yy, 0.0)[0]
+
+            def solve_sym(r, lu=lu):
+                return fs.lift(lu.solve(np.asarray(fs.qe_t @ r).ravel()))
+
+            out[k] = pitchfork_coefficient(whole, y, phi, left, y_lam, solve_sym)
+        except CALLBACK_ERRORS:
+            continue
+    return out
+
+
+def _same_type(bp: _Piece, kind: str, info: dict, name: str) -> _Piece:
+    """The branch-point curve as the boundary ``name`` where the branch point has the
+    type it has at the start (the sign of the pitchfork coefficient there): cut at the
+    first grid volume on each side where the sign differs (past it the tracing stops and
+    the per-v location takes over)."""
+    c = bp.meta.get("pitchfork", np.full(bp.v.size, np.nan))
+    want = 1.0 if kind == "supercritical" else -1.0
+    bad = np.flatnonzero(np.isfinite(c) & (np.sign(c) != want))
+    if not bad.size:
+        return bp
+    i0 = int(np.argmin(np.abs(bp.v - float(info["start"]["v"]))))
+    lo = max([i for i in bad if i < i0], default=-1) + 1
+    hi = min([i for i in bad if i > i0], default=bp.v.size)
+    cut = _Piece(
+        v=bp.v[lo:hi],
+        location=bp.location[lo:hi],
+        states=bp.states[lo:hi],
+        on_grid=bp.on_grid[lo:hi],
+        lower_end=bp.lower_end
+        if lo == 0
+        else f"the branch point changes type near "
+        f"v={bp.v[lo - 1]:.6g} (pitchfork coefficient {c[lo - 1]:.3g})",
+        upper_end=bp.upper_end
+        if hi == bp.v.size
+        else f"the branch point changes type near "
+        f"v={bp.v[hi]:.6g} (pitchfork coefficient {c[hi]:.3g})",
+        label=bp.label,
+        meta=dict(bp.meta),
+    )
+    info.setdefault(name, {})["type_change"] = "yes"
+    return cut
+
+
+def _within_type(piece: _Piece, bp: _Piece, kind: str, info: dict, name: str) -> _Piece:
+    """``piece`` kept over the v range where the branch point has its start type."""
+    cut = _same_type(bp, kind, info, name)
+    if cut is bp:
+        return piece
+    lo, hi = float(cut.v.min()), float(cut.v.max())
+    keep = (piece.v >= lo) & (piece.v <= hi)
+    out = _Piece(
+        v=piece.v[keep],
+        location=piece.location[keep],
+        states=[st for st, k in zip(piece.states, keep) if k],
+        on_grid=piece.on_grid[keep],
+        lower_end=cut.lower_end,
+        upper_end=cut.upper_end,
+        label=piece.label,
+        meta=dict(piece.meta),
+    )
+    return out
+
+
 # ----------------------------------------------------------------------------------------
 # the Dataset
 # ----------------------------------------------------------------------------------------
@@ -849,12 +948,25 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
     for name in names:
         ps = pieces.get(name, [])
         cols = {
-            k: [] for k in ("v", "location", "energy", "force", "pole_distance", "on_grid", "piece")
+            k: []
+            for k in (
+                "v",
+                "location",
+                "energy",
+                "force",
+                "pole_distance",
+                "on_grid",
+                "piece",
+                "pitchfork",
+            )
         }
         for k, p in enumerate(ps):
-            for v, loc, st, g in zip(p.v, p.location, p.states, p.on_grid):
+            cs = p.meta.get("pitchfork", np.full(p.v.size, np.nan))
+            if name != "ell_branch_point":
+                cs = np.full(p.v.size, np.nan)
+            for v, loc, st, g, c in zip(p.v, p.location, p.states, p.on_grid, cs):
                 e, f, pd = _scalars(st)
-                for key, val in zip(cols, (v, loc, e, f, pd, g, k)):
+                for key, val in zip(cols, (v, loc, e, f, pd, g, k, c)):
                     cols[key].append(val)
         rows.append(cols)
     npt = max([len(r["v"]) for r in rows] + [1])
@@ -913,6 +1025,14 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
                 dims,
                 "1",
                 "1: solved at exactly a grid volume (a target of the continuation)",
+            ),
+            "pitchfork_coefficient": var(
+                pad("pitchfork"),
+                dims,
+                "1",
+                "c of ell - ell_bp = c a^2 on the one-tube branch (a: amplitude of the "
+                "antisymmetric null vector, largest entry 1): > 0 supercritical; at the grid "
+                "points of the branch-point curve, NaN elsewhere",
             ),
             "piece": var(
                 pad("piece", -1, np.int8),

@@ -45,6 +45,21 @@ Crossings (two states with equal scalars)
     two solutions of two families at the same (λ, μ) whose scalars (energies) are equal,
     the curve of a first-order transition.
 
+Symmetry-breaking pitchfork: which way the new branch leaves
+    At a branch point of a symmetric branch (the antisymmetric block singular: right null
+    vector φ, left ψ, both antisymmetric) the bifurcating branch is
+    y = y* + a φ + a² w₂ + ..., λ = λ* + c a² + ..., with (the Lyapunov–Schmidt
+    reduction of a Z₂-symmetric pitchfork, e.g. Kuznetsov 2004)
+
+        w₂ = −½ A_s⁻¹ B(φ, φ),
+        c = −[ψᵀ B(φ, w₂) + ⅙ ψᵀ C(φ, φ, φ)] / ψᵀ B(φ, y_λ),
+
+    B and C the second and third derivatives of F (B(φ, φ) is symmetric, so A_s, the
+    regular symmetric block, solves for w₂), y_λ the tangent of the symmetric branch.
+    c > 0: the new branch exists on the side λ > λ* (supercritical in the direction of
+    growing λ); c < 0: λ < λ*.  :func:`pitchfork_coefficient` evaluates c by central
+    differences of F along φ, w₂ and y_λ (a dozen residuals, no Jacobian).
+
 References
     W. J. F. Govaerts, *Numerical Methods for Bifurcations of Dynamical Equilibria*, SIAM
     (2000).  Yu. A. Kuznetsov, *Elements of Applied Bifurcation Theory*, 3rd ed., Springer
@@ -83,6 +98,7 @@ __all__ = [
     "JacobianBlock",
     "MinimallyAugmented",
     "join_branches",
+    "pitchfork_coefficient",
     "trace",
     "trace_both",
 ]
@@ -212,7 +228,11 @@ class MinimallyAugmented:
     block : the matrix A whose singularity the curve follows.
     borders : (b, c), each of length m; default from :meth:`refresh` at the start.
     g_tol : |g| ≤ g_tol · ‖∇_z g‖ counts as met (a first-order distance to the zero of g,
-        in the units of z); ‖∇_z g‖ is measured at each :meth:`refresh`.
+        in the units of z); ‖∇_z g‖ is measured at each :meth:`refresh`.  Where the
+        round-off of g is larger (a Jacobian by differences), ``noise_factor`` times that
+        level counts instead: it is measured at the first refresh as the spread of g over
+        ``noise_probes`` states whose entries are moved by a few units in their last place
+        (relative to ‖∇_z g‖, which does not depend on the borders' scale).
     """
 
     def __init__(
@@ -222,10 +242,15 @@ class MinimallyAugmented:
         borders: tuple[np.ndarray, np.ndarray] | None = None,
         *,
         g_tol: float = 1e-10,
+        noise_probes: int = 3,
+        noise_factor: float = 10.0,
     ):
         self.family = family
         self.block = block
         self.g_tol = float(g_tol)
+        self.noise_probes = int(noise_probes)
+        self.noise_factor = float(noise_factor)
+        self.noise = None  # round-off of g over ‖∇_z g‖, measured at the first refresh
         self.b = None if borders is None else _unit(np.asarray(borders[0], float))
         self.c = None if borders is None else _unit(np.asarray(borders[1], float))
         self.g_scale = 1.0
@@ -273,6 +298,27 @@ class MinimallyAugmented:
         self._last = None
         gx, gl, _ = self.gradient(x, lam, mu)
         self.g_scale = float(math.hypot(float(np.linalg.norm(gx)), gl)) or 1.0
+        if self.noise is None:
+            self.noise = self._noise(x, lam, mu) / self.g_scale
+
+    def _noise(self, x: np.ndarray, lam: float, mu: float) -> float:
+        """The spread of g over states moved by 4 units in the last place of each entry
+        (a fixed pseudo-random pattern)."""
+        if self.noise_probes < 2:
+            return 0.0
+        rng = np.random.default_rng(0)
+        vals = []
+        for _ in range(self.noise_probes):
+            xp = x * (1.0 + 4.0 * np.finfo(float).eps * rng.uniform(-1.0, 1.0, x.size))
+            vals.append(self.test(xp, lam, mu)[0])
+        self._last = None
+        return float(np.std(vals))
+
+    @property
+    def tolerance(self) -> float:
+        """The |g| that counts as zero (class docstring)."""
+        rel = max(self.g_tol, self.noise_factor * (self.noise or 0.0))
+        return rel * self.g_scale
 
     # --- the System callbacks ----------------------------------------------------------------
     def residual(self, z: np.ndarray, mu: float) -> np.ndarray:
@@ -289,7 +335,7 @@ class MinimallyAugmented:
         return sp.csc_matrix(sp.vstack((top, bottom))), np.append(f_mu, gm)
 
     def norm(self, big: np.ndarray) -> float:
-        g = abs(float(big[-1])) / (self.g_tol * self.g_scale)
+        g = abs(float(big[-1])) / self.tolerance
         return max(self.family.norm(big[:-1]), g)
 
     def value(self, z: np.ndarray, mu: float) -> float:
@@ -536,3 +582,53 @@ def trace_both(
     for direction in (-1, 1):
         out.append(trace(extended, z0, mu0, replace(settings, direction=direction), **kw))
     return out[0], out[1]
+
+
+def pitchfork_coefficient(
+    residual: Callable[[np.ndarray], np.ndarray],
+    y: np.ndarray,
+    phi: np.ndarray,
+    psi: np.ndarray,
+    y_lam: np.ndarray,
+    solve_symmetric: Callable[[np.ndarray], np.ndarray],
+    step: float = 1e-3,
+) -> float:
+    """c of λ − λ* = c a² on the branch that bifurcates at a symmetry-breaking branch
+    point y* (module docstring).
+
+    Parameters
+    ----------
+    residual : F(y) of the whole space at the branch point's λ (and μ).
+    y : the branch point; phi, psi : the right and left null vectors of the
+        antisymmetric block, as whole-space vectors (any scale: c is returned for the
+        amplitude a along ``phi`` as given).
+    y_lam : dy/dλ of the symmetric branch at y.
+    solve_symmetric : ``r -> u`` with A u = r for a symmetric right-hand side r
+        (u symmetric), A the Jacobian at y.
+    step : the differences move y by ``step`` times each direction.
+    """
+    h = float(step)
+
+    def d2(u):
+        return (residual(y + h * u) - 2.0 * residual(y) + residual(y - h * u)) / h**2
+
+    def mixed(u, v):
+        return (
+            residual(y + h * u + h * v)
+            - residual(y + h * u - h * v)
+            - residual(y - h * u + h * v)
+            + residual(y - h * u - h * v)
+        ) / (4.0 * h**2)
+
+    def d3(u):
+        return (
+            residual(y + 2 * h * u)
+            - 2.0 * residual(y + h * u)
+            + 2.0 * residual(y - h * u)
+            - residual(y - 2 * h * u)
+        ) / (2.0 * h**3)
+
+    w2 = -0.5 * solve_symmetric(d2(phi))
+    num = float(psi @ mixed(phi, w2)) + float(psi @ d3(phi)) / 6.0
+    den = float(psi @ mixed(phi, y_lam))
+    return -num / den
