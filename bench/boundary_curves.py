@@ -74,6 +74,12 @@ def main(argv=None) -> int:
     p.add_argument("--check-v", type=float, nargs="*", default=list(PAPER_GRID))
     p.add_argument("--serial", action="store_true", help="one process (no parallel families)")
     p.add_argument("--json", default=None, help="write everything measured to this file")
+    p.add_argument(
+        "--located",
+        default=None,
+        help="a --json file of an earlier run at the same N: its per-v answers are reused "
+        "(the per-v location is not rerun)",
+    )
     args = p.parse_args(argv)
     print(f"command: {' '.join([sys.executable, *sys.argv])}")
 
@@ -105,6 +111,15 @@ def main(argv=None) -> int:
     checks = [(f, v, args.n) for f in ("ring", "rod") for v in args.check_v]
     t1 = time.perf_counter()
     located = {}
+    if args.located:
+        with open(args.located) as fh:
+            old = json.load(fh)
+        if int(old.get("N", -1)) != args.n:
+            raise SystemExit(f"{args.located} is at N = {old.get('N')}, not {args.n}")
+        for key, (ans, err, w) in old["located"].items():
+            family, v = key.split(":")
+            located[(family, float(v))] = (ans, err, w)
+        checks = [c for c in checks if (c[0], c[1]) not in located]
     if checks:
         with ProcessPoolExecutor(max_workers=1 if args.serial else 2) as pool:
             for family, v, ans, err, w in pool.map(_locate, checks):
@@ -147,15 +162,15 @@ def main(argv=None) -> int:
             }
     kinds = {v: located[("rod", v)][0].get("branch_point_type") for v in args.check_v}
     print(f"\nrod branch point type per v (per-v location): {kinds}")
-    walls = {f"{f}:{v}": located[(f, v)][2] for f, v, _ in checks}
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(
                 {
+                    "N": args.n,
                     "traced": traced,
                     "agreement": report,
                     "wall_time": wall,
-                    "located_wall_time": walls,
+                    "located": {f"{f}:{v}": list(a) for (f, v), a in located.items()},
                 },
                 fh,
                 default=str,

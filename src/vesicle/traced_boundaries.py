@@ -130,12 +130,15 @@ V_START = 0.7
 
 #: largest step of the tracing in its arclength sqrt(dv² + dλ² + mean node displacement²)
 #: (chord iterations), and of a minimally augmented system (full Newton)
-STEP_MAX = 0.1
+STEP_MAX = 0.3
 STEP_MAX_AUGMENTED = 0.2
 STEP_MIN = 1e-6
-#: the tracing's corrector: chord iterations, the step control's target
-TARGET_NEWTON = 5
-MAX_NEWTON = 10
+#: the tracing's corrector: chord iterations, the step control's target (the residual of
+#: a condition or a crossing is cheap, its Jacobian is not: many chord iterations per
+#: point; ell_free at N = 120: 56 points with STEP_MAX 0.3 and target 8, 110 with 0.1
+#: and 5)
+TARGET_NEWTON = 6
+MAX_NEWTON = 12
 #: steps between border updates of a minimally augmented system
 REFRESH_EVERY = 4
 #: points per direction, at most
@@ -321,7 +324,9 @@ def _settings(weights: np.ndarray, v_min: float, v_max: float, grid, **kw) -> Se
         # (solved at exactly it) like the others; points past the ends are dropped
         "lam_min": float(v_min) - _END_MARGIN,
         "lam_max": float(v_max) + _END_MARGIN,
-        "targets": tuple(float(g) for g in grid if v_min <= g <= v_max),
+        "targets": tuple(
+            sorted({float(v_min), float(v_max), *(float(g) for g in grid if v_min <= g <= v_max)})
+        ),
         "x_weight": weights,
         "lam_weight": 1.0,
         "detect_folds": True,
@@ -333,13 +338,15 @@ def _settings(weights: np.ndarray, v_min: float, v_max: float, grid, **kw) -> Se
     return Settings(**base)
 
 
-def _points(branch: Branch, v_range=None) -> list[tuple[float, np.ndarray, bool]]:
+def _points(branch: Branch, v_range=None, grid=()) -> list[tuple[float, np.ndarray, bool]]:
     """(v, z, on_grid) of the regular points and the targets of a traced run, in the order
-    of the arclength (the points past the ends of ``v_range`` dropped)."""
+    of the arclength (the points past the ends of ``v_range`` dropped; ``on_grid``: a
+    target at a volume of ``grid``)."""
     pts = [(float(s), float(v), z, False) for s, v, z in zip(branch.s, branch.lam, branch.x)]
     for q in branch.special:
         if q.kind in ("target", "bound") and q.status == "located":
-            pts.append((float(q.point.s), float(q.lam), q.x, q.kind == "target"))
+            hit = q.kind == "target" and any(abs(q.lam - g) < 1e-10 for g in grid)
+            pts.append((float(q.point.s), float(q.lam), q.x, hit))
     if v_range is not None:  # the targets are solved at their v to round-off
         pts = [p for p in pts if v_range[0] - 1e-10 <= p[1] <= v_range[1] + 1e-10]
     pts.sort(key=lambda p: p[0])
@@ -388,10 +395,12 @@ class _Curve:
         return np.concatenate([f.fs.x_weight for f in self.fams] + [np.ones(1)])
 
     v_range: tuple[float, float] | None = None
+    grid: tuple = ()
 
     def run(self, z0, v0, v_min, v_max, grid, direction, tests=None, stop_at=(), **kw):
         if self.v_range is None:
             self.v_range = (v_min, v_max)
+            self.grid = tuple(grid)
         if isinstance(self.ext, MinimallyAugmented):
             # every residual of [F; g] costs a Jacobian (for g): full Newton converges in
             # fewer of them than chord iterations do (measured: 114 against 224 Jacobians
@@ -413,8 +422,8 @@ class _Curve:
     def piece(self, lower: Branch | None, upper: Branch | None, label: str) -> _Piece:
         """The points of the two runs from one start, in the order of v along the curve
         (the start once); either run may be None (a piece traced one way)."""
-        low = _points(lower, self.v_range)[::-1] if lower is not None else []
-        up = _points(upper, self.v_range) if upper is not None else []
+        low = _points(lower, self.v_range, self.grid)[::-1] if lower is not None else []
+        up = _points(upper, self.v_range, self.grid) if upper is not None else []
         pts = low + up[1:] if low and up else low + up
         v = np.array([p[0] for p in pts])
         loc = np.array([float(p[1][-1]) for p in pts])
@@ -513,26 +522,28 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
     if v_min < vc < v0:
         t1 = time.perf_counter()
         ds_c = _ring_start(vc, "oblate", n, tol, max_wall, "lower")
-        at = boundaries.ring_boundaries(vc, n, tol=tol, branches={"prolate": pro, "oblate": ds_c})
+        at = boundaries.branch_report(vc, "oblate", n, tol=tol, ds=ds_c)
         info["start_contact"] = {"v": vc, "wall_time": time.perf_counter() - t1}
-        if str(at["oblate_end_reason"]).startswith("pole contact"):
+        if at["lower_fold"] is None and str(at["lower_end_reason"]).startswith("pole contact"):
             fam = family()
             x_c = _ring_state(fam, ds_c, 0)
             r_end = float(ds_c["r"].values[0])
             ext = Conditioned(fam.family, fam.contact_condition())
             curve = _Curve(ext, [fam], [x_c.size], contact=True)
             z_c = np.append(x_c, r_end)
+            t2 = time.perf_counter()
             lower = curve.run(z_c, vc, v_min, v_max, grid, -1)
             upper = curve.run(z_c, vc, v_min, v_max, grid, 1, stop_at=("fold",))
             if lower.lam.size and upper.lam.size:
                 contact = curve.piece(lower, upper, "pole contact")
+                contact.meta["wall_time"] = time.perf_counter() - t2
                 if upper.status == "stopped":
                     v_cut = float(upper.lam[-1])
                     contact.upper_end = (
                         f"fold in v at v={v_cut:.10g}: above it the poles of the oblate's "
                         "first pass do not touch (the end is its fold)"
                     )
-                info["oblate_end"] = {"contact_start_location": float(at["oblate_end"])}
+                info["oblate_end"] = {"contact_start_location": float(at["lower_end"])}
     low_oblate = v_min if v_cut is None else max(v_min, v_cut)
     cut_note = (
         {}
@@ -642,6 +653,7 @@ def _protrusion(fam_factory, x0, ell0, v0, v_min, v_max, grid) -> tuple[list[_Pi
     """The zero of the protrusion measure traced per piece of one node (module
     docstring): each direction from the start, a new piece where another node's C2 turns
     negative."""
+    t0 = time.perf_counter()
     runs = {}
     nodes_used = []
     for direction in (-1, 1):
@@ -650,7 +662,6 @@ def _protrusion(fam_factory, x0, ell0, v0, v_min, v_max, grid) -> tuple[list[_Pi
         z, v = np.append(x0, ell0), v0
         out = []
         for _ in range(MAX_PIECES):
-            fam = fam_factory()
             ext = Conditioned(fam.family, fam.curvature_condition(node))
 
             def others(p, fam=fam, node=node):
@@ -681,6 +692,8 @@ def _protrusion(fam_factory, x0, ell0, v0, v_min, v_max, grid) -> tuple[list[_Pi
         if first:  # the start is already the last point of the lower side
             p = _drop_first(p)
         pieces.append(p)
+    if pieces:
+        pieces[0].meta["wall_time"] = time.perf_counter() - t0
     return pieces, {"nodes": sorted(set(nodes_used))}
 
 
@@ -760,7 +773,9 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
         }
     if bp is not None:
         fam, ext = bp.meta["system"]
+        t1 = time.perf_counter()
         bp.meta["pitchfork"] = _criticality(fam, ext, bp)
+        bp.meta["wall_time"] += time.perf_counter() - t1
     if kind == "supercritical":
         if bp is not None:
             pieces["ell_energy_crossing"] = [_same_type(bp, kind, info, "ell_energy_crossing")]
@@ -1098,7 +1113,9 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
             v_max=float(v_range[1]),
             v_start=v0,
             grid=[float(g) for g in grid],
-            start_wall_time=float(info["start"]["wall_time"]),
+            start_wall_time=float(
+                info["start"]["wall_time"] + info.get("start_contact", {}).get("wall_time", 0.0)
+            ),
             wall_time_total=float(wall),
             **extra,
         )
