@@ -103,7 +103,7 @@ def test_branch_point_curve_is_a_zero_of_the_antisymmetric_growth_rate():
     fam = tb._VolumeFamily(
         rod._RodSystem(sym_sys.problem, n, sym_sys.tol, sym_sys.gauge, "symmetric")
     )
-    ext = MinimallyAugmented(fam.family, fam.block("antisymmetric"), g_tol=tb.G_TOL)
+    ext = MinimallyAugmented(fam.family, fam.block("antisymmetric"), g_tol=tb.G_TOL, scale="branch")
     curve = tb._Curve(ext, [fam], [q.x.size])
     b = curve.run(np.append(q.x, q.lam), 0.7, 0.6, 0.72, (0.71,), 1)
     assert b.status == "bound"
@@ -132,7 +132,7 @@ def test_pitchfork_coefficient_predicts_the_one_tube_branch():
     fam = tb._VolumeFamily(
         rod._RodSystem(sym_sys.problem, n, sym_sys.tol, sym_sys.gauge, "symmetric")
     )
-    ext = MinimallyAugmented(fam.family, fam.block("antisymmetric"), g_tol=tb.G_TOL)
+    ext = MinimallyAugmented(fam.family, fam.block("antisymmetric"), g_tol=tb.G_TOL, scale="branch")
     curve = tb._Curve(ext, [fam], [q.x.size])
     b = curve.run(np.append(q.x, q.lam), v0, 0.69, 0.71, (0.7,), 1)
     piece = curve.piece(None, b, "branch point")

@@ -160,7 +160,8 @@ def whole_jac(y, mu):
     return sp.csc_matrix([[1.0, -2 * b], [2 * a * b, a**2 - mu - 3 * b**2]])
 
 
-def test_branch_point_curve_from_the_antisymmetric_block():
+@pytest.mark.parametrize("scale", ["gradient", "branch"])
+def test_branch_point_curve_from_the_antisymmetric_block(scale):
     """On the symmetric sector (x = a) the block Lᵀ J(P x) R with L = R = e_b is singular
     at λ = √μ; the traced curve is that, and g's gradient comes from the directional
     difference of J along the antisymmetric direction (off the sector)."""
@@ -178,7 +179,7 @@ def test_branch_point_curve_from_the_antisymmetric_block():
         right=q,
         parameter_derivative=lambda y, lam, mu, u: (np.zeros(2), np.array([0.0, -u[1]])),
     )
-    ext = MinimallyAugmented(fam, block, g_tol=1e-12)
+    ext = MinimallyAugmented(fam, block, g_tol=1e-12, scale=scale)
     lo, hi = trace_both(
         ext, np.array([1.3, 1.25]), 1.5, settings(lam_min=0.5, lam_max=2.5, targets=(2.0,))
     )

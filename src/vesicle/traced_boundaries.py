@@ -742,7 +742,12 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
         return piece
 
     def fold_of(sector):
-        return lambda fam: MinimallyAugmented(fam.family, fam.block(sector), g_tol=G_TOL)
+        # an antisymmetric block is crossed transversally by the symmetric branch (F_x
+        # regular): its tolerance is a bound on the error in ℓ; a fold's a distance
+        scale = "branch" if sector == "antisymmetric" else "gradient"
+        return lambda fam: MinimallyAugmented(
+            fam.family, fam.block(sector), g_tol=G_TOL, scale=scale
+        )
 
     q = _special(sym, "zero", ("force",), start["ell_free"])
     if q is not None:

@@ -227,8 +227,12 @@ class MinimallyAugmented:
     family : F and its derivatives.
     block : the matrix A whose singularity the curve follows.
     borders : (b, c), each of length m; default from :meth:`refresh` at the start.
-    g_tol : |g| ≤ g_tol · ‖∇_z g‖ counts as met (a first-order distance to the zero of g,
-        in the units of z); ‖∇_z g‖ is measured at each :meth:`refresh`.  Where the
+    g_tol : |g| ≤ g_tol · s counts as met, s measured at each :meth:`refresh`: with
+        ``scale="gradient"`` s = ‖∇_z g‖ (g_tol a first-order distance to the zero set of
+        g in the units of z: for a fold, where λ is quadratic along the branch), with
+        ``scale="branch"`` s = |dg/dλ| along the branch of F at fixed μ, the tangent
+        x_λ = −F_x⁻¹ F_λ (g_tol a bound on the error in λ: for a block whose singularity
+        the branch crosses transversally, F_x regular).  Where the
         round-off of g is larger (a Jacobian by differences), ``noise_factor`` times that
         level counts instead: it is measured at the first refresh as the spread of g over
         ``noise_probes`` states whose entries are moved by a few units in their last place
@@ -242,9 +246,13 @@ class MinimallyAugmented:
         borders: tuple[np.ndarray, np.ndarray] | None = None,
         *,
         g_tol: float = 1e-10,
+        scale: str = "gradient",
         noise_probes: int = 3,
         noise_factor: float = 10.0,
     ):
+        if scale not in ("gradient", "branch"):
+            raise ValueError(f"scale must be 'gradient' or 'branch', not {scale!r}")
+        self.scale = scale
         self.family = family
         self.block = block
         self.g_tol = float(g_tol)
@@ -297,7 +305,12 @@ class MinimallyAugmented:
         self.b, self.c = _unit(psi), _unit(w)
         self._last = None
         gx, gl, _ = self.gradient(x, lam, mu)
-        self.g_scale = float(math.hypot(float(np.linalg.norm(gx)), gl)) or 1.0
+        if self.scale == "branch":
+            f_x, f_lam, _ = self.family.jacobian(x, lam, mu)
+            x_lam = -spla.splu(sp.csc_matrix(f_x)).solve(np.asarray(f_lam, dtype=float))
+            self.g_scale = abs(float(gx @ x_lam) + gl) or 1.0
+        else:
+            self.g_scale = float(math.hypot(float(np.linalg.norm(gx)), gl)) or 1.0
         if self.noise is None:
             self.noise = self._noise(x, lam, mu) / self.g_scale
 
