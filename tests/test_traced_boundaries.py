@@ -138,7 +138,7 @@ def test_pitchfork_coefficient_predicts_the_one_tube_branch():
     piece = curve.piece(None, b, "branch point")
     piece.on_grid[:] = False
     piece.on_grid[0] = True
-    c = tb._criticality(fam, ext, piece)[0]
+    c = tb._criticality(fam, ext, piece)[0][0]
     full, one = rod.one_tube_run(sym_sys, q, amplitude=0.005, ell_max=q.lam + 0.1, stability=False)
     _, w, _ = ext.test(piece.states[0][0][1], piece.location[0], v0)
     phi = np.asarray(fam.fs.qy_anti @ w).ravel()

@@ -76,7 +76,7 @@ import scipy.sparse.linalg as spla
 import xarray as xr
 
 from . import boundaries
-from .continuation import CALLBACK_ERRORS, Branch, Settings
+from .continuation import CALLBACK_ERRORS, Branch, Settings, continue_branch
 from .errors import ParameterError, check_choice, check_range
 from .geometry import Geometry
 from .io import provenance, var
@@ -212,6 +212,11 @@ class _VolumeFamily:
             left=left,
             right=right,
             parameter_derivative=self.parameter_derivative,
+            # the antisymmetric block's g is nearly flat along the metastable end (its
+            # round-off 3e-6 in ℓ at N = 120): with the forward difference of J along
+            # the null vector the corrector failed at 3 of its 8 grid volumes below
+            # v = 0.7, with the central one at 1
+            central=sector == "antisymmetric",
         )
 
     # --- scalars of a state -------------------------------------------------------------
@@ -373,6 +378,10 @@ class _Curve:
         self.fams = list(fams)
         self.sizes = list(sizes)
         self.contact = contact
+        self.v_range: tuple[float, float] | None = None  # set by the first run
+        self.grid: tuple = ()
+        self.kw: dict = {}  # the corrector's options of the last run
+        self.targets: tuple = ()
 
     def split(self, z: np.ndarray) -> list[np.ndarray]:
         out, i = [], 0
@@ -394,9 +403,6 @@ class _Curve:
     def weights(self) -> np.ndarray:
         return np.concatenate([f.fs.x_weight for f in self.fams] + [np.ones(1)])
 
-    v_range: tuple[float, float] | None = None
-    grid: tuple = ()
-
     def run(self, z0, v0, v_min, v_max, grid, direction, tests=None, stop_at=(), **kw):
         if self.v_range is None:
             self.v_range = (v_min, v_max)
@@ -409,7 +415,9 @@ class _Curve:
         st = _settings(
             self.weights(), v_min, v_max, grid, direction=direction, stop_at=tuple(stop_at), **kw
         )
-        return trace(
+        self.kw = {k: kw[k] for k in ("newton", "max_newton") if k in kw}
+        self.targets = st.targets
+        out = trace(
             self.ext,
             z0,
             v0,
@@ -418,6 +426,25 @@ class _Curve:
             tests=tests,
             check=self.check,
         )
+        if out.lam.size:
+            self.snap(out)
+        return out
+
+    def snap(self, branch: Branch) -> None:
+        """A target the engine could not solve at exactly its v (its corrector from the
+        interpolation between two points failed; the engine then locates it along the
+        arclength, to within 1e-7 or so in v) is solved at exactly that v here, from the
+        located state."""
+        for q in branch.special:
+            if q.kind != "target" or q.status != "located":
+                continue
+            g = min(self.targets, key=lambda t: abs(t - q.lam), default=None)
+            if g is None or abs(g - q.lam) < 1e-12 or abs(g - q.lam) > 1e-4:
+                continue
+            st = _settings(self.weights(), *self.v_range, (), max_steps=0, **self.kw)
+            b = continue_branch(self.ext.system, q.x, g, st)
+            if b.lam.size:
+                q.point.x, q.point.lam = b.x[0], float(b.lam[0])
 
     def piece(self, lower: Branch | None, upper: Branch | None, label: str) -> _Piece:
         """The points of the two runs from one start, in the order of v along the curve
@@ -779,7 +806,7 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
     if bp is not None:
         fam, ext = bp.meta["system"]
         t1 = time.perf_counter()
-        bp.meta["pitchfork"] = _criticality(fam, ext, bp)
+        bp.meta["pitchfork"], bp.meta["pitchfork_error"] = _criticality(fam, ext, bp)
         bp.meta["wall_time"] += time.perf_counter() - t1
     if kind == "supercritical":
         if bp is not None:
@@ -855,9 +882,11 @@ def _criticality(fam: _VolumeFamily, ext: MinimallyAugmented, piece: _Piece) -> 
     """c of ℓ − ℓ_bp = c a² (:func:`vesicle.two_parameter.pitchfork_coefficient`, a the
     amplitude along the antisymmetric null vector scaled to a largest entry 1) at the
     grid points of the branch-point curve (NaN elsewhere): c > 0 supercritical (the
-    one-tube branch toward longer rods), c < 0 subcritical."""
+    one-tube branch toward longer rods), c < 0 subcritical; and its error, from the
+    same differences with twice the step."""
     fs = fam.fs
     out = np.full(piece.v.size, np.nan)
+    err = np.full(piece.v.size, np.nan)
     for k, (st, v, ell, grid) in enumerate(
         zip(piece.states, piece.v, piece.location, piece.on_grid)
     ):
@@ -881,10 +910,13 @@ def _criticality(fam: _VolumeFamily, ext: MinimallyAugmented, piece: _Piece) -> 
             def solve_sym(r, lu=lu):
                 return fs.lift(lu.solve(np.asarray(fs.qe_t @ r).ravel()))
 
-            out[k] = pitchfork_coefficient(whole, y, phi, left, y_lam, solve_sym)
+            c1 = pitchfork_coefficient(whole, y, phi, left, y_lam, solve_sym, step=1e-3)
+            c2 = pitchfork_coefficient(whole, y, phi, left, y_lam, solve_sym, step=2e-3)
+            out[k] = c1
+            err[k] = abs(c2 - c1) / 3.0 + 1e-12 * abs(c1)  # the h² term of the differences
         except CALLBACK_ERRORS:
             continue
-    return out
+    return out, err
 
 
 def _same_type(bp: _Piece, kind: str, info: dict, name: str) -> _Piece:
@@ -893,8 +925,11 @@ def _same_type(bp: _Piece, kind: str, info: dict, name: str) -> _Piece:
     first grid volume on each side where the sign differs (past it the tracing stops and
     the per-v location takes over)."""
     c = bp.meta.get("pitchfork", np.full(bp.v.size, np.nan))
+    err = bp.meta.get("pitchfork_error", np.zeros(bp.v.size))
     want = 1.0 if kind == "supercritical" else -1.0
-    bad = np.flatnonzero(np.isfinite(c) & (np.sign(c) != want))
+    # the other type only where c has the other sign by more than three times its error
+    # (|c| below that: a nearly degenerate pitchfork, undecided; reported, not cut)
+    bad = np.flatnonzero(np.isfinite(c) & (want * c < -3.0 * err))
     if not bad.size:
         return bp
     i0 = int(np.argmin(np.abs(bp.v - float(info["start"]["v"]))))
@@ -978,15 +1013,16 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
                 "on_grid",
                 "piece",
                 "pitchfork",
+                "pitchfork_error",
             )
         }
         for k, p in enumerate(ps):
-            cs = p.meta.get("pitchfork", np.full(p.v.size, np.nan))
-            if name != "ell_branch_point":
-                cs = np.full(p.v.size, np.nan)
-            for v, loc, st, g, c in zip(p.v, p.location, p.states, p.on_grid, cs):
+            nan = np.full(p.v.size, np.nan)
+            cs = p.meta.get("pitchfork", nan) if name == "ell_branch_point" else nan
+            es = p.meta.get("pitchfork_error", nan) if name == "ell_branch_point" else nan
+            for v, loc, st, g, c, ce in zip(p.v, p.location, p.states, p.on_grid, cs, es):
                 e, f, pd = _scalars(st)
-                for key, val in zip(cols, (v, loc, e, f, pd, g, k, c)):
+                for key, val in zip(cols, (v, loc, e, f, pd, g, k, c, ce)):
                     cols[key].append(val)
         rows.append(cols)
     npt = max([len(r["v"]) for r in rows] + [1])
@@ -1053,6 +1089,12 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
                 "c of ell - ell_bp = c a^2 on the one-tube branch (a: amplitude of the "
                 "antisymmetric null vector, largest entry 1): > 0 supercritical; at the grid "
                 "points of the branch-point curve, NaN elsewhere",
+            ),
+            "pitchfork_error": var(
+                pad("pitchfork_error"),
+                dims,
+                "1",
+                "error of pitchfork_coefficient (its differences with twice the step)",
             ),
             "piece": var(
                 pad("piece", -1, np.int8),

@@ -138,6 +138,8 @@ class JacobianBlock:
         J u in the two parameters; None: mixed central differences of ``residual``.
     residual : ``residual(Y, lam, mu)``, the whole residual (for the default above).
     step : the directional difference of J moves Y by ``step`` in its largest entry.
+    central : central (two Jacobians) instead of forward (one more) directional
+        differences.
     param_step : step of the mixed differences in λ and μ (relative to max(1, |λ|)).
     """
 
@@ -148,6 +150,7 @@ class JacobianBlock:
     parameter_derivative: Callable | None = None
     residual: Callable[[np.ndarray, float, float], np.ndarray] | None = None
     step: float = 1e-6
+    central: bool = False
     param_step: float = 1e-5
 
     def whole(self, x: np.ndarray) -> np.ndarray:
@@ -185,9 +188,13 @@ class JacobianBlock:
         if size == 0.0:
             raise ArithmeticError("zero right vector of the block")
         eps = self.step * max(1.0, float(np.max(np.abs(y)))) / size
-        j0 = sp.csc_matrix(self.jacobian(y, lam, mu))
         j1 = sp.csc_matrix(self.jacobian(y + eps * u, lam, mu))
-        grad_y = np.asarray((j1 - j0).T @ l_vec).ravel() / eps
+        if self.central:
+            j0 = sp.csc_matrix(self.jacobian(y - eps * u, lam, mu))
+            grad_y = np.asarray((j1 - j0).T @ l_vec).ravel() / (2.0 * eps)
+        else:
+            j0 = sp.csc_matrix(self.jacobian(y, lam, mu))
+            grad_y = np.asarray((j1 - j0).T @ l_vec).ravel() / eps
         grad_x = grad_y if self.lift is None else np.asarray(self.lift.T @ grad_y).ravel()
         if self.parameter_derivative is not None:
             d_lam, d_mu = self.parameter_derivative(y, lam, mu, u)
@@ -234,9 +241,9 @@ class MinimallyAugmented:
         x_λ = −F_x⁻¹ F_λ (g_tol a bound on the error in λ: for a block whose singularity
         the branch crosses transversally, F_x regular).  Where the
         round-off of g is larger (a Jacobian by differences), ``noise_factor`` times that
-        level counts instead: it is measured at the first refresh as the spread of g over
+        level counts instead: it is measured at every refresh as the spread of g over
         ``noise_probes`` states whose entries are moved by a few units in their last place
-        (relative to ‖∇_z g‖, which does not depend on the borders' scale).
+        (relative to s; it changes along a curve with the slope of g).
     """
 
     def __init__(
@@ -258,7 +265,7 @@ class MinimallyAugmented:
         self.g_tol = float(g_tol)
         self.noise_probes = int(noise_probes)
         self.noise_factor = float(noise_factor)
-        self.noise = None  # round-off of g over ‖∇_z g‖, measured at the first refresh
+        self.noise = None  # round-off of g over its scale, measured at each refresh
         self.b = None if borders is None else _unit(np.asarray(borders[0], float))
         self.c = None if borders is None else _unit(np.asarray(borders[1], float))
         self.g_scale = 1.0
@@ -311,8 +318,7 @@ class MinimallyAugmented:
             self.g_scale = abs(float(gx @ x_lam) + gl) or 1.0
         else:
             self.g_scale = float(math.hypot(float(np.linalg.norm(gx)), gl)) or 1.0
-        if self.noise is None:
-            self.noise = self._noise(x, lam, mu) / self.g_scale
+        self.noise = self._noise(x, lam, mu) / self.g_scale
 
     def _noise(self, x: np.ndarray, lam: float, mu: float) -> float:
         """The spread of g over states moved by 4 units in the last place of each entry
