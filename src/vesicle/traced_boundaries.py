@@ -197,7 +197,7 @@ class _VolumeFamily:
         d[i] = -ju[i] / v
         return np.zeros(y.size), d
 
-    def block(self, sector: str) -> JacobianBlock:
+    def block(self, sector: str, central: bool = False) -> JacobianBlock:
         """The block of the whole Jacobian at the symmetric state whose singularity a curve
         follows: the system's own sector (a fold) or the antisymmetric one (a
         symmetry-breaking branch point)."""
@@ -212,11 +212,7 @@ class _VolumeFamily:
             left=left,
             right=right,
             parameter_derivative=self.parameter_derivative,
-            # the antisymmetric block's g is nearly flat along the metastable end (its
-            # round-off 3e-6 in ℓ at N = 120): with the forward difference of J along
-            # the null vector the corrector failed at 3 of its 8 grid volumes below
-            # v = 0.7, with the central one at 1
-            central=sector == "antisymmetric",
+            central=central,
         )
 
     # --- scalars of a state -------------------------------------------------------------
@@ -671,6 +667,10 @@ def _lobe_min_node(geo: Geometry, exclude: int | None = None) -> tuple[int, floa
     return int(j), float(c2[j])
 
 
+#: the switches between the protrusion curve's pieces are located to this in v (a grid
+#: volume within it of a switch would be solved on the other piece: a kink, no error)
+SWITCH_TOL = 1e-8
+
 #: pieces of the protrusion curve per direction, at most (at N = 120 the node of the
 #: smallest C2 moves by one node every 0.02-0.05 in v)
 MAX_PIECES = 80
@@ -698,7 +698,15 @@ def _protrusion(fam_factory, x0, ell0, v0, v_min, v_max, grid) -> tuple[list[_Pi
 
             curve = _Curve(ext, [fam], [x0.size])
             b = curve.run(
-                z, v, v_min, v_max, grid, direction, tests={"others": others}, stop_at=("others",)
+                z,
+                v,
+                v_min,
+                v_max,
+                grid,
+                direction,
+                tests={"others": others},
+                stop_at=("others",),
+                locate_tol=SWITCH_TOL,
             )
             if b.lam.size == 0:
                 break
@@ -768,12 +776,12 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
         piece.meta["system"] = (fam, ext)
         return piece
 
-    def fold_of(sector):
+    def fold_of(sector, central=False):
         # an antisymmetric block is crossed transversally by the symmetric branch (F_x
         # regular): its tolerance is a bound on the error in ℓ; a fold's a distance
         scale = "branch" if sector == "antisymmetric" else "gradient"
         return lambda fam: MinimallyAugmented(
-            fam.family, fam.block(sector), g_tol=G_TOL, scale=scale
+            fam.family, fam.block(sector, central), g_tol=G_TOL, scale=scale
         )
 
     q = _special(sym, "zero", ("force",), start["ell_free"])
@@ -824,10 +832,14 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
         )
         if q is not None:
             sector = "antisymmetric" if q.name == "growth_antisymmetric" else "symmetric"
+            # g is nearly flat along the metastable end (its round-off 3e-6 in ℓ at
+            # N = 120): with the forward difference of J along the null vector the
+            # corrector failed at 3 of its 8 grid volumes below v = 0.7, with the
+            # central one (two Jacobians) at 1
             end_piece = traced(
                 "ell_metastable_end",
                 q,
-                fold_of(sector),
+                fold_of(sector, central=True),
                 f"rising zero of the {sector} growth rate (supercritical at the start): "
                 f"minimally augmented {sector} block",
             )
@@ -928,8 +940,12 @@ def _same_type(bp: _Piece, kind: str, info: dict, name: str) -> _Piece:
     err = bp.meta.get("pitchfork_error", np.zeros(bp.v.size))
     want = 1.0 if kind == "supercritical" else -1.0
     # the other type only where c has the other sign by more than three times its error
-    # (|c| below that: a nearly degenerate pitchfork, undecided; reported, not cut)
-    bad = np.flatnonzero(np.isfinite(c) & (want * c < -3.0 * err))
+    # and by more than 1e-3 of its largest size on the curve (below that the pitchfork is
+    # degenerate to within what the per-v functions resolve: at N = 120 c falls from 3.1
+    # at v = 0.7 to -4e-4 at v = 0.95, where vesicle.boundaries finds the one-tube branch
+    # supercritical at its amplitude 0.02; reported in pitchfork_coefficient, not cut)
+    size = float(np.nanmax(np.abs(c))) if np.any(np.isfinite(c)) else 0.0
+    bad = np.flatnonzero(np.isfinite(c) & (want * c < -np.maximum(3.0 * err, 1e-3 * size)))
     if not bad.size:
         return bp
     i0 = int(np.argmin(np.abs(bp.v - float(info["start"]["v"]))))
@@ -1269,6 +1285,9 @@ def to_json(ds: xr.Dataset) -> dict:
             "on_grid": [int(a) for a in ds["on_grid"].values[i, :k]],
             "piece": [int(a) for a in ds["piece"].values[i, :k]],
         }
+        c = ds["pitchfork_coefficient"].values[i, :k]
+        if np.any(np.isfinite(c)):
+            row["pitchfork_coefficient"] = [float(a) if math.isfinite(a) else None for a in c]
         for key in ("method", "pieces", "lower_end_reason", "upper_end_reason", "fallback"):
             row[key] = str(ds[key].values[i])
         for key in ("start_v", "start_location", "start_traced", "lower_end_v", "upper_end_v"):
