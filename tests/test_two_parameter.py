@@ -80,11 +80,15 @@ def settings(**kw):
 # ----------------------------------------------------------------------------------------
 # fold curves
 # ----------------------------------------------------------------------------------------
-def test_fold_curve_of_the_cusp_is_exact():
+@pytest.mark.parametrize("central", [False, True])
+def test_fold_curve_of_the_cusp_is_exact(central):
     """The traced fold curve is λ = 2 (μ/3)^(3/2) at every point and at the targets, the
-    parameter derivatives by mixed differences of the residual (no exact J_μ given)."""
+    parameter derivatives by mixed differences of the residual (no exact J_μ given), g's
+    gradient by forward or central directional differences of J."""
     fam = cusp_family()
-    block = JacobianBlock(jacobian=lambda y, lam, mu: cusp_jac(y, mu), residual=cusp_residual)
+    block = JacobianBlock(
+        jacobian=lambda y, lam, mu: cusp_jac(y, mu), residual=cusp_residual, central=central
+    )
     ext = MinimallyAugmented(fam, block, g_tol=1e-12)
     targets = (1.25, 1.75)
     lo, hi = trace_both(

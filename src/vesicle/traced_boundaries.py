@@ -131,7 +131,7 @@ V_START = 0.7
 #: largest step of the tracing in its arclength sqrt(dv² + dλ² + mean node displacement²)
 #: (chord iterations), and of a minimally augmented system (full Newton)
 STEP_MAX = 0.3
-STEP_MAX_AUGMENTED = 0.2
+STEP_MAX_AUGMENTED = 0.4
 STEP_MIN = 1e-6
 #: the tracing's corrector: chord iterations, the step control's target (the residual of
 #: a condition or a crossing is cheap, its Jacobian is not: many chord iterations per
@@ -139,6 +139,7 @@ STEP_MIN = 1e-6
 #: and 5)
 TARGET_NEWTON = 6
 MAX_NEWTON = 12
+TARGET_NEWTON_AUGMENTED = 5
 #: steps between border updates of a minimally augmented system
 REFRESH_EVERY = 4
 #: points per direction, at most
@@ -407,7 +408,12 @@ class _Curve:
             # every residual of [F; g] costs a Jacobian (for g): full Newton converges in
             # fewer of them than chord iterations do (measured: 114 against 224 Jacobians
             # for one side of the prolate fold curve, N = 48)
-            kw = {"newton": "full", "target_newton": 3, "ds_max": STEP_MAX_AUGMENTED, **kw}
+            kw = {
+                "newton": "full",
+                "target_newton": TARGET_NEWTON_AUGMENTED,
+                "ds_max": STEP_MAX_AUGMENTED,
+                **kw,
+            }
         st = _settings(
             self.weights(), v_min, v_max, grid, direction=direction, stop_at=tuple(stop_at), **kw
         )
@@ -832,14 +838,10 @@ def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
         )
         if q is not None:
             sector = "antisymmetric" if q.name == "growth_antisymmetric" else "symmetric"
-            # g is nearly flat along the metastable end (its round-off 3e-6 in ℓ at
-            # N = 120): with the forward difference of J along the null vector the
-            # corrector failed at 3 of its 8 grid volumes below v = 0.7, with the
-            # central one (two Jacobians) at 1
             end_piece = traced(
                 "ell_metastable_end",
                 q,
-                fold_of(sector, central=True),
+                fold_of(sector),
                 f"rising zero of the {sector} growth rate (supercritical at the start): "
                 f"minimally augmented {sector} block",
             )
