@@ -697,10 +697,14 @@ def _protrusion(fam_factory, x0, ell0, v0, v_min, v_max, grid) -> tuple[list[_Pi
         for _ in range(MAX_PIECES):
             ext = Conditioned(fam.family, fam.curvature_condition(node))
 
-            def others(p, fam=fam, node=node):
-                return _lobe_min_node(fam.geometry(p.x[:-1]), exclude=node)[1] + 10 * (
-                    CURVATURE_TOL
-                )
+            # the node the last piece ended on has C2 = 0 to the switch's tolerance at the
+            # start of this one: the test is shifted by twice its size there (and by ten
+            # times C2's tolerance), so that it does not stop the piece at once
+            at_start = _lobe_min_node(fam.geometry(z[:-1]), exclude=node)[1]
+            shift = 10 * CURVATURE_TOL + 2 * max(0.0, -at_start)
+
+            def others(p, fam=fam, node=node, shift=shift):
+                return _lobe_min_node(fam.geometry(p.x[:-1]), exclude=node)[1] + shift
 
             curve = _Curve(ext, [fam], [x0.size])
             b = curve.run(
