@@ -34,9 +34,11 @@ def _trace(args):
     from vesicle.traced_boundaries import to_json, traced_boundaries
 
     t0 = time.perf_counter()
+    c0 = time.process_time()
     ds = traced_boundaries(family, (v_min, v_max), n)
     out = to_json(ds)
     out["metadata"]["bench_wall_time"] = time.perf_counter() - t0
+    out["metadata"]["bench_cpu_time"] = time.process_time() - c0
     out["metadata"]["curve_wall_time"] = {
         str(b): float(w) for b, w in zip(ds["boundary"].values, ds["wall_time"].values)
     }
@@ -98,8 +100,8 @@ def main(argv=None) -> int:
     for family, out in traced.items():
         meta = out["metadata"]
         print(
-            f"  {family}: {meta['bench_wall_time']:.1f} s (per-v start "
-            f"{meta['start_wall_time']:.1f} s)"
+            f"  {family}: {meta['bench_wall_time']:.1f} s wall, {meta['bench_cpu_time']:.1f} s "
+            f"CPU of its process (per-v start {meta['start_wall_time']:.1f} s wall)"
         )
         for name, w in meta["curve_wall_time"].items():
             row = out[name]
