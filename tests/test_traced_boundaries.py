@@ -64,6 +64,26 @@ def test_ring_json_and_dataset_contract(ring_curves):
     json.dumps(out)
 
 
+def test_oblate_end_by_pole_contact_below_v_cut():
+    """Below v_cut (the fold in v of the oblate's contact curve z_N = z_0) the oblate's
+    first pass ends by pole contact: the per-v location at v = 0.65 has no oblate fold and
+    no r_c, and its contact end is the traced one to 1e-6; the traced oblate fold and
+    r_c start at v_cut (a range whose lower end lies above the contact start v = 0.6)."""
+    ds = tb.traced_boundaries("ring", (0.62, 0.75), N, v_start=0.7, grid=(0.65,))
+    v_cut = float(ds["lower_end_v"].sel(boundary="oblate_fold"))
+    assert 0.65 < v_cut < 0.7
+    assert float(ds["lower_end_v"].sel(boundary="r_c")) == pytest.approx(v_cut, abs=1e-12)
+    assert float(ds["lower_end_v"].sel(boundary="oblate_end")) == pytest.approx(0.62)
+    branches = {
+        "prolate": tb._ring_start(0.65, "prolate", N, 1e-8, 600.0, "upper"),
+        "oblate": tb._ring_start(0.65, "oblate", N, 1e-8, 600.0, "lower"),
+    }
+    per_v = boundaries.ring_boundaries(0.65, N, branches=branches)
+    assert per_v["oblate_fold"] is None and per_v["r_c"] is None
+    assert str(per_v["oblate_end_reason"]).startswith("pole contact")
+    assert _on_grid(ds, "oblate_end")[0.65] == pytest.approx(per_v["oblate_end"], abs=1e-6)
+
+
 def test_fold_curve_is_singular_along_it():
     """Along a traced prolate fold curve, g with fresh random borders vanishes (against its
     size a step off the fold along the branch) and so does the smallest singular value of

@@ -453,7 +453,8 @@ class _Curve:
         (the start once); either run may be None (a piece traced one way)."""
         low = _points(lower, self.v_range, self.grid)[::-1] if lower is not None else []
         up = _points(upper, self.v_range, self.grid) if upper is not None else []
-        pts = low + up[1:] if low and up else low + up
+        same = low and up and low[-1][0] == up[0][0] and np.array_equal(low[-1][1], up[0][1])
+        pts = low + (up[1:] if same else up)
         v = np.array([p[0] for p in pts])
         loc = np.array([float(p[1][-1]) for p in pts])
         states = [list(zip(self.fams, self.split(p[1]))) for p in pts]
@@ -462,8 +463,8 @@ class _Curve:
             location=loc,
             states=states,
             on_grid=np.array([p[2] for p in pts]),
-            lower_end="" if lower is None else _end_reason(lower),
-            upper_end="" if upper is None else _end_reason(upper),
+            lower_end="traced one way only" if lower is None else _end_reason(lower),
+            upper_end="traced one way only" if upper is None else _end_reason(upper),
             label=label,
         )
 
@@ -540,6 +541,8 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
     info: dict[str, dict] = {"start": {"v": v0, "wall_time": t_start, "per_v": start}}
 
     def record(name, piece, method, started_from, **extra):
+        if "lower_cut" in extra:
+            piece.lower_end = extra["lower_cut"]
         pieces.setdefault(name, []).append(piece)
         info.setdefault(name, {}).update(method=method, start_location=started_from, **extra)
 
@@ -548,7 +551,7 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
     # above it the first pass reaches the oblate's fold)
     v_cut, contact = None, None
     vc = V_CONTACT_START
-    if v_min < vc < v0:
+    if vc < v0:  # (below v_min too: v_cut may lie inside the range all the same)
         t1 = time.perf_counter()
         ds_c = _ring_start(vc, "oblate", n, tol, max_wall, "lower")
         at = boundaries.branch_report(vc, "oblate", n, tol=tol, ds=ds_c)
@@ -559,11 +562,14 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
             r_end = float(ds_c["r"].values[0])
             ext = Conditioned(fam.family, fam.contact_condition())
             curve = _Curve(ext, [fam], [x_c.size], contact=True)
+            curve.v_range, curve.grid = (v_min, v_max), tuple(grid)  # the points kept
             z_c = np.append(x_c, r_end)
             t2 = time.perf_counter()
-            lower = curve.run(z_c, vc, v_min, v_max, grid, -1)
-            upper = curve.run(z_c, vc, v_min, v_max, grid, 1, stop_at=("fold",))
-            if lower.lam.size and upper.lam.size:
+            lo_c = min(v_min, vc)
+            at_ends = (v_min, *grid)  # v_min a target also when the start lies below it
+            lower = curve.run(z_c, vc, lo_c, v_max, at_ends, -1) if vc > v_min else None
+            upper = curve.run(z_c, vc, lo_c, v_max, at_ends, 1, stop_at=("fold",))
+            if upper.lam.size and (lower is None or lower.lam.size):
                 contact = curve.piece(lower, upper, "pole contact")
                 contact.meta["wall_time"] = time.perf_counter() - t2
                 if upper.status == "stopped":
@@ -573,6 +579,8 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
                         "first pass do not touch (the end is its fold)"
                     )
                 info["oblate_end"] = {"contact_start_location": float(at["lower_end"])}
+    if v_cut is not None and v_cut <= v_min:
+        contact = None  # the contact cuts the first pass only below the range
     low_oblate = v_min if v_cut is None else max(v_min, v_cut)
     cut_note = (
         {}
