@@ -3,7 +3,8 @@
 Subcommands
 -----------
 relax      relax one vesicle (free, with a rod or with a ring) and print or store the result
-limits     geometric limits at a reduced volume: ring radii and the capped cylinder
+limits     geometric limits at a reduced volume: ring radii, the longest rod, the capped
+           cylinder
 stability  linear stability of the sphere with curvature-coupled impurities (Eqs. 24-26)
 impurity   simulate curvature-coupled impurities from a noisy sphere (Sec. 5)
 plot       draw a stored shape: a ``relax --out`` file, one point of a phase dataset
@@ -23,14 +24,16 @@ curves     ``curves rod|ring``: the boundaries of Fig. 2b or 3c as curves in v, 
            two-parameter continuation from one located point each
            (:mod:`vesicle.traced_boundaries`; ``--out`` stores them as netCDF)
 
-Bad input prints one line naming the flag as typed (``--rod``, ``--ring``, ``--v``,
-``--n``, ...) and its valid range, and exits with status 2.  Where the range depends on
-another flag the line gives it for that value: the ring radius at ``--v V`` must lie
-between r_min(V) and r_max(V), the radii of the two-spherical-caps limit
-(:func:`vesicle.limits.ring_limits`).  The flags are checked here before any computation;
-a :class:`~vesicle.errors.ParameterError` the library raises later is reported under the
-flag its parameter came from.  This module only parses, checks and calls: the drawing
-and the summaries are in :mod:`vesicle.viewer`.
+The computations run with one BLAS/OpenMP thread unless ``VESICLE_THREADS`` says otherwise
+(:mod:`vesicle.threads`).  Bad input prints one line naming the flag as typed (``--rod``,
+``--ring``, ``--v``, ``--n``, ...) and its valid range, and exits with status 2.  Where the
+range depends on another flag the line gives it for that value: the ring radius at
+``--v V`` must lie between r_min(V) and r_max(V), the radii of the two-spherical-caps limit
+(:func:`vesicle.limits.ring_limits`), and a rod at ``--v 1`` must not be longer than 2, the
+pole distance of the unit sphere (:func:`vesicle.limits.rod_feasibility`).  The flags are
+checked here before any computation; a :class:`~vesicle.errors.ParameterError` the library
+raises later is reported under the flag its parameter came from.  This module only parses,
+checks and calls: the drawing and the summaries are in :mod:`vesicle.viewer`.
 """
 
 from __future__ import annotations
@@ -43,7 +46,9 @@ import sys
 import numpy as np
 
 from .errors import ParameterError
+from .families import FAMILIES, FILAMENTS
 from .io import jsonable
+from .threads import limits
 
 
 def _float(name):
@@ -142,6 +147,18 @@ def _check_ring(args) -> None:
         )
 
 
+def _check_rod(args) -> None:
+    """The rod length against the geometric limit at the given --v (longer than 2 at
+    v = 1; :func:`vesicle.limits.rod_feasibility`)."""
+    from .limits import rod_feasibility, rod_length_max
+
+    reason = rod_feasibility(args.v, args.rod)
+    if reason:
+        raise ParameterError(
+            "--rod", args.rod, f"must be <= {rod_length_max(args.v):g} at --v {args.v:g}: {reason}"
+        )
+
+
 def _check_relax(args) -> None:
     if args.v is not None:
         _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
@@ -153,6 +170,8 @@ def _check_relax(args) -> None:
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
     _within("--rod", args.rod, 0.0, _ROD_MAX, lo_open=True, note=" (rod length ell, in R0)")
+    if args.rod is not None and args.v is not None:
+        _check_rod(args)
     if args.ring is not None:
         _check_ring(args)
 
@@ -186,7 +205,18 @@ def _check_plot(args) -> None:
 
 
 def _check_continuation(args) -> None:
+    pressure = getattr(args, "pressure", None)
+    if pressure is not None:
+        if args.family != "rod":
+            raise ParameterError(
+                "--pressure", pressure, "only with rod (the ring is solved at fixed volume)"
+            )
+        if args.v is not None:
+            raise ParameterError("--pressure", pressure, "give either --v or --pressure")
+    elif args.v is None:
+        raise ParameterError("--v", None, "a reduced volume in (0, 1] (or --pressure for rod)")
     _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
+    _within("--c0", args.c0, -_C0_MAX, _C0_MAX)
     _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
@@ -200,7 +230,7 @@ def _check_continuation(args) -> None:
 
 
 #: the branches ``vesicle branch FAMILY --init`` accepts (the first is the default)
-_BRANCH_INITS = {"ring": ("prolate", "oblate"), "rod": ("symmetric", "asymmetric")}
+_BRANCH_INITS = {name: FAMILIES[name].inits for name in FILAMENTS}
 
 
 def _check_curves(args) -> None:
@@ -270,6 +300,7 @@ _FLAGS = {
     "plot": {k: (f"--{k}",) for k in ("v", "ell", "r", "init", "time", "out")},
     "boundaries": {
         "v": ("--v",),
+        "pressure": ("--pressure",),
         "N": ("--n",),
         "n": ("--n",),
         "tol": ("--tol",),
@@ -277,6 +308,7 @@ _FLAGS = {
     },
     "branch": {
         "v": ("--v",),
+        "c0": ("--c0",),
         "N": ("--n",),
         "n": ("--n",),
         "tol": ("--tol",),
@@ -436,7 +468,8 @@ def build_parser() -> argparse.ArgumentParser:
         "limits",
         help="geometric limits at a reduced volume",
         description=(
-            "Ring radii allowed by area and volume (two spherical caps, Sec. 4) and the "
+            "Ring radii allowed by area and volume (two spherical caps, Sec. 4), the longest "
+            "rod a vesicle can hold (2 at V = 1, no limit below: rod_ell_max) and the "
             "length of the cylinder with hemispherical caps (Sec. 3) at reduced volume V."
         ),
     )
@@ -578,9 +611,15 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
     common = {
         "--v": {
             "type": _float("--v"),
-            "required": True,
+            "default": None,
             "metavar": "V",
-            "help": "reduced volume in (0, 1]",
+            "help": "reduced volume in (0, 1] (required but with boundaries rod --pressure)",
+        },
+        "--c0": {
+            "type": _float("--c0"),
+            "default": 0.0,
+            "metavar": "C0",
+            "help": "spontaneous curvature C0 R0 (default 0)",
         },
         "--n": {"type": _int("--n"), "default": 120, "help": "grid intervals, even (default 120)"},
         "--tol": {
@@ -618,10 +657,18 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         ),
     )
     for cmd in (bd, br):
-        cmd.add_argument("family", choices=("ring", "rod"), help="the filament: ring or rod")
+        cmd.add_argument("family", choices=FILAMENTS, help="the filament: rod or ring")
         for flag, kw in common.items():
             cmd.add_argument(flag, **kw)
         cmd.add_argument("--json", action="store_true", help="print one JSON object")
+    bd.add_argument(
+        "--pressure",
+        type=_float("--pressure"),
+        default=None,
+        metavar="P",
+        help="rod only, instead of --v: fixed area and pressure p = P R0^3/kappa (Fig. 1: "
+        "-80); prints ell_force_max, force_max and the stability changes",
+    )
     br.add_argument(
         "--init",
         default=None,
@@ -632,7 +679,7 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         "--out",
         default=None,
         metavar="F.nc",
-        help="also write the whole branch (ring_branch_full, rod_branch_full) as netCDF",
+        help="also write the branch file (every state of the branch, its special points) as netCDF",
     )
     cv = sub.add_parser(
         "curves",
@@ -752,14 +799,17 @@ def _relax(args) -> dict:
 
 
 def _limits(args) -> dict:
-    from .limits import capped_cylinder_ell, ring_limits
+    from .limits import capped_cylinder_ell, ring_limits, rod_length_max
 
     r_min, r_max = ring_limits(args.v)
+    ell_max = rod_length_max(args.v)
     return {
         "v": args.v,
         "ring_r_min": r_min,
         "ring_r_max": r_max,
         "capped_cylinder_ell": capped_cylinder_ell(args.v),
+        # the longest rod the vesicle can hold (null in JSON: no limit below v = 1)
+        "rod_ell_max": ell_max,
     }
 
 
@@ -829,22 +879,18 @@ def _info(args) -> str:
 def _boundaries(args) -> dict:
     from .boundaries import ring_boundaries, rod_boundaries
 
-    family = rod_boundaries if args.family == "rod" else ring_boundaries
-    return family(args.v, args.n, tol=args.tol, max_wall=args.max_wall)
+    kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
+    if args.family == "rod":
+        return rod_boundaries(args.v, args.n, pressure=args.pressure, **kw)
+    return ring_boundaries(args.v, args.n, **kw)
 
 
 def _branch(args) -> dict:
+    from .boundaries import branch_report, rod_branch_report
+
     init = args.init or _BRANCH_INITS[args.family][0]
-    if args.family == "rod":
-        from .boundaries import rod_branch_report
-
-        out, ds = rod_branch_report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
-    else:
-        from .boundaries import branch_report
-        from .ring import ring_branch_full
-
-        ds = ring_branch_full(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall)
-        out = branch_report(args.v, init, args.n, ds=ds)
+    report = rod_branch_report if args.family == "rod" else branch_report
+    out, ds = report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall, c0=args.c0)
     if args.out:
         from .io import write_netcdf
 
@@ -930,7 +976,8 @@ def main(argv=None) -> int:
     }
     try:
         _CHECKS.get(args.command, lambda _: None)(args)
-        out = handlers[args.command](args)
+        with limits():
+            out = handlers[args.command](args)
     except ParameterError as exc:
         message = _message(args.command, args, exc)
         print(f"vesicle {args.command}: error: {message}", file=sys.stderr)

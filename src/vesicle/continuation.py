@@ -15,7 +15,8 @@ Pseudo-arclength continuation (Keller 1977; Allgower & Georg 1990, Ch. 2 and 10)
         F(x, λ) = 0,    ⟨t_a, y − y_a⟩_W = h,
 
     whose Jacobian is F_x bordered by the column F_λ and the row W t_a.  That (n+1)² matrix
-    is factorised by :func:`scipy.sparse.linalg.splu` (stable through folds, where F_x
+    is factorised by :func:`scipy.sparse.linalg.splu` after scaling its rows and columns
+    (:class:`ScaledLU`; stable through folds, where F_x
     itself is singular).  At the converged point the same bordered matrix, with the
     previous tangent as border, gives the new tangent from one solve with right-hand side
     e_{n+1} (so that ⟨t, t_a⟩_W > 0: the orientation is kept), and, from its LU, the sign
@@ -202,10 +203,10 @@ class Point:
     s: float
     tests: Mapping[str, float] = field(default_factory=dict)
     #: the LU of [[F_x, F_λ], [row]] here, made on the first chord step from this point
-    chord_lu: spla.SuperLU | None = field(default=None, repr=False)
+    chord_lu: ScaledLU | None = field(default=None, repr=False)
     #: the LU of [[F_x, F_λ], [e_λ]] here, made on the first chord solve at a fixed λ
     #: from this point (``Settings.chord_targets``)
-    fixed_lu: spla.SuperLU | None = field(default=None, repr=False)
+    fixed_lu: ScaledLU | None = field(default=None, repr=False)
 
     @property
     def y(self) -> np.ndarray:
@@ -289,6 +290,8 @@ class Branch:
     lam, s, tangent_lam, newton, orientation : λ, arclength from the start, dλ/ds, corrector
         iterations and the orientation sign (±1) of each point.
     x : (points, n) array of the solutions, or None without ``Settings.store_x``.
+    tangent : (points, n + 1) array of the unit tangents dy/dσ at the points (with ``x``),
+        or None.
     reduced : arrays of the named scalars returned by the ``reduce`` callback.
     tests : arrays of the test-function values.
     special : the special points in the order met.
@@ -310,6 +313,7 @@ class Branch:
     message: str
     rejected: int
     last: Point | None
+    tangent: np.ndarray | None = None
 
     def specials(self, kind: str, name: str | None = None) -> list[SpecialPoint]:
         """The special points of one kind (and test-function name)."""
@@ -347,13 +351,64 @@ def bordered(a: sp.spmatrix, col: np.ndarray, row: np.ndarray) -> sp.csc_matrix:
     """The (m+1)² matrix [[A, col], [rowᵀ]] for an (m, m) A and a row of length m+1, as
     CSC (zero entries of the border are not stored)."""
     m = a.shape[0]
-    coo = sp.coo_matrix(a)
+    coo = a.tocoo() if sp.issparse(a) else sp.coo_matrix(a)
     ic = np.flatnonzero(col)
     ir = np.flatnonzero(row)
     rows = np.concatenate((coo.row, ic, np.full(ir.size, m)))
     cols = np.concatenate((coo.col, np.full(ic.size, m), ir))
     vals = np.concatenate((coo.data, col[ic], row[ir]))
     return sp.csc_matrix((vals, (rows, cols)), shape=(m + 1, m + 1))
+
+
+class ScaledLU:
+    """The sparse LU of A with its rows and then its columns scaled to a largest entry of
+    about 1 (by powers of 2, which round nothing): M = D_r A D_c is factorised by
+    :func:`scipy.sparse.linalg.splu`, and A x = b is solved as x = D_c M⁻¹ D_r b (Aᵀ x = b
+    as x = D_r M⁻ᵀ D_c b).  The Jacobians of the vesicle's equations hold rows of sizes from
+    1 (the constraints) to 1/Δs⁴ (the bending rows at the shortest chords): unscaled their
+    condition number reaches 1e16 at N = 120, and the tangent of a branch and every
+    quantity taken along it change by parts in 1e4 when the state moves by 1e-12; scaled,
+    by parts in 1e8.  det A has the sign of det M (the scales are positive).  The scales
+    are applied to the stored entries of the CSC matrix (no sparse products)."""
+
+    def __init__(self, a: sp.spmatrix):
+        a = a if sp.isspmatrix_csc(a) else sp.csc_matrix(a)
+        a.sum_duplicates()
+        n_rows, n_cols = a.shape
+        cols = np.repeat(np.arange(n_cols), np.diff(a.indptr))
+        mag = np.abs(a.data)
+        row_max = np.zeros(n_rows)
+        np.maximum.at(row_max, a.indices, mag)
+        self.dr = _power_of_two_inverse(row_max)
+        data = a.data * self.dr[a.indices]
+        col_max = np.zeros(n_cols)
+        np.maximum.at(col_max, cols, np.abs(data))
+        self.dc = _power_of_two_inverse(col_max)
+        data *= self.dc[cols]
+        self.lu = spla.splu(sp.csc_matrix((data, a.indices, a.indptr), shape=a.shape))
+
+    def solve(self, b: np.ndarray, trans: str = "N") -> np.ndarray:
+        if trans == "N":
+            return self.dc * self.lu.solve(self.dr * b)
+        return self.dr * self.lu.solve(self.dc * b, trans=trans)
+
+    @property
+    def sign(self) -> int:
+        """The sign of det A."""
+        return det_sign(self.lu)
+
+
+def _power_of_two_inverse(x: np.ndarray) -> np.ndarray:
+    """2^−round(log2 x) for x > 0 (1 where x is 0): a scale that makes x about 1."""
+    out = np.ones_like(x)
+    pos = x > 0
+    out[pos] = np.exp2(-np.round(np.log2(x[pos])))
+    return out
+
+
+def factorised(a: sp.spmatrix) -> ScaledLU:
+    """:class:`ScaledLU` of A (raises as ``splu`` does for a singular matrix)."""
+    return ScaledLU(a)
 
 
 def _parity(perm: np.ndarray) -> int:
@@ -414,7 +469,7 @@ def null_vector(jac: sp.spmatrix, basis=None, left_basis=None, seed: int = 0) ->
     rhs = np.zeros(m + 1)
     rhs[-1] = 1.0
     for _ in range(2):
-        lu = spla.splu(bordered(a, b, np.append(c, 0.0)))
+        lu = factorised(bordered(a, b, np.append(c, 0.0)))
         v = lu.solve(rhs)[:m]
         w = lu.solve(rhs, trans="T")[:m]
         c = v / np.linalg.norm(v)
@@ -447,7 +502,7 @@ class _Engine:
     def inner(self, a: np.ndarray, b: np.ndarray) -> float:
         return float(np.sum(self.weights(a.size - 1) * a * b))
 
-    def correct(self, y_pred: np.ndarray, row: np.ndarray, lu: spla.SuperLU | None = None):
+    def correct(self, y_pred: np.ndarray, row: np.ndarray, lu: ScaledLU | None = None):
         """Newton on F(y) = 0, rowᵀ(y − y_pred) = 0 from y_pred; with ``lu`` (a
         factorised bordered matrix with this row) the chord iteration on it.
 
@@ -473,7 +528,7 @@ class _Engine:
                     return None
                 if not chord:
                     f_x, f_lam = sysm.linearise(y[:n], y[n])
-                    lu = spla.splu(bordered(f_x, f_lam, row))
+                    lu = factorised(bordered(f_x, f_lam, row))
                 y = y - lu.solve(np.append(f, row @ (y - y_pred)))
         except CALLBACK_ERRORS:
             return None
@@ -491,7 +546,7 @@ class _Engine:
             else:
                 border = np.zeros(n + 1)
                 border[n] = np.sign(prev_tangent[n]) or self.settings.direction
-            lu = spla.splu(bordered(f_x, f_lam, border))
+            lu = factorised(bordered(f_x, f_lam, border))
         except CALLBACK_ERRORS:
             return None
         rhs = np.zeros(n + 1)
@@ -511,7 +566,7 @@ class _Engine:
             row=row,
             jac=f_x,
             f_lam=f_lam,
-            orientation=det_sign(lu),
+            orientation=lu.sign,
             newton=newton,
             s=s,
         )
@@ -532,12 +587,36 @@ class _Engine:
         y, it = out
         return self.point(y, it, a.s + h, a.tangent)
 
+    def step_between(self, a: Point, b: Point, sigma: float) -> Point | None:
+        """The corrected point at σ from ``a`` on the run from a to b (0 < σ < b.s − a.s):
+        predicted by the cubic Hermite interpolant of the two points and their tangents
+        (error O(h⁴), against O(σ²) along a's tangent alone, so the corrector converges
+        in one or two iterations), moved along a's tangent onto the hyperplane of
+        :meth:`step`'s corrector at σ and corrected there: the same point as
+        :meth:`step`, from a better start.  None on failure."""
+        h = b.s - a.s
+        t = sigma / h
+        y_pred = (
+            (2 * t**3 - 3 * t**2 + 1) * a.y
+            + (t**3 - 2 * t**2 + t) * h * a.tangent
+            + (-2 * t**3 + 3 * t**2) * b.y
+            + (t**3 - t**2) * h * b.tangent
+        )
+        # on a's hyperplane at σ exactly (⟨row, tangent⟩ = 1), as the iterates of
+        # :meth:`step`: the location's bracket is in that parameter
+        y_pred += (sigma - a.row @ (y_pred - a.y)) * a.tangent
+        out = self.correct(y_pred, a.row)
+        if out is None:
+            return self.step(a, sigma)
+        y, it = out
+        return self.point(y, it, a.s + sigma, a.tangent)
+
     @staticmethod
-    def chord_lu(a: Point) -> spla.SuperLU | None:
+    def chord_lu(a: Point) -> ScaledLU | None:
         """The LU of the bordered matrix at ``a`` (cached on it), None if singular."""
         if a.chord_lu is None:
             try:
-                a.chord_lu = spla.splu(bordered(a.jac, a.f_lam, a.row))
+                a.chord_lu = factorised(bordered(a.jac, a.f_lam, a.row))
             except CALLBACK_ERRORS:
                 return None
         return a.chord_lu
@@ -554,7 +633,7 @@ class _Engine:
         if self.settings.newton == "chord" and self.settings.chord_targets:
             if a.fixed_lu is None:
                 try:
-                    a.fixed_lu = spla.splu(bordered(a.jac, a.f_lam, row))
+                    a.fixed_lu = factorised(bordered(a.jac, a.f_lam, row))
                 except CALLBACK_ERRORS:
                     a.fixed_lu = None
             if a.fixed_lu is not None:
@@ -570,7 +649,8 @@ class _Engine:
         """The zero of ``value`` between a and b (values of opposite signs there).
 
         Illinois iteration on σ ∈ (0, h) (bisection if not ``smooth``), each iterate the
-        corrector at fixed σ from a.  Returns (point, status)."""
+        corrector at fixed σ from a, predicted by :meth:`step_between`.  Returns (point,
+        status)."""
         st = self.settings
         h = b.s - a.s
         v_a, v_b = value(a), value(b)
@@ -589,7 +669,7 @@ class _Engine:
                 sigma = min(max(sigma, lo[0] + 1e-3 * width), hi[0] - 1e-3 * width)
             else:
                 sigma = 0.5 * (lo[0] + hi[0])
-            p = self.step(a, sigma)
+            p = self.step_between(a, b, sigma)
             if p is None:
                 break
             v = value(p)
@@ -731,6 +811,7 @@ class _Record:
         self.size = 0
         self.columns: dict[str, list] = {k: [] for k in self._FIELDS}
         self.xs: list[np.ndarray] = []
+        self.ts: list[np.ndarray] = []
         self.reduced: dict[str, list[float]] = {}
         self.tests: dict[str, list[float]] = {}
 
@@ -742,6 +823,7 @@ class _Record:
             self.tests.setdefault(k, []).append(v)
         if self.store_x:
             self.xs.append(p.x)
+            self.ts.append(p.tangent)
         if self.reduce is not None:
             for k, v in self.reduce(p.x, p.lam).items():
                 self.reduced.setdefault(k, []).append(v)
@@ -751,6 +833,7 @@ class _Record:
         return Branch(
             **cols,
             x=np.array(self.xs) if self.store_x else None,
+            tangent=np.array(self.ts) if self.store_x else None,
             reduced={k: np.asarray(v) for k, v in self.reduced.items()},
             tests={k: np.asarray(v) for k, v in self.tests.items()},
             special=special,
