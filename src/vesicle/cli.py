@@ -42,6 +42,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -248,6 +249,11 @@ def _check_curves(args) -> None:
     )
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+    for v in args.grid or ():
+        _within("--grid", v, 0.0, 1.0, lo_open=True, note=" (reduced volumes)")
+    for path in args.branches or ():
+        if not Path(path).is_file():
+            raise ParameterError("--branches", path, "must be an existing branch file (netCDF)")
 
 
 _CHECKS = {
@@ -323,6 +329,8 @@ _FLAGS = {
         "n": ("--n",),
         "tol": ("--tol",),
         "max_wall": ("--max-wall",),
+        "branches": ("--branches",),
+        "grid": ("--grid",),
     },
 }
 
@@ -686,11 +694,13 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         help="phase boundaries as curves in v, by two-parameter continuation (ring, rod)",
         description=(
             "Trace the boundaries of Fig. 2b (rod, in (v, ell)) or Fig. 3c (ring, in (v, r)) "
-            "over [--v-min, --v-max]: each is started from the point the per-v location "
-            "(vesicle boundaries) finds at --v-start and followed in v by two-parameter "
+            "over [--v-min, --v-max]: each is started from its special point in the family's "
+            "branch file at --v-start (the point vesicle boundaries reports there; the file "
+            "from --branches, or computed) and followed in v by two-parameter "
             "continuation (folds and branch points by minimally augmented systems, force "
             "zeros and pole contact as conditions, energy crossings as two-state systems), "
-            "every v of the paper grid (0.5, 0.525, ..., 0.95) in the range solved exactly. "
+            "every v of --grid (default the paper grid 0.5, 0.525, ..., 0.95) in the range "
+            "solved exactly. "
             "Prints {boundary: {v: [...], location: [...], ...}, metadata: {...}}."
         ),
     )
@@ -715,6 +725,23 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         type=_float("--max-wall"),
         default=1800.0,
         help="wall-time budget per system in seconds (default 1800)",
+    )
+    cv.add_argument(
+        "--grid",
+        type=_float("--grid"),
+        nargs="+",
+        default=None,
+        metavar="V",
+        help="reduced volumes at which the curves are solved exactly (default the paper grid)",
+    )
+    cv.add_argument(
+        "--branches",
+        nargs="+",
+        default=None,
+        metavar="F.nc",
+        help="branch files of the family at --n and --tol to start from (and to fall back on), "
+        "e.g. the workflow's results/branches/<family>/N<n>/v~<v>.nc; a v not given is "
+        "computed",
     )
     cv.add_argument("--json", action="store_true", help="print one JSON object")
     cv.add_argument("--out", default=None, metavar="F.nc", help="also write the curves as netCDF")
@@ -900,7 +927,7 @@ def _branch(args) -> dict:
 
 
 def _curves(args) -> dict:
-    from .traced_boundaries import to_json, traced_boundaries
+    from .traced_boundaries import read_branch_files, to_json, traced_boundaries
 
     ds = traced_boundaries(
         args.family,
@@ -909,6 +936,8 @@ def _curves(args) -> dict:
         args.tol,
         v_start=args.v_start,
         max_wall=args.max_wall,
+        grid=args.grid,
+        branches=read_branch_files(args.branches or ()),
     )
     out = to_json(ds)
     if args.out:

@@ -1,9 +1,11 @@
 r"""The phase boundaries of Figs. 2b and 3c as curves in v, by two-parameter continuation.
 
-Each boundary is started from one point located at a start volume v₀ by the per-v
-functions (:func:`vesicle.boundaries.ring_boundaries`, :func:`vesicle.boundaries.rod_boundaries`:
-whole branches continued in r or ℓ, the special points located on them) and then traced
-in v by :mod:`vesicle.two_parameter` on the filament systems of
+Each boundary is started from the special point of the family's branch file at a start
+volume v₀ (:mod:`vesicle.rod_branches`, :mod:`vesicle.ring_branches`: every branch of one
+v continued once by the engine, its special points located on it; which stored state is
+which boundary is read by :func:`vesicle.special_points.rod_points` and
+:func:`vesicle.special_points.ring_points`, where each boundary is defined) and then
+traced in v by :mod:`vesicle.two_parameter` on the filament systems of
 :class:`vesicle.mirror.FilamentSystem` (the ring's ``_RingSystem``, the rod's
 ``_RodSystem``) with the reduced volume as the second parameter: the volume row
 V/(v V_sphere) − 1 is the only one that depends on v, so ∂F/∂v = −V/(v² V_sphere) in that
@@ -23,21 +25,24 @@ What each boundary is, as a regular curve
     zero of a force (``prolate_force_zero``, ``oblate_force_zero``, ``ell_free``)
         the filament's multiplier f = 0: a curve of free shapes with ρ_{N/2} = r (ring) or
         z_N − z_0 = ℓ (rod) (:class:`~vesicle.two_parameter.Conditioned`).
-    energy crossing (``r_c``)
-        a prolate and an oblate state at the same r with equal energies
+    energy crossing (``r_c``; ``ell_energy_crossing`` where the branch point is
+    subcritical)
+        two states at the same r (ℓ) with equal energies
         (:class:`~vesicle.two_parameter.Crossing`; the energy gradients by central
-        differences of a batch of contours).  ``ell_energy_crossing`` is the branch point
-        where the branch point is supercritical (the one-tube energy is below the
-        symmetric one on the whole one-tube branch: the energies meet at the branch point,
-        ``vesicle.boundaries.rod_boundaries``), so it is the branch-point curve there.
+        differences of a batch of contours), started from the two states the branch file
+        stores at the located crossing.  Where the branch point is supercritical the
+        one-tube energy is below the symmetric one on the whole one-tube branch and the
+        energies meet at the branch point (:func:`vesicle.special_points.rod_energy_crossing`),
+        so ``ell_energy_crossing`` is the branch-point curve there.
 
 What is not a regular special point, and how it is traced
     ``oblate_end``
         the oblate's first pass ends at its fold or where the poles touch, whichever comes
-        first.  The fold curve is followed toward small v until its state reaches pole
-        contact; from there the end is the curve of z_N = z_0 on the oblate (a
-        condition), down to the lower end of the range.  Two pieces, joined at the point
-        where the fold touches; ``piece`` says which.
+        first.  Below the v where the contact begins to cut the first pass the end is the
+        curve of z_N = z_0 on the oblate (a condition), started from the last state of the
+        oblate's lower side at :data:`V_CONTACT_START` and traced up to its fold in v,
+        v_cut; above v_cut the end is the oblate's fold.  Two pieces (``piece`` says
+        which), a jump in r at v_cut.
     ``ell_protrusion``
         the zero of min C2 over the nodes 3..(the widest parallel of the lobe)
         (:func:`vesicle.rod.protrusion_measure`): a minimum over nodes, smooth only while
@@ -48,38 +53,44 @@ What is not a regular special point, and how it is traced
     ``ell_metastable_end``
         a fold of the one-tube branch where the branch point is subcritical, a rising
         zero of the antisymmetric growth rate (a branch point of the symmetric branch)
-        where it is supercritical.  Traced as the latter from the start v₀, where the
-        per-v function says which; a v at which the criticality changes is not crossed by
-        the tracing (the per-v functions there are the fallback: ``fallback`` says where).
+        where it is supercritical.  Traced as the one the start's branch file says; where
+        the criticality changes along the branch-point curve (the sign of its pitchfork
+        coefficient) the tracing stops and the per-v points are the fallback
+        (``fallback`` says where).
     Curves that end inside the range (a branch that stops existing, pole contact, a
     shape check failing) end there; the reason is in ``lower_end_reason`` and
-    ``upper_end_reason``.
+    ``upper_end_reason``.  Where the end is a failure of the tracing rather than the
+    boundary's own, the grid volumes past it are read per v from their branch files.
 
 The Dataset has dims (boundary, point): ``v``, ``location`` (r or ℓ), ``energy``,
 ``force``, ``pole_distance``, ``on_grid`` (1 where the point was solved at exactly a
-grid volume, the targets of the continuation), ``piece``; per boundary ``method``,
-``start_v``, ``start_location`` (the per-v located value the curve was started from),
-``start_traced`` (the curve's value there), the ends and their reasons, and ``fallback``.
+grid volume, the targets of the continuation), ``piece``, ``pitchfork_coefficient``; per
+boundary ``method``, ``start_v``, ``start_location`` (the per-v located value the curve
+was started from), ``start_traced`` (the curve's value there), the ends and their
+reasons, and ``fallback`` (docs/pipeline.md lists them with their units).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 import xarray as xr
 
-from . import boundaries
-from .continuation import CALLBACK_ERRORS, Branch, Settings, continue_branch
+from . import branch_file, special_points
+from .continuation import CALLBACK_ERRORS, Branch, Settings, continue_branch, factorised
+from .dynamics import CENTRE
 from .errors import ParameterError, check_choice, check_range
+from .families import FAMILIES as FAMILY_REGISTRY
+from .families import FILAMENTS
 from .geometry import Geometry
-from .io import provenance, var
+from .io import provenance
+from .threads import limited
 from .two_parameter import (
     Condition,
     Conditioned,
@@ -91,39 +102,28 @@ from .two_parameter import (
     trace,
 )
 from .units import FORCE_UNIT
+from .variables import var
 
 __all__ = [
     "BOUNDARIES",
     "FAMILIES",
     "PAPER_GRID",
+    "V_CONTACT_START",
+    "V_START",
+    "branch_file_at",
+    "read_branch_files",
     "to_json",
     "traced_boundaries",
 ]
 
 #: the two diagrams
-FAMILIES = ("rod", "ring")
+FAMILIES = FILAMENTS
 
 #: the v of config/paper.yaml's sweeps: 0.5, 0.525, ..., 0.95
 PAPER_GRID = tuple(round(0.5 + 0.025 * k, 10) for k in range(19))
 
-#: the boundaries of each diagram and what they are
-BOUNDARIES = {
-    "ring": (
-        ("r_c", "prolate and oblate energies equal (first-order transition r_c)"),
-        ("prolate_fold", "fold of the prolate branch (largest r of a prolate)"),
-        ("prolate_force_zero", "zero of the ring force on the prolate past its free shape"),
-        ("oblate_end", "smallest r of the oblate branch (its fold or pole contact)"),
-        ("oblate_fold", "fold of the oblate branch toward small r"),
-        ("oblate_force_zero", "zero of the ring force on the oblate below its free shape"),
-    ),
-    "rod": (
-        ("ell_free", "free prolate length: the rod starts to push (f = 0)"),
-        ("ell_protrusion", "critical length l_c: the poles protrude (symmetric shape)"),
-        ("ell_branch_point", "symmetry-breaking branch point of the symmetric shape"),
-        ("ell_energy_crossing", "asymmetric and symmetric energies equal"),
-        ("ell_metastable_end", "end of the metastable symmetric shape"),
-    ),
-}
+#: the boundaries of each diagram and what they are (the family registry)
+BOUNDARIES = {name: FAMILY_REGISTRY[name].boundaries for name in FILAMENTS}
 
 #: the reduced volume the curves are started from
 V_START = 0.7
@@ -480,60 +480,171 @@ class _Curve:
 
 
 # ----------------------------------------------------------------------------------------
+# the branch files the curves start from (and fall back on)
+# ----------------------------------------------------------------------------------------
+def branch_file_at(
+    family: str, v: float, n: int, tol: float, max_wall: float = 1800.0
+) -> xr.Dataset:
+    """The family's branch file at v as ``vesicle boundaries`` computes it
+    (:func:`vesicle.boundaries.rod_boundaries`, :func:`vesicle.boundaries.ring_boundaries`:
+    the rod's one-tube branch followed :data:`vesicle.boundaries.ROD_ONE_TUBE_REACH` past
+    its branch point, no seeded branch; both ring branches through their folds)."""
+    from . import ring_branches, rod_branches
+    from .boundaries import ROD_ONE_TUBE_REACH
+
+    if family == "rod":
+        return rod_branches.compute(
+            v,
+            n=n,
+            tol=tol,
+            one_tube_reach=ROD_ONE_TUBE_REACH,
+            seeded=False,
+            max_wall=max_wall,
+        )
+    return ring_branches.compute(v, n=n, tol=tol, max_wall=max_wall)
+
+
+def read_branch_files(paths: Sequence) -> dict[float, xr.Dataset]:
+    """Branch files (netCDF) by their v, for :func:`traced_boundaries`'s ``branches``."""
+    out = {}
+    for path in paths:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+        if ds.attrs.get("v") is None:
+            raise ParameterError("branches", str(path), "must be a branch file of one v")
+        out[_key(ds.attrs["v"])] = ds
+    return out
+
+
+def _key(v: float) -> float:
+    return round(float(v), 10)
+
+
+class _BranchFiles:
+    """The branch files of one family, N and tol by v: those given, and those computed
+    here (:func:`branch_file_at`) when a v is first asked for."""
+
+    def __init__(self, family, n, tol, max_wall, given: Mapping | None):
+        self.family, self.n, self.tol, self.max_wall = family, int(n), float(tol), max_wall
+        self.files: dict[float, xr.Dataset] = {}
+        self.computed: list[float] = []
+        self.wall_time = 0.0
+        for v, ds in (given or {}).items():
+            self._check(v, ds)
+            self.files[_key(v)] = ds
+
+    def _check(self, v, ds: xr.Dataset) -> None:
+        a = ds.attrs
+        want = f"{self.family} branch files at N = {self.n}, tol = {self.tol:g} and their v"
+        n = int(a.get("N", a.get("n", -1)))  # (a failed file keeps the job's options)
+        if str(a.get("family")) != self.family or n != self.n:
+            raise ParameterError("branches", f"v={v:g}", f"must be {want}")
+        failed = int(a.get("failed", 0))
+        if not failed and (float(a.get("tol", math.nan)) != self.tol or _key(a["v"]) != _key(v)):
+            raise ParameterError("branches", f"v={v:g}", f"must be {want}")
+
+    def get(self, v: float) -> xr.Dataset:
+        k = _key(v)
+        if k not in self.files:
+            t0 = time.perf_counter()
+            self.files[k] = branch_file_at(self.family, k, self.n, self.tol, self.max_wall)
+            self.wall_time += time.perf_counter() - t0
+            self.computed.append(k)
+        return self.files[k]
+
+    def points(self, v: float) -> dict:
+        """The special points of the branch file at v (:mod:`vesicle.special_points`);
+        ``{"error": ...}`` where it failed."""
+        from .sweep import is_failed
+
+        try:
+            ds = self.get(v)
+        except (ArithmeticError, ParameterError, ValueError) as exc:
+            return {"error": f"{type(exc).__name__}: {exc}"}
+        if is_failed(ds):
+            return {"error": str(ds.attrs.get("message", "failed"))}
+        fn = special_points.rod_points if self.family == "rod" else special_points.ring_points
+        return fn(ds)
+
+
+def _stored(ds: xr.Dataset, source: str, kind, value: float | None, names=()) -> int | None:
+    """The stored state of ``source`` and ``kind`` (a test of ``names``, if given) whose
+    parameter is ``value`` exactly: the state :mod:`vesicle.special_points` read that
+    value from."""
+    if value is None:
+        return None
+    par = ds.attrs["parameter"]
+    for i in branch_file.select(ds, source, kind):
+        if names and str(ds["name"].values[i]) not in names:
+            continue
+        if float(ds[par].values[i]) == float(value):
+            return int(i)
+    return None
+
+
+def _x_of(fs, ds: xr.Dataset, i: int) -> np.ndarray:
+    """The unknowns of the system ``fs`` for the stored state i (:func:`branch_file.state`;
+    the ring stores its force multiplier as ``force``)."""
+    rho, z, lam = branch_file.state(ds, i)
+    if "force" not in lam and "force" in ds:
+        lam["force"] = FORCE_UNIT * float(ds["force"].values[i])
+    names = {"force": fs.load}
+    centre = [k for k in CENTRE if k in fs.lay.names]
+    out = {}
+    for k, val in lam.items():
+        if k == "centre":
+            for c in centre:
+                out[c] = val if math.isfinite(val) else 0.0
+        else:
+            out[names.get(k, k)] = val
+    return fs.pack(rho, z, out)
+
+
+def _usable(ds: xr.Dataset, v: float, family: str) -> xr.Dataset:
+    from .sweep import is_failed
+
+    if is_failed(ds):
+        raise ArithmeticError(
+            f"the {family} branch file at v={v:g} failed: {ds.attrs.get('message', '')}"
+        )
+    return ds
+
+
+# ----------------------------------------------------------------------------------------
 # the ring (Fig. 3c)
 # ----------------------------------------------------------------------------------------
-def _ring_state(fam: _VolumeFamily, ds: xr.Dataset, i: int) -> np.ndarray:
-    lam = {
-        "sigma": float(ds["sigma"].values[i]),
-        "pressure": float(ds["pressure"].values[i]),
-        "ring_force": FORCE_UNIT * float(ds["force"].values[i]),
-        "drift": 0.0,
-    }
-    return fam.fs.pack(ds["rho"].values[i], ds["z"].values[i], lam)
-
-
-def _nearest(ds: xr.Dataset, r: float, side: str) -> int:
-    """The point of the first pass (segment 0) on ``side`` of the force-free shape nearest
-    to r."""
-    a = ds["arclength"].values
-    sel = (ds["segment"].values == 0) & ((a > 0) if side == "upper" else (a < 0))
-    idx = np.flatnonzero(sel)
-    return int(idx[np.argmin(np.abs(ds["r"].values[idx] - r))])
-
-
 #: the reduced volume the oblate's pole-contact end is started from (below the v where
-#: the first pass of the oblate begins to be cut by pole contact)
+#: the first pass of the oblate begins to be cut by pole contact: v_cut = 0.66454 at
+#: N = 120, in (0.65, 0.7) at N = 32)
 V_CONTACT_START = 0.6
 
-#: how far past the force-free shape the start runs go on the side not needed
-_SHORT_SIDE = 0.02
+
+def _first_pass_state(ds: xr.Dataset, source: str, kind: str, value, names=()) -> int | None:
+    """The stored special point of the first pass (segment 0) at exactly ``value``."""
+    i = _stored(ds, source, kind, value, names)
+    if i is not None and int(ds["segment"].values[i]) != 0:
+        return None
+    return i
 
 
-def _ring_start(v, init, n, tol, max_wall, side):
-    """The whole branch of ``init`` at v (:func:`vesicle.ring.ring_branch_full`, first
-    passes only), its other side cut short: only ``side`` of the force-free shape holds
-    boundaries."""
+def _lower_end_state(ds: xr.Dataset, source: str) -> int:
+    """The last stored step of the lower side of a ring branch."""
+    steps = branch_file.select(ds, source, ("free", "step", "bound"))
+    return int(steps[np.argmin(ds["arclength"].values[steps])])
+
+
+def _ring_curves(v0, v_min, v_max, grid, files: _BranchFiles, max_wall) -> tuple[dict, dict]:
     from . import ring
 
-    r0 = ring.free_shape(v, init, n, tol=tol).geometry.equator_radius
-    kw = {"r_lo": r0 - _SHORT_SIDE} if side == "upper" else {"r_hi": r0 + _SHORT_SIDE}
-    return ring.ring_branch_full(v, init, n, tol=tol, folds=0, max_wall=max_wall, **kw)
-
-
-def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
-    from . import ring
-
+    n, tol = files.n, files.tol
     t0 = time.perf_counter()
-    branches = {
-        "prolate": _ring_start(v0, "prolate", n, tol, max_wall, "upper"),
-        "oblate": _ring_start(v0, "oblate", n, tol, max_wall, "lower"),
-    }
-    start = boundaries.ring_boundaries(v0, n, tol=tol, branches=branches)
+    ds0 = _usable(files.get(v0), v0, "ring")
+    start = special_points.ring_points(ds0)
+    c0 = float(ds0.attrs.get("c0", 0.0))
     t_start = time.perf_counter() - t0
-    pro, obl = branches["prolate"], branches["oblate"]
 
     def family():
-        fs = ring._RingSystem(v0, n, tol, ring.RING_GAUGE)
+        fs = ring._RingSystem(v0, n, tol, ring.RING_GAUGE, c0)
         fs.deadline = time.perf_counter() + max_wall
         return _VolumeFamily(fs)
 
@@ -553,13 +664,14 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
     vc = V_CONTACT_START
     if vc < v0:  # (below v_min too: v_cut may lie inside the range all the same)
         t1 = time.perf_counter()
-        ds_c = _ring_start(vc, "oblate", n, tol, max_wall, "lower")
-        at = boundaries.branch_report(vc, "oblate", n, tol=tol, ds=ds_c)
+        ds_c = _usable(files.get(vc), vc, "ring")
+        at = special_points.ring_points(ds_c)
         info["start_contact"] = {"v": vc, "wall_time": time.perf_counter() - t1}
-        if at["lower_fold"] is None and str(at["lower_end_reason"]).startswith("pole contact"):
+        if at["oblate_fold"] is None and str(at["oblate_end_reason"]).startswith("pole contact"):
             fam = family()
-            x_c = _ring_state(fam, ds_c, 0)
-            r_end = float(ds_c["r"].values[0])
+            i_c = _lower_end_state(ds_c, "oblate")
+            x_c = _x_of(fam.fs, ds_c, i_c)
+            r_end = float(ds_c["r"].values[i_c])
             ext = Conditioned(fam.family, fam.contact_condition())
             curve = _Curve(ext, [fam], [x_c.size], contact=True)
             curve.v_range, curve.grid = (v_min, v_max), tuple(grid)  # the points kept
@@ -578,7 +690,7 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
                         f"fold in v at v={v_cut:.10g}: above it the poles of the oblate's "
                         "first pass do not touch (the end is its fold)"
                     )
-                info["oblate_end"] = {"contact_start_location": float(at["lower_end"])}
+                info["oblate_end"] = {"contact_start_location": float(at["oblate_end"])}
     if v_cut is not None and v_cut <= v_min:
         contact = None  # the contact cuts the first pass only below the range
     low_oblate = v_min if v_cut is None else max(v_min, v_cut)
@@ -592,44 +704,47 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
     )
 
     # folds: minimally augmented on F_x of the symmetric sector
-    for name, ds, side, lo in (
-        ("prolate_fold", pro, "upper", v_min),
-        ("oblate_fold", obl, "lower", low_oblate),
+    for name, source, lo in (
+        ("prolate_fold", "prolate", v_min),
+        ("oblate_fold", "oblate", low_oblate),
     ):
         r0 = start[name]
-        if r0 is None:
+        i = _first_pass_state(ds0, source, "fold", r0)
+        if i is None:
             info[name] = {"method": "fold", "note": f"no {name} at the start v={v0:g}"}
             continue
         fam = family()
         ext = MinimallyAugmented(fam.family, fam.block("symmetric"), g_tol=G_TOL)
-        x0 = _ring_state(fam, ds, _nearest(ds, r0, side))
+        x0 = _x_of(fam.fs, ds0, i)
         curve = _Curve(ext, [fam], [x0.size])
         piece, _, _ = curve.both(np.append(x0, r0), v0, lo, v_max, grid, "fold")
         extra = cut_note if name == "oblate_fold" else {}
         record(name, piece, "fold: minimally augmented F_x (symmetric sector)", r0, **extra)
     # force zeros: curves of free shapes
-    for name, ds, side, lo in (
-        ("prolate_force_zero", pro, "upper", v_min),
-        ("oblate_force_zero", obl, "lower", low_oblate),
+    for name, source, lo in (
+        ("prolate_force_zero", "prolate", v_min),
+        ("oblate_force_zero", "oblate", low_oblate),
     ):
         r0 = start[name]
-        if r0 is None:
+        i = _first_pass_state(ds0, source, "zero", r0, ("force",))
+        if i is None:
             info[name] = {"method": "force zero", "note": f"no {name} at the start v={v0:g}"}
             continue
         fam = family()
         ext = Conditioned(fam.family, fam.force_condition())
-        x0 = _ring_state(fam, ds, _nearest(ds, r0, side))
+        x0 = _x_of(fam.fs, ds0, i)
         piece, _, _ = _Curve(ext, [fam], [x0.size]).both(
             np.append(x0, r0), v0, lo, v_max, grid, "force zero"
         )
         extra = cut_note if name == "oblate_force_zero" else {}
         record(name, piece, "zero of the ring force (free shapes, f = 0)", r0, **extra)
-    # the energy crossing
+    # the energy crossing, from the two states the branch file stores there
     r0 = start["r_c"]
-    if r0 is not None:
+    ia = _stored(ds0, "prolate", "crossing", r0)
+    ib = _stored(ds0, "oblate", "crossing", r0)
+    if ia is not None and ib is not None:
         fa, fb = family(), family()
-        xa = fa.fs.x_of(ring.solve_on_branch(pro, r0, 0))
-        xb = fb.fs.x_of(ring.solve_on_branch(obl, r0, 0))
+        xa, xb = _x_of(fa.fs, ds0, ia), _x_of(fb.fs, ds0, ib)
         ext = Crossing(
             fa.family, fb.family, fa.energy_scalar(), fb.energy_scalar(), xa.size, tol=ENERGY_TOL
         )
@@ -659,14 +774,6 @@ def _ring_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
 # ----------------------------------------------------------------------------------------
 # the rod (Fig. 2b)
 # ----------------------------------------------------------------------------------------
-def _special(branch: Branch, kind: str, names: Sequence[str], lam: float):
-    """The special point of ``kind`` (a test of ``names``) at exactly λ = ``lam``."""
-    for q in branch.special:
-        if q.kind == kind and (kind != "zero" or q.name in names) and q.lam == lam:
-            return q
-    return None
-
-
 def _lobe_min_node(geo: Geometry, exclude: int | None = None) -> tuple[int, float]:
     """The node 3..i (i the widest parallel of the lobe at pole 0) of the smallest C2, and
     that C2 (:func:`vesicle.rod.protrusion_measure` on one side; ``exclude`` left out)."""
@@ -763,147 +870,6 @@ def _drop_first(p: _Piece) -> _Piece:
     )
 
 
-def _rod_curves(v0, v_min, v_max, grid, n, tol, max_wall) -> tuple[dict, dict]:
-    from . import rod
-    from .dynamics import Problem
-
-    t0 = time.perf_counter()
-    runs: dict = {}
-    start = boundaries.rod_boundaries(v0, n, tol=tol, max_wall=max_wall, runs=runs)
-    t_start = time.perf_counter() - t0
-    sym_sys, sym = runs["symmetric"]
-    gauge = sym_sys.gauge
-
-    def family(sector: str = "symmetric") -> _VolumeFamily:
-        fs = rod._RodSystem(Problem(mode="area_volume", v=v0, gauge=gauge), n, tol, gauge, sector)
-        fs.deadline = time.perf_counter() + max_wall
-        return _VolumeFamily(fs)
-
-    pieces: dict[str, list[_Piece]] = {}
-    info: dict[str, dict] = {"start": {"v": v0, "wall_time": t_start, "per_v": start}}
-    kind = start["branch_point_type"]
-
-    def traced(name, q, ext_for, method, sector="symmetric"):
-        fam = family(sector)
-        ext = ext_for(fam)
-        x0 = q.x
-        curve = _Curve(ext, [fam], [x0.size])
-        piece, _, _ = curve.both(np.append(x0, q.lam), v0, v_min, v_max, grid, name)
-        pieces[name] = [piece]
-        info[name] = {"method": method, "start_location": float(q.lam)}
-        piece.meta["system"] = (fam, ext)
-        return piece
-
-    def fold_of(sector, central=False):
-        # an antisymmetric block is crossed transversally by the symmetric branch (F_x
-        # regular): its tolerance is a bound on the error in ℓ; a fold's a distance
-        scale = "branch" if sector == "antisymmetric" else "gradient"
-        return lambda fam: MinimallyAugmented(
-            fam.family, fam.block(sector, central), g_tol=G_TOL, scale=scale
-        )
-
-    q = _special(sym, "zero", ("force",), start["ell_free"])
-    if q is not None:
-        traced(
-            "ell_free",
-            q,
-            lambda fam: Conditioned(fam.family, fam.force_condition()),
-            "zero of the rod force (free shapes, f = 0)",
-        )
-    q = _special(sym, "zero", ("growth_antisymmetric",), start["ell_branch_point"])
-    bp = None
-    if q is not None:
-        bp = traced(
-            "ell_branch_point",
-            q,
-            fold_of("antisymmetric"),
-            "branch point: minimally augmented antisymmetric block of the Jacobian",
-        )
-    q = _special(sym, "zero", ("protrusion",), start["ell_protrusion"])
-    if q is not None:
-        ps, meta = _protrusion(family, q.x, float(q.lam), v0, v_min, v_max, grid)
-        pieces["ell_protrusion"] = ps
-        info["ell_protrusion"] = {
-            "method": "zero of C2 at the node of the smallest C2 of the lobe, per piece "
-            "(a new piece where another node's C2 turns negative)",
-            "start_location": float(q.lam),
-            **meta,
-        }
-    if bp is not None:
-        fam, ext = bp.meta["system"]
-        t1 = time.perf_counter()
-        bp.meta["pitchfork"], bp.meta["pitchfork_error"] = _criticality(fam, ext, bp)
-        bp.meta["wall_time"] += time.perf_counter() - t1
-    if kind == "supercritical":
-        if bp is not None:
-            pieces["ell_energy_crossing"] = [_same_type(bp, kind, info, "ell_energy_crossing")]
-            info["ell_energy_crossing"] = {
-                "method": "branch point (supercritical at the start: the energies meet "
-                "there; " + str(start["energy_crossing_method"]) + ")",
-                "start_location": start["ell_energy_crossing"],
-            }
-        end = start["ell_metastable_end"]
-        q = (
-            None
-            if end is None
-            else _special(sym, "zero", ("growth_antisymmetric", "growth_symmetric"), end)
-        )
-        if q is not None:
-            sector = "antisymmetric" if q.name == "growth_antisymmetric" else "symmetric"
-            end_piece = traced(
-                "ell_metastable_end",
-                q,
-                fold_of(sector),
-                f"rising zero of the {sector} growth rate (supercritical at the start): "
-                f"minimally augmented {sector} block",
-            )
-            if bp is not None:
-                pieces["ell_metastable_end"] = [
-                    _within_type(end_piece, bp, kind, info, "ell_metastable_end")
-                ]
-    elif kind == "subcritical" and "one_tube" in runs:
-        full_sys, one = runs["one_tube"]
-        q = _special(one, "fold", (), start["ell_metastable_end"])
-        if q is not None:
-            traced(
-                "ell_metastable_end",
-                q,
-                fold_of("symmetric"),
-                "fold of the one-tube branch (subcritical at the start): minimally "
-                "augmented F_x of the whole space",
-                sector="full",
-            )
-        ell = start["ell_energy_crossing"]
-        if ell is not None:
-            fa, fb = family(), family("full")
-            i = int(np.argmin(np.abs(sym.lam - ell)))
-            j = int(np.argmin(np.abs(one.lam - ell)))
-            xa = sym_sys.solve_at(sym.x[i], ell)
-            xb = full_sys.solve_at(one.x[j], ell)
-            if xa is not None and xb is not None:
-                ext = Crossing(
-                    fa.family,
-                    fb.family,
-                    fa.energy_scalar(),
-                    fb.energy_scalar(),
-                    xa.size,
-                    tol=ENERGY_TOL,
-                )
-                curve = _Curve(ext, [fa, fb], [xa.size, xb.size])
-                piece, _, _ = curve.both(
-                    np.concatenate((xa, xb, [ell])), v0, v_min, v_max, grid, "energy crossing"
-                )
-                pieces["ell_energy_crossing"] = [piece]
-                info["ell_energy_crossing"] = {
-                    "method": "energy crossing of the symmetric and one-tube states",
-                    "start_location": ell,
-                }
-    for name, _ in BOUNDARIES["rod"]:
-        info.setdefault(name, {"method": "", "note": f"not found at the start v={v0:g}"})
-    info["branch_point_type_at_start"] = kind
-    return pieces, info
-
-
 def _criticality(fam: _VolumeFamily, ext: MinimallyAugmented, piece: _Piece) -> np.ndarray:
     """c of ℓ − ℓ_bp = c a² (:func:`vesicle.two_parameter.pitchfork_coefficient`, a the
     amplitude along the antisymmetric null vector scaled to a largest entry 1) at the
@@ -926,7 +892,7 @@ def _criticality(fam: _VolumeFamily, ext: MinimallyAugmented, piece: _Piece) -> 
             phi = phi / scale
             left = np.asarray(fs.qe_anti @ psi).ravel()
             f_x, f_lam, _ = fam.jacobian(x, ell, v)
-            lu = spla.splu(sp.csc_matrix(f_x))
+            lu = factorised(sp.csc_matrix(f_x))
             y_lam = fs.lift(-lu.solve(np.asarray(f_lam)))
             y = fs.lift(x)
 
@@ -1005,6 +971,146 @@ def _within_type(piece: _Piece, bp: _Piece, kind: str, info: dict, name: str) ->
     return out
 
 
+def _rod_curves(v0, v_min, v_max, grid, files: _BranchFiles, max_wall) -> tuple[dict, dict]:
+    from . import rod
+    from .gauge import POINT_LOAD
+
+    n, tol = files.n, files.tol
+    t0 = time.perf_counter()
+    ds0 = _usable(files.get(v0), v0, "rod")
+    start = special_points.rod_points(ds0)
+    c0 = float(ds0.attrs.get("c0", 0.0))
+    t_start = time.perf_counter() - t0
+    problem = rod.rod_problem(v0, None, c0=c0, gauge=POINT_LOAD)
+
+    def family(sector: str = "symmetric") -> _VolumeFamily:
+        fs = rod._RodSystem(problem, n, tol, POINT_LOAD, sector)
+        fs.deadline = time.perf_counter() + max_wall
+        return _VolumeFamily(fs)
+
+    pieces: dict[str, list[_Piece]] = {}
+    info: dict[str, dict] = {"start": {"v": v0, "wall_time": t_start, "per_v": start}}
+    kind = start["branch_point_type"]
+
+    def traced(name, i, ext_for, method, sector="symmetric"):
+        fam = family(sector)
+        ext = ext_for(fam)
+        x0 = _x_of(fam.fs, ds0, i)
+        ell0 = float(ds0["ell"].values[i])
+        curve = _Curve(ext, [fam], [x0.size])
+        piece, _, _ = curve.both(np.append(x0, ell0), v0, v_min, v_max, grid, name)
+        pieces[name] = [piece]
+        info[name] = {"method": method, "start_location": ell0}
+        piece.meta["system"] = (fam, ext)
+        return piece
+
+    def fold_of(sector, central=False):
+        # an antisymmetric block is crossed transversally by the symmetric branch (F_x
+        # regular): its tolerance is a bound on the error in ℓ; a fold's a distance
+        scale = "branch" if sector == "antisymmetric" else "gradient"
+        return lambda fam: MinimallyAugmented(
+            fam.family, fam.block(sector, central), g_tol=G_TOL, scale=scale
+        )
+
+    i = _stored(ds0, "symmetric", "zero", start["ell_free"], ("force",))
+    if i is not None:
+        traced(
+            "ell_free",
+            i,
+            lambda fam: Conditioned(fam.family, fam.force_condition()),
+            "zero of the rod force (free shapes, f = 0)",
+        )
+    i = _stored(ds0, "symmetric", "zero", start["ell_branch_point"], ("growth_antisymmetric",))
+    bp = None
+    if i is not None:
+        bp = traced(
+            "ell_branch_point",
+            i,
+            fold_of("antisymmetric"),
+            "branch point: minimally augmented antisymmetric block of the Jacobian",
+        )
+    i = _stored(ds0, "symmetric", "zero", start["ell_protrusion"], ("protrusion",))
+    if i is not None:
+        fam = family()
+        x0 = _x_of(fam.fs, ds0, i)
+        ell0 = float(ds0["ell"].values[i])
+        ps, meta = _protrusion(family, x0, ell0, v0, v_min, v_max, grid)
+        pieces["ell_protrusion"] = ps
+        info["ell_protrusion"] = {
+            "method": "zero of C2 at the node of the smallest C2 of the lobe, per piece "
+            "(a new piece where another node's C2 turns negative)",
+            "start_location": ell0,
+            **meta,
+        }
+    if bp is not None:
+        fam, ext = bp.meta["system"]
+        t1 = time.perf_counter()
+        bp.meta["pitchfork"], bp.meta["pitchfork_error"] = _criticality(fam, ext, bp)
+        bp.meta["wall_time"] += time.perf_counter() - t1
+    if kind == "supercritical":
+        if bp is not None:
+            pieces["ell_energy_crossing"] = [_same_type(bp, kind, info, "ell_energy_crossing")]
+            info["ell_energy_crossing"] = {
+                "method": "branch point (supercritical at the start: the energies meet "
+                "there; " + str(start["energy_crossing_method"]) + ")",
+                "start_location": start["ell_energy_crossing"],
+            }
+        names = ("growth_antisymmetric", "growth_symmetric")
+        i = _stored(ds0, "symmetric", "zero", start["ell_metastable_end"], names)
+        if i is not None:
+            name = str(ds0["name"].values[i])
+            sector = "antisymmetric" if name == "growth_antisymmetric" else "symmetric"
+            end_piece = traced(
+                "ell_metastable_end",
+                i,
+                fold_of(sector),
+                f"rising zero of the {sector} growth rate (supercritical at the start): "
+                f"minimally augmented {sector} block",
+            )
+            if bp is not None:
+                pieces["ell_metastable_end"] = [
+                    _within_type(end_piece, bp, kind, info, "ell_metastable_end")
+                ]
+    elif kind == "subcritical":
+        i = _stored(ds0, "one_tube", "fold", start["ell_metastable_end"])
+        if i is not None:
+            traced(
+                "ell_metastable_end",
+                i,
+                fold_of("symmetric"),
+                "fold of the one-tube branch (subcritical at the start): minimally "
+                "augmented F_x of the whole space",
+                sector="full",
+            )
+        ell = start["ell_energy_crossing"]
+        ia = _stored(ds0, "symmetric", "crossing", ell)
+        ib = _stored(ds0, "one_tube", "crossing", ell)
+        if ia is not None and ib is not None:
+            fa, fb = family(), family("full")
+            xa, xb = _x_of(fa.fs, ds0, ia), _x_of(fb.fs, ds0, ib)
+            ext = Crossing(
+                fa.family,
+                fb.family,
+                fa.energy_scalar(),
+                fb.energy_scalar(),
+                xa.size,
+                tol=ENERGY_TOL,
+            )
+            curve = _Curve(ext, [fa, fb], [xa.size, xb.size])
+            piece, _, _ = curve.both(
+                np.concatenate((xa, xb, [ell])), v0, v_min, v_max, grid, "energy crossing"
+            )
+            pieces["ell_energy_crossing"] = [piece]
+            info["ell_energy_crossing"] = {
+                "method": "energy crossing of the symmetric and one-tube states",
+                "start_location": ell,
+            }
+    for name, _ in BOUNDARIES["rod"]:
+        info.setdefault(name, {"method": "", "note": f"not found at the start v={v0:g}"})
+    info["branch_point_type_at_start"] = kind
+    return pieces, info
+
+
 # ----------------------------------------------------------------------------------------
 # the Dataset
 # ----------------------------------------------------------------------------------------
@@ -1026,27 +1132,27 @@ def _own(pieces: dict, name: str) -> list[_Piece]:
     return [p for p in pieces.get(name, []) if id(p) not in seen]
 
 
-def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
+#: the per-point columns of a curve
+_COLUMNS = (
+    "v",
+    "location",
+    "energy",
+    "force",
+    "pole_distance",
+    "on_grid",
+    "piece",
+    "pitchfork_coefficient",
+    "pitchfork_error",
+)
+
+
+def _dataset(family, pieces, info, grid, n, tol, v_range, wall, files) -> xr.Dataset:
     names = [b for b, _ in BOUNDARIES[family]]
     long_names = dict(BOUNDARIES[family])
     rows = []
     for name in names:
-        ps = pieces.get(name, [])
-        cols = {
-            k: []
-            for k in (
-                "v",
-                "location",
-                "energy",
-                "force",
-                "pole_distance",
-                "on_grid",
-                "piece",
-                "pitchfork",
-                "pitchfork_error",
-            )
-        }
-        for k, p in enumerate(ps):
+        cols = {k: [] for k in _COLUMNS}
+        for k, p in enumerate(pieces.get(name, [])):
             nan = np.full(p.v.size, np.nan)
             cs = p.meta.get("pitchfork", nan) if name == "ell_branch_point" else nan
             es = p.meta.get("pitchfork_error", nan) if name == "ell_branch_point" else nan
@@ -1096,96 +1202,70 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
         ["; ".join(f"{k}: {p.label}" for k, p in enumerate(pieces.get(nm, []))) for nm in names],
         dtype=object,
     )
-    what = "rod length ell" if family == "rod" else "ring radius r"
     dims = ("boundary", "point")
     bd = ("boundary",)
+    figure = FAMILY_REGISTRY[family].figure
+    walls = [sum(p.meta.get("wall_time", 0.0) for p in _own(pieces, nm)) for nm in names]
     ds = xr.Dataset(
         {
-            "v": var(pad("v"), dims, "reduced_volume", "reduced volume v = V/(4 pi R0^3/3)"),
-            "location": var(pad("location"), dims, "length", f"{what} of the boundary at v"),
-            "energy": var(pad("energy"), dims, "energy", "bending energy (Eq. 1) of the state"),
-            "force": var(pad("force"), dims, "force", "filament force f = F R0/(4 pi kappa)"),
-            "pole_distance": var(pad("pole_distance"), dims, "length", "z_N - z_0"),
-            "on_grid": var(
-                pad("on_grid", 0, np.int8),
-                dims,
-                "1",
-                "1: solved at exactly a grid volume (a target of the continuation)",
-            ),
+            "v": var("v", pad("v"), dims),
+            "location": var("location", pad("location"), dims),
+            "energy": var("energy", pad("energy"), dims),
+            "force": var("force", pad("force"), dims, comment="the filament's multiplier"),
+            "pole_distance": var("pole_distance", pad("pole_distance"), dims),
+            "on_grid": var("on_grid", pad("on_grid", 0, np.int8), dims),
+            "piece": var("piece", pad("piece", -1, np.int8), dims),
             "pitchfork_coefficient": var(
-                pad("pitchfork"),
+                "pitchfork_coefficient",
+                pad("pitchfork_coefficient"),
                 dims,
-                "1",
-                "c of ell - ell_bp = c a^2 on the one-tube branch (a: amplitude of the "
-                "antisymmetric null vector, largest entry 1): > 0 supercritical; at the grid "
-                "points of the branch-point curve, NaN elsewhere",
+                comment="at the grid points of the branch-point curve, NaN elsewhere",
             ),
-            "pitchfork_error": var(
-                pad("pitchfork_error"),
-                dims,
-                "1",
-                "error of pitchfork_coefficient (its differences with twice the step)",
-            ),
-            "piece": var(
-                pad("piece", -1, np.int8),
-                dims,
-                "1",
-                "index of the piece of the boundary (-1: no point)",
-            ),
-            "points": var(
-                np.array([len(r["v"]) for r in rows], np.int32), bd, "1", "points of the curve"
+            "pitchfork_error": var("pitchfork_error", pad("pitchfork_error"), dims),
+            "curve_points": var(
+                "curve_points", np.array([len(r["v"]) for r in rows], np.int32), bd
             ),
             "wall_time": var(
-                np.array(
-                    [sum(p.meta.get("wall_time", 0.0) for p in _own(pieces, nm)) for nm in names]
-                ),
+                "wall_time",
+                np.array(walls),
                 bd,
-                "seconds",
-                "wall time of tracing the curve (its own pieces; the start not included)",
+                comment="of tracing the boundary's curve (its own pieces; the start's branch "
+                "file not included)",
             ),
-            "long_name_of_boundary": var(
+            "boundary_long_name": var(
+                "boundary_long_name",
                 np.array([long_names[nm] for nm in names], dtype=object),
                 bd,
-                "1",
-                "what each boundary is",
             ),
-            "method": var(per("method"), bd, "1", "how the boundary is traced"),
-            "pieces": var(labels, bd, "1", "the pieces of the curve and what each is"),
-            "start_v": var(np.full(len(names), v0), bd, "reduced_volume", "v of the start"),
-            "start_location": var(
-                start_loc, bd, "length", "per-v located value at the start volume"
-            ),
-            "start_traced": var(
-                traced_at_start, bd, "length", "the traced curve's value at the start volume"
-            ),
-            "lower_end_v": var(end_v("lower"), bd, "reduced_volume", "smallest v traced"),
-            "upper_end_v": var(end_v("upper"), bd, "reduced_volume", "largest v traced"),
-            "lower_end_reason": var(ends("lower"), bd, "1", "why the curve ends toward small v"),
-            "upper_end_reason": var(ends("upper"), bd, "1", "why the curve ends toward large v"),
-            "fallback": var(
-                per("fallback", "none"),
-                bd,
-                "1",
-                "where per-v location stands in for the tracing (none: traced throughout)",
-            ),
+            "curve_method": var("curve_method", per("method"), bd),
+            "curve_pieces": var("curve_pieces", labels, bd),
+            "start_v": var("start_v", np.full(len(names), v0), bd),
+            "start_location": var("start_location", start_loc, bd),
+            "start_traced": var("start_traced", traced_at_start, bd),
+            "lower_end_v": var("lower_end_v", end_v("lower"), bd),
+            "upper_end_v": var("upper_end_v", end_v("upper"), bd),
+            "lower_end_reason": var("lower_end_reason", ends("lower"), bd),
+            "upper_end_reason": var("upper_end_reason", ends("upper"), bd),
+            "curve_fallback": var("curve_fallback", per("fallback", "none"), bd),
         },
         coords={
             "boundary": var(
-                np.array(names, dtype=object),
-                bd,
-                "1",
-                f"boundary of the {family} diagram (Fig. {'2b' if family == 'rod' else '3c'})",
+                "boundary", np.array(names, dtype=object), bd, comment=f"Fig. {figure}"
             ),
-            "point": var(np.arange(npt), ("point",), "1", "index along the curve"),
+            "point": var(
+                "point", np.arange(npt), ("point",), comment="index along a boundary's curve"
+            ),
         },
     )
-    extra = {k: v for k, v in info.items() if not isinstance(v, dict)}
+    extra = {k: v for k, v in info.items() if not isinstance(v, dict) and k != "c0"}
     ds.attrs.update(
         provenance(
             family=family,
+            kind="boundary_curves",
             method="two-parameter continuation in v (vesicle.traced_boundaries)",
             N=int(n),
             tol=float(tol),
+            c0=float(info.get("c0", 0.0)),
             v_min=float(v_range[0]),
             v_max=float(v_range[1]),
             v_start=v0,
@@ -1193,6 +1273,8 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
             start_wall_time=float(
                 info["start"]["wall_time"] + info.get("start_contact", {}).get("wall_time", 0.0)
             ),
+            branch_files_computed=[float(v) for v in files.computed],
+            branch_files_wall_time=float(files.wall_time),
             wall_time_total=float(wall),
             **extra,
         )
@@ -1200,6 +1282,7 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall) -> xr.Dataset:
     return ds
 
 
+@limited
 def traced_boundaries(
     family: str,
     v_range: tuple[float, float] = (0.5, 0.95),
@@ -1209,27 +1292,37 @@ def traced_boundaries(
     v_start: float = V_START,
     grid: Sequence[float] | None = None,
     max_wall: float = 1800.0,
+    branches: Mapping[float, xr.Dataset] | None = None,
 ) -> xr.Dataset:
     """The boundary curves of the ``family`` diagram (``rod``: Fig. 2b in (v, ℓ);
     ``ring``: Fig. 3c in (v, r)) over ``v_range`` at N = ``n`` intervals (module
-    docstring), each started at ``v_start`` from the point located there by the per-v
-    function and traced in v, every ``grid`` volume in the range solved exactly (default
-    :data:`PAPER_GRID`)."""
+    docstring), each started at ``v_start`` (moved into the range if outside it) from its
+    special point in the family's branch file there and traced in v, every ``grid``
+    volume in the range solved exactly (default :data:`PAPER_GRID`).
+
+    ``branches``: branch files by v (of :mod:`vesicle.rod_branches` or
+    :mod:`vesicle.ring_branches` at this N and ``tol``): the start's, the ring's contact
+    start's (:data:`V_CONTACT_START`) and those of the grid volumes where a curve falls
+    back on per-v location; a v not given is computed here (:func:`branch_file_at`).
+    ``max_wall``: wall-time budget of each curve's systems, seconds.
+    """
     family = check_choice("family", family, FAMILIES)
     v_min, v_max = (float(a) for a in v_range)
     check_range("v_min", v_min, 0.0, 1.0, lo_open=True)
     check_range("v_max", v_max, 0.0, 1.0, lo_open=True)
     if not v_min < v_max:
         raise ParameterError("v_max", v_max, f"must exceed v_min = {v_min:g}")
-    v0 = float(v_start)
-    if not v_min <= v0 <= v_max:
-        v0 = min(max(v0, v_min), v_max)
-    grid = PAPER_GRID if grid is None else tuple(float(g) for g in grid)
+    check_range("max_wall", max_wall, 0.0, None, lo_open=True)
+    v0 = _key(min(max(float(v_start), v_min), v_max))
+    grid = PAPER_GRID if grid is None else tuple(_key(g) for g in grid)
     t0 = time.perf_counter()
+    files = _BranchFiles(family, n, tol, float(max_wall), branches)
     fn = _rod_curves if family == "rod" else _ring_curves
-    pieces, info = fn(v0, v_min, v_max, grid, int(n), float(tol), float(max_wall))
-    _fall_back(family, pieces, info, grid, (v_min, v_max), int(n), float(tol), float(max_wall))
-    return _dataset(family, pieces, info, grid, n, tol, (v_min, v_max), time.perf_counter() - t0)
+    pieces, info = fn(v0, v_min, v_max, grid, files, float(max_wall))
+    info["c0"] = float(files.get(v0).attrs.get("c0", 0.0))
+    _fall_back(family, pieces, info, grid, (v_min, v_max), files)
+    wall = time.perf_counter() - t0
+    return _dataset(family, pieces, info, grid, n, tol, (v_min, v_max), wall, files)
 
 
 def _designed_end(reason: str) -> bool:
@@ -1238,13 +1331,12 @@ def _designed_end(reason: str) -> bool:
     return reason.startswith("end of the range") or "fold in v" in reason or "joins" in reason
 
 
-def _fall_back(family, pieces, info, grid, v_range, n, tol, max_wall) -> None:
+def _fall_back(family, pieces, info, grid, v_range, files: _BranchFiles) -> None:
     """Where a curve ends inside the range for a reason that is not its own (a failed
     corrector, a shape check, the pieces of ``ell_protrusion`` used up), the grid volumes
-    past its end are located per v (the family's function of :mod:`vesicle.boundaries`)
-    and added as a piece of their own; ``fallback`` in the Dataset lists them."""
-    fn = boundaries.rod_boundaries if family == "rod" else boundaries.ring_boundaries
-    answers: dict[float, dict | None] = {}
+    past its end are read per v from their branch files (the special points of
+    :mod:`vesicle.special_points`) and added as a piece of their own;
+    ``curve_fallback`` in the Dataset lists them."""
     for name, _ in BOUNDARIES[family]:
         ps = pieces.get(name)
         if not ps or "lower_cut" in info.get(name, {}):
@@ -1260,12 +1352,7 @@ def _fall_back(family, pieces, info, grid, v_range, n, tol, max_wall) -> None:
             continue
         got = []
         for g in todo:
-            if g not in answers:
-                try:
-                    answers[g] = fn(g, n, tol=tol, max_wall=max_wall)
-                except (ArithmeticError, ParameterError, ValueError) as exc:
-                    answers[g] = {"error": f"{type(exc).__name__}: {exc}"}
-            x = answers[g].get(name)
+            x = files.points(g).get(name)
             if x is not None:
                 got.append((g, float(x)))
         info[name]["fallback"] = (
@@ -1292,7 +1379,7 @@ def to_json(ds: xr.Dataset) -> dict:
     :func:`traced_boundaries` Dataset (``vesicle curves --json``)."""
     out = {}
     for i, name in enumerate(ds["boundary"].values):
-        k = int(ds["points"].values[i])
+        k = int(ds["curve_points"].values[i])
         row = {
             "v": [float(a) for a in ds["v"].values[i, :k]],
             "location": [float(a) for a in ds["location"].values[i, :k]],
@@ -1302,12 +1389,17 @@ def to_json(ds: xr.Dataset) -> dict:
         c = ds["pitchfork_coefficient"].values[i, :k]
         if np.any(np.isfinite(c)):
             row["pitchfork_coefficient"] = [float(a) if math.isfinite(a) else None for a in c]
-        for key in ("method", "pieces", "lower_end_reason", "upper_end_reason", "fallback"):
-            row[key] = str(ds[key].values[i])
+        for key, src in (
+            ("method", "curve_method"),
+            ("pieces", "curve_pieces"),
+            ("lower_end_reason", "lower_end_reason"),
+            ("upper_end_reason", "upper_end_reason"),
+            ("fallback", "curve_fallback"),
+        ):
+            row[key] = str(ds[src].values[i])
         for key in ("start_v", "start_location", "start_traced", "lower_end_v", "upper_end_v"):
             val = float(ds[key].values[i])
             row[key] = val if math.isfinite(val) else None
         out[str(name)] = row
-    meta = dict(ds.attrs.items())
-    out["metadata"] = meta
+    out["metadata"] = dict(ds.attrs.items())
     return out

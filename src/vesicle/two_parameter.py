@@ -74,7 +74,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from .continuation import (
     Branch,
@@ -86,6 +85,7 @@ from .continuation import (
     TestFunction,
     bordered,
     continue_branch,
+    factorised,
     max_abs,
     null_vector,
 )
@@ -280,8 +280,9 @@ class MinimallyAugmented:
         self.b = null_vector(sp.csc_matrix(a.T))
 
     def test(self, x: np.ndarray, lam: float, mu: float):
-        """(g, w, ψ) at (x, λ, μ): one LU of the bordered A, two solves (cached for the
-        last point)."""
+        """(g, w, ψ) at (x, λ, μ): one scaled LU of the bordered A
+        (:class:`~vesicle.continuation.ScaledLU`), two solves (cached for the last
+        point)."""
         key = (float(lam), float(mu), x.tobytes())
         if self._last is not None and self._last[0] == key:
             return self._last[1]
@@ -289,7 +290,7 @@ class MinimallyAugmented:
         if self.b is None or self.c is None:
             self._borders_for(a)
         m = a.shape[0]
-        lu = spla.splu(bordered(a, self.b, np.append(self.c, 0.0)))
+        lu = factorised(bordered(a, self.b, np.append(self.c, 0.0)))
         rhs = np.zeros(m + 1)
         rhs[-1] = 1.0
         sol = lu.solve(rhs)
@@ -314,7 +315,7 @@ class MinimallyAugmented:
         gx, gl, _ = self.gradient(x, lam, mu)
         if self.scale == "branch":
             f_x, f_lam, _ = self.family.jacobian(x, lam, mu)
-            x_lam = -spla.splu(sp.csc_matrix(f_x)).solve(np.asarray(f_lam, dtype=float))
+            x_lam = -factorised(sp.csc_matrix(f_x)).solve(np.asarray(f_lam, dtype=float))
             self.g_scale = abs(float(gx @ x_lam) + gl) or 1.0
         else:
             self.g_scale = float(math.hypot(float(np.linalg.norm(gx)), gl)) or 1.0

@@ -25,7 +25,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "r": ("length", "ring radius (radius of the parallel held by the ring)"),
     "s": ("dimensionless", "node index along the meridian"),
     "init": ("dimensionless", "branch the state is taken from"),
-    "point": ("dimensionless", "index of a state of the branch file"),
+    "point": ("dimensionless", "index of a state of the branch file, or along a boundary curve"),
     "c0": ("curvature", "spontaneous curvature C0 R0"),
     # shape
     "rho": ("length", "distance from the symmetry axis"),
@@ -101,6 +101,41 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "arclength": ("dimensionless", "continuation arclength from the start of the branch"),
     "tangent_lam": ("dimensionless", "d(parameter)/d(arclength) along the branch"),
     "message": ("dimensionless", "why a point is what it is ('' if nothing to say)"),
+    # boundary curves (vesicle.traced_boundaries)
+    "boundary": ("dimensionless", "boundary of the phase diagram"),
+    "boundary_long_name": ("dimensionless", "what each boundary is"),
+    "location": (
+        "length",
+        "where the boundary lies: rod length ell (rod) or ring radius r (ring)",
+    ),
+    "on_grid": (
+        "dimensionless",
+        "1: solved at exactly a grid volume (a target of the continuation), else 0",
+    ),
+    "piece": ("dimensionless", "index of the piece of the boundary's curve (-1: no point)"),
+    "pitchfork_coefficient": (
+        "length",
+        "c of ell - ell_bp = c a^2 on the one-tube branch (a: amplitude of the "
+        "antisymmetric null vector, largest entry 1); > 0 supercritical",
+    ),
+    "pitchfork_error": ("length", "error of pitchfork_coefficient (differences of twice the step)"),
+    "curve_points": ("dimensionless", "number of points of the boundary's curve"),
+    "curve_method": ("dimensionless", "how the boundary's curve is traced"),
+    "curve_pieces": ("dimensionless", "the pieces of the boundary's curve and what each is"),
+    "curve_fallback": (
+        "dimensionless",
+        "grid volumes where per-v location stands in for the tracing (none: traced throughout)",
+    ),
+    "start_v": ("reduced_volume", "reduced volume the curve is started from"),
+    "start_location": (
+        "length",
+        "the per-v located value at the start volume (the special point of its branch file)",
+    ),
+    "start_traced": ("length", "the traced curve's value at the start volume"),
+    "lower_end_v": ("reduced_volume", "smallest v of the curve"),
+    "upper_end_v": ("reduced_volume", "largest v of the curve"),
+    "lower_end_reason": ("dimensionless", "why the curve ends toward small v"),
+    "upper_end_reason": ("dimensionless", "why the curve ends toward large v"),
 }
 
 
