@@ -82,13 +82,15 @@ def _agree_at(ds, family, per_v, v):
 @pytest.fixture(scope="module")
 def ring_curves(files):
     branches = {v: files("ring", v) for v in (tb.V_CONTACT_START, 0.7)}
-    return tb.traced_boundaries("ring", (0.69, 0.76), N, TOL, grid=(V_CHECK,), branches=branches)
+    return tb.traced_boundaries(
+        "ring", (0.69, 0.76), N, TOL, grid=(0.7, V_CHECK), branches=branches
+    )
 
 
 @pytest.fixture(scope="module")
 def rod_curves(files):
     branches = {0.7: files("rod", 0.7)}
-    return tb.traced_boundaries("rod", (0.69, 0.76), N, TOL, grid=(V_CHECK,), branches=branches)
+    return tb.traced_boundaries("rod", (0.69, 0.76), N, TOL, grid=(0.7, V_CHECK), branches=branches)
 
 
 def test_ring_curves_pass_through_the_per_v_points(ring_curves, files):
@@ -319,3 +321,41 @@ def test_branch_files_of_another_n_are_refused(files, capsys, tmp_path):
     assert main([*argv, "--branches", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--branches" in err[0]
+
+
+def test_vesicle_info_describes_a_curves_file(ring_curves, tmp_path, capsys):
+    """`vesicle info` names the kind, the range and start, and per boundary its points and
+    its largest difference from the per-v values it was checked against; `vesicle plot`
+    refuses the file (no shapes), naming it."""
+    path = tmp_path / "ring_curves.nc"
+    write_netcdf(ring_curves, path)
+    assert main(["info", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "ring boundary curves traced in v" in text
+    assert "started at v = 0.7; N = 32" in text
+    line = next(x for x in text.splitlines() if x.strip().startswith("prolate_fold:"))
+    assert "checked against per-v, max |traced - per-v|" in line
+    assert main(["plot", str(path), "--out", str(tmp_path / "x.png")]) == 2
+    assert "boundary-curves file" in capsys.readouterr().err
+
+
+def test_a_curve_is_cut_where_the_per_v_definition_moves():
+    """At N = 48 (too coarse for the rod: docs/rod.md) the first stability range of the
+    symmetric rod above the energy crossing reaches the end of the run at v = 0.75, so
+    the branch file there has no metastable end, while the zero the curve follows from
+    v = 0.7 goes on (at ℓ ≈ 6.14): the curve is cut at v = 0.7, the fallback names 0.75,
+    and the other boundaries agree with the file at 0.75 to 1e-6."""
+    n = 48
+    files = {v: tb.branch_file_at("rod", v, n, TOL) for v in (0.7, 0.75)}
+    ds = tb.traced_boundaries("rod", (0.69, 0.76), n, TOL, grid=(0.7, 0.75), branches=files)
+    per_v = special_points.rod_points(files[0.75])
+    assert per_v["ell_metastable_end"] is None
+    row = ds.sel(boundary="ell_metastable_end")
+    assert float(row["upper_end_v"]) == 0.7
+    assert str(row["upper_end_reason"].values).startswith("cut at v=0.7: the per-v boundary")
+    assert "0.75" in str(row["curve_fallback"].values)
+    for name in ("ell_free", "ell_protrusion", "ell_branch_point"):
+        assert _on_grid(ds, name)[0.75] == pytest.approx(per_v[name], abs=1e-6), name
+        k = int(ds["curve_points"].sel(boundary=name))
+        checked = ds["per_v_location"].sel(boundary=name).values[:k]
+        assert np.isfinite(checked).sum() == 2  # 0.7 and 0.75, both files at hand

@@ -111,6 +111,7 @@ __all__ = [
     "V_CONTACT_START",
     "V_START",
     "branch_file_at",
+    "failed_curves",
     "read_branch_files",
     "to_json",
     "traced_boundaries",
@@ -343,8 +344,12 @@ def _settings(weights: np.ndarray, v_min: float, v_max: float, grid, **kw) -> Se
 def _points(branch: Branch, v_range=None, grid=()) -> list[tuple[float, np.ndarray, bool]]:
     """(v, z, on_grid) of the regular points and the targets of a traced run, in the order
     of the arclength (the points past the ends of ``v_range`` dropped; ``on_grid``: a
-    target at a volume of ``grid``)."""
-    pts = [(float(s), float(v), z, False) for s, v, z in zip(branch.s, branch.lam, branch.x)]
+    target at a volume of ``grid``, or the start of the run when it lies at one: both are
+    solved at exactly their v)."""
+    pts = [
+        (float(s), float(v), z, k == 0 and any(abs(v - g) < 1e-12 for g in grid))
+        for k, (s, v, z) in enumerate(zip(branch.s, branch.lam, branch.x))
+    ]
     for q in branch.special:
         if q.kind in ("target", "bound") and q.status == "located":
             hit = q.kind == "target" and any(abs(q.lam - g) < 1e-10 for g in grid)
@@ -364,6 +369,11 @@ def _points(branch: Branch, v_range=None, grid=()) -> list[tuple[float, np.ndarr
 def _end_reason(branch: Branch) -> str:
     if branch.status == "bound":
         return f"end of the range, v={branch.lam[-1]:.6g}"
+    if branch.status == "stopped" and branch.special and branch.special[-1].kind == "fold":
+        return (
+            f"turns back in v at v={branch.lam[-1]:.10g} (a boundary has one value per v: "
+            "past the turn the zero traced is another special point)"
+        )
     return branch.message
 
 
@@ -414,8 +424,11 @@ class _Curve:
                 "ds_max": STEP_MAX_AUGMENTED,
                 **kw,
             }
+        # a boundary has one value per v: a curve that turns back in v (a fold in v)
+        # stops there
+        stop_at = tuple(stop_at) + (() if "fold" in stop_at else ("fold",))
         st = _settings(
-            self.weights(), v_min, v_max, grid, direction=direction, stop_at=tuple(stop_at), **kw
+            self.weights(), v_min, v_max, grid, direction=direction, stop_at=stop_at, **kw
         )
         self.kw = {k: kw[k] for k in ("newton", "max_newton") if k in kw}
         self.targets = st.targets
@@ -527,6 +540,8 @@ class _BranchFiles:
     def __init__(self, family, n, tol, max_wall, given: Mapping | None):
         self.family, self.n, self.tol, self.max_wall = family, int(n), float(tol), max_wall
         self.files: dict[float, xr.Dataset] = {}
+        self.oblate_only: dict[float, xr.Dataset] = {}
+        self._points: dict[float, dict] = {}
         self.computed: list[float] = []
         self.wall_time = 0.0
         for v, ds in (given or {}).items():
@@ -552,19 +567,42 @@ class _BranchFiles:
             self.computed.append(k)
         return self.files[k]
 
+    def oblate(self, v: float) -> xr.Dataset:
+        """The ring's branch file at v if at hand, else one of the oblate branch alone
+        (kept apart: it holds no prolate boundaries)."""
+        k = _key(v)
+        if k in self.files:
+            return self.files[k]
+        if k not in self.oblate_only:
+            from . import ring_branches
+
+            t0 = time.perf_counter()
+            self.oblate_only[k] = ring_branches.compute(
+                k, n=self.n, tol=self.tol, inits=("oblate",), max_wall=self.max_wall
+            )
+            self.wall_time += time.perf_counter() - t0
+            self.computed.append(k)
+        return self.oblate_only[k]
+
     def points(self, v: float) -> dict:
         """The special points of the branch file at v (:mod:`vesicle.special_points`);
         ``{"error": ...}`` where it failed."""
         from .sweep import is_failed
 
-        try:
-            ds = self.get(v)
-        except (ArithmeticError, ParameterError, ValueError) as exc:
-            return {"error": f"{type(exc).__name__}: {exc}"}
-        if is_failed(ds):
-            return {"error": str(ds.attrs.get("message", "failed"))}
-        fn = special_points.rod_points if self.family == "rod" else special_points.ring_points
-        return fn(ds)
+        k = _key(v)
+        if k not in self._points:
+            try:
+                ds = self.get(k)
+            except (ArithmeticError, ParameterError, ValueError) as exc:
+                self._points[k] = {"error": f"{type(exc).__name__}: {exc}"}
+                return self._points[k]
+            if is_failed(ds):
+                self._points[k] = {"error": str(ds.attrs.get("message", "failed"))}
+            elif self.family == "rod":
+                self._points[k] = special_points.rod_points(ds)
+            else:
+                self._points[k] = special_points.ring_points(ds)
+        return self._points[k]
 
 
 def _stored(ds: xr.Dataset, source: str, kind, value: float | None, names=()) -> int | None:
@@ -664,7 +702,7 @@ def _ring_curves(v0, v_min, v_max, grid, files: _BranchFiles, max_wall) -> tuple
     vc = V_CONTACT_START
     if vc < v0:  # (below v_min too: v_cut may lie inside the range all the same)
         t1 = time.perf_counter()
-        ds_c = _usable(files.get(vc), vc, "ring")
+        ds_c = _usable(files.oblate(vc), vc, "ring")
         at = special_points.ring_points(ds_c)
         info["start_contact"] = {"v": vc, "wall_time": time.perf_counter() - t1}
         if at["oblate_fold"] is None and str(at["oblate_end_reason"]).startswith("pole contact"):
@@ -837,9 +875,9 @@ def _protrusion(fam_factory, x0, ell0, v0, v_min, v_max, grid) -> tuple[list[_Pi
                 break
             out.append((curve, b, node))
             nodes_used.append(node)
-            if b.status != "stopped":
+            stop = b.special[-1] if b.special else None
+            if b.status != "stopped" or stop.kind == "fold":
                 break
-            stop = b.special[-1]
             z, v = stop.x, float(stop.lam)
             node = _lobe_min_node(fam.geometry(z[:-1]), exclude=node)[0]
         runs[direction] = out
@@ -857,17 +895,30 @@ def _protrusion(fam_factory, x0, ell0, v0, v_min, v_max, grid) -> tuple[list[_Pi
     return pieces, {"nodes": sorted(set(nodes_used))}
 
 
-def _drop_first(p: _Piece) -> _Piece:
+def _subset(p: _Piece, keep: np.ndarray, **ends) -> _Piece:
+    """The points ``keep`` (a mask) of a piece, its per-point metadata with them; ``ends``
+    (``lower_end``, ``upper_end``) replace its end reasons."""
+    keep = np.asarray(keep, bool)
+    meta = {
+        k: (np.asarray(m)[keep] if isinstance(m, np.ndarray) and m.shape == keep.shape else m)
+        for k, m in p.meta.items()
+    }
     return _Piece(
-        v=p.v[1:],
-        location=p.location[1:],
-        states=p.states[1:],
-        on_grid=p.on_grid[1:],
-        lower_end=p.lower_end,
-        upper_end=p.upper_end,
+        v=p.v[keep],
+        location=p.location[keep],
+        states=[st for st, k in zip(p.states, keep) if k],
+        on_grid=p.on_grid[keep],
+        lower_end=ends.get("lower_end", p.lower_end),
+        upper_end=ends.get("upper_end", p.upper_end),
         label=p.label,
-        meta=p.meta,
+        meta=meta,
     )
+
+
+def _drop_first(p: _Piece) -> _Piece:
+    keep = np.ones(p.v.size, bool)
+    keep[:1] = False
+    return _subset(p, keep)
 
 
 def _criticality(fam: _VolumeFamily, ext: MinimallyAugmented, piece: _Piece) -> np.ndarray:
@@ -1143,6 +1194,7 @@ _COLUMNS = (
     "piece",
     "pitchfork_coefficient",
     "pitchfork_error",
+    "per_v_location",
 )
 
 
@@ -1156,9 +1208,10 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall, files) -> xr.Dat
             nan = np.full(p.v.size, np.nan)
             cs = p.meta.get("pitchfork", nan) if name == "ell_branch_point" else nan
             es = p.meta.get("pitchfork_error", nan) if name == "ell_branch_point" else nan
-            for v, loc, st, g, c, ce in zip(p.v, p.location, p.states, p.on_grid, cs, es):
+            ref = p.meta.get("per_v", nan)
+            for v, loc, st, g, c, ce, r in zip(p.v, p.location, p.states, p.on_grid, cs, es, ref):
                 e, f, pd = _scalars(st)
-                for key, val in zip(cols, (v, loc, e, f, pd, g, k, c, ce)):
+                for key, val in zip(cols, (v, loc, e, f, pd, g, k, c, ce, r)):
                     cols[key].append(val)
         rows.append(cols)
     npt = max([len(r["v"]) for r in rows] + [1])
@@ -1222,6 +1275,7 @@ def _dataset(family, pieces, info, grid, n, tol, v_range, wall, files) -> xr.Dat
                 comment="at the grid points of the branch-point curve, NaN elsewhere",
             ),
             "pitchfork_error": var("pitchfork_error", pad("pitchfork_error"), dims),
+            "per_v_location": var("per_v_location", pad("per_v_location"), dims),
             "curve_points": var(
                 "curve_points", np.array([len(r["v"]) for r in rows], np.int32), bd
             ),
@@ -1320,9 +1374,97 @@ def traced_boundaries(
     fn = _rod_curves if family == "rod" else _ring_curves
     pieces, info = fn(v0, v_min, v_max, grid, files, float(max_wall))
     info["c0"] = float(files.get(v0).attrs.get("c0", 0.0))
+    _cross_check(family, pieces, info, grid, files)
     _fall_back(family, pieces, info, grid, (v_min, v_max), files)
     wall = time.perf_counter() - t0
     return _dataset(family, pieces, info, grid, n, tol, (v_min, v_max), wall, files)
+
+
+#: a traced value and the per-v one that differ by more than this (R0) are two special
+#: points (the per-v definition has moved to another zero); closer, the same one (the
+#: noise of the rod's metastable end at N = 120 is 1e-5)
+AGREE_TOL = 1e-4
+
+
+def _cross_check(family, pieces, info, grid, files: _BranchFiles) -> None:
+    """At every grid volume of a curve whose branch file is at hand (given, or computed
+    for the start), the traced value against the boundary's per-v value there
+    (:mod:`vesicle.special_points`): each point gets ``per_v`` (NaN where there is no
+    file), and where they differ by more than :data:`AGREE_TOL` (or the file has no such
+    boundary) the per-v definition has left the zero the curve follows (a stability range
+    that opens elsewhere, an end that jumps): the curve is cut at the last agreeing grid
+    volume on that side of the start, and the fallback (:func:`_fall_back`) reads the
+    grid volumes past it."""
+    v0 = float(info["start"]["v"])
+    for name, _ in BOUNDARIES[family]:
+        ps = pieces.get(name)
+        if not ps:
+            continue
+        cut_lo, cut_hi = -math.inf, math.inf  # the first disagreeing grid v each side
+        why_lo = why_hi = ""
+        checked = []
+        for p in ps:
+            per_v = np.full(p.v.size, np.nan)
+            for k, (v, x, on) in enumerate(zip(p.v, p.location, p.on_grid)):
+                if not on or _key(v) not in files.files:
+                    continue
+                got = files.points(v)
+                if "error" in got:
+                    continue
+                ref = got.get(name)
+                if ref is not None:
+                    per_v[k] = float(ref)
+                if ref is None or abs(float(ref) - x) > AGREE_TOL:
+                    what = "none" if ref is None else f"{float(ref):.10g}"
+                    why = (
+                        f"per-v boundary at v={v:.6g} is {what}, the traced zero {x:.10g}: "
+                        "the per-v definition has moved to another special point"
+                    )
+                    if v > v0 and v < cut_hi:
+                        cut_hi, why_hi = v, why
+                    elif v < v0 and v > cut_lo:
+                        cut_lo, why_lo = v, why
+            checked.append(per_v)
+        for p, per_v in zip(ps, checked):
+            p.meta.setdefault("per_v", per_v)
+        if math.isinf(cut_lo) and math.isinf(cut_hi):
+            continue
+        # keep the points up to the last agreeing grid volume on each side
+        grid_ok = sorted({_key(v) for p in ps for v, on in zip(p.v, p.on_grid) if on})
+        hi = max([g for g in grid_ok if g < cut_hi] + [v0])
+        lo = min([g for g in grid_ok if g > cut_lo] + [v0])
+        kept = [(p, (p.v >= lo - 1e-12) & (p.v <= hi + 1e-12)) for p in ps]
+        kept = [(p, keep) for p, keep in kept if keep.any()]
+        out = []
+        for k, (p, keep) in enumerate(kept):
+            ends = {}
+            if k == 0 and not math.isinf(cut_lo):
+                ends["lower_end"] = f"cut at v={lo:.6g}: the {why_lo}"
+            if k == len(kept) - 1 and not math.isinf(cut_hi):
+                ends["upper_end"] = f"cut at v={hi:.6g}: the {why_hi}"
+            out.append(p if keep.all() and not ends else _subset(p, keep, **ends))
+        pieces[name] = out
+
+
+def failed_curves(
+    family: str,
+    v_range: tuple[float, float],
+    n: int,
+    tol: float,
+    message: str,
+    *,
+    v_start: float = V_START,
+    grid: Sequence[float] = (),
+) -> xr.Dataset:
+    """The Dataset of a tracing that produced nothing: every boundary without points, its
+    end reasons and the ``message`` attribute saying why (``failed`` = 1)."""
+    family = check_choice("family", family, FAMILIES)
+    info = {"start": {"v": float(v_start), "wall_time": 0.0}}
+    info.update({name: {"note": message} for name, _ in BOUNDARIES[family]})
+    files = _BranchFiles(family, n, tol, 1.0, None)
+    ds = _dataset(family, {}, info, tuple(grid), n, tol, v_range, 0.0, files)
+    ds.attrs.update(failed=1, message=str(message))
+    return ds
 
 
 def _designed_end(reason: str) -> bool:

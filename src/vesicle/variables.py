@@ -119,6 +119,11 @@ VARIABLES: dict[str, tuple[str, str]] = {
         "antisymmetric null vector, largest entry 1); > 0 supercritical",
     ),
     "pitchfork_error": ("length", "error of pitchfork_coefficient (differences of twice the step)"),
+    "per_v_location": (
+        "length",
+        "the boundary read from the branch file of this v (vesicle.special_points), at the "
+        "grid points whose branch file was at hand; NaN elsewhere",
+    ),
     "curve_points": ("dimensionless", "number of points of the boundary's curve"),
     "curve_method": ("dimensionless", "how the boundary's curve is traced"),
     "curve_pieces": ("dimensionless", "the pieces of the boundary's curve and what each is"),

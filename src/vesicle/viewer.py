@@ -14,6 +14,10 @@ Three kinds of file are understood (:func:`file_kind`):
     An impurity run, as written by ``vesicle impurity --out``
     (:meth:`vesicle.impurities.ImpurityRun.to_dataset`): ``rho``, ``z``, ``phi`` along
     ``time, s``.
+``curves``
+    The boundary curves of a phase diagram traced in v (``results/rod_curves.nc``,
+    ``vesicle curves --out``; :mod:`vesicle.traced_boundaries`): dims ``boundary, point``,
+    no shapes (:func:`describe` only).
 
 :func:`select_shape` picks one shape (the nearest grid value of ``v`` and ``ell`` or ``r``,
 an init, or the nearest time) and says which point it took; :func:`plot_shape` draws it,
@@ -52,7 +56,7 @@ __all__ = [
 ]
 
 #: the kinds of file :func:`file_kind` recognises
-KINDS = ("relax", "rod_phase", "ring_phase", "impurity")
+KINDS = ("relax", "rod_phase", "ring_phase", "impurity", "curves")
 
 #: grid dimension of each phase kind
 _GRID = {"rod_phase": "ell", "ring_phase": "r"}
@@ -130,13 +134,16 @@ def open_result(path: str | Path) -> xr.Dataset:
 
 
 def file_kind(ds: xr.Dataset) -> str:
-    """The kind of a result file: ``relax``, ``rod_phase``, ``ring_phase`` or ``impurity``.
+    """The kind of a result file: ``relax``, ``rod_phase``, ``ring_phase``, ``impurity`` or
+    ``curves``.
 
     Raises
     ------
     ParameterError
         Named ``FILE`` when the dataset is none of these.
     """
+    if {"boundary", "point"} <= set(ds.dims) and "curve_points" in ds and "location" in ds:
+        return "curves"
     if "rho" in ds and "z" in ds:
         dims = set(ds["rho"].dims)
         if "time" in dims and "phi" in ds:
@@ -151,7 +158,8 @@ def file_kind(ds: xr.Dataset) -> str:
         "FILE",
         ds.encoding.get("source", "dataset"),
         "must be a vesicle result: a 'vesicle relax --out' file, a phase dataset "
-        "(dims v, ell|r, init, s) or an impurity run (dims time, s)",
+        "(dims v, ell|r, init, s), an impurity run (dims time, s) or a curves file "
+        "(dims boundary, point)",
     )
 
 
@@ -371,6 +379,12 @@ def select_shape(
         value is None).
     """
     kind = file_kind(ds)
+    if kind == "curves":
+        raise ParameterError(
+            "FILE",
+            ds.encoding.get("source", "dataset"),
+            "is a boundary-curves file: it holds no shapes ('vesicle info' describes it)",
+        )
     if kind == "relax":
         for name, value in (("v", v), ("ell", ell), ("r", r), ("init", init), ("time", time)):
             _refuse(name, value, kind)
@@ -537,6 +551,34 @@ def _status_counts(codes: np.ndarray) -> str:
     return f"status of the {codes.size} points: " + ", ".join(parts)
 
 
+def _describe_curves(ds: xr.Dataset) -> list[str]:
+    """The range and start of a curves file and one line per boundary: its points, its v
+    range, the grid points where it was checked against the per-v value and the largest
+    difference there, its fallback."""
+    a = ds.attrs
+    lines = [
+        f"v: {_fmt(a.get('v_min'))} to {_fmt(a.get('v_max'))}, started at "
+        f"v = {_fmt(a.get('v_start'))}; N = {a.get('N')}, tol = {a.get('tol')}"
+        + (f"; failed: {a.get('message')}" if int(a.get("failed", 0)) else "")
+    ]
+    for i, b in enumerate(ds["boundary"].values):
+        k = int(ds["curve_points"].values[i])
+        if k == 0:
+            lines.append(f"  {b}: not traced ({str(ds['lower_end_reason'].values[i])[:80]})")
+            continue
+        v = ds["v"].values[i, :k]
+        diff = np.abs(ds["location"].values[i, :k] - ds["per_v_location"].values[i, :k])
+        checked = np.isfinite(diff)
+        worst = f", max |traced - per-v| {np.max(diff[checked]):.2g}" if checked.any() else ""
+        fallback = str(ds["curve_fallback"].values[i])
+        lines.append(
+            f"  {b}: {k} points, v {np.nanmin(v):.6g} to {np.nanmax(v):.6g}; "
+            f"{int(checked.sum())} checked against per-v{worst}"
+            + ("" if fallback == "none" else f"; fallback: {fallback[:60]}")
+        )
+    return lines
+
+
 def describe(ds: xr.Dataset, name: str = "") -> str:
     """A few lines on a result file: its kind and dims, the grid ranges, the status counts,
     the problem or parameters, and the provenance attributes."""
@@ -547,9 +589,12 @@ def describe(ds: xr.Dataset, name: str = "") -> str:
         "rod_phase": "rod phase dataset",
         "ring_phase": "ring phase dataset",
         "impurity": "impurity run ('vesicle impurity --out')",
+        "curves": f"{ds.attrs.get('family', '')} boundary curves traced in v ('vesicle curves')",
     }[kind]
     lines = [f"{name + ': ' if name else ''}{label}; dims {dims}"]
-    if kind in _GRID:
+    if kind == "curves":
+        lines += _describe_curves(ds)
+    elif kind in _GRID:
         grid = _GRID[kind]
         lines.append(
             f"v: {_range(ds['v'].values)}; {grid}: {_range(ds[grid].values)}; "
