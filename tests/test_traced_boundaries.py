@@ -359,3 +359,11 @@ def test_a_curve_is_cut_where_the_per_v_definition_moves():
         k = int(ds["curve_points"].sel(boundary=name))
         checked = ds["per_v_location"].sel(boundary=name).values[:k]
         assert np.isfinite(checked).sum() == 2  # 0.7 and 0.75, both files at hand
+
+
+def test_max_wall_bounds_every_curve(files):
+    """A wall-time budget too short for one corrector solve: no curve starts (the
+    workflow's job then writes a curves file without points, traced_boundaries.failed_curves)."""
+    branches = {v: files("ring", v) for v in (tb.V_CONTACT_START, 0.7)}
+    with pytest.raises(ArithmeticError, match="did not start"):
+        tb.traced_boundaries("ring", (0.69, 0.71), N, TOL, max_wall=1e-9, branches=branches)

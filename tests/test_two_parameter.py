@@ -219,6 +219,24 @@ def test_zero_of_a_scalar_traced():
     assert t.x[-1] == pytest.approx(2**-0.5, abs=1e-12)
 
 
+def test_a_start_off_every_solution_gives_an_empty_branch():
+    """F = x² + 1 + λ² has no real zero: the corrector fails at the start, and trace returns
+    the engine's empty branch (status start_failed, its message), pieces or not."""
+
+    def residual(x, lam, mu):
+        return np.array([x[0] ** 2 + 1.0 + lam**2])
+
+    def jacobian(x, lam, mu):
+        return sp.csc_matrix([[2.0 * x[0]]]), np.array([2.0 * lam]), np.array([0.0])
+
+    cond = Condition(lambda x, lam, mu: x[0], lambda x, lam, mu: ([1.0], 0.0, 0.0))
+    ext = Conditioned(Family(residual, jacobian, tight), cond)
+    for pieces in (0, 4):
+        b = trace(ext, np.array([0.5, 0.5]), 1.0, settings(), refresh_every=pieces)
+        assert b.lam.size == 0 and b.status == "start_failed", (pieces, b.status)
+        assert b.message
+
+
 def test_crossing_of_two_families():
     """x_a³ + x_a = λ + μ and x_b = 2λ − μ², scalars s_a = x_a³ + x_a and s_b = x_b:
     equal where λ = μ + μ² (scalar gradients by central differences)."""

@@ -583,6 +583,8 @@ def trace(
             break
         runs.append(b)
         left -= max(b.lam.size - 1, 0)
+    if b.lam.size == 0:  # the start itself failed: the engine's empty branch says why
+        return b
     out = join_branches(runs)
     if out.status == "max_steps":
         out.message = f"{settings.max_steps} steps taken"
