@@ -11,6 +11,10 @@
 #                      r: {start: 0.05, stop: 1.4, step: 0.05}, inits: [prolate, oblate]}
 #   boundaries.rod:   {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05}}
 #   boundaries.ring:  {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.025}}
+#   curves.rod:       {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
+#                      v_start: 0.7, max_wall: 120.0}
+#   curves.ring:      {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.025},
+#                      v_start: 0.7, max_wall: 120.0}
 #   rod_figures.fig1: {N: 96, tol: 1.0e-8, ell: {start: 2.0, stop: 5.0, step: 0.1}}
 #   rod_figures.fig2: {N: 96, tol: 1.0e-8, v: 0.7, ell: {start: 3.6, stop: 7.0, step: 0.1}}
 #   ring_figures:     {N: 64, tol: 1.0e-8, v: 0.7, r: {start: 0.02, stop: 1.3, step: 0.02},
@@ -41,6 +45,13 @@ boundaries:
     N: null
     tol: null
     max_wall: 120.0
+
+# the same boundaries traced in v by two-parameter continuation over the range of their
+# volumes, from v_start (null: 0.7), drawn as curves on Figs. 2b and 3c (the located
+# points as markers); max_wall: seconds per curve
+curves:
+  rod: {v_start: null, max_wall: 120.0}
+  ring: {v_start: null, max_wall: 120.0}
 
 
 dask:

@@ -24,6 +24,7 @@ import pytest
 import yaml
 
 from vesicle.config import (
+    CURVES_V_START,
     FAMILY_INITS,
     N_MIN,
     ROD_LENGTH_MAX,
@@ -140,6 +141,31 @@ def test_the_schema_defaults_pass():
         ({"ring__N": 10}, "ring.N", ["too small"]),
         ({"rod__N": None}, None, []),
         ({"impurity__n": 25}, "impurity.n", ["odd"]),
+        # the traced boundaries: a start volume in (0, 1] and in the range of the
+        # boundaries' volumes (the test config's [0.7, 0.85]), a positive budget
+        ({"curves__rod__v_start": 1.5}, "curves.rod.v_start", ["1.5", "(0, 1]"]),
+        ({"curves__rod__v_start": 0.0}, "curves.rod.v_start", ["(0, 1]"]),
+        ({"curves__rod__v_start": "high"}, "curves.rod.v_start", ["number"]),
+        (
+            {"curves__ring__v_start": 0.6},
+            "curves.ring.v_start",
+            ["0.6", "[0.7, 0.85]", "ring.v (boundaries.ring.v is null)"],
+        ),
+        ({"curves__ring__v_start": 0.9}, "curves.ring.v_start", ["[0.7, 0.85]"]),
+        (
+            {"boundaries__rod__v": [0.75, 0.8], "curves__rod__v_start": 0.7},
+            "curves.rod.v_start",
+            ["[0.75, 0.8]", "boundaries.rod.v"],
+        ),
+        ({"curves__ring__v_start": 0.8}, None, []),  # inside the range, off the volumes
+        ({"curves__ring__v_start": 0.85}, None, []),  # an end of the range
+        ({"curves__ring__v_start": None}, None, []),  # 0.7 moved into the range
+        ({"boundaries__rod__v": [0.8], "curves__rod__v_start": 0.7}, None, []),  # not traced
+        ({"curves__ring__max_wall": 0.0}, "curves.ring.max_wall", ["> 0"]),
+        ({"curves__rod__max_wall": -5.0}, "curves.rod.max_wall", ["> 0"]),
+        ({"curves__rod__max_wall": "long"}, "curves.rod.max_wall", ["number"]),
+        ({"curves__ring__max_wall": float("inf")}, "curves.ring.max_wall", ["finite"]),
+        ({"curves__rod": 0.7}, "curves.rod", ["mapping"]),
     ],
 )
 def test_bad_config_names_the_key_and_the_reason(changes, path, words):
@@ -178,6 +204,11 @@ def test_the_config_is_not_changed():
         ({"Nn": 48}, ["Nn"]),
         ({"N": 33}, ["33"]),  # N odd
         ({"N": 8}, ["8"]),  # N too small
+        ({"curves__rod__vstart": 0.7}, ["vstart"]),
+        ({"curves__ring__v_start": 1.5}, ["1.5"]),
+        ({"curves__ring__v_start": 0}, ["0"]),
+        ({"curves__rod__max_wall": 0}, ["0"]),
+        ({"curves__rod__max_wall": None}, ["None"]),
     ],
 )
 def test_the_schema_refuses_unknown_keys_and_bad_n(changes, words):
@@ -194,7 +225,7 @@ def test_the_schema_refuses_unknown_keys_and_bad_n(changes, words):
 
 
 def test_constants_are_the_solvers():
-    from vesicle import ring, rod, shapes, sweep
+    from vesicle import ring, rod, shapes, sweep, traced_boundaries
     from vesicle.dynamics import Problem
     from vesicle.errors import ParameterError
 
@@ -202,6 +233,7 @@ def test_constants_are_the_solvers():
     assert tuple(rod.BRANCH_INITS) == FAMILY_INITS["rod"]
     assert tuple(ring.BRANCHES) == FAMILY_INITS["ring"]
     assert shapes.N_MIN == N_MIN
+    assert traced_boundaries.V_START == CURVES_V_START
     Problem(mode="area_volume", v=0.7, rod=ROD_LENGTH_MAX)
     with pytest.raises(ParameterError):
         Problem(mode="area_volume", v=0.7, rod=ROD_LENGTH_MAX * 1.001)

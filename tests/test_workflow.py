@@ -191,7 +191,76 @@ def test_dry_run(tmp_path, path):
         n = config[family].get("N") or config.get("N", 48)
         for v in config[family]["v"]:
             assert f"results/branches/{family}/N{n}/v~{float(v):.10g}.nc" in branches
+    # the boundaries traced in v (every shipped config locates them at several v), an
+    # input of the family's figure, so that the default target builds them
+    blocks = _blocks(proc.stdout + proc.stderr)
+    for family, figure in (("rod", "fig2b_rod_phase"), ("ring", "fig3c_ring_phase")):
+        curves = f"results/{family}_curves.nc"
+        assert ("curves", curves) in jobs
+        fig = next(b for out, b in blocks.items() if f"{figure}.png" in out)
+        assert curves in re.search(r"^\s+input: (.*)$", fig, re.M).group(1)
     assert not (tmp_path / "results").exists()
+
+
+def _blocks(dry_run_output: str) -> dict[str, str]:
+    """{output: the text of its job} of every job a dry run lists."""
+    out = {}
+    for block in re.split(r"\n(?=(?:local)?rule \w+:)", dry_run_output):
+        found = re.search(r"^\s+output: (.*)$", block, re.M)
+        if found:
+            out[found.group(1)] = block
+    return out
+
+
+CURVES = ("results/rod_curves.nc", "results/ring_curves.nc")
+
+
+def test_curves_keys_change_what_runs(tmp_path):
+    """curves.<family>.max_wall and v_start reach the family's curves job and only it: after
+    a run of the two curves files (its jobs touched, not run: Snakemake records their
+    params), a new rod budget reruns the rod curves alone (its params changed), a ring
+    start at v = 0.8 adds the ring's branch job there and reruns the ring curves from it;
+    the boundaries at one v trace no curves, and the figure draws without them."""
+    base = tmp_path / "test.yaml"
+    shutil.copy(TEST_CONFIG, base)
+    proc = _snakemake(tmp_path, "-n", "--configfile", str(base), "--", *CURVES)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    for out in _blocks(proc.stdout + proc.stderr):
+        for path in out.split(", "):
+            (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+            (tmp_path / path).touch()
+    proc = _snakemake(
+        tmp_path, "--touch", "-F", "-j", "1", "--configfile", str(base), "--", *CURVES
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+    changed = _write_config(
+        tmp_path / "changed.yaml",
+        curves={"rod": {"max_wall": 50.0}, "ring": {"v_start": 0.8}},
+    )
+    proc = _snakemake(tmp_path, "-n", "--configfile", str(changed), "--", *CURVES)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    text = proc.stdout + proc.stderr
+    n = yaml.safe_load(TEST_CONFIG.read_text())["N"]  # the ring's
+    new_start = f"results/branches/ring/N{n}/v~0.8.nc"
+    assert sorted(_jobs(text)) == sorted(
+        [("branches", new_start), ("curves", CURVES[0]), ("curves", CURVES[1])]
+    ), text
+    blocks = _blocks(text)
+    rod, ring = blocks[CURVES[0]], blocks[CURVES[1]]
+    assert "Params have changed" in rod and "'max_wall': 50.0" in rod, rod
+    assert "'v_start': 0.7" in rod and "'max_wall': 300" not in rod
+    assert "Params have changed" in ring and "'v_start': 0.8" in ring, ring
+    assert new_start in re.search(r"^\s+input: (.*)$", ring, re.M).group(1)
+
+    one = _write_config(tmp_path / "one.yaml", boundaries={"rod": {"v": [0.7]}, "ring": {}})
+    proc = _snakemake(tmp_path, "-n", "-F", "--configfile", str(one))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    blocks = _blocks(proc.stdout + proc.stderr)
+    assert CURVES[0] not in blocks and CURVES[1] in blocks
+    figures = {rule: b for b in blocks.values() for rule in re.findall(r"rule (\w+):", b)}
+    assert "_curves.nc" not in figures["phase_figure_rod"]
+    assert CURVES[1] in figures["phase_figure_ring"]
 
 
 def test_schema_fills_defaults(tmp_path):
@@ -349,7 +418,14 @@ def test_new_v_reruns_only_its_own_job(run_dir, tmp_path):
     assert [out for rule, out in jobs if rule == "branches"] == [
         f"results/branches/rod/N{n}/v~{new_v}.nc"
     ]
-    assert {rule for rule, _ in jobs} == {"branches", "phase_data", "phase_figure_rod", "all"}
+    # the rod's curves read the branch files of every v of its boundaries (the sweep's)
+    assert {rule for rule, _ in jobs} == {
+        "branches",
+        "phase_data",
+        "curves",
+        "phase_figure_rod",
+        "all",
+    }
     assert not any("ring" in out for _, out in jobs), jobs
     # and running it leaves the other volumes' files alone
     old = {p: p.stat().st_mtime_ns for p in (workdir / "results" / "branches").rglob("*.nc")}

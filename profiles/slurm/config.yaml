@@ -87,3 +87,8 @@ set-resources:
   impurity_summary:
     mem_mb: 1000
     runtime: 15
+  # a curves job traces the boundaries of one family in v, each curve within
+  # curves.<family>.max_wall (120 s by default; about 15 s each at N = 120)
+  curves:
+    mem_mb: 2000
+    runtime: 15

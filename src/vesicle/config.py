@@ -16,7 +16,10 @@ config stops the run at parse time, before any job starts:
   ``prolate``/``oblate`` for a ring;
 * every N is an even integer >= 16;
 * the located boundaries (``boundaries.rod``, ``boundaries.ring``): their reduced volumes
-  as those of a sweep, their N as any N, a positive ``tol`` and ``max_wall``.
+  as those of a sweep, their N as any N, a positive ``tol`` and ``max_wall``;
+* the traced boundaries (``curves.rod``, ``curves.ring``): a start volume ``v_start``
+  in (0, 1] and, where the family's boundaries have two volumes or more (the curves are
+  traced over their range), within that range; a positive ``max_wall``.
 
 Every problem is reported with its key path (``ring.r.stop``, ``rod.v[1]``,
 ``typical_shapes.ring[0].init``) and the reason.  The module imports nothing heavy, so
@@ -33,7 +36,7 @@ from numbers import Real
 
 from .families import FAMILIES, FILAMENTS
 
-__all__ = ["FAMILY_INITS", "ROD_LENGTH_MAX", "ConfigError", "validate_config"]
+__all__ = ["CURVES_V_START", "FAMILY_INITS", "ROD_LENGTH_MAX", "ConfigError", "validate_config"]
 
 #: the initial shapes of each sweep family (the registry :data:`vesicle.families.FAMILIES`)
 FAMILY_INITS: dict[str, tuple[str, ...]] = {name: FAMILIES[name].inits for name in FILAMENTS}
@@ -43,6 +46,10 @@ FAMILY_GRID = {name: FAMILIES[name].parameter for name in FILAMENTS}
 ROD_LENGTH_MAX = 100.0
 #: the smallest number of grid intervals (:data:`vesicle.shapes.N_MIN`)
 N_MIN = 16
+#: the reduced volume the traced boundaries start from when ``curves.<family>.v_start``
+#: is null (:data:`vesicle.traced_boundaries.V_START`; the workflow moves it into the
+#: range of the family's boundary volumes)
+CURVES_V_START = 0.7
 #: grid values are compared after rounding to this many decimals, as
 #: :func:`vesicle.sweep.grid_from_spec` rounds them
 _DECIMALS = 10
@@ -246,14 +253,37 @@ def _section(cfg: Mapping, key: str) -> Mapping:
     return value if isinstance(value, Mapping) else {}
 
 
+def _boundary_span(cfg: Mapping, family: str) -> tuple[float, float, str] | None:
+    """(smallest, largest, key) of the volumes the boundaries of ``family`` are located at
+    (``boundaries.<family>.v``, null: the sweep's ``<family>.v``), if they are two or more
+    valid volumes (the curves are traced over that range), else None."""
+    located = _section(_section(cfg, "boundaries"), family)
+    source, values = f"boundaries.{family}.v", located.get("v")
+    if values is None:
+        source, values = (
+            f"{family}.v (boundaries.{family}.v is null)",
+            _section(cfg, family).get("v"),
+        )
+    if isinstance(values, str | bytes) or not isinstance(values, Sequence):
+        return None
+    xs = set()
+    for x in values:
+        if isinstance(x, bool) or not isinstance(x, Real) or not 0.0 < float(x) <= 1.0:
+            return None  # refused as a volume list already
+        xs.add(round(float(x), _DECIMALS))
+    if len(xs) < 2:
+        return None
+    return min(xs), max(xs), source
+
+
 def validate_config(cfg: Mapping) -> None:
     """Refuse a workflow configuration that cannot be run as meant.
 
     Checks the grids, the reduced volumes, the initial shapes and the values of N of the
-    sweeps (``rod``, ``ring``), the located boundaries (``boundaries``), the typical
-    shapes, and the rod, ring and impurity figure settings (see the module docstring).
-    Keys absent from ``cfg`` are not checked, so it can be given a config before or after
-    the schema has filled in the defaults.
+    sweeps (``rod``, ``ring``), the located and traced boundaries (``boundaries``,
+    ``curves``), the typical shapes, and the rod, ring and impurity figure settings (see
+    the module docstring).  Keys absent from ``cfg`` are not checked, so it can be given a
+    config before or after the schema has filled in the defaults.
 
     Parameters
     ----------
@@ -342,6 +372,31 @@ def validate_config(cfg: Mapping) -> None:
                 x = check.number(f"{path}.{key}", section[key])
                 if x is not None and x <= 0.0:
                     check.fail(f"{path}.{key}", f"{key} = {section[key]!r} must be > 0")
+
+    traced = _section(cfg, "curves")
+    for family in FAMILY_GRID:
+        section = traced.get(family)
+        if section is None:
+            continue
+        path = f"curves.{family}"
+        if not isinstance(section, Mapping):
+            check.fail(path, f"must be a mapping {{v_start, max_wall}}, got {section!r}")
+            continue
+        if section.get("v_start") is not None:
+            x = check.volume(f"{path}.v_start", section["v_start"])
+            span = _boundary_span(cfg, family)
+            if x is not None and span is not None:
+                lo, hi, source = span
+                if not lo <= round(x, _DECIMALS) <= hi:
+                    check.fail(
+                        f"{path}.v_start",
+                        f"v_start = {section['v_start']!r} must lie in [{lo:g}, {hi:g}], the "
+                        f"range of the volumes the boundaries are traced over ({source})",
+                    )
+        if section.get("max_wall") is not None:
+            x = check.number(f"{path}.max_wall", section["max_wall"])
+            if x is not None and x <= 0.0:
+                check.fail(f"{path}.max_wall", f"max_wall = {section['max_wall']!r} must be > 0")
 
     impurity = _section(cfg, "impurity")
     if "n" in impurity:

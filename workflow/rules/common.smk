@@ -24,7 +24,7 @@ if importlib.util.find_spec("vesicle") is None and os.path.isdir(_SRC):
 # inits of the other family; vesicle.config), refused here at parse time, before any job.
 if importlib.util.find_spec("vesicle") is None:
     sys.path.insert(0, _SRC)
-from vesicle.config import ConfigError, validate_config
+from vesicle.config import CURVES_V_START, ConfigError, validate_config
 
 try:
     validate_config(config)
@@ -77,6 +77,24 @@ def boundary_setting(family, key):
     value = config["boundaries"][family][key]
     fallback = {"v": config[family]["v"], "N": sweep_n(family), "tol": config["tol"]}
     return setting(value, fallback.get(key))
+
+
+def curve_volumes(family):
+    """The grid of the traced boundaries of ``family``: the boundaries' volumes, sorted."""
+    return sorted(round(float(v), 10) for v in boundary_setting(family, "v"))
+
+
+def curves_traced(family):
+    """Whether the boundaries of ``family`` are traced in v (their volumes span a range)."""
+    return len(curve_volumes(family)) > 1
+
+
+def curve_start(family):
+    """The v the curves start from: ``curves.<family>.v_start`` (validate_config holds it
+    within the range of the volumes), null: CURVES_V_START moved into that range."""
+    vs = curve_volumes(family)
+    v_start = setting(config["curves"][family]["v_start"], CURVES_V_START)
+    return round(min(max(float(v_start), vs[0]), vs[-1]), 10)
 
 
 # The settings of the figures of Secs. 3-4 (Figs. 1, 2a, 2c, 3a, 3b).
@@ -156,6 +174,8 @@ def _branch_jobs():
             add(family, sweep_n(family), v, targets=grid)
         for v in boundary_setting(family, "v"):
             add(family, int(boundary_setting(family, "N")), v)
+        if curves_traced(family):  # the start of the traced boundaries
+            add(family, int(boundary_setting(family, "N")), curve_start(family))
     add("rod", ROD_FIG["n"], ROD_FIG["fig2"]["v"], targets=grid_values(ROD_FIG["fig2"]["ell"]))
     add("rod", ROD_FIG["n"], pressure=ROD_FIG["fig1"]["pressure"],
         targets=grid_values(ROD_FIG["fig1"]["ell"]))
@@ -182,6 +202,34 @@ def boundary_branch_files(family):
     """The branch files of the v of the located boundaries."""
     n = int(boundary_setting(family, "N"))
     return [branch_path(family, n, v) for v in boundary_setting(family, "v")]
+
+
+def curve_branch_files(family):
+    """The branch files the traced boundaries read: the start's and those of the
+    boundaries' volumes (their grid, checked against them and fallen back on)."""
+    n = int(boundary_setting(family, "N"))
+    files = boundary_branch_files(family) + [branch_path(family, n, curve_start(family))]
+    return sorted(set(files))
+
+
+def traced_curves(family):
+    """The traced boundaries the family's figure draws ([] if it has none)."""
+    return [f"results/{family}_curves.nc"] if curves_traced(family) else []
+
+
+def curve_params(family):
+    """What the traced boundaries of a family depend on (beyond their input files)."""
+    vs = curve_volumes(family)
+    return {
+        "family": family,
+        "n": int(boundary_setting(family, "N")),
+        "tol": float(boundary_setting(family, "tol")),
+        "v_min": vs[0],
+        "v_max": vs[-1],
+        "grid": vs,
+        "v_start": curve_start(family),
+        "max_wall": float(config["curves"][family]["max_wall"]),
+    }
 
 
 def phase_params(family):
@@ -232,6 +280,14 @@ def run_settings():
             "tol": float(boundary_setting(family, "tol")),
             "v": [float(v) for v in boundary_setting(family, "v")],
         }
+    for family in SWEEP_FAMILIES:
+        if curves_traced(family):
+            job = curve_params(family)
+            settings[f"curves.{family}"] = {
+                key: job[key] for key in ("n", "tol", "grid", "v_start", "max_wall")
+            }
+            settings[f"curves.{family}"]["N"] = settings[f"curves.{family}"].pop("n")
+            settings[f"curves.{family}"]["v"] = settings[f"curves.{family}"].pop("grid")
     for fig in ("fig1", "fig2"):
         settings[f"rod_figures.{fig}"] = {
             "N": ROD_FIG["n"],
@@ -268,6 +324,7 @@ PHASE_TARGETS = [
     "results/ring_phase.nc",
     "results/rod_boundaries.nc",
     "results/ring_boundaries.nc",
+    *(path for family in FILAMENTS for path in traced_curves(family)),
     "results/figures/fig2b_rod_phase.png",
     "results/figures/fig2b_rod_phase.pdf",
     "results/figures/fig3c_ring_phase.png",

@@ -2,7 +2,9 @@
 # (Fig. 3c).  One job per family reads the branch files of its v (branches.smk) into the
 # grid dataset results/<family>_phase.nc (at each grid point the state each init follows)
 # and the located boundaries results/<family>_boundaries.nc (the special points of each
-# v); the figures are drawn from them, with the boundaries as curves.
+# v); another traces the boundaries in v from the branch file of one v,
+# results/<family>_curves.nc (checked against the branch files of the boundaries' v);
+# the figures are drawn from them, the traced curves through the located points.
 
 
 rule phase_data:
@@ -25,10 +27,31 @@ rule phase_data:
         "../scripts/phase_data.py"
 
 
+rule curves:
+    input:
+        branches=lambda wildcards: curve_branch_files(wildcards.family),
+    priority: PRIORITY["sweep"]
+    output:
+        "results/{family}_curves.nc",
+    log:
+        "logs/phase/{family}_curves.log",
+    benchmark:
+        "benchmarks/phase/{family}_curves.tsv"
+    wildcard_constraints:
+        family="|".join(FILAMENTS),
+    params:
+        job=lambda wildcards: curve_params(wildcards.family),
+    conda:
+        "../envs/vesicle.yaml"
+    script:
+        "../scripts/curves_job.py"
+
+
 rule phase_figure_rod:
     input:
         phase="results/rod_phase.nc",
         boundaries="results/rod_boundaries.nc",
+        curves=traced_curves("rod"),
     priority: PRIORITY["sweep"]
     output:
         png=report(
@@ -54,6 +77,7 @@ rule phase_figure_ring:
     input:
         phase="results/ring_phase.nc",
         boundaries="results/ring_boundaries.nc",
+        curves=traced_curves("ring"),
     priority: PRIORITY["sweep"]
     output:
         png=report(

@@ -64,6 +64,30 @@ $defs:
           Wall-clock budget of one branch job of the family (every branch of one v), in
           seconds.
 
+  curves:
+    type: object
+    additionalProperties: false
+    description: How the boundaries of one family are traced in v.
+    properties:
+      v_start:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        maximum: 1
+        default: null
+        description: >-
+          Reduced volume the curves start from, from the special points of the family's
+          branch file there (at the boundaries' N and tol: a branch job is added if the
+          boundaries have none at this v); it must lie within the range of the boundaries'
+          volumes. Null - 0.7, or the end of that range nearer to it.
+      max_wall:
+        type: number
+        exclusiveMinimum: 0
+        default: 120.0
+        description: >-
+          Wall-clock budget of each traced curve (of each direction of the rod's
+          protrusion), in seconds; a curve that exceeds it ends there, and the grid
+          volumes past its end are read from their branch files.
+
   impurity_run:
     type: object
     additionalProperties: false
@@ -159,6 +183,20 @@ properties:
     properties:
       rod: {$ref: "#/$defs/boundaries", default: {}}
       ring: {$ref: "#/$defs/boundaries", default: {}}
+
+  curves:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >-
+      Phase boundaries traced in v by two-parameter continuation (vesicle.traced_boundaries,
+      results/<family>_curves.nc) over the range of the family's boundary volumes, at their
+      N and tol, each of those volumes solved exactly and checked against its branch file;
+      drawn as curves on Figs. 2b and 3c, the located points as markers. None for a family
+      whose boundaries have one v.
+    properties:
+      rod: {$ref: "#/$defs/curves", default: {}}
+      ring: {$ref: "#/$defs/curves", default: {}}
 
   dask:
     type: object

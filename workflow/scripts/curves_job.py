@@ -1,0 +1,65 @@
+"""One curves job: the boundaries of one family traced in v (results/<family>_curves.nc).
+
+Called by the ``curves`` rule (``snakemake.params.job``: family, N, tol, the range and
+grid of the boundaries' volumes, the start v, the wall budget; ``snakemake.input.branches``:
+the branch files of the start and of the grid volumes).  The curves start from the start's
+branch file and are checked against the others (:func:`vesicle.traced_boundaries.
+traced_boundaries`); a tracing that raises is written as a curves file without points
+and with its message (``failed`` = 1), so that the figures go on.
+"""
+
+import json
+import logging
+
+from vesicle import traced_boundaries as tb
+from vesicle.io import logged, write_netcdf
+
+
+def main(smk) -> None:
+    job = dict(smk.params.job)
+    logging.info("job %s: %s", smk.output[0], json.dumps(job))
+    v_range = (job["v_min"], job["v_max"])
+    try:
+        ds = tb.traced_boundaries(
+            job["family"],
+            v_range,
+            job["n"],
+            job["tol"],
+            v_start=job["v_start"],
+            grid=job["grid"],
+            max_wall=job["max_wall"],
+            branches=tb.read_branch_files(smk.input.branches),
+        )
+    except (ArithmeticError, ValueError) as exc:  # (ParameterError is a ValueError)
+        message = f"{type(exc).__name__}: {exc}"
+        logging.exception("tracing failed")
+        ds = tb.failed_curves(
+            job["family"],
+            v_range,
+            job["n"],
+            job["tol"],
+            message,
+            v_start=job["v_start"],
+            grid=job["grid"],
+        )
+    ds.attrs["job"] = json.dumps(job)
+    ds.attrs["branch_files"] = json.dumps(list(smk.input.branches))
+    write_netcdf(ds, smk.output[0])
+    for i, name in enumerate(ds["boundary"].values):
+        k = int(ds["curve_points"].values[i])
+        logging.info(
+            "%s: %d points, %.2f s; ends: %s | %s; fallback: %s",
+            name,
+            k,
+            float(ds["wall_time"].values[i]),
+            ds["lower_end_reason"].values[i],
+            ds["upper_end_reason"].values[i],
+            ds["curve_fallback"].values[i],
+        )
+    logging.info("wall time %.1f s", float(ds.attrs["wall_time_total"]))
+
+
+if __name__ == "__main__":
+    smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
+    with logged(smk.log[0], "curves job"):
+        main(smk)
