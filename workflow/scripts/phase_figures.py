@@ -10,13 +10,17 @@ points.
 
 Both are drawn over the region fill with the boundaries located on the branches at each v
 (``results/<family>_boundaries.nc`` of :mod:`vesicle.boundary_curves`: the special points
-of :mod:`vesicle.special_points`): a smooth curve (monotone cubic in v) through the
-located points of each boundary, the points marked, each labelled in the legend (the end
-of the oblate is drawn as two curves: its fold, and the pole contact where it ends
-without one); a v whose branch computation failed is left out (and logged).
+of :mod:`vesicle.special_points`), marked at each v, and each boundary's curve traced in v
+by two-parameter continuation (``results/<family>_curves.nc`` of
+:mod:`vesicle.traced_boundaries`, which passes through the located points: the markers
+show the agreement), each labelled in the legend (the end of the oblate is drawn as two
+curves: its fold, and the pole contact where it ends without one).  Where a boundary has
+no traced curve (no curves file: its boundaries have one v; a tracing that failed) a
+smooth curve (monotone cubic in v) through its located points stands in, the markers
+filled.  A v whose branch computation failed is left out (and logged).
 
 Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring} in.nc out.png
-out.pdf [boundaries.nc]``.
+out.pdf [boundaries.nc [curves.nc]]``.
 """
 
 import logging
@@ -191,12 +195,86 @@ def _runs(ok):
     return np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if idx.size else []
 
 
-def located_curves(ax, bds: xr.Dataset | None):
-    """Draw each located boundary as a smooth curve x(v) through its located points (a
-    monotone cubic over each run of consecutive volumes where it exists); returns the legend
-    handles.  ``bds``: a :func:`vesicle.boundary_curves.boundary_curves` Dataset, or None."""
+def _piece_labels(text: str) -> dict[int, str]:
+    """{index: label} of a curves file's ``curve_pieces`` ("0: fold; 1: pole contact")."""
+    out = {}
+    for part in str(text).split("; "):
+        k, _, label = part.partition(": ")
+        if k.strip().isdigit():
+            out[int(k)] = label
+    return out
+
+
+def traced_curves(ax, cds: xr.Dataset | None) -> dict[str, bool]:
+    """Draw each boundary's traced curve x(v), piece by piece (the pieces the tracing fell
+    back on per-v location are left to the markers); returns which styles were drawn."""
+    drawn: dict[str, bool] = {}
+    if cds is None:
+        return drawn
+    if int(cds.attrs.get("failed", 0)):
+        log.warning("the traced curves failed: %s", cds.attrs.get("message", ""))
+        ax.text(
+            0.0,
+            -0.21,
+            "tracing the boundaries in v failed (curves through the located points instead): "
+            + str(cds.attrs.get("message", ""))[:120],
+            transform=ax.transAxes,
+            ha="left",
+            va="top",
+            fontsize=6.5,
+            color="crimson",
+        )
+        return drawn
+    for i, name in enumerate(str(b) for b in cds["boundary"].values):
+        k = int(cds["curve_points"].values[i])
+        if k == 0:
+            continue
+        labels = _piece_labels(cds["curve_pieces"].values[i])
+        v = cds["v"].values[i, :k]
+        x = cds["location"].values[i, :k]
+        piece = cds["piece"].values[i, :k]
+        for j in np.unique(piece):
+            label = labels.get(int(j), "")
+            if label.startswith("per-v"):
+                continue
+            style = name
+            if name == "oblate_end":
+                if label != "pole contact":
+                    continue  # the oblate's fold, drawn as oblate_fold
+                style = "oblate_contact"
+            if style not in _LOCATED_STYLE:
+                continue
+            colour, ls, _, _ = _LOCATED_STYLE[style]
+            sel = piece == j
+            ax.plot(x[sel], v[sel], color=colour, ls=ls, lw=1.3)
+            drawn[style] = True
+    ax.text(
+        0.0,
+        -0.21,
+        f"curves traced in v by two-parameter continuation (N = {cds.attrs.get('N', '?')}, "
+        f"from v = {cds.attrs.get('v_start', '?')}); markers: located at each v",
+        transform=ax.transAxes,
+        ha="left",
+        va="top",
+        fontsize=6.5,
+        color="0.3",
+    )
+    return drawn
+
+
+def located_curves(ax, bds: xr.Dataset | None, cds: xr.Dataset | None = None):
+    """Draw each located boundary's points, and its traced curve from ``cds`` (a
+    :func:`vesicle.traced_boundaries.traced_boundaries` Dataset) or, without one, a smooth
+    curve x(v) through the located points (a monotone cubic over each run of consecutive
+    volumes where it exists); returns the legend handles.  ``bds``: a
+    :func:`vesicle.boundary_curves.boundary_curves` Dataset, or None."""
+    drawn = traced_curves(ax, cds)
     if bds is None:
-        return []
+        handles = []
+        for style in drawn:
+            colour, ls, _, label = _LOCATED_STYLE[style]
+            handles.append(plt.Line2D([], [], color=colour, ls=ls, lw=1.3, label=label))
+        return handles
     handles = []
     v = bds["v"].values
     located = bds["status"].values == 0
@@ -212,17 +290,23 @@ def located_curves(ax, bds: xr.Dataset | None):
             continue
         colour, ls, marker, label = _LOCATED_STYLE[name]
         ok = located & np.isfinite(x)
-        if not ok.any():
+        if not ok.any() and name not in drawn:
             continue
-        for run in _runs(ok):
+        # a boundary without a traced curve (none in the file, or its tracing failed):
+        # a smooth curve through its located points stands in
+        for run in _runs(ok) if name not in drawn else []:
             if run.size >= 3:
                 vv = np.linspace(v[run[0]], v[run[-1]], 20 * run.size)
                 ax.plot(PchipInterpolator(v[run], x[run])(vv), vv, color=colour, ls=ls, lw=1.3)
             elif run.size == 2:
                 ax.plot(x[run], v[run], color=colour, ls=ls, lw=1.3)
-        ax.plot(x[ok], v[ok], ls="none", marker=marker, ms=4, color=colour)
+        # over a traced curve the markers are open: the curve shows through them
+        face = {"mfc": "none", "mew": 1.0} if name in drawn else {}
+        ax.plot(x[ok], v[ok], ls="none", marker=marker, ms=4, color=colour, zorder=4, **face)
         handles.append(
-            plt.Line2D([], [], color=colour, ls=ls, lw=1.3, marker=marker, ms=4, label=label)
+            plt.Line2D(
+                [], [], color=colour, ls=ls, lw=1.3, marker=marker, ms=4, label=label, **face
+            )
         )
     failed = np.flatnonzero(~located)
     for i in failed:
@@ -241,7 +325,9 @@ def located_curves(ax, bds: xr.Dataset | None):
     return handles
 
 
-def rod_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
+def rod_figure(
+    ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
+):
     fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
     ell, v = ds["ell"].values, ds["v"].values
     names = str(ds["morphology"].attrs.get("flag_meanings", "")).split()
@@ -249,7 +335,7 @@ def rod_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
         ax, ell, v, ds["morphology_min"].transpose("v", "ell").values, names, _ROD_COLOURS
     )
     _limits(ax, ds, "ell")
-    handles += located_curves(ax, bds)
+    handles += located_curves(ax, bds, cds)
     lo, hi = ax.get_xlim()
     grid = np.linspace(max(2.0, lo), hi, 400)
     (cyl,) = ax.plot(
@@ -270,14 +356,16 @@ def rod_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
     return fig
 
 
-def ring_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
+def ring_figure(
+    ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
+):
     fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
     r, v = ds["r"].values, ds["v"].values
     handles = _region_map(
         ax, r, v, ds["branch_min"].transpose("v", "r").values, ["prolate", "oblate"], _RING_COLOURS
     )
     _limits(ax, ds, "r")
-    handles += located_curves(ax, bds)
+    handles += located_curves(ax, bds, cds)
     vv = np.linspace(max(1e-3, ax.get_ylim()[0]), min(1.0, ax.get_ylim()[1]), 300)
     lims = np.array([limits.ring_limits(x) for x in vv])
     (h,) = ax.plot(lims[:, 0], vv, "k--", lw=1.0, label=r"geometric limits $r_{min}, r_{max}$")
@@ -293,16 +381,33 @@ def ring_figure(ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None):
     return fig
 
 
+def _one(paths) -> str | None:
+    """The one path of a named input given as a list of at most one (or as a string)."""
+    if paths is None or isinstance(paths, str):
+        return paths or None
+    paths = list(paths)
+    return paths[0] if paths else None
+
+
+def _load(path: str | None) -> xr.Dataset | None:
+    if not path:
+        return None
+    with xr.open_dataset(path) as ds:
+        return ds.load()
+
+
 def draw(
-    family: str, path_in: str, png: str, pdf: str, opts: dict, boundaries: str | None = None
+    family: str,
+    path_in: str,
+    png: str,
+    pdf: str,
+    opts: dict,
+    boundaries: str | None = None,
+    curves: str | None = None,
 ) -> None:
-    with xr.open_dataset(path_in) as ds:
-        ds = ds.load()
-    bds = None
-    if boundaries:
-        with xr.open_dataset(boundaries) as b:
-            bds = b.load()
-    fig = (rod_figure if family == "rod" else ring_figure)(ds, opts, bds)
+    ds = _load(path_in)
+    bds, cds = _load(boundaries), _load(curves)
+    fig = (rod_figure if family == "rod" else ring_figure)(ds, opts, bds, cds)
     meta = {"Title": f"vesicle {family} phase diagram", "Subject": ds.attrs.get("git_commit", "")}
     fig.savefig(png, dpi=opts["dpi"], metadata={k: v for k, v in meta.items() if k == "Title"})
     fig.savefig(pdf, metadata=meta)
@@ -326,6 +431,7 @@ if __name__ == "__main__":
                     smk.output.pdf,
                     dict(smk.params.figure),
                     smk.input.get("boundaries"),
+                    _one(smk.input.get("curves")),
                 )
             except Exception:
                 log.exception("figure failed")
@@ -334,4 +440,5 @@ if __name__ == "__main__":
         logging.basicConfig(level=logging.INFO)
         fam, src, out_png, out_pdf = sys.argv[1:5]
         opts = {"typical_shapes": [], "dpi": 150, "shape_size": 0.09}
-        draw(fam, src, out_png, out_pdf, opts, sys.argv[5] if len(sys.argv) > 5 else None)
+        extra = [*sys.argv[5:7], None, None]
+        draw(fam, src, out_png, out_pdf, opts, extra[0], extra[1])
