@@ -12,7 +12,13 @@ per-v location.
    the --check-v volumes (default: every v of the paper grid, 0.5, 0.525, ..., 0.95; a
    subset if that is too slow), two at a time, and prints, per boundary, the largest
    |traced − located| over the volumes where both exist, and the volumes where only one
-   of them has a value (with the reason the curve gives).
+   of them has a value (with the reason the curve gives).  A difference above
+   vesicle.traced_boundaries.AGREE_TOL is two special points, not an error of either (the
+   per-v definition, e.g. "the first force zero past the force-free shape", has moved to
+   another zero; the workflow cuts the curve there and reads those volumes per v): for
+   each such v the branch file is computed again and the stored special point nearest to
+   the traced value is printed (its source, kind, name and distance), and the largest
+   difference over the other volumes is printed beside the overall one.
 """
 
 from __future__ import annotations
@@ -59,6 +65,31 @@ def _locate(args):
     return family, v, ans, err, time.perf_counter() - t0
 
 
+def _nearest_stored(family: str, v: float, n: int, x: float) -> dict:
+    """The special point stored in the family's branch file at v (as vesicle.boundaries
+    computes it) whose parameter is nearest to x: source, kind, name, value, distance."""
+    import numpy as np
+
+    from vesicle import branch_file
+    from vesicle.traced_boundaries import branch_file_at
+
+    ds = branch_file_at(family, v, n, 1e-8)
+    kinds = [k for k in branch_file.KINDS if k not in ("free", "step", "bound", "target")]
+    idx = branch_file.select(ds, None, kinds)
+    if idx.size == 0:
+        return {}
+    par = ds[ds.attrs["parameter"]].values[idx]
+    i = int(idx[np.argmin(np.abs(par - x))])
+    value = float(ds[ds.attrs["parameter"]].values[i])
+    return {
+        "source": str(ds["source"].values[i]),
+        "kind": str(ds["kind"].values[i]),
+        "name": str(ds["name"].values[i]),
+        "value": value,
+        "distance": abs(value - x),
+    }
+
+
 def _traced_at(row: dict, v: float) -> float | None:
     for a, b in zip(row["v"], row["location"]):
         if abs(a - v) < 1e-9:
@@ -67,7 +98,7 @@ def _traced_at(row: dict, v: float) -> float | None:
 
 
 def main(argv=None) -> int:
-    from vesicle.traced_boundaries import BOUNDARIES, PAPER_GRID
+    from vesicle.traced_boundaries import AGREE_TOL, BOUNDARIES, PAPER_GRID
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--n", type=int, default=120)
@@ -148,7 +179,34 @@ def main(argv=None) -> int:
                 elif x_loc is not None:
                     only_located.append(v)
             worst = max(diffs) if diffs else (math.nan, None)
+            same = [d for d in diffs if d[0] <= AGREE_TOL]
+            worst_same = max(same) if same else (math.nan, None)
             print(f"  {name:<22s} {len(diffs):2d} v compared, max {worst[0]:.2e} (v = {worst[1]})")
+            other = []
+            for d, v in sorted(diffs, key=lambda a: a[1]):
+                if d <= AGREE_TOL:
+                    continue
+                x_tr = _traced_at(row, v)
+                near = _nearest_stored(family, v, args.n, x_tr)
+                other.append(
+                    {
+                        "v": v,
+                        "located": located[(family, v)][0].get(name),
+                        "traced": x_tr,
+                        **{f"stored_{k}": val for k, val in near.items()},
+                    }
+                )
+                print(
+                    f"      v = {v}: another special point per v ({other[-1]['located']:.10g}, "
+                    f"traced {x_tr:.10g}); stored nearest the traced: {near.get('source')} "
+                    f"{near.get('kind')} {near.get('name')} at {near.get('value', math.nan):.10g}"
+                    f" (|d| = {near.get('distance', math.nan):.1e})"
+                )
+            if other:
+                print(
+                    f"      max over the {len(same)} v on the same point: {worst_same[0]:.2e} "
+                    f"(v = {worst_same[1]})"
+                )
             if only_traced:
                 print(
                     f"      traced only: {only_traced}; curve ends: {row['lower_end_reason'][:90]}"
@@ -161,6 +219,9 @@ def main(argv=None) -> int:
                 "at_v": worst[1],
                 "traced_only": only_traced,
                 "located_only": only_located,
+                "max_abs_difference_same_point": worst_same[0],
+                "at_v_same_point": worst_same[1],
+                "another_point": other,
             }
     kinds = {v: located[("rod", v)][0].get("branch_point_type") for v in args.check_v}
     print(f"\nrod branch point type per v (per-v location): {kinds}")
