@@ -367,3 +367,23 @@ def test_max_wall_bounds_every_curve(files):
     branches = {v: files("ring", v) for v in (tb.V_CONTACT_START, 0.7)}
     with pytest.raises(ArithmeticError, match="did not start"):
         tb.traced_boundaries("ring", (0.69, 0.71), N, TOL, max_wall=1e-9, branches=branches)
+
+
+def test_a_start_at_the_end_of_the_range_gives_one_point_per_v():
+    """Started at v_min (as the workflow's test config starts at its lowest boundary
+    volume): the start and the target or bound located at it again are one point, so that
+    every boundary has one value per v (v strictly increasing along each piece; at
+    tol = 1e-7 the oblate fold's lower run used to give v = 0.7 twice)."""
+    tol = 1e-7
+    branches = {v: tb.branch_file_at("ring", v, N, tol) for v in (tb.V_CONTACT_START, 0.7)}
+    ds = tb.traced_boundaries(
+        "ring", (0.7, 0.75), N, tol, v_start=0.7, grid=(0.7, 0.75), branches=branches
+    )
+    for i, name in enumerate(ds["boundary"].values):
+        k = int(ds["curve_points"].values[i])
+        assert k >= 2, name
+        v, piece = ds["v"].values[i, :k], ds["piece"].values[i, :k]
+        for j in np.unique(piece):
+            assert np.all(np.diff(v[piece == j]) > 0), (name, v)
+        assert np.sum(np.abs(v - 0.7) < 1e-12) == 1, (name, v)
+        assert int(ds["on_grid"].values[i, 0]) == 1

@@ -359,8 +359,11 @@ def _points(branch: Branch, v_range=None, grid=()) -> list[tuple[float, np.ndarr
     pts.sort(key=lambda p: p[0])
     out = []
     for _, v, z, grid in pts:
-        if out and abs(out[-1][0] - v) < 1e-13 and np.array_equal(out[-1][1], z):
-            out[-1] = (v, z, out[-1][2] or grid)
+        # one point per v: a run stops where its curve turns back in v (a fold in v), so
+        # two consecutive points at one v are one point solved twice (the start at a grid
+        # volume and the target or bound located there again, to round-off)
+        if out and abs(out[-1][0] - v) < 1e-12:
+            out[-1] = (out[-1][0], out[-1][1], out[-1][2] or grid)
             continue
         out.append((v, z, grid))
     return out
@@ -466,7 +469,10 @@ class _Curve:
         (the start once); either run may be None (a piece traced one way)."""
         low = _points(lower, self.v_range, self.grid)[::-1] if lower is not None else []
         up = _points(upper, self.v_range, self.grid) if upper is not None else []
-        same = low and up and low[-1][0] == up[0][0] and np.array_equal(low[-1][1], up[0][1])
+        # the two runs start from the same point (each corrects it: equal to round-off)
+        same = low and up and abs(low[-1][0] - up[0][0]) < 1e-12
+        if same:
+            low[-1] = (low[-1][0], low[-1][1], low[-1][2] or up[0][2])
         pts = low + (up[1:] if same else up)
         v = np.array([p[0] for p in pts])
         loc = np.array([float(p[1][-1]) for p in pts])
