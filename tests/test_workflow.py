@@ -363,6 +363,19 @@ def test_real_run_files_explain_themselves(run_dir):
                 attrs = variable.ncattrs()
                 assert "units" in attrs and "long_name" in attrs, (family, name)
             assert len(nc.dimensions["v"]) == len(config[family]["v"])
+    from vesicle.viewer import file_kind
+
+    for family in ("rod", "ring"):  # the boundaries traced in v, checked per v
+        path = run_dir / "results" / f"{family}_curves.nc"
+        with xr.open_dataset(path) as ds:
+            assert file_kind(ds) == "curves"
+            assert int(ds.attrs["N"]) == (config[family].get("N") or config["N"])
+            for name, variable in ds.variables.items():
+                assert "units" in variable.attrs and "long_name" in variable.attrs, name
+            traced, per_v = ds["location"].values, ds["per_v_location"].values
+            both = np.isfinite(traced) & np.isfinite(per_v)
+            assert both.sum() >= 2 * len(config[family]["v"]), family  # checked at each v
+            assert np.max(np.abs(traced[both] - per_v[both])) < 1e-6, family
     figures = run_dir / "results" / "figures"
     for name in ("fig2b_rod_phase", "fig3c_ring_phase"):
         for ext in ("png", "pdf"):

@@ -233,20 +233,26 @@ def traced_curves(ax, cds: xr.Dataset | None) -> dict[str, bool]:
         v = cds["v"].values[i, :k]
         x = cds["location"].values[i, :k]
         piece = cds["piece"].values[i, :k]
+        last = None  # the last point of the piece drawn before, (v, x)
         for j in np.unique(piece):
             label = labels.get(int(j), "")
-            if label.startswith("per-v"):
-                continue
             style = name
             if name == "oblate_end":
-                if label != "pole contact":
-                    continue  # the oblate's fold, drawn as oblate_fold
-                style = "oblate_contact"
-            if style not in _LOCATED_STYLE:
+                # the oblate's fold (drawn as oblate_fold) after a jump in r at v_cut
+                style = "oblate_contact" if label == "pole contact" else None
+            if label.startswith("per-v") or style not in _LOCATED_STYLE:
+                last = None
                 continue
             colour, ls, _, _ = _LOCATED_STYLE[style]
             sel = piece == j
-            ax.plot(x[sel], v[sel], color=colour, ls=ls, lw=1.3)
+            vv, xx = v[sel], x[sel]
+            if last is not None:
+                # consecutive traced pieces of one boundary meet (at a kink of the
+                # protrusion's node pieces, or at the start, which the piece below
+                # holds): drawn joined
+                vv, xx = np.r_[last[0], vv], np.r_[last[1], xx]
+            ax.plot(xx, vv, color=colour, ls=ls, lw=1.3)
+            last = (vv[-1], xx[-1])
             drawn[style] = True
     ax.text(
         0.0,
