@@ -1,5 +1,5 @@
 # The test config: a tiny run for CI and the workflow tests (tests/test_workflow.py), two
-# volumes, a handful of grid points, small N (about two minutes on 2 cores). As in the
+# volumes, a handful of grid points, small N (two to three minutes on 2 cores). As in the
 # snakemake-workflows template it lives in .test/: `snakemake -j 2 --directory .test` runs
 # it (results in .test/results), as does `snakemake -j 2 --configfile .test/config/config.yaml`.
 # Every key is described in config/README.md; a key left out takes the schema's default.
