@@ -20,6 +20,9 @@ boundaries ``boundaries ring``: the phase boundaries of the ring at one reduced 
            stability changes; :mod:`vesicle.boundaries`)
 branch     ``branch ring``: the special points along one whole branch (``--out`` stores
            the branch as netCDF)
+curves     ``curves rod|ring``: the boundaries of Fig. 2b or 3c as curves in v, traced by
+           two-parameter continuation from one located point each
+           (:mod:`vesicle.traced_boundaries`; ``--out`` stores them as netCDF)
 
 The computations run with one BLAS/OpenMP thread unless ``VESICLE_THREADS`` says otherwise
 (:mod:`vesicle.threads`).  Bad input prints one line naming the flag as typed (``--rod``,
@@ -39,6 +42,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -230,6 +234,28 @@ def _check_continuation(args) -> None:
 _BRANCH_INITS = {name: FAMILIES[name].inits for name in FILAMENTS}
 
 
+def _check_curves(args) -> None:
+    _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
+    _within("--v-min", args.v_min, 0.0, 1.0, lo_open=True, note=" (reduced volume)")
+    _within("--v-max", args.v_max, 0.0, 1.0, lo_open=True, note=" (reduced volume)")
+    if args.v_max <= args.v_min:
+        raise ParameterError("--v-max", args.v_max, f"must exceed --v-min = {args.v_min:g}")
+    _within(
+        "--v-start",
+        args.v_start,
+        args.v_min,
+        args.v_max,
+        note=" (the start volume lies in [--v-min, --v-max])",
+    )
+    _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
+    _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+    for v in args.grid or ():
+        _within("--grid", v, 0.0, 1.0, lo_open=True, note=" (reduced volumes)")
+    for path in args.branches or ():
+        if not Path(path).is_file():
+            raise ParameterError("--branches", path, "must be an existing branch file (netCDF)")
+
+
 _CHECKS = {
     "relax": _check_relax,
     "limits": _check_limits,
@@ -238,6 +264,7 @@ _CHECKS = {
     "plot": _check_plot,
     "boundaries": _check_continuation,
     "branch": _check_continuation,
+    "curves": _check_curves,
 }
 
 #: the flags a library parameter name can come from, per subcommand (several: the one
@@ -293,6 +320,17 @@ _FLAGS = {
         "tol": ("--tol",),
         "max_wall": ("--max-wall",),
         "init": ("--init",),
+    },
+    "curves": {
+        "v_min": ("--v-min",),
+        "v_max": ("--v-max",),
+        "v_start": ("--v-start",),
+        "N": ("--n",),
+        "n": ("--n",),
+        "tol": ("--tol",),
+        "max_wall": ("--max-wall",),
+        "branches": ("--branches",),
+        "grid": ("--grid",),
     },
 }
 
@@ -651,6 +689,62 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         metavar="F.nc",
         help="also write the branch file (every state of the branch, its special points) as netCDF",
     )
+    cv = sub.add_parser(
+        "curves",
+        help="phase boundaries as curves in v, by two-parameter continuation (ring, rod)",
+        description=(
+            "Trace the boundaries of Fig. 2b (rod, in (v, ell)) or Fig. 3c (ring, in (v, r)) "
+            "over [--v-min, --v-max]: each is started from its special point in the family's "
+            "branch file at --v-start (the point vesicle boundaries reports there; the file "
+            "from --branches, or computed) and followed in v by two-parameter "
+            "continuation (folds and branch points by minimally augmented systems, force "
+            "zeros and pole contact as conditions, energy crossings as two-state systems), "
+            "every v of --grid (default the paper grid 0.5, 0.525, ..., 0.95) in the range "
+            "solved exactly. "
+            "Prints {boundary: {v: [...], location: [...], ...}, metadata: {...}}."
+        ),
+    )
+    cv.add_argument("family", choices=("ring", "rod"), help="the filament: ring or rod")
+    cv.add_argument("--n", type=_int("--n"), default=120, help="grid intervals N (default 120)")
+    cv.add_argument("--v-min", type=_float("--v-min"), default=0.5, help="default 0.5")
+    cv.add_argument("--v-max", type=_float("--v-max"), default=0.95, help="default 0.95")
+    cv.add_argument(
+        "--v-start",
+        type=_float("--v-start"),
+        default=0.7,
+        help="reduced volume of the located start points (default 0.7)",
+    )
+    cv.add_argument(
+        "--tol",
+        type=_float("--tol"),
+        default=1e-8,
+        help="steady-state tolerance on max |v_n| (default 1e-8)",
+    )
+    cv.add_argument(
+        "--max-wall",
+        type=_float("--max-wall"),
+        default=1800.0,
+        help="wall-time budget per system in seconds (default 1800)",
+    )
+    cv.add_argument(
+        "--grid",
+        type=_float("--grid"),
+        nargs="+",
+        default=None,
+        metavar="V",
+        help="reduced volumes at which the curves are solved exactly (default the paper grid)",
+    )
+    cv.add_argument(
+        "--branches",
+        nargs="+",
+        default=None,
+        metavar="F.nc",
+        help="branch files of the family at --n and --tol to start from (and to fall back on), "
+        "e.g. the workflow's results/branches/<family>/N<n>/v~<v>.nc; a v not given is "
+        "computed",
+    )
+    cv.add_argument("--json", action="store_true", help="print one JSON object")
+    cv.add_argument("--out", default=None, metavar="F.nc", help="also write the curves as netCDF")
 
 
 def _relax(args) -> dict:
@@ -832,6 +926,28 @@ def _branch(args) -> dict:
     return out
 
 
+def _curves(args) -> dict:
+    from .traced_boundaries import read_branch_files, to_json, traced_boundaries
+
+    ds = traced_boundaries(
+        args.family,
+        (args.v_min, args.v_max),
+        args.n,
+        args.tol,
+        v_start=args.v_start,
+        max_wall=args.max_wall,
+        grid=args.grid,
+        branches=read_branch_files(args.branches or ()),
+    )
+    out = to_json(ds)
+    if args.out:
+        from .io import write_netcdf
+
+        write_netcdf(ds, args.out)
+        out["metadata"]["out"] = args.out
+    return out
+
+
 def _print_rows(rows) -> None:
     for row in rows:
         print("    " + ", ".join(f"{k} {_fmt(v)}" for k, v in row.items()))
@@ -842,6 +958,13 @@ def _fmt(v) -> str:
 
 
 def _print_human(command: str, out) -> None:
+    if command == "curves":
+        for name, row in out.items():
+            if name == "metadata":
+                continue
+            pairs = ", ".join(f"({v:.4g}, {x:.8g})" for v, x in zip(row["v"], row["location"]))
+            print(f"{name} [{row['method']}]: {pairs or 'not traced'}")
+        return
     if command in ("boundaries", "branch"):
         for k, v in out.items():
             if isinstance(v, dict):
@@ -878,6 +1001,7 @@ def main(argv=None) -> int:
         "info": _info,
         "boundaries": _boundaries,
         "branch": _branch,
+        "curves": _curves,
     }
     try:
         _CHECKS.get(args.command, lambda _: None)(args)
