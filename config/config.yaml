@@ -10,10 +10,10 @@
 #   ring:             {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
 #                      r: {start: 0.05, stop: 1.4, step: 0.05}, inits: [prolate, oblate]}
 #   boundaries.rod:   {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05}}
-#   boundaries.ring:  {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.025}}
+#   boundaries.ring:  {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05}}
 #   curves.rod:       {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
 #                      v_start: 0.7, max_wall: 120.0}
-#   curves.ring:      {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.025},
+#   curves.ring:      {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
 #                      v_start: 0.7, max_wall: 120.0}
 #   rod_figures.fig1: {N: 96, tol: 1.0e-8, ell: {start: 2.0, stop: 5.0, step: 0.1}}
 #   rod_figures.fig2: {N: 96, tol: 1.0e-8, v: 0.7, ell: {start: 3.6, stop: 7.0, step: 0.1}}
@@ -36,15 +36,11 @@ ring:
   r: {start: 0.05, stop: 1.4, step: 0.05}
   inits: [prolate, oblate]
 
-# phase boundaries located by continuation at each v, drawn as curves on Figs. 2b and 3c
-# (null: the sweep's v and N, the top-level tol)
+# phase boundaries located by continuation at each v, drawn as markers on the traced
+# curves of Figs. 2b and 3c (null: the sweep's v and N, the top-level tol)
 boundaries:
   rod: {v: null, N: null, tol: null, max_wall: 120.0}
-  ring:
-    v: [0.6, 0.625, 0.65, 0.675, 0.7, 0.725, 0.75, 0.775, 0.8, 0.825, 0.85, 0.875, 0.9, 0.925, 0.95]
-    N: null
-    tol: null
-    max_wall: 120.0
+  ring: {v: null, N: null, tol: null, max_wall: 120.0}
 
 # the same boundaries traced in v by two-parameter continuation over the range of their
 # volumes, from v_start (null: 0.7), drawn as curves on Figs. 2b and 3c (the located

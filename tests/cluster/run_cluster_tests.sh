@@ -20,8 +20,8 @@
 #                     folder)
 #   RUN_TIMEOUT       seconds allowed to each workflow run (default 600)
 #   MAX_WALL          wall-clock budget of one branch job (every branch of one family
-#                     at one v) in the three runs (default 600 s; empty: the test
-#                     config's own)
+#                     at one v) and of one traced boundary curve in the three runs
+#                     (default 600 s; empty: the test config's own)
 #   TARGETS           what each run builds (default: the two phase datasets,
 #                     results/rod_phase.nc results/ring_phase.nc, the rules that use
 #                     SLURM jobs and the dask scheduler; empty: the whole workflow)
@@ -264,13 +264,16 @@ fi
 
 # ------------------------------------------------------------------ workflow runs
 # The test config, with one change made alike in the three runs: a wall-clock budget per
-# branch job high enough that a busy machine cannot cut a branch short (a branch cut
-# short ends where its budget ran out, so the results would depend on the load rather
-# than on where the jobs ran). MAX_WALL= keeps the test config's.
+# branch job and per traced curve high enough that a busy machine cannot cut one short
+# (a branch or curve cut short ends where its budget ran out, so the results would
+# depend on the load rather than on where the jobs ran). MAX_WALL= keeps the test
+# config's.
 CONFIGS=("$ROOT/.test/config/config.yaml")
 if [[ -n ${MAX_WALL-600} ]]; then
     printf 'boundaries:\n  rod: {max_wall: %s}\n  ring: {max_wall: %s}\n' \
         "${MAX_WALL-600}" "${MAX_WALL-600}" >"$TMP/budget.yaml"
+    printf 'curves:\n  rod: {max_wall: %s}\n  ring: {max_wall: %s}\n' \
+        "${MAX_WALL-600}" "${MAX_WALL-600}" >>"$TMP/budget.yaml"
     CONFIGS+=("$TMP/budget.yaml")
 fi
 SMK=("$PY" -m snakemake --snakefile "$ROOT/Snakefile" --show-failed-logs)
