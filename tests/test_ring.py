@@ -144,13 +144,15 @@ def test_a_continuation_point_keeps_its_jacobian_for_its_stability(monkeypatch):
 
 
 def test_antisymmetric_growth_rate_matches_a_dynamic_run(prolate):
-    """Past its force maximum the symmetric prolate is unstable to a mirror-antisymmetric
-    mode (stable within the symmetric sector); a small antisymmetric kick grows in a
-    time-accurate run at the predicted rate."""
+    """Held at mid-arclength (the default model) the prolate is stable at r = 1 in every
+    mode; held on the parallel that halves the area it is unstable to a
+    mirror-antisymmetric mode (stable within the symmetric sector), and a small
+    antisymmetric kick grows in a time-accurate run at the predicted rate."""
     assert int(_at(prolate, 0.6).stable) == 1
-    assert int(_at(prolate, 1.0).stable) == 0
-    assert int(_at(prolate, 1.0).stable_symmetric) == 1
-    res = relax_ring(Problem(v=V, ring=1.0), "prolate", n=40)
+    assert int(_at(prolate, 1.0).stable) == 1
+    res = relax_ring(Problem(v=V, ring=1.0, ring_model="area"), "prolate", n=40)
+    st = linear_stability(res)
+    assert st.stable == 0 and st.stable_symmetric == 1
     rate = linear_stability(res).growth_rate
     assert rate > 0
     geo = res.geometry

@@ -221,6 +221,9 @@ def test_coloured_jacobian_equals_dense_jacobian(extra):
     c = spheroid(n, 0.8, "prolate")
     sysm = FastSystem(problem, n)
     lam = dict.fromkeys(problem.multipliers(), 0.3)
+    # the ring's tie is held fixed in the differences, exact where its μ vanishes (at a
+    # mirror-symmetric state; vesicle.ring_models.RingRows): the colouring is checked there
+    lam["ring_slip"] = 0.0
     y = sysm.lay.pack(c.rho, c.z, lam)
     r0, geo, _ = sysm.residual(y, y, 10.0)
     jac = sysm.jacobian(y, y, 10.0, r0[: sysm.lay.n_local], geo).toarray()

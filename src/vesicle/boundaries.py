@@ -66,13 +66,24 @@ def ring_boundaries(
     max_wall: float = 1800.0,
     branches: xr.Dataset | None = None,
     c0: float = 0.0,
+    ring_model: str = "pinned",
 ) -> dict:
     """The ring's boundaries at reduced volume ``v``, spontaneous curvature ``c0`` and N
     intervals: :func:`vesicle.special_points.ring_points` of the ring's branch file
-    (``branches``, if already computed: its ``c0`` must be the one asked for)."""
+    (``branches``, if already computed: its ``c0`` and ``ring_model`` must be the ones
+    asked for), with the ring's model (:mod:`vesicle.ring_models`: the stability changes
+    are that model's)."""
     ds = branches
     if ds is None:
-        ds = ring_branches.compute(v, n=n, tol=tol, gauge=gauge, c0=c0, max_wall=max_wall)
+        ds = ring_branches.compute(
+            v, n=n, tol=tol, gauge=gauge, c0=c0, max_wall=max_wall, ring_model=ring_model
+        )
+    elif str(ds.attrs.get("ring_model", "pinned")) != ring_model:
+        from .errors import ParameterError
+
+        raise ParameterError(
+            "ring_model", ring_model, f"must be the branches' model, {ds.attrs.get('ring_model')}"
+        )
     elif float(ds.attrs.get("c0", 0.0)) != float(c0):
         from .errors import ParameterError
 
@@ -80,7 +91,7 @@ def ring_boundaries(
         raise ParameterError(
             "c0", c0, f"must be the spontaneous curvature of the branches, {have:g}"
         )
-    return special_points.ring_points(ds)
+    return {"ring_model": ring_model, **special_points.ring_points(ds)}
 
 
 def branch_report(
@@ -92,13 +103,22 @@ def branch_report(
     gauge: Gauge = RING_GAUGE,
     max_wall: float = 1800.0,
     c0: float = 0.0,
+    ring_model: str = "pinned",
 ) -> tuple[dict, xr.Dataset]:
     """The special points along one whole ring branch (``vesicle branch ring``) at
-    spontaneous curvature ``c0``, and the branch file holding it (that branch only)."""
+    spontaneous curvature ``c0`` for the ring model ``ring_model``, and the branch file
+    holding it (that branch only)."""
     ds = ring_branches.compute(
-        v, n=n, tol=tol, gauge=gauge, c0=c0, inits=(init,), max_wall=max_wall
+        v,
+        n=n,
+        tol=tol,
+        gauge=gauge,
+        c0=c0,
+        inits=(init,),
+        max_wall=max_wall,
+        ring_model=ring_model,
     )
-    return special_points.ring_branch_points(ds, init), ds
+    return {"ring_model": ring_model, **special_points.ring_branch_points(ds, init)}, ds
 
 
 def rod_branch_report(

@@ -156,6 +156,19 @@ def _check_rod(args) -> None:
         )
 
 
+def _check_ring_model(args, family: str | None = "ring") -> None:
+    """--ring-model: one of the ring's models, and only where there is a ring."""
+    from .ring_models import MODELS
+
+    model = getattr(args, "ring_model", None)
+    if model is None:
+        return
+    if model not in MODELS:
+        raise ParameterError("--ring-model", model, f"must be one of {', '.join(MODELS)}")
+    if family != "ring":
+        raise ParameterError("--ring-model", model, "applies to a ring only (--ring, or ring)")
+
+
 def _check_relax(args) -> None:
     if args.v is not None:
         _within("--v", args.v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
@@ -169,6 +182,7 @@ def _check_relax(args) -> None:
     _within("--rod", args.rod, 0.0, _ROD_MAX, lo_open=True, note=" (rod length ell, in R0)")
     if args.rod is not None and args.v is not None:
         _check_rod(args)
+    _check_ring_model(args, "ring" if args.ring is not None else None)
     if args.ring is not None:
         _check_ring(args)
 
@@ -217,6 +231,7 @@ def _check_continuation(args) -> None:
     _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+    _check_ring_model(args, args.family)
     init = getattr(args, "init", None)
     if init is not None:
         inits = _BRANCH_INITS[args.family]
@@ -260,6 +275,7 @@ _FLAGS = {
         "mode": ("--pressure",),
         "init": ("--init",),
         "method": ("--method",),
+        "ring_model": ("--ring-model",),
     },
     "limits": {"v": ("--v",)},
     "stability": {
@@ -284,6 +300,7 @@ _FLAGS = {
         "n": ("--n",),
         "tol": ("--tol",),
         "max_wall": ("--max-wall",),
+        "ring_model": ("--ring-model",),
     },
     "branch": {
         "v": ("--v",),
@@ -293,6 +310,7 @@ _FLAGS = {
         "tol": ("--tol",),
         "max_wall": ("--max-wall",),
         "init": ("--init",),
+        "ring_model": ("--ring-model",),
     },
 }
 
@@ -425,6 +443,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="ring radius r held at the equator, with --v: between r_min(v) and r_max(v) "
         "(vesicle limits --v V)",
+    )
+    r.add_argument(
+        "--ring-model",
+        default=None,
+        metavar="MODEL",
+        help="with --ring: how the ring holds the membrane: pinned (at mid-arclength, the "
+        "default), area (on the parallel that halves the area) or sliding (on the parallel "
+        "the energy prefers)",
     )
     r.add_argument(
         "--out",
@@ -631,6 +657,12 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         for flag, kw in common.items():
             cmd.add_argument(flag, **kw)
         cmd.add_argument("--json", action="store_true", help="print one JSON object")
+        cmd.add_argument(
+            "--ring-model",
+            default=None,
+            metavar="MODEL",
+            help="ring: pinned (default), area or sliding (vesicle.ring_models)",
+        )
     bd.add_argument(
         "--pressure",
         type=_float("--pressure"),
@@ -660,8 +692,11 @@ def _relax(args) -> dict:
     from .solvers import relax
 
     n = check_n(args.n)
+    model = {"ring_model": args.ring_model} if args.ring_model is not None else {}
     if args.v is not None:
-        problem = Problem(mode="area_volume", v=args.v, c0=args.c0, rod=args.rod, ring=args.ring)
+        problem = Problem(
+            mode="area_volume", v=args.v, c0=args.c0, rod=args.rod, ring=args.ring, **model
+        )
         init = args.init or "prolate"
         v0 = args.init_v if args.init_v is not None else args.v
     else:
@@ -673,6 +708,7 @@ def _relax(args) -> dict:
             c0=args.c0,
             rod=args.rod,
             ring=args.ring,
+            **model,
         )
         init = args.init or "sphere"
         v0 = args.init_v if args.init_v is not None else 0.9
@@ -815,15 +851,18 @@ def _boundaries(args) -> dict:
     kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
     if args.family == "rod":
         return rod_boundaries(args.v, args.n, pressure=args.pressure, **kw)
-    return ring_boundaries(args.v, args.n, **kw)
+    return ring_boundaries(args.v, args.n, ring_model=args.ring_model or "pinned", **kw)
 
 
 def _branch(args) -> dict:
     from .boundaries import branch_report, rod_branch_report
 
     init = args.init or _BRANCH_INITS[args.family][0]
-    report = rod_branch_report if args.family == "rod" else branch_report
-    out, ds = report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall, c0=args.c0)
+    kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
+    if args.family == "rod":
+        out, ds = rod_branch_report(args.v, init, args.n, **kw)
+    else:
+        out, ds = branch_report(args.v, init, args.n, ring_model=args.ring_model or "pinned", **kw)
     if args.out:
         from .io import write_netcdf
 

@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import ring_models
 from .errors import ParameterError, check_finite, check_range
 from .gauge import DEFAULT as DEFAULT_GAUGE
 from .gauge import POINT_LOAD as POINT_LOAD_GAUGE
@@ -51,6 +52,10 @@ from .units import AREA_SPHERE, VOLUME_SPHERE
 
 #: the multipliers that pin the centre (module docstring); odd under the mirror z → −z
 CENTRE = ("drift", "pole_imbalance")
+
+#: every unknown multiplier that is odd under the mirror z → −z: the centring and the ring
+#: model's position unknowns (:mod:`vesicle.ring_models`)
+ODD_MULTIPLIERS = CENTRE + ring_models.ODD
 
 #: constraint modes: which of σ and p are multipliers
 MODES = ("area_volume", "area_pressure", "tension_pressure")
@@ -70,7 +75,12 @@ class Problem:
     tension : σ R0²/κ, given in ``tension_pressure``.
     c0 : spontaneous curvature C0 R0.
     rod : rod length ℓ (pole separation held at ℓ by forces that only push), or None.
-    ring : ring radius r at the equator node, or None.
+    ring : ring radius r, or None.
+    ring_model : how the ring holds the membrane (:mod:`vesicle.ring_models`):
+        ``"pinned"`` (at mid-arclength, the default), ``"area"`` (on the parallel that
+        halves the area) or ``"sliding"`` (on the parallel the energy prefers).
+    ring_offset : the ring held off its model's position: the target of the position row
+        (arclength, or area, below the ring minus above; 0 for the model itself).
     gauge : the node placement of the fast, ring and impurity solvers
         (:class:`vesicle.gauge.Gauge`); by default the adaptive gauge, graded toward the
         poles when a rod loads them (:data:`vesicle.gauge.POINT_LOAD`), and equal chords
@@ -86,6 +96,8 @@ class Problem:
     ring: float | None = None
     area: float = field(default=AREA_SPHERE)
     gauge: Gauge | None = None
+    ring_model: str = ring_models.DEFAULT
+    ring_offset: float = 0.0
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -112,6 +124,10 @@ class Problem:
             raise ParameterError("gauge", self.gauge, "must be a vesicle.gauge.Gauge")
         if self.rod is not None and self.ring is not None:
             raise ParameterError("rod", self.rod, "a rod and a ring cannot be combined")
+        ring_models.check_model(self.ring_model)
+        object.__setattr__(
+            self, "ring_offset", ring_models.check_offset(self.ring_model, self.ring_offset)
+        )
 
     @property
     def volume(self) -> float | None:
@@ -120,7 +136,9 @@ class Problem:
     def multipliers(self, explicit: bool = False) -> tuple[str, ...]:
         """Names of the unknown multipliers, in order; the last pins the centre
         (:data:`CENTRE`): ``pole_imbalance`` in the steady system of a rod, ``drift`` in
-        the ``explicit`` scheme and everywhere else."""
+        the ``explicit`` scheme and everywhere else.  A ring adds its force and, but in
+        the ``explicit`` scheme (whose Eq. 10 keeps the ring's node at mid-arclength),
+        its model's unknowns (:func:`vesicle.ring_models.unknowns`)."""
         names = []
         if self.mode in ("area_volume", "area_pressure"):
             names.append("sigma")
@@ -130,6 +148,8 @@ class Problem:
             names.append("rod_force")
         if self.ring is not None:
             names.append("ring_force")
+            if not explicit:
+                names.extend(ring_models.unknowns(self.ring_model))
         names.append("pole_imbalance" if self.rod is not None and not explicit else "drift")
         return tuple(names)
 
@@ -165,10 +185,11 @@ def rod_imbalance_load(geo: Geometry) -> np.ndarray:
 
 
 def ring_load(geo: Geometry) -> np.ndarray:
-    """Normal velocity per unit total radial force F of a ring at the equator node N/2.
+    """Normal velocity per unit total radial force F of a ring on the node N/2.
 
     The ring pushes with F/(2πr) per unit length along its circle, δ(s) in arclength:
-    on the grid 1/Δs at the node, projected on the normal (n_ρ).
+    on the grid 1/Δs at the node, projected on the normal (n_ρ): the normal part of
+    ∂ρ_{N/2}/∂x over the node's area 2πρΔs (:mod:`vesicle.ring_models`).
     """
     m = geo.n // 2
     load = np.zeros_like(geo.rho)
@@ -190,6 +211,10 @@ def multiplier_fields(
             out[name] = rod_load(geo)
         elif name == "ring_force":
             out[name] = ring_load(geo)
+        elif name == ring_models.SHIFT:
+            out[name] = np.zeros_like(geo.rho)
+        elif name == ring_models.SLIP:
+            out[name] = ring_models.position_field(geo, problem.ring_model)
         elif name == "drift":
             out[name] = geo.normal[1]
         elif name == "pole_imbalance":
@@ -250,7 +275,9 @@ def velocity_adjoint(geo: Geometry, grad: tuple[np.ndarray, np.ndarray]) -> np.n
 
 
 def constraint_values(geo: Geometry, problem: Problem, explicit: bool = False) -> dict[str, float]:
-    """Value minus target of the constraint paired with each multiplier."""
+    """Value minus target of the constraint paired with each multiplier (the ring's slip
+    row, an equation of the multipliers, is not a constraint: it is
+    :class:`vesicle.ring_models.RingRows`')."""
     out = {}
     for name in problem.multipliers(explicit):
         if name == "sigma":
@@ -261,6 +288,9 @@ def constraint_values(geo: Geometry, problem: Problem, explicit: bool = False) -
             out[name] = geo.pole_distance - problem.rod
         elif name == "ring_force":
             out[name] = geo.rho[geo.n // 2] - problem.ring
+        elif name == ring_models.SHIFT:
+            val = ring_models.position(geo, problem.ring_model)[0]
+            out[name] = float(val) - problem.ring_offset
         elif name in CENTRE:
             out[name] = 0.5 * (geo.z[0] + geo.z[-1])
     return out
@@ -269,7 +299,8 @@ def constraint_values(geo: Geometry, problem: Problem, explicit: bool = False) -
 def constraint_gradients(
     geo: Geometry, problem: Problem, explicit: bool = False
 ) -> dict[str, tuple]:
-    """(∂C/∂ρ, ∂C/∂z) of every constraint, exact for the discrete definitions."""
+    """(∂C/∂ρ, ∂C/∂z) of every constraint, exact for the discrete definitions (zero for
+    the ring's slip row, :class:`vesicle.ring_models.RingRows`)."""
     n = geo.n
     out = {}
     for name in problem.multipliers(explicit):
@@ -283,6 +314,8 @@ def constraint_gradients(
             gz[0], gz[-1] = -1.0, 1.0
         elif name == "ring_force":
             gr[n // 2] = 1.0
+        elif name == ring_models.SHIFT:
+            _, gr, gz = ring_models.position(geo, problem.ring_model)
         elif name in CENTRE:
             gz[0] = gz[-1] = 0.5
         out[name] = (gr, gz)

@@ -216,23 +216,36 @@ class Gauge:
             return np.zeros(0)
         return _smoother(n, self.width).solve(self.log_raw(np.asarray(rho), np.asarray(z)))
 
-    def monitor(self, rho: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """m on each chord (ones for ``equal``)."""
+    def monitor(
+        self, rho: np.ndarray, z: np.ndarray, grading: np.ndarray | None = None
+    ) -> np.ndarray:
+        """m on each chord (ones for ``equal``), times ``grading`` if given."""
         if not self.adaptive:
-            return np.ones(len(rho) - 1)
-        return self.combine(
-            np.asarray(rho, dtype=float), np.asarray(z, dtype=float), self.smoothed(rho, z)
-        )
+            m = np.ones(len(rho) - 1)
+        else:
+            m = self.combine(
+                np.asarray(rho, dtype=float), np.asarray(z, dtype=float), self.smoothed(rho, z)
+            )
+        return m if grading is None else m * grading
 
     # --- the rows -------------------------------------------------------------------------
-    def rows(self, rho: np.ndarray, z: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
+    def rows(
+        self,
+        rho: np.ndarray,
+        z: np.ndarray,
+        w: np.ndarray | None = None,
+        grading: np.ndarray | None = None,
+    ) -> np.ndarray:
         """The gauge rows of nodes (ρ, z) and gauge unknowns W (rows of a batch are states):
         N (m c)_{i+1/2} − N (m c)_{i−1/2} for i = 1..N−1, then, for ``adaptive``, the N
-        smoothing rows of W."""
+        smoothing rows of W.  ``grading``, if given, multiplies the monitor on each chord
+        (the ring's, :func:`vesicle.ring_models.grading`)."""
         rho = np.asarray(rho, dtype=float)
         z = np.asarray(z, dtype=float)
         n = rho.shape[-1] - 1
         c = np.hypot(np.diff(rho, axis=-1), np.diff(z, axis=-1))
+        if grading is not None:
+            c = c * grading
         if not self.adaptive:
             return n * (c[..., 1:] - c[..., :-1])
         mc = self.combine(rho, z, w) * c
@@ -266,6 +279,7 @@ class Gauge:
         n: int | None = None,
         iterations: int = 100,
         fields: tuple[np.ndarray, ...] = (),
+        grading: np.ndarray | None = None,
     ) -> tuple[np.ndarray, ...]:
         """n + 1 nodes (default: as many as given) on the curve through the nodes
         (ρ, z), placed by this gauge; returns (ρ, z, *fields), each of ``fields`` (node
@@ -293,11 +307,11 @@ class Gauge:
         rho_of = make_interp_spline(s_ext, rho_ext, k=5)
         z_of = make_interp_spline(s_ext, z_ext, k=5)
         t = np.linspace(0.0, total, n + 1)
-        if self.adaptive:
+        if self.adaptive or grading is not None:
             for _ in range(iterations):
                 rr = rho_of(t)
                 rr[0] = rr[-1] = 0.0
-                weight = self.monitor(rr, z_of(t)) * np.diff(t)
+                weight = self.monitor(rr, z_of(t), grading) * np.diff(t)
                 cum = np.concatenate(([0.0], np.cumsum(weight)))
                 t_new = np.interp(np.linspace(0.0, cum[-1], n + 1), cum, t)
                 t_new[0], t_new[-1] = 0.0, total
@@ -315,21 +329,21 @@ class Gauge:
         return tuple(out)
 
     # --- checks ---------------------------------------------------------------------------
-    def _spread(self, rho: np.ndarray, z: np.ndarray) -> np.ndarray:
+    def _spread(self, rho: np.ndarray, z: np.ndarray, grading=None) -> np.ndarray:
         """m c over its mean on each chord."""
-        mc = np.hypot(np.diff(rho), np.diff(z)) * self.monitor(rho, z)
+        mc = np.hypot(np.diff(rho), np.diff(z)) * self.monitor(rho, z, grading)
         return mc / float(np.mean(mc))
 
-    def misplaced(self, rho: np.ndarray, z: np.ndarray) -> bool:
+    def misplaced(self, rho: np.ndarray, z: np.ndarray, grading=None) -> bool:
         """True if the nodes are far from this gauge's placement: some m c differs from the
         mean by more than :data:`MISPLACED_FRACTION` of it (a start from another gauge or
         from a shape function, for :meth:`place`)."""
-        return bool(np.max(np.abs(self._spread(rho, z) - 1.0)) > MISPLACED_FRACTION)
+        return bool(np.max(np.abs(self._spread(rho, z, grading) - 1.0)) > MISPLACED_FRACTION)
 
-    def collapsed(self, rho: np.ndarray, z: np.ndarray) -> bool:
+    def collapsed(self, rho: np.ndarray, z: np.ndarray, grading=None) -> bool:
         """True if a chord is shorter than :data:`COLLAPSE_FRACTION` of the length the gauge
         gives it: nodes colliding, a folding grid."""
-        return bool(np.min(self._spread(rho, z)) < COLLAPSE_FRACTION)
+        return bool(np.min(self._spread(rho, z, grading)) < COLLAPSE_FRACTION)
 
 
 #: the gauge used unless another is asked for
@@ -341,11 +355,10 @@ POINT_LOAD = Gauge(strength=POINT_LOAD_STRENGTH, axis=POINT_LOAD_AXIS, width=POI
 #: all chords equal (the fixed point of Eq. 10), for comparisons
 EQUAL = Gauge("equal")
 
-#: the ring's: equal chords, which keep the node N/2 that the ring holds at mid-arclength
-#: for every shape, so the ring stays tied to the same place in the mirror-asymmetric
-#: perturbations of its stability analysis (an adaptive gauge would tie it to the middle
-#: of the monitor's length instead, and the antisymmetric growth rates would depend on the
-#: gauge); its shapes converge at fourth order with equal chords
+#: the ring's default: equal chords (the ring's node N/2 is carried to the ring model's
+#: parallel by the grading of vesicle.ring_models on any gauge; on equal chords the
+#: pinned ring's node is at mid-length without grading); its shapes converge at fourth
+#: order with equal chords
 RING = EQUAL
 
 

@@ -37,6 +37,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from . import ring_models
 from .continuation import (
     CALLBACK_ERRORS,
     Point,
@@ -45,7 +46,7 @@ from .continuation import (
     continue_branch,
     factorised,
 )
-from .dynamics import CENTRE, Problem
+from .dynamics import ODD_MULTIPLIERS, Problem
 from .geometry import Contour, Geometry
 from .solvers import (
     FastSystem,
@@ -59,9 +60,11 @@ from .solvers import (
 
 __all__ = [
     "FilamentSystem",
+    "Mode",
     "OutOfTime",
     "Stability",
     "jacobian_step",
+    "least_stable_mode",
     "linear_stability",
     "mirror_maps",
     "sector_basis",
@@ -151,22 +154,48 @@ def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float | None, ja
         lay = Layout(n, problem.multipliers(), problem.gauge)
         geo = Geometry(contour.rho, contour.z)
     jac = jac.toarray() if sp.issparse(jac) else np.asarray(jac, dtype=float)
+    if problem.ring is not None and ring_models.SLIP in lay.names and lam.get(ring_models.SLIP):
+        # a tied ring off the mirror-symmetric states: the tie's own derivative, which the
+        # Newton Jacobian holds fixed (vesicle.ring_models.RingRows)
+        sysm = FastSystem(problem, n)
+        y = sysm.lay.pack(contour.rho, contour.z, lam)
+        step = eps if eps is not None else jacobian_step(n, float(np.min(geo.chords)))
+        jac = jac + sysm.ring.tie_derivative(y, step)
     b = np.zeros_like(jac)
     n_r, n_z = geo.normal
     i = np.arange(1, n)
     b[i, i - 1] = n_r[1:-1]
     b[np.arange(n + 1), lay.n_rho + np.arange(n + 1)] = n_z
+    if problem.ring is not None and problem.ring_model == "sliding":
+        _sliding_rows(problem, lay, geo, lam, jac, b)
     return jac, b, geo
+
+
+def _sliding_rows(problem: Problem, lay: Layout, geo: Geometry, lam: dict, jac, b) -> None:
+    """The sliding ring's row of the pencil: ζ (τ̇_m − λ_d t_z) = F t_ρ(m)
+    (:mod:`vesicle.ring_models`): the steady row t_ρ(m) times −F (the linearisation of
+    −F t_ρ where t_ρ = 0), the drag ζ on the displacement of the ring's node along its
+    tangent, less the part the rigid drift λ_d carries."""
+    row = lay.n_local + lay.names.index(ring_models.SHIFT)
+    m = ring_models.ring_node(lay.n)
+    jac[row] *= -float(lam.get("ring_force", 0.0))
+    t_r, t_z = geo.tangent
+    drag = ring_models.sliding_drag(problem.ring)
+    b[row, m - 1] = drag * t_r[m]
+    b[row, lay.n_rho + m] = drag * t_z[m]
+    # the rigid drift carries the ring: ζ(τ̇ − λ_d t_z) = F t_ρ
+    jac[row, lay.off_lam + lay.names.index("drift")] = -drag * t_z[m]
 
 
 def mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The mirror z → −z as signed permutations of the unknowns and of the equations.
 
     Unknowns: ρ_i ↔ ρ_{N−i} (+), z_i ↔ z_{N−i} (−), the gauge's W_j ↔ W_{N−1−j} (+), the
-    multipliers (+) but the one that pins the centre (−, :data:`vesicle.dynamics.CENTRE`).
-    Equations: the normal rows i ↔ N−i (+), the gauge rows i ↔ N−i (−; a difference of
-    chord terms changes sign), the smoothing rows j ↔ N−1−j (+), the constraints (+) but
-    the centring (−).
+    multipliers (+) but the odd ones (−, :data:`vesicle.dynamics.ODD_MULTIPLIERS`: the one
+    that pins the centre and the ring model's grading and slip).  Equations: the normal
+    rows i ↔ N−i (+), the gauge rows i ↔ N−i (−; a difference of chord terms changes
+    sign), the smoothing rows j ↔ N−1−j (+), the constraints (+) but those of the odd
+    multipliers (−: the centring, the ring's position and slip rows).
     Returns (target, sign) of each unknown and of each equation.
     """
     return _maps(problem.multipliers(), problem.gauge.extra(n), n)
@@ -175,7 +204,7 @@ def mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
 def _maps(names: tuple[str, ...], n_w: int, n: int):
     """:func:`mirror_maps` for the multipliers ``names`` and ``n_w`` gauge unknowns."""
     m = len(names)
-    lam_sign = np.array([-1.0 if k in CENTRE else 1.0 for k in names])
+    lam_sign = np.array([-1.0 if k in ODD_MULTIPLIERS else 1.0 for k in names])
     i = np.arange(1, n)
     k = np.arange(n + 1)
     j = np.arange(n_w)
@@ -324,6 +353,47 @@ def linear_stability(result: Result, eps: float | None = None, jac=None) -> Stab
     return Stability(rates=mu, parity=par, margin=max(margin, 1e-6))
 
 
+@dataclass(frozen=True)
+class Mode:
+    """One eigenvector of the linearised constrained dynamics (:func:`least_stable_mode`):
+    its growth rate, the node displacements (δρ, δz) normalised to a largest node
+    displacement of 1, and the multipliers' changes that go with them."""
+
+    rate: float
+    rho: np.ndarray
+    z: np.ndarray
+    multipliers: dict[str, float]
+
+
+def least_stable_mode(result: Result, parity: int = -1, eps: float | None = None) -> Mode:
+    """The mode of largest growth rate of one mirror sector (``parity`` +1 symmetric, −1
+    antisymmetric) at the mirror-symmetric state ``result``: the eigenvector of the
+    sector's pencil (:func:`linear_stability`) in the unknowns of
+    :class:`vesicle.solvers.FastSystem`."""
+    problem = result.problem
+    jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps)
+    n = geo.n
+    y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
+    qy = sector_basis(y_to, y_sign, int(parity))
+    qe = sector_basis(e_to, e_sign, int(parity))
+    (alpha, beta), vecs = sla.eig(qe.T @ (-jac) @ qy, qe.T @ b @ qy, homogeneous_eigvals=True)
+    finite = np.abs(beta) > 1e-9 * np.abs(alpha)
+    if not np.any(finite):
+        raise ValueError("no finite eigenvalue in this sector")
+    mu = np.where(finite, (alpha / np.where(finite, beta, 1.0)).real, -np.inf)
+    k = int(np.argmax(mu))
+    y = qy @ vecs[:, k].real
+    lay = Layout(n, problem.multipliers(), problem.gauge)
+    d_rho, d_z, _, d_lam = lay.unpack(y)
+    scale = float(np.max(np.hypot(d_rho, d_z)))
+    return Mode(
+        rate=float(mu[k]),
+        rho=d_rho / scale,
+        z=d_z / scale,
+        multipliers={key: float(val) / scale for key, val in d_lam.items()},
+    )
+
+
 # ----------------------------------------------------------------------------------------
 # a filament problem as a continuation system, in one mirror sector or in the whole space
 # ----------------------------------------------------------------------------------------
@@ -424,7 +494,7 @@ class FilamentSystem:
     # --- states -------------------------------------------------------------------------
     def pack(self, rho, z, lam: dict) -> np.ndarray:
         """x of a contour and its multipliers (the filament force defaults to 0)."""
-        lam = {self.load: 0.0, **dict.fromkeys(CENTRE, 0.0), **dict(lam)}
+        lam = {self.load: 0.0, **dict.fromkeys(ODD_MULTIPLIERS, 0.0), **dict(lam)}
         lam = {k: lam[k] for k in self.lay.names}
         return self.qy.T @ self.lay.pack(np.asarray(rho), np.asarray(z), lam)
 

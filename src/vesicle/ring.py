@@ -2,11 +2,17 @@ r"""The ring filament of Sec. 4: a ring of radius :math:`r` holding the equator.
 
 Model
 -----
-The equator node :math:`N/2` (mid-arclength: the gauge keeps the chords equal) is held at
-:math:`\rho = r` by a Lagrange multiplier, the total radial force :math:`F` of the ring,
-which enters the normal velocity as :math:`F\,n_\rho/(2\pi r\,\Delta s)` at that node
+The ring's node :math:`N/2` is held at :math:`\rho = r` by a Lagrange multiplier, the
+total radial force :math:`F` of the ring, which enters the normal velocity as
+:math:`F\,n_\rho/(2\pi r\,\Delta s)` at that node
 (:func:`vesicle.dynamics.ring_load`, the grid form of the force balance
-:math:`\eta v_n + F\,\delta(z)/(2\pi r) = 0` of Sec. 4).  Area and volume are fixed
+:math:`\eta v_n + F\,\delta(z)/(2\pi r) = 0` of Sec. 4).  Which parallel of the
+membrane that node is on is the ring's *model* (``Problem.ring_model``,
+:mod:`vesicle.ring_models`): mid-arclength (``pinned``, the default: the paper's scheme),
+the parallel that halves the area (``area``) or the one the energy prefers
+(``sliding``); the gauge carries the node there, and the tie's multiplier carries the
+tangential part of the radial ring force where the meridian is tilted at the ring.  On
+mirror-symmetric states the three coincide (the equator).  Area and volume are fixed
 (:math:`v`), so σ and p are multipliers as well.  In the paper's units the force is
 :math:`f = F R_0/(4\pi\kappa)`, i.e. ``F/(4π)`` of the code's κ = R0 = 1.
 
@@ -80,11 +86,11 @@ Linear stability
 a converged point and splits it into its mirror sectors at a symmetric state.  A fold of
 the branch (in r) is where a symmetric eigenvalue reaches zero.
 
-The ring sits at mid-arclength.  A ring that could slide along the membrane has one more
-degree of freedom; at a symmetric state the tie's multiplier vanishes (the tangent is
-vertical at the ring), so a mode unstable here is unstable for a sliding ring as well.
-Asymmetric *equilibria* of the tied ring, on the other hand, have the ring off the
-equator of the shape and are not those of a sliding ring; they are not followed here.
+The mirror-antisymmetric growth rates are the ring model's (:mod:`vesicle.ring_models`):
+the models share the symmetric states and their symmetric rates, and differ in how the
+ring's position follows an antisymmetric perturbation.  They are the signs of the second
+variation of the energy on the model's constraint manifold
+(:mod:`vesicle.second_variation`).
 
 A ring that can only push (or only pull)
 ----------------------------------------
@@ -105,6 +111,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from . import ring_models
 from .continuation import (
     Point,
     Settings,
@@ -294,15 +301,26 @@ def free_shape(
     max_wall: float = 600.0,
     gauge: Gauge = RING_GAUGE,
     c0: float = 0.0,
+    ring_model: str | None = None,
 ) -> Result:
     """The force-free shape of a branch: a spheroid of ``init`` (reduced volume ``init_v``,
     default ``v``) relaxed at fixed area and volume ``v`` and spontaneous curvature ``c0``
-    by the fast solver."""
+    by the fast solver.  With ``ring_model`` (:data:`vesicle.ring_models.MODELS`) the
+    result is that shape held by a force-free ring of that model on its equator
+    (``problem.ring`` the equator radius, the ring's multipliers zero), so that its
+    stability is the ring state's."""
     init = _check_init(init)
     n = check_n(n)
+    if ring_model is not None:
+        ring_models.check_model(ring_model)
     start = spheroid(n, v if init_v is None else init_v, init)
     problem = Problem(mode="area_volume", v=v, c0=c0, gauge=gauge)
-    return fast(problem, start, tol=tol, max_wall=max_wall)
+    res = fast(problem, start, tol=tol, max_wall=max_wall)
+    if ring_model is not None and res.converged:
+        held = replace(problem, ring=res.geometry.equator_radius, ring_model=ring_model)
+        res.problem = held
+        res.multipliers = {k: res.multipliers.get(k, 0.0) for k in held.multipliers()}
+    return res
 
 
 # ----------------------------------------------------------------------------------------
@@ -319,10 +337,36 @@ class _RingSystem(FilamentSystem):
     (:class:`vesicle.mirror.FilamentSystem`; the ring row is ρ_{N/2} − r), at
     spontaneous curvature ``c0``."""
 
-    def __init__(self, v: float, n: int, tol: float, gauge: Gauge, c0: float = 0.0):
+    def __init__(
+        self,
+        v: float,
+        n: int,
+        tol: float,
+        gauge: Gauge,
+        c0: float = 0.0,
+        *,
+        ring_model: str = ring_models.DEFAULT,
+        sector: str = "symmetric",
+    ):
         self.v = float(v)
-        problem = Problem(mode="area_volume", v=self.v, ring=1.0, gauge=gauge, c0=c0)
-        super().__init__(problem, n, tol, param="ring", load="ring_force", jump_tol=JUMP_TOL)
+        self.ring_model = ring_models.check_model(ring_model)
+        problem = Problem(
+            mode="area_volume",
+            v=self.v,
+            ring=1.0,
+            gauge=gauge,
+            c0=c0,
+            ring_model=self.ring_model,
+        )
+        super().__init__(
+            problem,
+            n,
+            tol,
+            param="ring",
+            load="ring_force",
+            sector=sector,
+            jump_tol=JUMP_TOL,
+        )
 
     def tests(self) -> dict:
         """The test functions of :data:`TESTS` (their zeros: stability changes, the
@@ -546,11 +590,22 @@ def _end_reason(sysr: _RingSystem, b) -> str:
 
 
 def _solve(
-    v: float, r: float, rho, z, lam, tol: float, max_wall: float, gauge: Gauge, c0: float = 0.0
+    v: float,
+    r: float,
+    rho,
+    z,
+    lam,
+    tol: float,
+    max_wall: float,
+    gauge: Gauge,
+    c0: float = 0.0,
+    ring_model: str = ring_models.DEFAULT,
 ) -> Result:
     """One Newton-like solve at ring radius r from the given state; an arithmetic
     failure inside the solver is returned as a ``diverged`` result, never raised."""
-    problem = Problem(mode="area_volume", v=v, ring=float(r), gauge=gauge, c0=c0)
+    problem = Problem(
+        mode="area_volume", v=v, ring=float(r), gauge=gauge, c0=c0, ring_model=ring_model
+    )
     t0 = time.perf_counter()
     try:
         return fast(
@@ -585,7 +640,9 @@ def _past_the_end(sysr: _RingSystem, side: _Side, r: float, max_wall: float) -> 
     the branch; status ``branch_lost`` if it converged (to another shape: the branch does
     not reach r), else the solver's."""
     rho, z, lam = sysr.unpack(side.x[-1])
-    final = _solve(sysr.v, r, rho, z, lam, sysr.tol, max_wall, sysr.gauge, sysr.problem.c0)
+    final = _solve(
+        sysr.v, r, rho, z, lam, sysr.tol, max_wall, sysr.gauge, sysr.problem.c0, sysr.ring_model
+    )
     where = f"branch ends near r={side.end_r:.6g} ({side.end_reason})"
     if final.status == "converged":
         final.status = "branch_lost"
@@ -674,7 +731,7 @@ def relax_ring(
         res = _relax_explicit(problem, free, r, tol, t0 + max_wall)
         res.wall_time = time.perf_counter() - t0
         return res
-    sysr = _RingSystem(v, n, tol, problem.gauge, problem.c0)
+    sysr = _RingSystem(v, n, tol, problem.gauge, problem.c0, ring_model=problem.ring_model)
     sysr.deadline = t0 + max_wall
     r0 = free.geometry.equator_radius
     x0 = sysr.x_of(free)
@@ -776,6 +833,7 @@ def analyse(result: Result, k: int = RING2_OFFSET, stability: bool = True) -> di
         f2 = f_kink = z1 = math.nan
     out = {
         "ring": float(r),
+        "ring_model": result.problem.ring_model,
         "force": result.multipliers.get("ring_force", 0.0) / (4.0 * math.pi),
         "force_ring2": float(f2),
         "force_kink": float(f_kink),

@@ -27,7 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from . import ring
+from . import ring, ring_models
 from .branch_file import Row, rows_to_dataset, select
 from .errors import check_choice, check_range
 from .gauge import RING as RING_GAUGE
@@ -218,6 +218,7 @@ def compute(
     folds: int = ring.FULL_FOLDS,
     inits: Sequence[str] = ring.BRANCHES,
     max_wall: float = 1800.0,
+    ring_model: str = ring_models.DEFAULT,
 ) -> xr.Dataset:
     """The ring's branch file at reduced volume ``v`` (module docstring).
 
@@ -231,10 +232,13 @@ def compute(
     folds : folds passed on each side before a side stops at the next one.
     inits : the branches followed.
     max_wall : wall-time budget of each branch, seconds.
+    ring_model : how the ring holds the membrane (:mod:`vesicle.ring_models`): the
+        symmetric states are every model's, the antisymmetric growth rates the model's.
     """
     t0 = time.perf_counter()
     v = check_range("v", v, 0.0, 1.0, lo_open=True)
     n = check_n(n)
+    ring_model = ring_models.check_model(ring_model)
     for init in inits:
         check_choice("init", init, ring.BRANCHES)
     r_min, r_max = ring_limits(v)
@@ -253,7 +257,7 @@ def compute(
             )
             continue
         r0 = free.geometry.equator_radius
-        sysr = ring._RingSystem(v, n, tol, gauge, c0)
+        sysr = ring._RingSystem(v, n, tol, gauge, c0, ring_model=ring_model)
         sysr.stability_on = True
         sysr.deadline = t1 + max_wall
         x0 = sysr.x_of(free)
@@ -327,6 +331,7 @@ def compute(
         N=n,
         tol=tol,
         c0=float(c0),
+        ring_model=ring_model,
         mode="area_volume",
         gauge=gauge.label(),
         folds=folds,

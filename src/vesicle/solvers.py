@@ -43,6 +43,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.spatial import cKDTree
 
+from . import ring_models
 from .dynamics import (
     CENTRE,
     Problem,
@@ -206,9 +207,13 @@ def constraint_scale(problem: Problem, name: str) -> float:
     return 1.0
 
 
-def _constraints_met(geo: Geometry, problem: Problem) -> float:
-    """Largest relative constraint violation (the centring excluded)."""
-    vals = constraint_values(geo, problem)
+def _constraints_met(
+    geo: Geometry, problem: Problem, lam: dict | None = None, explicit: bool = False
+) -> float:
+    """Largest relative constraint violation (the centring excluded) of the ``explicit``
+    scheme's constraints or the steady system's (the ring's slip row is an equation of
+    the multipliers, met with the normal rows)."""
+    vals = constraint_values(geo, problem, explicit=explicit)
     worst = 0.0
     for name, val in vals.items():
         if name in CENTRE:
@@ -335,6 +340,12 @@ def explicit(
     ``record_every`` > 0 stores (t, E, max|v_n|, A, V) every that many steps.
     """
     t0 = time.perf_counter()
+    if problem.ring is not None and problem.ring_model != "pinned":
+        raise ParameterError(
+            "ring_model",
+            problem.ring_model,
+            "the explicit scheme holds the ring by Eq. 10 at mid-arclength: pinned only",
+        )
     rho = contour.rho.copy()
     z = contour.z.copy()
     t = 0.0
@@ -359,7 +370,11 @@ def explicit(
             if not math.isfinite(residual):
                 status, message = "diverged", "non-finite normal velocity"
                 break
-            if stop_at_tol and residual <= tol_eff and _constraints_met(geo, problem) < 1e-8:
+            if (
+                stop_at_tol
+                and residual <= tol_eff
+                and _constraints_met(geo, problem, explicit=True) < 1e-8
+            ):
                 status = "converged"
                 break
         if record_every and (step - 1) % record_every == 0:
@@ -448,23 +463,43 @@ class Layout:
 
 
 class FastSystem:
-    """Residual and Jacobian of one linearly implicit step (or of the steady state)."""
+    """Residual and Jacobian of one linearly implicit step (or of the steady state).
 
-    def __init__(self, problem: Problem, n: int):
+    With a ring, the gauge's monitor carries the grading of the ring model's unknown
+    ``ring_shift`` (:func:`vesicle.ring_models.grading`), and the constraint rows hold the
+    model's position and slip rows (:mod:`vesicle.ring_models`).  ``time_accurate``: a
+    sliding ring moves with its drag (ζ τ̇ = F t_ρ) instead of sitting where t_ρ = 0 (the
+    steady row; the two agree at a steady state with F ≠ 0)."""
+
+    def __init__(self, problem: Problem, n: int, time_accurate: bool = False):
         self.problem = problem
         self.lay = Layout(n, problem.multipliers(), problem.gauge)
         self.groups = colour_groups(self.lay.row_nodes(), self.lay.fields(), band(problem))
+        self.graded = ring_models.SHIFT in self.lay.names
+        self.ring = ring_models.RingRows(problem, self.lay, time_accurate) if self.graded else None
 
-    def local(self, y, y_old, inv_dt, vn_extra=None, geo=None):
+    def grading(self, lam: dict) -> np.ndarray | None:
+        """The ring's grading of the gauge's monitor (None without a ring model)."""
+        if not self.graded:
+            return None
+        return ring_models.grading(self.lay.n, float(lam[ring_models.SHIFT]))
+
+    def local(self, y, y_old, inv_dt, vn_extra=None, geo=None, tie=None):
         """Normal rows inv_dt n·(r − r_old) − v_n and the gauge rows
         (:meth:`vesicle.gauge.Gauge.rows`); ``geo``, if given, is the Geometry of ``y``
-        (built once by the caller)."""
+        (built once by the caller); ``tie``, the ring's tie at the state the differences
+        are taken about (:meth:`vesicle.ring_models.RingRows.tie`; computed for ``y``
+        when not given)."""
         rho, z, w, lam = self.lay.unpack(y)
         if geo is None:
             geo = Geometry(rho, z)
         vn = fixed_fields(geo, self.problem)
         for k, phi in multiplier_fields(geo, self.problem).items():
             vn = vn + lam[k] * phi
+        if self.ring is not None and self.ring.tied:
+            if tie is None:
+                tie = self.ring.tie(y, geo)
+            vn = vn + self.ring.normal_extra(lam, tie)
         if vn_extra is not None:
             vn = vn + vn_extra
         n_r, n_z = geo.normal
@@ -473,12 +508,15 @@ class FastSystem:
             normal = inv_dt * ((rho - rho_o) * n_r + (z - z_o) * n_z) - vn
         else:
             normal = -vn
-        gauge = self.problem.gauge.rows(rho, z, w)
+        gauge = self.problem.gauge.rows(rho, z, w, self.grading(lam))
         return np.concatenate((normal, gauge), axis=-1), geo, vn
 
     def residual(self, y, y_old, inv_dt, geo=None):
         loc, geo, vn = self.local(y, y_old, inv_dt, geo=geo)
         vals = constraint_values(geo, self.problem)
+        if self.ring is not None:
+            lam = self.lay.unpack(y)[3]
+            self.ring.values(vals, y, y_old, inv_dt, geo, lam)
         cons = [vals[k] / constraint_scale(self.problem, k) for k in self.lay.names]
         return np.concatenate((loc, cons)), geo, vn
 
@@ -489,8 +527,11 @@ class FastSystem:
         lay = self.lay
         if eps is None:
             eps = 1e-6 * float(np.min(geo.chords))
+        tie = None
+        if self.ring is not None and self.ring.tied:
+            tie = self.ring.tie(y, geo)
         r, c, v = banded_fd(
-            lambda yp: self.local(yp, y_old, inv_dt)[0],
+            lambda yp: self.local(yp, y_old, inv_dt, tie=tie)[0],
             y,
             r_local,
             self.groups,
@@ -508,6 +549,8 @@ class FastSystem:
             vals_all.append(-phi[nz])
         # constraint rows
         grads = constraint_gradients(geo, self.problem)
+        if self.ring is not None and self.ring.sliding_dynamic:
+            grads[ring_models.SHIFT] = (np.zeros(lay.n + 1), np.zeros(lay.n + 1))
         for a, k in enumerate(lay.names):
             gr, gz = grads[k]
             scale = constraint_scale(self.problem, k)
@@ -516,6 +559,12 @@ class FastSystem:
             rows_all.append(np.full(len(nz), lay.n_local + a))
             cols_all.append(nz)
             vals_all.append(g[nz])
+        if self.ring is not None:
+            lam = lay.unpack(y)[3]
+            for rows, cols, vals in self.ring.entries(y, geo, lam, inv_dt):
+                rows_all.append(rows)
+                cols_all.append(cols)
+                vals_all.append(vals)
         r = np.concatenate(rows_all)
         c = np.concatenate(cols_all)
         v = np.concatenate(vals_all)
@@ -561,11 +610,14 @@ def fast(
     ``observer(t, rho, z, multipliers)`` is then called after every step (and at t = 0).
     """
     t0 = time.perf_counter()
-    sysm = FastSystem(problem, contour.n)
+    sysm = FastSystem(problem, contour.n, time_accurate=bool(dt_fixed))
     lay = sysm.lay
     gauge = problem.gauge
-    if not dt_fixed and gauge.misplaced(contour.rho, contour.z):
-        contour = Contour(*gauge.place(contour.rho, contour.z))
+    grading = None
+    if sysm.graded:
+        grading = sysm.grading({ring_models.SHIFT: (multipliers or {}).get(ring_models.SHIFT, 0.0)})
+    if not dt_fixed and gauge.misplaced(contour.rho, contour.z, grading):
+        contour = Contour(*gauge.place(contour.rho, contour.z, grading=grading))
     geo = contour.geometry()
     lam0 = dict(multipliers) if multipliers else _initial_multipliers(problem, geo)
     dt = dt_fixed if dt_fixed else dt0
@@ -649,7 +701,7 @@ def fast(
         if (
             stop_at_tol
             and residual <= tol_eff
-            and _constraints_met(geo_n, problem) < _CONSTRAINT_RTOL
+            and _constraints_met(geo_n, problem, lam_n) < _CONSTRAINT_RTOL
         ):
             status, message = "converged", ""
             break

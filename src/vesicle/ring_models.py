@@ -1,0 +1,477 @@
+r"""How the ring of Sec. 4 holds the membrane: three models, each a geometric constraint.
+
+A ring of radius r holds the membrane on one parallel, ρ = r there.  *Which* parallel is
+part of the model, not of the node placement:
+
+``pinned``
+    the ring holds the meridian at mid-arclength, S(below) = S(above): what the paper's
+    scheme does with its ring on the middle node, since Eq. 10 keeps s/L fixed at every
+    node.  The default.
+``area``
+    the ring sits on the parallel that splits the membrane's area in halves,
+    A(below) = A(above), like a ring bound to the membrane along a line.
+``sliding``
+    the ring sits on whatever parallel the energy prefers: its position is one more
+    unknown, and at its optimum ∂L/∂s_r = −F ρ_s = 0, i.e. the meridian is vertical at
+    the ring and the ring's radial force is normal to the membrane.
+
+Discretisation.  Whatever the model, the ring is carried by the node m = N/2, which holds
+ρ_m = r (multiplier F, the ring force; its field is the normal part of ∂ρ_m/∂x over the
+node's area, :func:`vesicle.dynamics.ring_load`).  The gauge puts node m on the model's
+parallel: its monitor is multiplied by the smooth grading exp(−aπ cos(π(j + ½)/N)) on chord
+j (:func:`grading`), whose amplitude a (the unknown ``ring_shift``, odd under the mirror)
+moves node m along the meridian without a jump in the node spacing, and the model's
+*position row* fixes a:
+
+* pinned: P = S_lo − S_hi, the lengths of the meridian polygon below and above node m;
+* area: P = A_lo − A_hi, the areas of the two halves of the polyhedral surface of
+  revolution (frustums π(ρ_j + ρ_{j+1}) c_j on the chords);
+* sliding: the row is t_ρ(m) = ρ_u/g at node m, the radial component of the tangent.
+
+Both position functions are sums over chords, so moving a node along the meridian
+changes them only where the node is node m (the two chords at node m lie in different
+halves): elsewhere the change is of the order of the curvature's variation times Δs³.
+The tie's tangential force therefore acts on node m alone, as the slip row below says;
+a quadrature of higher order would spread it over the nodes of its stencil, which the
+gauge does not carry.  The price is the order: the polygon's halves are those of the
+meridian to O(Δs²) (the ring's position in an asymmetric state converges at second
+order, docs/ring.md); at a mirror-symmetric state both are exact.  On equal chords the
+pinned row holds when a = 0, so the pinned ring on equal chords is the paper's
+equal-chord scheme with its ring on the middle node in every state.
+
+For pinned and area the position is a constraint with its own multiplier μ
+(``ring_slip``).  The Lagrangian is L = E + σA + pV − F(ρ_m − r) − μ(P − P_0), and its
+stationarity in the position of the ring along the membrane (node m moved along its
+tangent t_m, the shape fixed) is the *slip row*
+
+.. math::  -F\,t_\rho(m) - \mu\,\partial P/\partial\tau_m = 0,
+
+the tangential balance of the ring: where the meridian is tilted at the ring, the radial
+ring force has a component along the membrane, which a fluid membrane cannot carry
+locally and which the tie to its position transmits.  μ enters the normal velocity with
+the field φ_P = (n·∂P/∂x)/W (W the area of a node: 2πρ g w inside, the polar cap π(g/2)²
+at a pole), so the multiplier fields of F and μ are the normal parts of the exact
+gradients of the discrete constraints, and the dynamics stays a gradient flow of L with
+the positive mobility 1/W.  At a mirror-symmetric state t_ρ(m) = 0, μ = 0 and a = 0, so
+the symmetric states of the three models are one and the same; the models differ in the
+mirror-antisymmetric perturbations (their linearisation is where μ and a enter) and in
+the asymmetric states.
+
+The sliding ring moves along the membrane with the mobility 1/ζ, ζ = 2π r (a drag of the
+membrane's viscosity over a width R0): ζ τ̇_m = F t_ρ(m) (:data:`SLIDING_DRAG`).  The
+steady equations use the row t_ρ(m) = 0 (the same solutions where F ≠ 0, and regular at
+F = 0); the time-accurate steps and the linear stability use the dynamic row.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import ParameterError, check_choice
+
+#: the ring's models (module docstring)
+MODELS = ("pinned", "area", "sliding")
+
+#: the default model: the paper's equal-chord scheme with the ring on the middle node
+DEFAULT = "pinned"
+
+#: the unknown that moves node N/2 along the meridian (the gauge's grading amplitude a)
+SHIFT = "ring_shift"
+
+#: the multiplier of the position constraint (pinned, area): the tie's tangential force
+SLIP = "ring_slip"
+
+#: the ring-model unknowns, all odd under the mirror z → −z
+ODD = (SHIFT, SLIP)
+
+#: nodes around the ring over which a slip row depends on the contour (two stencils)
+SLIP_BAND = 4
+
+
+def check_model(value: object, name: str = "ring_model") -> str:
+    """The ring model ``value``, or a :class:`ParameterError` naming ``name`` and the
+    choices."""
+    return check_choice(name, value, MODELS)
+
+
+def unknowns(model: str) -> tuple[str, ...]:
+    """The unknowns a model adds to the ring force: the grading a, and μ unless sliding."""
+    return (SHIFT,) if model == "sliding" else (SHIFT, SLIP)
+
+
+def ring_node(n: int) -> int:
+    """The node that carries the ring, N/2."""
+    return n // 2
+
+
+# ----------------------------------------------------------------------------------------
+# the gauge's grading
+# ----------------------------------------------------------------------------------------
+def _cos(n: int) -> np.ndarray:
+    return np.cos(math.pi * (np.arange(n) + 0.5) / n)
+
+
+def grading(n: int, a: float) -> np.ndarray:
+    """The factor exp(−aπ cos(π(j + ½)/N)) of the monitor on each chord j: the chords
+    scale as exp(+aπ cos), so a > 0 lengthens the lower half and moves node N/2 up.  The
+    factor is smooth in the node index and even about each pole (cos(π(j + ½)/N) is the
+    mirror image of −cos(π(N − j − ½)/N)), so the stencils keep their order; a → −a is
+    the mirror."""
+    return np.exp(-a * math.pi * _cos(n))
+
+
+def grading_derivative(n: int, a: float) -> np.ndarray:
+    """d(grading)/da on each chord."""
+    c = _cos(n)
+    return -math.pi * c * np.exp(-a * math.pi * c)
+
+
+# ----------------------------------------------------------------------------------------
+# the position rows and their exact gradients
+# ----------------------------------------------------------------------------------------
+def _signs(n: int, m: int) -> np.ndarray:
+    """+1 on the chords below node m, −1 above."""
+    return np.where(np.arange(n) < m, 1.0, -1.0)
+
+
+def _chords(geo):
+    """Chord lengths c_j and unit chord vectors (d_ρ, d_z) of a contour (or a batch)."""
+    dr = np.diff(geo.rho, axis=-1)
+    dz = np.diff(geo.z, axis=-1)
+    c = np.hypot(dr, dz)
+    return c, dr / c, dz / c
+
+
+def _chord_gradient(coef, d_r, d_z):
+    """(∂/∂ρ, ∂/∂z) of Σ_j coef_j c_j: ∂c_j/∂x_j = −d_j, ∂c_j/∂x_{j+1} = +d_j."""
+    shape = (*d_r.shape[:-1], d_r.shape[-1] + 1)
+    gr = np.zeros(shape)
+    gz = np.zeros(shape)
+    gr[..., :-1] -= coef * d_r
+    gr[..., 1:] += coef * d_r
+    gz[..., :-1] -= coef * d_z
+    gz[..., 1:] += coef * d_z
+    return gr, gz
+
+
+def position(geo, model: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(value, ∂/∂ρ, ∂/∂z) of the position row of ``model`` (module docstring), exact for
+    its discrete definition; ``geo`` may hold a batch of contours (rows)."""
+    n = geo.n
+    m = ring_node(n)
+    if model == "sliding":
+        d1o = np.asarray(geo.ops.d1o.getrow(m).todense()).ravel()
+        d1e = np.asarray(geo.ops.d1e.getrow(m).todense()).ravel()
+        a, b, g = geo.rho_u[..., m], geo.z_u[..., m], geo.g[..., m]
+        g3 = g**3
+        coef_r, coef_z = np.asarray(b * b / g3), np.asarray(-a * b / g3)
+        gr = coef_r[..., None] * d1o if coef_r.ndim else coef_r * d1o
+        gz = coef_z[..., None] * d1e if coef_z.ndim else coef_z * d1e
+        return (
+            a / g,
+            np.broadcast_to(gr, geo.rho.shape).copy(),
+            np.broadcast_to(gz, geo.z.shape).copy(),
+        )
+    sign = _signs(n, m)
+    c, d_r, d_z = _chords(geo)
+    if model == "pinned":
+        val = np.sum(sign * c, axis=-1)
+        gr, gz = _chord_gradient(sign, d_r, d_z)
+        return val, gr, gz
+    # area: frustums π(ρ_j + ρ_{j+1}) c_j
+    rsum = geo.rho[..., :-1] + geo.rho[..., 1:]
+    val = math.pi * np.sum(sign * rsum * c, axis=-1)
+    gr, gz = _chord_gradient(math.pi * sign * rsum, d_r, d_z)
+    gr[..., :-1] += math.pi * sign * c
+    gr[..., 1:] += math.pi * sign * c
+    return val, gr, gz
+
+
+def node_area(geo) -> np.ndarray:
+    """W, the area a node represents: 2πρ g w inside, the polar cap π(g/2)² at a pole."""
+    w = 2.0 * math.pi * geo.rho * geo.g * geo.ops.w
+    w[..., 0] = math.pi * (0.5 * geo.g[..., 0]) ** 2
+    w[..., -1] = math.pi * (0.5 * geo.g[..., -1]) ** 2
+    return w
+
+
+def position_field(geo, model: str) -> np.ndarray:
+    """φ_P = (n·∂P/∂x)/W of the position constraint (the field of μ, ``ring_slip``)."""
+    _, gr, gz = position(geo, model)
+    n_r, n_z = geo.normal
+    gr = gr.copy()
+    gr[..., 0] = 0.0  # ρ is not an unknown at a pole
+    gr[..., -1] = 0.0
+    return (gr * n_r + gz * n_z) / node_area(geo)
+
+
+def ring_tangent(geo) -> np.ndarray:
+    """t_ρ at the ring node: ∂ρ_m/∂τ_m, zero at a mirror-symmetric state."""
+    return geo.tangent[0][..., ring_node(geo.n)]
+
+
+def check_offset(model: str, offset: float) -> float:
+    """The ring held off its model's position by ``offset`` (the target of the position
+    row: arclength or area below minus above); only a position constraint can be held
+    off."""
+    offset = float(offset)
+    if not math.isfinite(offset):
+        raise ParameterError("ring_offset", offset, "must be finite")
+    if offset and model == "sliding":
+        raise ParameterError(
+            "ring_offset", offset, "a sliding ring has no position constraint to hold off (0)"
+        )
+    return offset
+
+
+#: the drag ζ/(2πr) of the sliding ring, in η R0 (module docstring)
+SLIDING_DRAG = 1.0
+
+
+def sliding_drag(r: float) -> float:
+    """ζ = 2π r × :data:`SLIDING_DRAG`: force per unit velocity of the sliding ring."""
+    return 2.0 * math.pi * float(r) * SLIDING_DRAG
+
+
+# ----------------------------------------------------------------------------------------
+# the ring model's rows of the steady and implicit systems
+# ----------------------------------------------------------------------------------------
+class RingRows:
+    """The rows a ring model adds to :class:`vesicle.solvers.FastSystem` (module
+    docstring): the gauge's grading, the exact tie (the slip row and the field of μ with
+    the gauge's reaction) and, in time-accurate steps, the sliding ring's drag.
+
+    The tie.  The Lagrangian's stationarity in the node positions along the meridian (the
+    gauge's directions: the tangential component at each inner node, the gauge's W and
+    the grading a) is a linear system for the multipliers of the gauge rows β and μ:
+
+    .. math::  \\sum_i \\beta_i\\,t_k\\cdot\\partial G_i/\\partial x_k
+               + \\mu\\,t_k\\cdot\\partial P/\\partial x_k = -F\\,t_\\rho(m)\\,\\delta_{km},
+       \\qquad \\sum_i \\beta_i\\,\\partial G_i/\\partial W_j = 0,
+       \\qquad \\sum_i \\beta_i\\,\\partial G_i/\\partial a = 0,
+
+    whose solution is (β, μ) = F t_ρ(m) (β₁, μ₁).  So the slip row is
+    −F t_ρ(m) − μ P_τ = 0 with P_τ = −1/μ₁ (≈ ∂P/∂τ_m: the position rows are sums over
+    chords, whose sensitivity to the other nodes' tangential positions is of order Δs³),
+    and μ's field is (n·∂P/∂x + n·Gᵀβ₁/μ₁)/W, the normal part of the tie's force with the
+    gauge's reaction.  (β₁, μ₁) are computed once per state (a sparse solve) and held
+    fixed in the differences of the Jacobian, which is exact where μ = 0 (at a
+    mirror-symmetric state) and misses μ × their small derivative elsewhere.
+    """
+
+    def __init__(self, problem, lay, time_accurate: bool = False):
+        self.problem = problem
+        self.lay = lay
+        self.model = problem.ring_model
+        self.tied = SLIP in lay.names
+        self.sliding_dynamic = bool(time_accurate) and self.model == "sliding"
+        self._tie_cache: tuple | None = None
+        gauge = problem.gauge
+        from .jacobian import colour_groups
+
+        n = lay.n
+        fields = [(1, n - 1, 0), (0, n, lay.n_rho)]
+        if lay.n_w:
+            fields.append((0, n - 1, lay.off_w))
+        self._gauge_groups = colour_groups(gauge.row_nodes(n), fields, gauge.band)
+
+    def grading(self, lam: dict) -> np.ndarray:
+        return grading(self.lay.n, float(lam[SHIFT]))
+
+    # --- the tie ------------------------------------------------------------------------
+    def gauge_jacobian(self, y: np.ndarray):
+        """∂G/∂(x, W, a) of the gauge rows at y (sparse, rows × state unknowns)."""
+        import scipy.sparse as sp
+
+        from .jacobian import banded_fd
+
+        lay = self.lay
+        n = lay.n
+        gauge = self.problem.gauge
+        rho, z, w, lam = lay.unpack(y)
+        a = float(lam[SHIFT])
+        grade = grading(n, a)
+        k = lay.off_lam
+
+        def rows(ys):
+            rr = np.zeros((*ys.shape[:-1], n + 1))
+            rr[..., 1:-1] = ys[..., : lay.n_rho]
+            return gauge.rows(rr, ys[..., lay.n_rho : lay.off_w], ys[..., lay.off_w : k], grade)
+
+        ys = y[:k]
+        g0 = rows(ys)
+        chord_min = float(np.min(np.hypot(np.diff(rho), np.diff(z))))
+        eps = 1e-7 * chord_min
+        r, c, v = banded_fd(rows, ys, g0, self._gauge_groups, eps=eps, batched=True)
+        step = 1e-7
+        col = (
+            gauge.rows(rho, z, w, grading(n, a + step))
+            - gauge.rows(rho, z, w, grading(n, a - step))
+        ) / (2.0 * step)
+        nz = np.nonzero(col)[0]
+        r = np.concatenate((r, nz))
+        c = np.concatenate((c, np.full(nz.size, k)))
+        v = np.concatenate((v, col[nz]))
+        return sp.csr_matrix((v, (r, c)), shape=(g0.size, k + 1))
+
+    def tie(self, y: np.ndarray, geo):
+        """(c_n, P_τ) of the state y: the gauge's reaction per unit μ on each node's
+        normal over its area, and the slip row's −1/μ₁ (class docstring); cached."""
+        key = y[: self.lay.off_lam + self.lay.m].tobytes()
+        if self._tie_cache is not None and self._tie_cache[0] == key:
+            return self._tie_cache[1]
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+
+        lay = self.lay
+        n = lay.n
+        m = ring_node(n)
+        jg = self.gauge_jacobian(y)  # gauge rows × (ρ_1..ρ_{N-1}, z_0..z_N, W, a)
+        t_r, t_z = geo.tangent
+        n_r, n_z = geo.normal
+        inner = np.arange(1, n)
+        # tangential component of a node-space gradient at the inner nodes
+        tan = sp.csr_matrix(
+            (
+                np.concatenate((t_r[inner], t_z[inner])),
+                (
+                    np.concatenate((inner - 1, inner - 1)),
+                    np.concatenate((inner - 1, lay.n_rho + inner)),
+                ),
+            ),
+            shape=(n - 1, lay.off_lam + 1),
+        )
+        n_w = lay.n_w
+        pick = sp.csr_matrix(
+            (np.ones(n_w + 1), (np.arange(n_w + 1), lay.off_w + np.arange(n_w + 1))),
+            shape=(n_w + 1, lay.off_lam + 1),
+        )
+        ops = sp.vstack((tan, pick)).tocsr()  # tangential, W and a components
+        _, gr, gz = position(geo, self.model)
+        grad_p = np.concatenate((gr[1:-1], gz, np.zeros(n_w + 1)))
+        mat = sp.hstack((ops @ jg.T, sp.csr_matrix((ops @ grad_p)[:, None]))).tocsc()
+        rhs = np.zeros(mat.shape[0])
+        rhs[m - 1] = -1.0
+        sol = spla.spsolve(mat, rhs)
+        beta, mu1 = sol[:-1], float(sol[-1])
+        react = jg.T @ beta  # node-space gauge reaction per unit (F t_ρ)
+        normal = np.zeros(n + 1)
+        normal[1:-1] = react[: lay.n_rho] * n_r[1:-1]
+        normal += react[lay.n_rho : lay.off_w] * n_z
+        c_n = normal / (mu1 * node_area(geo))
+        out = (c_n, -1.0 / mu1)
+        self._tie_cache = (key, out)
+        return out
+
+    def tie_derivative(self, y: np.ndarray, eps: float) -> np.ndarray:
+        """The Jacobian entries the differences of :meth:`entries` leave out where μ ≠ 0:
+        μ times the derivative of the tie (c_n in the normal rows, P_τ in the slip row)
+        with respect to the state unknowns, by central differences of step ``eps``
+        (dense; one tie per difference)."""
+        from .geometry import Geometry
+
+        lay = self.lay
+        names = lay.names
+        lam = lay.unpack(y)[3]
+        mu = float(lam[SLIP])
+        out = np.zeros((lay.size, lay.size))
+        if not (self.tied and mu):
+            return out
+        cols = [*range(lay.off_lam), lay.off_lam + names.index(SHIFT)]
+        row_slip = lay.n_local + names.index(SLIP)
+        for k in cols:
+            parts = []
+            for sign in (1.0, -1.0):
+                yk = y.copy()
+                yk[k] += sign * eps
+                rho, z, _, _ = lay.unpack(yk)
+                self._tie_cache = None
+                parts.append(self.tie(yk, Geometry(rho, z)))
+            d_cn = (parts[0][0] - parts[1][0]) / (2.0 * eps)
+            d_pt = (parts[0][1] - parts[1][1]) / (2.0 * eps)
+            out[: lay.n + 1, k] = -mu * d_cn  # the normal rows are −v_n
+            out[row_slip, k] = -mu * d_pt
+        self._tie_cache = None
+        return out
+
+    # --- rows ---------------------------------------------------------------------------
+    def normal_extra(self, lam: dict, tie) -> float | np.ndarray:
+        """μ times the gauge's share of μ's field (added to v_n)."""
+        return lam[SLIP] * tie[0] if self.tied else 0.0
+
+    def slip(self, geo, lam: dict, tie) -> float:
+        """The slip row −F t_ρ(m) − μ P_τ."""
+        return float(-lam["ring_force"] * ring_tangent(geo) - lam[SLIP] * tie[1])
+
+    def sliding_row(self, y, y_old, inv_dt, geo, lam) -> float:
+        """The time-accurate row of a sliding ring: ζ (τ̇_m − λ_d t_z) − F t_ρ(m), τ̇_m the
+        velocity of the ring's node along its tangent and λ_d t_z the part of it that is
+        the rigid drift of the vesicle (a translation does not slide the ring)."""
+        lay = self.lay
+        m = ring_node(lay.n)
+        rho, z, _, _ = lay.unpack(y)
+        rho_o, z_o, _, _ = lay.unpack(y_old)
+        t_r, t_z = geo.tangent
+        drag = sliding_drag(self.problem.ring)
+        move = (rho[m] - rho_o[m]) * t_r[m] + (z[m] - z_o[m]) * t_z[m]
+        drift = lam.get("drift", 0.0) * t_z[m]
+        return drag * (inv_dt * move - drift) - lam["ring_force"] * t_r[m]
+
+    def values(self, vals: dict, y, y_old, inv_dt, geo, lam) -> None:
+        """The ring model's rows in ``vals`` (by multiplier name)."""
+        if self.tied:
+            vals[SLIP] = self.slip(geo, lam, self.tie(y, geo))
+        if self.sliding_dynamic:
+            vals[SHIFT] = self.sliding_row(y, y_old, inv_dt, geo, lam)
+
+    def entries(self, y, geo, lam, inv_dt):
+        """Jacobian entries (rows, cols, values) of the ring model beyond the local
+        differences, the fields and the geometric constraint rows: the gauge rows' column
+        of a, the gauge's share of μ's column, and the slip or sliding row."""
+        lay = self.lay
+        names = lay.names
+        n = lay.n
+        m = ring_node(n)
+        rho, z, w, _ = lay.unpack(y)
+        a = float(lam[SHIFT])
+        step = 1e-7
+        gauge = self.problem.gauge
+        col = (
+            gauge.rows(rho, z, w, grading(n, a + step))
+            - gauge.rows(rho, z, w, grading(n, a - step))
+        ) / (2.0 * step)
+        nz = np.nonzero(col)[0]
+        i_shift = lay.off_lam + names.index(SHIFT)
+        yield n + 1 + nz, np.full(nz.size, i_shift), col[nz]
+        i_force = lay.off_lam + names.index("ring_force")
+        _, tr, tz = position(geo, "sliding")  # ∂t_ρ(m)/∂x
+        grad_t = np.concatenate((tr[1:-1], tz))
+        if self.tied:
+            c_n, ptau = self.tie(y, geo)
+            i_slip = lay.off_lam + names.index(SLIP)
+            nz = np.nonzero(c_n)[0]
+            yield nz, np.full(nz.size, i_slip), -c_n[nz]
+            row = lay.n_local + names.index(SLIP)
+            gx = -lam["ring_force"] * grad_t
+            nzx = np.nonzero(gx)[0]
+            yield (
+                np.full(nzx.size + 2, row),
+                np.concatenate((nzx, [i_force, i_slip])),
+                np.concatenate((gx[nzx], [-float(ring_tangent(geo)), -ptau])),
+            )
+        elif self.sliding_dynamic:
+            row = lay.n_local + names.index(SHIFT)
+            t_r, t_z = geo.tangent
+            drag = sliding_drag(self.problem.ring)
+            gx = -lam["ring_force"] * grad_t
+            gx[m - 1] += inv_dt * drag * t_r[m]
+            gx[lay.n_rho + m] += inv_dt * drag * t_z[m]
+            nzx = np.nonzero(gx)[0]
+            i_drift = lay.off_lam + names.index("drift")
+            yield (
+                np.full(nzx.size + 2, row),
+                np.concatenate((nzx, [i_force, i_drift])),
+                np.concatenate((gx[nzx], [-float(ring_tangent(geo)), -drag * float(t_z[m])])),
+            )
