@@ -139,8 +139,12 @@ def stability_attrs(long_name: str) -> dict:
 def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float | None, jac=None):
     """(J, B) of the linearised constrained dynamics B ẏ = −J y (module docstring), with
     the unknowns and rows of :class:`vesicle.solvers.FastSystem` (the gauge's included);
-    ``jac``, if given, is J at this state, already computed (a continuation point's);
-    else J by central differences of step ``eps`` (default :func:`jacobian_step`)."""
+    ``jac``, if given, is J at this state, already computed (a continuation point's,
+    :meth:`FilamentSystem.full_jacobian`; a tied ring's at a mirror-symmetric state);
+    else J by central differences of step ``eps`` (default :func:`jacobian_step`) and,
+    for a tied ring off the mirror-symmetric states, the tie's own derivative
+    (:meth:`vesicle.ring_models.RingRows.tie_derivative`, held fixed in the Newton
+    Jacobian of :class:`vesicle.solvers.FastSystem`)."""
     n = contour.n
     if jac is None:
         sysm = FastSystem(problem, n)
@@ -149,18 +153,11 @@ def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float | None, ja
         r, geo, _ = sysm.residual(y, y, 0.0)
         if eps is None:
             eps = jacobian_step(n, float(np.min(geo.chords)))
-        jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps)
+        jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps, exact_tie=True)
     else:
         lay = Layout(n, problem.multipliers(), problem.gauge)
         geo = Geometry(contour.rho, contour.z)
     jac = jac.toarray() if sp.issparse(jac) else np.asarray(jac, dtype=float)
-    if problem.ring is not None and ring_models.SLIP in lay.names and lam.get(ring_models.SLIP):
-        # a tied ring off the mirror-symmetric states: the tie's own derivative, which the
-        # Newton Jacobian holds fixed (vesicle.ring_models.RingRows)
-        sysm = FastSystem(problem, n)
-        y = sysm.lay.pack(contour.rho, contour.z, lam)
-        step = eps if eps is not None else jacobian_step(n, float(np.min(geo.chords)))
-        jac = jac + sysm.ring.tie_derivative(y, step)
     b = np.zeros_like(jac)
     n_r, n_z = geo.normal
     i = np.arange(1, n)
@@ -536,7 +533,10 @@ class FilamentSystem:
             return c[2]
         y, f, geo, _ = self._state(x, lam)
         eps = jacobian_step(self.n, float(np.min(geo.chords)))
-        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=eps)
+        # a tied ring off the mirror symmetry (the whole space): the tie's derivative of a
+        # nearby state (vesicle.ring_models.RingRows.tie_derivative_near)
+        exact = "near" if self.sector == "full" else False
+        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=eps, exact_tie=exact)
         self._jac_cache = (lam, x.copy(), jac)
         return jac
 
@@ -622,7 +622,11 @@ class FilamentSystem:
         key = np.append(x, lam).tobytes()
         if key not in self._stab:
             try:
-                st = linear_stability(self.result(x, lam), None, self.full_jacobian(x, lam))
+                res = self.result(x, lam)
+                # a tied ring off the mirror symmetry: the pencil needs the tie's derivative
+                tied = res.multipliers.get(ring_models.SLIP, 0.0) != 0.0
+                jac = None if tied else self.full_jacobian(x, lam)
+                st = linear_stability(res, None, jac)
             except CALLBACK_ERRORS:
                 st = None
             if len(self._stab) >= STABILITY_CACHE:
@@ -737,6 +741,32 @@ class FilamentSystem:
         except CALLBACK_ERRORS:
             return math.nan
         return (vals[0] - vals[1]) / (2.0 * h)
+
+    def point_at(self, x: np.ndarray, lam: float) -> Point | None:
+        """The continuation point at the converged state x, λ (its tangent, F_x and F_λ),
+        or None if Newton's method from x does not converge there."""
+        b = continue_branch(self.system, x, float(lam), self.settings(max_steps=0))
+        return b.last
+
+    def lift_point(self, sym: FilamentSystem, p: Point) -> Point:
+        """A point of the mirror-symmetric system ``sym`` as a point of this whole-space
+        system: x, the tangent and F_x of the whole space (for branch switching along an
+        antisymmetric null vector)."""
+        x = self.pack(*sym.unpack(p.x))
+        t_x = sym.lift(p.tangent[:-1])
+        tangent = np.append(t_x, p.tangent[-1])
+        jac, f_lam = self.system.linearise(x, p.lam)
+        return Point(
+            x=x,
+            lam=p.lam,
+            tangent=tangent,
+            row=np.append(self.x_weight**2 * t_x, tangent[-1]),
+            jac=jac,
+            f_lam=f_lam,
+            orientation=p.orientation,
+            newton=0,
+            s=0.0,
+        )
 
     def solve_at(self, x: np.ndarray, lam: float, **kw) -> np.ndarray | None:
         """The state at exactly λ by Newton's method from x (None if it does not

@@ -365,11 +365,26 @@ class RingRows:
         self._tie_cache = (key, out)
         return out
 
+    def tie_derivative_near(self, y: np.ndarray, eps: float, reach: float = 0.2) -> np.ndarray:
+        """:meth:`tie_derivative` of the last state it was computed at if no node has moved
+        by more than ``reach`` (R0) since, else computed here: the derivative changes
+        slowly along a branch, and a Newton Jacobian that carries it from a nearby state
+        converges at a rate of the order of the distance (a continuation of asymmetric
+        states, :mod:`vesicle.ring_asymmetric`)."""
+        k = self.lay.off_w
+        c = getattr(self, "_derivative_cache", None)
+        if c is not None and c[1].size == k and float(np.max(np.abs(c[1] - y[:k]))) < reach:
+            return c[2]
+        out = self.tie_derivative(y, eps)
+        self._derivative_cache = (None, y[:k].copy(), out)
+        return out
+
     def tie_derivative(self, y: np.ndarray, eps: float) -> np.ndarray:
-        """The Jacobian entries the differences of :meth:`entries` leave out where μ ≠ 0:
-        μ times the derivative of the tie (c_n in the normal rows, P_τ in the slip row)
-        with respect to the state unknowns, by central differences of step ``eps``
-        (dense; one tie per difference)."""
+        """The Jacobian entries :meth:`entries` leaves out where μ ≠ 0: μ times the
+        derivative of the tie with respect to the state unknowns, c_n's in the normal rows
+        and, in the slip row, P_τ's beyond its local part (node m alone, which
+        :meth:`entries` has), by central differences of step ``eps`` (dense; one tie per
+        difference)."""
         from .geometry import Geometry
 
         lay = self.lay
@@ -394,6 +409,39 @@ class RingRows:
             out[: lay.n + 1, k] = -mu * d_cn  # the normal rows are −v_n
             out[row_slip, k] = -mu * d_pt
         self._tie_cache = None
+        rho, z, _, _ = lay.unpack(y)
+        local = self._local_slip_gradient(Geometry(rho, z))
+        out[row_slip, : local.size] += mu * local
+        return out
+
+    def _local_slip_gradient(self, geo) -> np.ndarray:
+        """∂(∂P/∂τ_m)/∂(state unknowns) of the position row's derivative when node m moves
+        alone along its tangent, by central differences over the nodes m ± 4 it depends
+        on: the part of the slip row's derivative that is local (the gauge's share of
+        P_τ, of the order of the position row's sensitivity to the other nodes' tangential
+        positions, is held fixed)."""
+        from .geometry import Geometry
+
+        lay = self.lay
+        n = lay.n
+        m = ring_node(n)
+        nodes = np.arange(max(m - SLIP_BAND, 1), min(m + SLIP_BAND, n - 1) + 1)
+        k = nodes.size
+        eps = 1e-6 * float(np.min(geo.chords))
+        rho = np.repeat(geo.rho[None, :], 4 * k, axis=0)
+        z = np.repeat(geo.z[None, :], 4 * k, axis=0)
+        i = np.arange(k)
+        rho[i, nodes] += eps
+        rho[k + i, nodes] -= eps
+        z[2 * k + i, nodes] += eps
+        z[3 * k + i, nodes] -= eps
+        batch = Geometry(rho, z)
+        _, gr, gz = position(batch, self.model)
+        t_r, t_z = batch.tangent
+        d = gr[:, m] * t_r[:, m] + gz[:, m] * t_z[:, m]
+        out = np.zeros(lay.n_rho + lay.n_z)
+        out[nodes - 1] = (d[:k] - d[k : 2 * k]) / (2.0 * eps)
+        out[lay.n_rho + nodes] = (d[2 * k : 3 * k] - d[3 * k :]) / (2.0 * eps)
         return out
 
     # --- rows ---------------------------------------------------------------------------
@@ -455,6 +503,8 @@ class RingRows:
             yield nz, np.full(nz.size, i_slip), -c_n[nz]
             row = lay.n_local + names.index(SLIP)
             gx = -lam["ring_force"] * grad_t
+            if lam[SLIP]:
+                gx = gx - lam[SLIP] * self._local_slip_gradient(geo)
             nzx = np.nonzero(gx)[0]
             yield (
                 np.full(nzx.size + 2, row),
