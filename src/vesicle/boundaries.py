@@ -67,12 +67,15 @@ def ring_boundaries(
     branches: xr.Dataset | None = None,
     c0: float = 0.0,
     ring_model: str = "pinned",
+    asymmetric: bool = False,
 ) -> dict:
     """The ring's boundaries at reduced volume ``v``, spontaneous curvature ``c0`` and N
     intervals: :func:`vesicle.special_points.ring_points` of the ring's branch file
     (``branches``, if already computed: its ``c0`` and ``ring_model`` must be the ones
     asked for), with the ring's model (:mod:`vesicle.ring_models`: the stability changes
-    are that model's)."""
+    are that model's); with ``asymmetric`` also, under ``asymmetric``, the special points
+    of the mirror-asymmetric branches switched onto at each antisymmetric branch point
+    of each branch (:func:`vesicle.ring_asymmetric.asymmetric_points`)."""
     ds = branches
     if ds is None:
         ds = ring_branches.compute(
@@ -91,7 +94,26 @@ def ring_boundaries(
         raise ParameterError(
             "c0", c0, f"must be the spontaneous curvature of the branches, {have:g}"
         )
-    return {"ring_model": ring_model, **special_points.ring_points(ds)}
+    out = {"ring_model": ring_model, **special_points.ring_points(ds)}
+    if asymmetric:
+        from . import ring_asymmetric
+
+        out["asymmetric"] = {}
+        for init in ("prolate", "oblate"):
+            if f"{init}_free_equator_radius" not in ds.attrs:
+                continue
+            branch = ring_asymmetric.asymmetric_branches(
+                float(ds.attrs["v"]),
+                init,
+                int(ds.attrs["N"]),
+                ring_model=ring_model,
+                branches=ds,
+                tol=tol,
+                gauge=gauge,
+                max_wall=max_wall,
+            )
+            out["asymmetric"][init] = ring_asymmetric.asymmetric_points(branch)
+    return out
 
 
 def branch_report(

@@ -138,10 +138,15 @@ def _check_ring(args) -> None:
             f"two-spherical-caps limit (no lower limit for v <= 1/sqrt(2) = {V_TWO_SPHERES:.4f})"
         )
     _within("--ring", args.ring, r_min, r_max, lo_open=r_min == 0.0, note=note)
-    if args.init is not None and args.init not in ("prolate", "oblate"):
+    if args.init is not None and args.init not in ("prolate", "oblate", "asymmetric"):
         raise ParameterError(
-            "--init", args.init, "must be prolate or oblate with --ring (the two ring branches)"
+            "--init",
+            args.init,
+            "must be prolate or oblate with --ring (the two ring branches), or asymmetric "
+            "(the lowest state reached off the mirror symmetry from both)",
         )
+    if args.init == "asymmetric" and args.method != "fast":
+        raise ParameterError("--method", args.method, "must be fast with --init asymmetric")
 
 
 def _check_rod(args) -> None:
@@ -392,7 +397,10 @@ def build_parser() -> argparse.ArgumentParser:
         choices=INIT_NAMES,
         default=None,
         help="start: sphere, prolate or oblate spheroid of the target v, or a "
-        "mirror-asymmetric pear (default: prolate for --v, sphere for --pressure)",
+        "mirror-asymmetric pear (default: prolate for --v, sphere for --pressure); with "
+        "--ring: the prolate or oblate branch, or asymmetric: the lowest state reached "
+        "off the mirror symmetry from both, each kicked along its least stable "
+        "antisymmetric mode",
     )
     r.add_argument(
         "--init-v",
@@ -727,6 +735,14 @@ def _relax(args) -> dict:
                 extra["force_axial_spread"],
                 extra["force_energy"],
             )
+    elif args.ring is not None and init == "asymmetric":
+        from . import ring, ring_asymmetric
+
+        result, starts = ring_asymmetric.relax_asymmetric(problem, n, **kw)
+        extra = ring.analyse(result)
+        extra.update(ring_asymmetric.measures(result.geometry))
+        extra["reached_from"] = result.message.rsplit(" ", 1)[-1] if result.converged else None
+        extra["starts"] = starts
     elif args.ring is not None:
         from . import ring
 
@@ -851,7 +867,9 @@ def _boundaries(args) -> dict:
     kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
     if args.family == "rod":
         return rod_boundaries(args.v, args.n, pressure=args.pressure, **kw)
-    return ring_boundaries(args.v, args.n, ring_model=args.ring_model or "pinned", **kw)
+    return ring_boundaries(
+        args.v, args.n, ring_model=args.ring_model or "pinned", asymmetric=True, **kw
+    )
 
 
 def _branch(args) -> dict:

@@ -364,15 +364,18 @@ class Mode:
 
 def least_stable_mode(result: Result, parity: int = -1, eps: float | None = None) -> Mode:
     """The mode of largest growth rate of one mirror sector (``parity`` +1 symmetric, −1
-    antisymmetric) at the mirror-symmetric state ``result``: the eigenvector of the
-    sector's pencil (:func:`linear_stability`) in the unknowns of
-    :class:`vesicle.solvers.FastSystem`."""
+    antisymmetric) at the mirror-symmetric state ``result``, or of the whole pencil
+    (``parity`` 0, any state): the eigenvector of the pencil (:func:`linear_stability`)
+    in the unknowns of :class:`vesicle.solvers.FastSystem`."""
     problem = result.problem
     jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps)
     n = geo.n
-    y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
-    qy = sector_basis(y_to, y_sign, int(parity))
-    qe = sector_basis(e_to, e_sign, int(parity))
+    if parity:
+        y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
+        qy = sector_basis(y_to, y_sign, int(parity))
+        qe = sector_basis(e_to, e_sign, int(parity))
+    else:
+        qy = qe = np.eye(jac.shape[0])
     (alpha, beta), vecs = sla.eig(qe.T @ (-jac) @ qy, qe.T @ b @ qy, homogeneous_eigvals=True)
     finite = np.abs(beta) > 1e-9 * np.abs(alpha)
     if not np.any(finite):

@@ -29,7 +29,9 @@ Measures of an asymmetric state (:func:`measures`), all with the fourth-order ru
 Relaxation (:func:`relax_asymmetric`): from the prolate and the oblate at r, each kicked
 along its least stable antisymmetric mode (:func:`vesicle.mirror.least_stable_mode`), the
 time-accurate dynamics for :data:`RELAX_PERIODS` e-folding times of that mode, then the
-pseudo-transient solver to the steady state; the lower of the two states reached.
+pseudo-transient solver to the steady state, and, if that steady state is unstable
+(Newton's method finds saddles too), the same again from it along its least stable mode
+(:data:`RELAX_AGAIN` times at most); the lower of the two states reached.
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ from .gauge import RING as RING_GAUGE
 from .gauge import Gauge
 from .geometry import Contour, Geometry
 from .io import provenance, var
-from .mirror import STABILITY_CACHE, least_stable_mode
+from .mirror import STABILITY_CACHE, least_stable_mode, linear_stability
 from .solvers import Result, fast
 from .units import FORCE_UNIT, UNITS
 
@@ -58,6 +60,7 @@ __all__ = [
     "RELAX_KICK",
     "RELAX_PERIODS",
     "asymmetric_branches",
+    "asymmetric_points",
     "measures",
     "relax_asymmetric",
     "symmetric_state",
@@ -72,8 +75,14 @@ RELAX_PERIODS = 8.0
 #: time steps of that phase
 RELAX_STEPS = 200
 
+#: relaxations continued from an unstable steady state reached, at most
+RELAX_AGAIN = 3
+
 #: W-distance of the first point of a switched branch from its branch point
 SWITCH_AMPLITUDE = 0.02
+
+#: a zero of the growth rate this close in r to a fold of its branch is at the fold
+AT_FOLD = 1e-5
 
 #: corrector iterations the step control of an asymmetric branch aims at
 ASYMMETRIC_NEWTON = 5
@@ -106,10 +115,13 @@ def measures(geo: Geometry) -> dict[str, float]:
 # ----------------------------------------------------------------------------------------
 # relaxation off the mirror symmetry
 # ----------------------------------------------------------------------------------------
-def _relax_from(sym: Result, kick: float, tol: float, max_wall: float) -> tuple[Result, float]:
-    """The state reached from the symmetric state ``sym`` kicked along its least stable
-    antisymmetric mode (module docstring), and that mode's growth rate."""
-    mode = least_stable_mode(sym, -1)
+def _relax_from(
+    sym: Result, kick: float, tol: float, max_wall: float, parity: int = -1
+) -> tuple[Result, float]:
+    """The state reached from ``sym`` kicked along its least stable mode (of the
+    antisymmetric sector, or of all modes with ``parity`` 0) (module docstring), and that
+    mode's growth rate."""
+    mode = least_stable_mode(sym, parity)
     c = sym.contour
     start = Contour(c.rho + kick * mode.rho, c.z + kick * mode.z)
     lam = {k: v + kick * mode.multipliers.get(k, 0.0) for k, v in sym.multipliers.items()}
@@ -167,6 +179,13 @@ def relax_asymmetric(
             continue
         left = max(max_wall - (time.perf_counter() - t0), 1.0)
         out, rate = _relax_from(sym, kick, tol, left)
+        # Newton's method ends the relaxation on the nearest steady state: if that is
+        # unstable, the dynamics goes on from it along its least stable mode
+        for _ in range(RELAX_AGAIN):
+            if not out.converged or linear_stability(out).growth_rate <= 0.0:
+                break
+            left = max(max_wall - (time.perf_counter() - t0), 1.0)
+            out = _relax_from(out, kick, tol, left, parity=0)[0]
         row.update(
             symmetric_energy=sym.energy,
             symmetric_growth_rate_antisymmetric=rate,
@@ -542,6 +561,67 @@ def asymmetric_branches(
         )
     )
     return ds
+
+
+def asymmetric_points(ds: xr.Dataset) -> list[dict]:
+    """The special points of the asymmetric branches of :func:`asymmetric_branches`, per
+    branch (JSON-ready): its branch point (r, segment of the symmetric branch), the range
+    of r it covers, why it ended, and its folds, stability changes (zeros of the largest
+    growth rate, with the side of r where the branch is unstable) and force zeros."""
+    out = []
+    for k in range(ds.sizes.get("branch", 0)):
+        sel = np.flatnonzero(ds["branch_index"].values == k)
+        r = ds["r"].values[sel]
+        specials = []
+        for j in np.flatnonzero(ds["special_branch"].values == k):
+            row = {
+                "kind": str(ds["special_kind"].values[j]),
+                "name": str(ds["special_name"].values[j]) or None,
+                "status": str(ds["special_status"].values[j]),
+                "r": _num(ds["special_r"].values[j]),
+                "energy": _num(ds["special_energy"].values[j]),
+                "force": _num(ds["special_force"].values[j]),
+                "growth_rate": _num(ds["special_growth_rate"].values[j]),
+            }
+            if row["kind"] == "zero" and row["name"] == "growth":
+                r0 = float(ds["special_r"].values[j])
+                folds = ds["special_r"].values[
+                    (ds["special_branch"].values == k) & (ds["special_kind"].values == "fold")
+                ]
+                at_fold = bool(np.any(np.abs(folds - r0) < AT_FOLD))
+                row["unstable"] = "at the fold" if at_fold else _unstable_side(ds, sel, r0)
+            specials.append(row)
+        out.append(
+            {
+                "branch_point_r": _num(ds["branch_point_r"].values[k]),
+                "branch_point_segment": int(ds["branch_point_segment"].values[k]),
+                "r_range": [_num(r.min()), _num(r.max())] if r.size else None,
+                "points": int(sel.size),
+                "end_status": str(ds["end_status"].values[k]),
+                "end_reason": str(ds["end_reason"].values[k]),
+                "special_points": specials,
+            }
+        )
+    return out
+
+
+def _num(x) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _unstable_side(ds: xr.Dataset, sel: np.ndarray, r0: float) -> str | None:
+    """On which side of r0 the largest growth rate of a branch is positive, from the
+    stored points next to the zero (None if they do not say)."""
+    r = ds["r"].values[sel]
+    g = ds["growth_rate"].values[sel]
+    i = int(np.argmin(np.abs(r - r0)))
+    for a, b in ((i - 1, i), (i, i + 1)):
+        if a >= 0 and b < sel.size and (r[a] - r0) * (r[b] - r0) < 0:
+            if not (math.isfinite(g[a]) and math.isfinite(g[b])):
+                return None
+            return "above" if (g[b] - g[a]) * (r[b] - r[a]) > 0 else "below"
+    return None
 
 
 def lowest_state(ds: xr.Dataset, r: float) -> dict | None:

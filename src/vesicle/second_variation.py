@@ -101,8 +101,9 @@ def _constraint_rows(lay, problem: Problem) -> np.ndarray:
 
 
 class _Forces:
-    """The node-space force of E + σA + pV, B(x)ᵀ W(x) (−v_c + σH + p), as a function of
-    the state unknowns (batched)."""
+    """The node-space force of E + σA + pV, B(x)ᵀ W(x) (−v_c + σH + p − λ_d n_z), as a
+    function of the state unknowns (batched; λ_d the drift, zero at a mirror-symmetric
+    state)."""
 
     def __init__(self, sysm: FastSystem, y0: np.ndarray, lam: dict, sel: np.ndarray):
         self.sysm = sysm
@@ -111,6 +112,9 @@ class _Forces:
         self.sel = sel
         self.sigma = float(lam.get("sigma", sysm.problem.tension))
         self.pressure = float(lam.get("pressure", sysm.problem.pressure))
+        # the rigid drift of a state without mirror symmetry: the uniform body force that
+        # balances the discrete forces' net axial part (vesicle.dynamics, CENTRE)
+        self.drift = float(lam.get("drift", 0.0))
 
     def __call__(self, ys: np.ndarray) -> np.ndarray:
         lay = self.lay
@@ -124,8 +128,10 @@ class _Forces:
             vc = vc - self.sigma * geo.h
         if problem.mode == "area_volume":
             vc = vc - self.pressure
-        f = -vc * ring_models.node_area(geo)
         n_r, n_z = geo.normal
+        if self.drift:
+            vc = vc + self.drift * n_z
+        f = -vc * ring_models.node_area(geo)
         out = np.zeros(ys.shape)
         out[..., : lay.n_rho] = (f * n_r)[..., 1:-1]
         out[..., lay.n_rho : lay.off_w] = f * n_z

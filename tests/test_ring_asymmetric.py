@@ -1,0 +1,161 @@
+"""Mirror-asymmetric ring states: the measures of where the ring sits (exact on a sphere),
+the states reached off the symmetry (each on its model's parallel, below the symmetric
+states, stable by the second variation and by the dynamics alike) and the branches
+switched onto at the antisymmetric branch points."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from vesicle import cli, ring, ring_asymmetric, ring_models
+from vesicle.dynamics import Problem
+from vesicle.geometry import Geometry
+from vesicle.io import write_netcdf
+from vesicle.mirror import linear_stability
+from vesicle.second_variation import second_variation
+
+V = 0.7
+N = 40
+
+
+def _graded_sphere(n: int, a: float):
+    w = 1.0 / ring_models.grading(n, a)
+    theta = np.concatenate(([0.0], np.cumsum(w))) * math.pi / np.sum(w)
+    return Geometry(np.sin(theta), -np.cos(theta)), float(theta[n // 2])
+
+
+def test_measures_are_the_sphere_s_at_fourth_order():
+    """On the unit sphere with the ring's node at polar angle θ: area below over the
+    whole (1 − cos θ)/2, centroid cos θ above the ring's plane, arclength fraction θ/π."""
+    errors = []
+    for n in (24, 48, 96):
+        geo, theta = _graded_sphere(n, 0.25)
+        m = ring_asymmetric.measures(geo)
+        exact = ((1 - math.cos(theta)) / 2, math.cos(theta), theta / math.pi)
+        got = (m["area_fraction_below"], m["centroid_height"], m["ring_arclength_fraction"])
+        errors.append([abs(g - e) for g, e in zip(got, exact)])
+    errors = np.array(errors)
+    orders = np.log2(errors[1] / errors[2])
+    assert np.all(orders > 3.5), (errors, orders)
+    assert np.all(errors[-1] < 1e-5)
+    sym = ring_asymmetric.measures(_graded_sphere(48, 0.0)[0])
+    assert sym["area_fraction_below"] == pytest.approx(0.5, abs=1e-13)
+    assert sym["centroid_height"] == pytest.approx(0.0, abs=1e-13)
+    assert sym["asymmetry"] < 1e-13
+
+
+def _reached(models):
+    """The lowest asymmetric state at r = 1 of each model (N = 40)."""
+    return {
+        model: ring_asymmetric.relax_asymmetric(Problem(v=V, ring=1.0, ring_model=model), N)
+        for model in models
+    }
+
+
+@pytest.fixture(scope="module")
+def reached():
+    return _reached(("area",))
+
+
+@pytest.mark.slow
+def test_every_model_s_state_sits_on_its_parallel_and_is_stable():
+    states = _reached(ring_models.MODELS)
+    test_each_model_s_state_sits_on_its_parallel(states)
+    test_the_reached_state_is_below_the_symmetric_ones_and_stable(states)
+
+
+def test_each_model_s_state_sits_on_its_parallel(reached):
+    """Off the symmetry the ring holds mid-arclength (pinned), half the area (area) or a
+    parallel where the meridian is vertical (sliding): the position rows hold to round-off
+    and the fourth-order measures agree with them to the polygon's O(Δs²)."""
+    for model, (res, starts) in reached.items():
+        assert res.converged, starts
+        geo = res.geometry
+        m = ring_asymmetric.measures(geo)
+        assert m["asymmetry"] > 0.05
+        assert abs(float(ring_models.position(geo, model)[0])) < 1e-9
+        if model == "pinned":
+            assert m["ring_arclength_fraction"] == pytest.approx(0.5, abs=5e-3)
+        elif model == "area":
+            assert m["area_fraction_below"] == pytest.approx(0.5, abs=5e-3)
+        else:
+            assert abs(float(ring_models.ring_tangent(geo))) < 1e-9
+        assert geo.rho[N // 2] == pytest.approx(1.0, abs=1e-10)
+
+
+def test_the_reached_state_is_below_the_symmetric_ones_and_stable(reached):
+    """The state reached is lower than both symmetric states it was kicked from, and its
+    stability is the same from the second variation and from the dynamics (whose pencil
+    carries the tie's own derivative off the symmetry): the same signs, the rates equal
+    to the discretisation of the tension's and pressure's fields (σH and 1 against the
+    exact gradients of the discrete area and volume, which every mode of a state without
+    symmetry feels: up to 1e-2 at N = 40, 2e-3 at N = 80, as in the symmetric sector of
+    a symmetric state)."""
+    for res, starts in reached.values():
+        for start in starts:
+            assert res.energy <= start["symmetric_energy"] + 1e-12
+        sv = second_variation(res, sectors=False)
+        st = linear_stability(res)
+        assert st.parity[0] == 0  # no mirror symmetry to split by
+        assert sv.stationarity < 1e-6
+        np.testing.assert_allclose(sv.rates[:3], st.rates[:3], rtol=1.5e-2)
+        assert np.sum(sv.rates > 0) == np.sum(st.rates > 0)
+        assert sv.stable == st.stable
+
+
+def test_the_command_line_prints_the_asymmetric_state(capsys):
+    argv = ["relax", "--v", "0.7", "--ring", "1.0", "--init", "asymmetric", "--n", "32"]
+    assert cli.main([*argv, "--ring-model", "area", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("energy", "force", "area_fraction_below", "centroid_height"):
+        assert math.isfinite(out[key])
+    assert 0.0 < out["ring_arclength_fraction"] < 1.0
+    assert out["ring_model"] == "area" and out["init"] == "asymmetric"
+    assert {s["from"] for s in out["starts"]} == {"prolate", "oblate"}
+    assert cli.main([*argv, "--method", "explicit"]) == 2
+
+
+def test_a_branch_leaves_its_branch_point(tmp_path):
+    """The asymmetric branch starts at the located antisymmetric branch point of the
+    symmetric branch, where the asymmetry is zero and grows along it; the dataset says
+    what it holds and is written as netCDF."""
+    from vesicle import ring_branches
+
+    branches = ring_branches.compute(V, n=N, ring_model="area", inits=("prolate",))
+    ds = ring_asymmetric.asymmetric_branches(
+        V, "prolate", N, ring_model="area", branches=branches, max_points=12
+    )
+    assert ds.sizes["branch"] == 1
+    r_bp = float(ds["branch_point_r"].values[0])
+    stored = ring_asymmetric._branch_points(branches, "prolate")
+    assert r_bp == pytest.approx(stored[0][0], abs=1e-12)
+    first = ds.isel(point=0)
+    assert float(first["r"]) == pytest.approx(r_bp, abs=2e-3)
+    asym = ds["asymmetry"].values
+    assert asym[0] < 0.05 < asym[-1]
+    assert np.all(np.isfinite(ds["energy"].values))
+    for name in ("energy", "area_fraction_below", "growth_rate", "r"):
+        assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
+    assert ds.attrs["ring_model"] == "area" and int(ds.attrs["N"]) == N
+    points = ring_asymmetric.asymmetric_points(ds)
+    assert points[0]["branch_point_r"] == pytest.approx(r_bp)
+    write_netcdf(ds, tmp_path / "asym.nc")
+    assert ring.BRANCHES == ("prolate", "oblate")
+
+
+@pytest.mark.slow
+def test_boundaries_add_the_asymmetric_branches(capsys):
+    """``vesicle boundaries ring --json`` keeps ``stability_changes`` and adds, per
+    branch, the asymmetric branches switched onto at its antisymmetric branch points."""
+    argv = ["boundaries", "ring", "--v", "0.7", "--n", "40", "--ring-model", "area", "--json"]
+    assert cli.main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["ring_model"] == "area"
+    for init in ("prolate", "oblate"):
+        anti = [c for c in out["stability_changes"][init] if c["sector"] == "antisymmetric"]
+        branches = out["asymmetric"][init]
+        assert [b["branch_point_r"] for b in branches] == [c["r"] for c in anti]
+        for b in branches:
+            assert b["points"] > 10 and b["special_points"]
