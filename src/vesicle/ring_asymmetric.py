@@ -29,8 +29,9 @@ Measures of an asymmetric state (:func:`measures`), all with the fourth-order ru
 Relaxation (:func:`relax_asymmetric`): from the prolate and the oblate at r, each kicked
 along its least stable antisymmetric mode (:func:`vesicle.mirror.least_stable_mode`), the
 time-accurate dynamics for :data:`RELAX_PERIODS` e-folding times of that mode, then the
-pseudo-transient solver to the steady state, and, if that steady state is unstable
-(Newton's method finds saddles too), the same again from it along its least stable mode
+pseudo-transient solver to the steady state, and, if that steady state is unstable by
+its second variation (Newton's method finds saddles too), the same again from it along
+its least stable mode
 (:data:`RELAX_AGAIN` times at most); the lower of the two states reached.
 """
 
@@ -52,7 +53,8 @@ from .gauge import RING as RING_GAUGE
 from .gauge import Gauge
 from .geometry import Contour, Geometry
 from .io import provenance, var
-from .mirror import STABILITY_CACHE, least_stable_mode, linear_stability
+from .mirror import STABILITY_CACHE, least_stable_mode
+from .second_variation import second_variation
 from .solvers import Result, fast
 from .units import FORCE_UNIT, UNITS
 
@@ -182,7 +184,7 @@ def relax_asymmetric(
         # Newton's method ends the relaxation on the nearest steady state: if that is
         # unstable, the dynamics goes on from it along its least stable mode
         for _ in range(RELAX_AGAIN):
-            if not out.converged or linear_stability(out).growth_rate <= 0.0:
+            if not out.converged or second_variation(out, sectors=False).growth_rate <= 0.0:
                 break
             left = max(max_wall - (time.perf_counter() - t0), 1.0)
             out = _relax_from(out, kick, tol, left, parity=0)[0]
@@ -219,8 +221,6 @@ class _AsymmetricSystem(ring._RingSystem):
     tie's dense derivative, :meth:`vesicle.ring_models.RingRows.tie_derivative`)."""
 
     def stability(self, x: np.ndarray, lam: float):
-        from .second_variation import second_variation
-
         key = np.append(x, lam).tobytes()
         if key not in self._stab:
             try:
