@@ -219,3 +219,36 @@ def test_datasets_and_reports_carry_the_model(capsys):
         == 0
     )
     assert json.loads(capsys.readouterr().out)["ring_model"] == "sliding"
+
+
+def _antisymmetric_changes(model, n, gauge):
+    from vesicle import branch_file
+
+    ds = ring_branches.compute(V, n=n, ring_model=model, gauge=gauge)
+    out = {}
+    for init in ring.BRANCHES:
+        idx = branch_file.select(ds, init, "zero", "growth_antisymmetric")
+        out[init] = [float(ds["r"].values[i]) for i in idx if ds["segment"].values[i] == 0]
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ring_models.MODELS)
+def test_both_gauges_locate_the_same_stability_changes_at_n120(model):
+    """At N = 120 the antisymmetric stability changes of both first passes on equal
+    chords and on the adaptive gauge: within 1e-5 where they converge fast (the sliding
+    ring's, at the force-free radii, and the oblate's of the area model), and within the
+    discretisation error (the change from N = 60 to 120 on equal chords) where the ring
+    holds a large force on the prolate (pinned, area: order ~1, 2e-4 and 6e-4 from N = 60
+    to 120; the gauges differ by 7e-5 and 4e-5) and on the pinned oblate (1.2e-5)."""
+    equal = _antisymmetric_changes(model, 120, EQUAL)
+    adaptive = _antisymmetric_changes(model, 120, DEFAULT)
+    coarse = _antisymmetric_changes(model, 60, EQUAL)
+    fast_cases = {("sliding", "prolate"), ("sliding", "oblate"), ("area", "oblate")}
+    for init in ring.BRANCHES:
+        assert len(equal[init]) == len(adaptive[init]) == len(coarse[init]) >= 1
+        for a, b, c in zip(equal[init], adaptive[init], coarse[init]):
+            if (model, init) in fast_cases:
+                assert abs(a - b) < 1e-5
+            else:
+                assert abs(a - b) < abs(a - c)

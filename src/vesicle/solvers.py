@@ -270,12 +270,21 @@ def bad_shape(geo: Geometry, gauge: Gauge = EQUAL) -> str:
 # explicit scheme
 # --------------------------------------------------------------------------------------
 def _explicit_multipliers(geo, problem, v0, gauge, gamma):
-    """Multipliers making every constraint rate −γ(C − C0) for ṙ from v0 + Σλφ (Eq. 6)."""
+    """Multipliers making every constraint rate −γ(C − C0) for ṙ from v0 + Σλφ (Eq. 6).
+
+    The ring's field is the rate of its constraint under the node velocity of Eq. 10 over
+    the node's area, a/W (the velocity adjoint a of ρ_{N/2}, W of
+    :func:`vesicle.ring_models.node_area`): Eq. 10 keeps the node at mid-arclength (the
+    pinned ring), and the field carries the tangential part of the ring's radial force
+    where the meridian is tilted at the ring; at a mirror-symmetric state it is the
+    radial load of :func:`vesicle.dynamics.ring_load`."""
     phis = multiplier_fields(geo, problem, explicit=True)
     grads = constraint_gradients(geo, problem, explicit=True)
     vals = constraint_values(geo, problem, explicit=True)
     names = list(phis)
     adj = {j: velocity_adjoint(geo, grads[j]) for j in names}
+    if "ring_force" in phis:
+        phis["ring_force"] = adj["ring_force"] / ring_models.node_area(geo)
     gauge_rate = {j: float(grads[j][0] @ gauge[0] + grads[j][1] @ gauge[1]) for j in names}
 
     def solve(active):
