@@ -159,3 +159,41 @@ def test_boundaries_add_the_asymmetric_branches(capsys):
         assert [b["branch_point_r"] for b in branches] == [c["r"] for c in anti]
         for b in branches:
             assert b["points"] > 10 and b["special_points"]
+
+
+@pytest.fixture(scope="module")
+def from_the_oblate():
+    """v = 0.8, r = 1, pinned, N = 24: the oblate is antisymmetrically unstable, the
+    prolate stable; the state the oblate relaxes to is far from both."""
+    return ring_asymmetric.relax_asymmetric(Problem(v=0.8, ring=1.0), 24)
+
+
+def test_both_starts_relax_to_a_steady_state(from_the_oblate):
+    """Each start reaches a steady state (the pseudo-transient phase starts at the
+    time-accurate step and is given the steps to grow it), the oblate's an asymmetric one
+    below the stable prolate and stable by its second variation."""
+    res, starts = from_the_oblate
+    assert [s["status"] for s in starts] == ["converged", "converged"], starts
+    prolate, oblate = starts
+    assert prolate["asymmetry"] < 1e-9  # the prolate is stable: it returns
+    assert oblate["asymmetry"] > 0.1
+    assert oblate["energy"] < prolate["energy"] - 0.1
+    assert res.energy == oblate["energy"]
+    assert second_variation(res, sectors=False).growth_rate < 0.0
+
+
+@pytest.mark.slow
+def test_the_explicit_scheme_reaches_the_same_asymmetric_state(from_the_oblate):
+    """The paper's explicit scheme (Eq. 10 keeps the ring's node at mid-arclength; no
+    symmetry imposed) from the unstable oblate lands on the state the fast solver's
+    relaxation reaches: energy to 1e-4 (the two discretisations of the equal chords),
+    the same side and amount of asymmetry (≈ 2 min)."""
+    res, _ = from_the_oblate
+    ex = ring.relax_ring(Problem(v=0.8, ring=1.0), init="oblate", n=24, method="explicit")
+    assert ex.converged
+    assert ex.energy == pytest.approx(res.energy, rel=1e-4)
+    m, mx = ring_asymmetric.measures(res.geometry), ring_asymmetric.measures(ex.geometry)
+    if (m["area_fraction_below"] - 0.5) * (mx["area_fraction_below"] - 0.5) < 0:
+        mx["area_fraction_below"] = 1.0 - mx["area_fraction_below"]  # the mirror image
+    assert mx["area_fraction_below"] == pytest.approx(m["area_fraction_below"], abs=2e-3)
+    assert mx["asymmetry"] == pytest.approx(m["asymmetry"], rel=2e-2)

@@ -1,7 +1,7 @@
 r"""Mirror-asymmetric ring states: the branches that leave the symmetric ring branches at
 their antisymmetric branch points, and relaxation off the mirror symmetry.
 
-Branch points.  Along a symmetric branch of :func:`vesicle.ring.ring_branch_full` the
+Branch points.  Along a symmetric branch of :func:`vesicle.ring_branches.compute` the
 largest antisymmetric growth rate of the ring's model crosses zero at a located point r*:
 there F_x of the whole space has a null vector in the antisymmetric sector (the mirror
 maps of :func:`vesicle.mirror.mirror_maps`), and a branch of asymmetric states
@@ -80,6 +80,11 @@ RELAX_STEPS = 200
 #: relaxations continued from an unstable steady state reached, at most
 RELAX_AGAIN = 3
 
+#: step budget of the pseudo-transient phase of a relaxation: it starts at the
+#: time-accurate phase's step, and its step control needs some 500 steps to grow that
+#: step to Newton's (measured at N = 24 and 60 from the oblate at v = 0.8, r = 1)
+RELAX_STEADY_STEPS = 4000
+
 #: W-distance of the first point of a switched branch from its branch point
 SWITCH_AMPLITUDE = 0.02
 
@@ -141,7 +146,13 @@ def _relax_from(
     )
     left = max(max_wall - (time.perf_counter() - t0), 1.0)
     out = fast(
-        sym.problem, run.contour, multipliers=run.multipliers, dt0=dt, tol=tol, max_wall=left
+        sym.problem,
+        run.contour,
+        multipliers=run.multipliers,
+        dt0=dt,
+        tol=tol,
+        max_steps=RELAX_STEADY_STEPS,
+        max_wall=left,
     )
     out.sim_time += run.sim_time
     out.steps += run.steps
@@ -165,7 +176,9 @@ def relax_asymmetric(
     (Result, starts)
         the lowest converged state (status ``not_converged`` if neither converged), and
         per start (``from``: prolate, oblate) the symmetric state's energy and least stable
-        antisymmetric rate and the reached state's status, energy and :func:`measures`.
+        antisymmetric rate and the reached state's status, energy, largest growth rate
+        and ``stable`` flag by its second variation (1, 0; −1 if not converged) and
+        :func:`measures`.
     """
     if problem.ring is None:
         raise ParameterError("ring", None, "the asymmetric relaxation needs a ring radius r")
@@ -183,16 +196,20 @@ def relax_asymmetric(
         out, rate = _relax_from(sym, kick, tol, left)
         # Newton's method ends the relaxation on the nearest steady state: if that is
         # unstable, the dynamics goes on from it along its least stable mode
+        sv = second_variation(out, sectors=False) if out.converged else None
         for _ in range(RELAX_AGAIN):
-            if not out.converged or second_variation(out, sectors=False).growth_rate <= 0.0:
+            if sv is None or sv.growth_rate <= 0.0:
                 break
             left = max(max_wall - (time.perf_counter() - t0), 1.0)
             out = _relax_from(out, kick, tol, left, parity=0)[0]
+            sv = second_variation(out, sectors=False) if out.converged else None
         row.update(
             symmetric_energy=sym.energy,
             symmetric_growth_rate_antisymmetric=rate,
             status=out.status,
             energy=out.energy,
+            growth_rate=sv.growth_rate if sv is not None else math.nan,
+            stable=sv.stable if sv is not None else -1,
             force=out.multipliers.get("ring_force", math.nan) / FORCE_UNIT,
             **measures(out.geometry),
         )
