@@ -92,8 +92,9 @@ def states(v: float, n: int, model: str, r: float) -> dict:
 def lowest_stable(row: dict) -> str:
     """The lowest linearly stable state of a :func:`states` row (or none)."""
     best = None
-    for key in ("prolate", "oblate", "asymmetric"):
-        s = row.get(key)
+    cands = [(k, row.get(k)) for k in ring.BRANCHES]
+    cands += [("asymmetric", s) for s in row.get("starts", []) if s.get("status") == "converged"]
+    for key, s in cands:
         if s is None or s["stable"] != 1:
             continue
         if key == "asymmetric" and s["asymmetry"] < 1e-6:
@@ -174,34 +175,43 @@ def report(res: dict) -> None:
             f"| {v} | {model} | {side('prolate')} | {side('oblate')} | {_f(c['r_c'], 6)} "
             f"| {_f(c['prolate_fold'], 6)} | {_f(end, 6)} |"
         )
-    print(f"\n#### States at fixed r (N = {args['n_table']}): energy [8πκ], s = stable\n")
     print(
-        "| v | r | model | prolate | oblate | asymmetric (area below, arclength below) | "
-        "lowest stable |"
+        f"\n#### States at fixed r (N = {args['n_table']}): energy [8πκ]; s stable, u unstable"
+        " (every mode), ? undecided; a relaxed state: (area, arclength) below the ring over"
+        " the whole, or back to the symmetric start\n"
     )
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| v | r | model | prolate | oblate | relaxed from the prolate | relaxed from the "
+        "oblate | lowest stable |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for key, row in res["tables"].items():
         v, model = key.split("/")
         for r, s in row["states"].items():
 
+            def mark(x):
+                return " s" if x["stable"] == 1 else " u" if x["stable"] == 0 else " ?"
+
             def cell(name, s=s):
                 x = s.get(name)
-                if x is None:
-                    return "–"
-                mark = " s" if x["stable"] == 1 else " u" if x["stable"] == 0 else " ?"
-                return f"{x['energy']:.4f}{mark}"
+                return "–" if x is None else f"{x['energy']:.4f}{mark(x)}"
 
-            a = s.get("asymmetric")
-            extra = (
-                f" ({a['area_fraction_below']:.3f}, {a['ring_arclength_fraction']:.3f})"
-                if a and a["asymmetry"] > 1e-6
-                else " (symmetric)"
-                if a
-                else ""
-            )
+            def start(init, s=s):
+                x = next((y for y in s.get("starts", []) if y["from"] == init), None)
+                if x is None or x.get("status") is None:
+                    return "–"
+                if x["status"] != "converged":
+                    return x["status"]
+                where = (
+                    f" ({x['area_fraction_below']:.3f}, {x['ring_arclength_fraction']:.3f})"
+                    if x["asymmetry"] > 1e-6
+                    else " (back)"
+                )
+                return f"{x['energy']:.4f}{mark(x)}{where}"
+
             print(
                 f"| {v} | {r} | {model} | {cell('prolate')} | {cell('oblate')} | "
-                f"{cell('asymmetric')}{extra} | {lowest_stable(s)} |"
+                f"{start('prolate')} | {start('oblate')} | {lowest_stable(s)} |"
             )
     ns = args["n"]
     print(f"\n#### Convergence at v = {args['v'][0]:g} (N = {', '.join(map(str, ns))})\n")
