@@ -237,7 +237,9 @@ class _AsymmetricSystem(ring._RingSystem):
     on an asymmetric state it is the linearised dynamics', whose pencil would need the
     tie's dense derivative, :meth:`vesicle.ring_models.RingRows.tie_derivative`)."""
 
-    def stability(self, x: np.ndarray, lam: float):
+    def stability(self, x: np.ndarray, lam: float, parities: tuple[int, ...] = (0,)):
+        """The second variation of the whole space at x, λ (``parities`` is not used: a
+        state without mirror symmetry has one sector), cached."""
         key = np.append(x, lam).tobytes()
         if key not in self._stab:
             try:
