@@ -119,30 +119,71 @@ def test_the_command_line_prints_the_asymmetric_state(capsys):
 
 def test_a_branch_leaves_its_branch_point(tmp_path):
     """The asymmetric branch starts at the located antisymmetric branch point of the
-    symmetric branch, where the asymmetry is zero and grows along it; the dataset says
-    what it holds and is written as netCDF."""
-    from vesicle import ring_branches
+    symmetric branch (its first state, kind branch_point, is that symmetric state), where
+    the asymmetry is zero and grows along it; the branch file says what it holds and is
+    written as netCDF."""
+    from vesicle import branch_file, ring_branches
 
-    branches = ring_branches.compute(V, n=N, ring_model="area", inits=("prolate",))
+    branches = ring_branches.compute(V, n=N, model="area", inits=("prolate",))
     ds = ring_asymmetric.asymmetric_branches(
         V, "prolate", N, ring_model="area", branches=branches, max_points=12
     )
-    assert ds.sizes["branch"] == 1
-    r_bp = float(ds["branch_point_r"].values[0])
+    desc = json.loads(ds.attrs["asymmetric_branches"])
+    assert [d["from"] for d in desc] == ["prolate"]
+    r_bp = desc[0]["branch_point_r"]
     stored = ring_asymmetric._branch_points(branches, "prolate")
     assert r_bp == pytest.approx(stored[0][0], abs=1e-12)
-    first = ds.isel(point=0)
-    assert float(first["r"]) == pytest.approx(r_bp, abs=2e-3)
-    asym = ds["asymmetry"].values
-    assert asym[0] < 0.05 < asym[-1]
-    assert np.all(np.isfinite(ds["energy"].values))
-    for name in ("energy", "area_fraction_below", "growth_rate", "r"):
+    idx = branch_file.select(ds, ring_asymmetric.SOURCE)
+    assert idx.size == ds.sizes["point"]
+    kinds = ds["kind"].values[idx].astype(str)
+    assert kinds[0] == "branch_point"
+    start = ds.isel(point=int(idx[0]))
+    assert float(start["r"]) == r_bp and float(start["asymmetry"]) < 1e-12
+    assert float(start["area_fraction_below"]) == pytest.approx(0.5, abs=1e-12)
+    steps = idx[kinds == "step"]
+    assert float(ds["r"].values[steps[0]]) == pytest.approx(r_bp, abs=2e-3)
+    asym = ds["asymmetry"].values[steps]
+    assert asym[0] < asym[-1] and asym[-1] > 10 * asym[0]
+    assert np.all(np.isfinite(ds["energy"].values[idx]))
+    assert np.all(ds["parent_branch"].values[idx] == ring.branch_code("prolate"))
+    assert np.all(ds["branch_point_r"].values[idx] == r_bp)
+    for name in ("energy", "area_fraction_below", "growth_rate", "r", "branch_point_r"):
         assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
     assert ds.attrs["ring_model"] == "area" and int(ds.attrs["N"]) == N
     points = ring_asymmetric.asymmetric_points(ds)
     assert points[0]["branch_point_r"] == pytest.approx(r_bp)
+    assert points[0]["points"] == steps.size
     write_netcdf(ds, tmp_path / "asym.nc")
     assert ring.BRANCHES == ("prolate", "oblate")
+
+
+def test_the_branch_file_holds_the_asymmetric_branches(tmp_path, monkeypatch):
+    """ring_branches.compute(asymmetric=True) adds, as the source ``asymmetric``, the
+    branch leaving each located antisymmetric branch point (a few points of it here): its
+    states say which branch and branch point they leave, the special points read from
+    the file give them per symmetric branch, and the symmetric sources are unchanged."""
+    import xarray as xr
+
+    from vesicle import branch_file, ring_branches, special_points
+
+    monkeypatch.setattr(ring_asymmetric, "MAX_POINTS", 6)
+    ds = ring_branches.compute(V, n=24, model="area", inits=("oblate",), asymmetric=True)
+    write_netcdf(ds, tmp_path / "ring.nc")
+    with xr.open_dataset(tmp_path / "ring.nc") as f:
+        ds = f.load()
+    assert set(ds["source"].values.astype(str)) == {"oblate", ring_asymmetric.SOURCE}
+    pts = special_points.ring_points(ds)
+    anti = [c["r"] for c in pts["stability_changes"]["oblate"] if c["sector"] == "antisymmetric"]
+    branches = pts["asymmetric"]["oblate"]
+    assert [b["branch_point_r"] for b in branches] == anti and anti
+    idx = branch_file.select(ds, ring_asymmetric.SOURCE)
+    assert np.all(ds["parent_branch"].values[idx] == ring.branch_code("oblate"))
+    assert set(ds["branch_point_r"].values[idx]) == set(anti)
+    assert np.all(ds["asymmetric_branch"].values[idx] >= 0)
+    sym = branch_file.select(ds, "oblate")
+    assert np.all(ds["asymmetric_branch"].values[sym] == -1)
+    assert np.all(np.isnan(ds["area_fraction_below"].values[sym]))
+    assert ds.attrs["ring_model"] == "area"
 
 
 @pytest.mark.slow

@@ -22,8 +22,8 @@ V = 0.7
 def test_an_unknown_model_is_refused_everywhere():
     with pytest.raises(ParameterError, match=r"ring_model.*pinned, area, sliding"):
         Problem(v=V, ring=1.0, ring_model="glued")
-    with pytest.raises(ParameterError, match="ring_model"):
-        ring_branches.compute(V, n=24, ring_model="glued")
+    with pytest.raises(ParameterError, match="model"):
+        ring_branches.compute(V, n=24, model="glued")
     with pytest.raises(ParameterError, match="ring_model"):
         ring.free_shape(V, "prolate", 24, ring_model="glued")
     with pytest.raises(ParameterError, match="ring_offset"):
@@ -197,8 +197,29 @@ def test_the_pinned_ring_on_equal_chords_is_the_paper_s_scheme():
 
 
 def test_datasets_and_reports_carry_the_model(capsys):
-    ds = ring_branches.compute(V, n=24, ring_model="area", inits=("oblate",), folds=0)
+    """The ring's model is an attribute of every ring dataset: the branch file, its grid
+    pieces, its special points, its boundary piece (and a failed one's); boundary pieces
+    or grids of different models are not joined, and only the ring takes a model."""
+    from vesicle import boundary_curves, special_points, sweep
+
+    ds = ring_branches.compute(V, n=24, model="area", inits=("oblate",), folds=0)
     assert ds.attrs["ring_model"] == "area"
+    assert special_points.ring_points(ds)["ring_model"] == "area"
+    piece = sweep.grid_piece("ring", ds, [1.2], ["oblate"])
+    assert json.loads(str(piece["branch_info"].values[0, 0]))["ring_model"] == "area"
+    bounds = boundary_curves.from_branches("ring", ds)
+    assert bounds.attrs["ring_model"] == "area"
+    task = sweep.tasks_for("ring", [0.8], n=24, **sweep.ring_options("ring", "sliding"))[0]
+    failed = sweep.failed_branches(task, "stand-in failure")
+    assert failed.attrs["ring_model"] == "sliding"
+    other = boundary_curves.from_branches("ring", failed)
+    assert other.attrs["ring_model"] == "sliding"
+    with pytest.raises(ValueError, match="ring models"):
+        boundary_curves.assemble([bounds, other])
+    with pytest.raises(ValueError, match="ring models"):
+        sweep.ring_model_of([ds, failed])
+    with pytest.raises(ParameterError, match="ring_model"):
+        sweep.ring_options("rod", "area")
     assert (
         cli.main(
             [
@@ -224,7 +245,7 @@ def test_datasets_and_reports_carry_the_model(capsys):
 def _antisymmetric_changes(model, n, gauge):
     from vesicle import branch_file
 
-    ds = ring_branches.compute(V, n=n, ring_model=model, gauge=gauge)
+    ds = ring_branches.compute(V, n=n, model=model, gauge=gauge)
     out = {}
     for init in ring.BRANCHES:
         idx = branch_file.select(ds, init, "zero", "growth_antisymmetric")

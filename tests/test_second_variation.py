@@ -69,7 +69,7 @@ def _zero(fun, a, b):
 
 
 def _branch_zeros(model, init, n, fold_tol):
-    ds = ring_branches.compute(V, n=n, ring_model=model, inits=(init,))
+    ds = ring_branches.compute(V, n=n, model=model, inits=(init,))
     seg = ds["segment"].values
     zeros = [
         float(ds["r"].values[i])

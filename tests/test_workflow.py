@@ -235,6 +235,37 @@ def test_schema_rejects_a_typo_before_any_job_runs(tmp_path):
     assert not (tmp_path / "logs").exists()
 
 
+def test_the_ring_model_changes_the_params_of_the_ring_jobs_only(tmp_path):
+    """ring.model reaches every ring branch job (the sweep's, the boundaries', the
+    figures') as a param: after the jobs are marked done with the default model (pinned),
+    a dry run with ring.model = area plans the ring branch files again, for changed
+    params, and no rod job."""
+    config = yaml.safe_load(TEST_CONFIG.read_text())
+    pinned = _write_config(tmp_path / "pinned.yaml")
+    area = _write_config(tmp_path / "area.yaml", ring__model="area")
+
+    def files(family):
+        n = config[family].get("N") or config["N"]
+        return [f"results/branches/{family}/N{n}/v~{float(v):.10g}.nc" for v in config[family]["v"]]
+
+    targets = [*files("ring"), *files("rod")]
+    for path in targets:
+        # the touch executor marks existing files as made by their jobs, with their params
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / path).write_text("")
+    done = _snakemake(
+        tmp_path, "-j", "1", "--touch", "--force", *targets, "--configfile", str(pinned)
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    same = _snakemake(tmp_path, "-n", *targets, "--configfile", str(pinned))
+    assert same.returncode == 0 and "Nothing to be done" in same.stdout + same.stderr
+    dry = _snakemake(tmp_path, "-n", *targets, "--configfile", str(area))
+    assert dry.returncode == 0, dry.stdout + dry.stderr
+    jobs = _jobs(dry.stdout + dry.stderr)
+    assert sorted(out for rule, out in jobs if rule == "branches") == sorted(files("ring"))
+    assert "Params have changed" in dry.stdout + dry.stderr
+
+
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     """A real run of the test config, in a temporary directory."""

@@ -79,9 +79,16 @@ def ring_boundaries(
     ds = branches
     if ds is None:
         ds = ring_branches.compute(
-            v, n=n, tol=tol, gauge=gauge, c0=c0, max_wall=max_wall, ring_model=ring_model
+            v,
+            n=n,
+            tol=tol,
+            gauge=gauge,
+            c0=c0,
+            max_wall=max_wall,
+            model=ring_model,
+            asymmetric=asymmetric,
         )
-    elif str(ds.attrs.get("ring_model", "pinned")) != ring_model:
+    elif special_points.ring_model_of(ds) != ring_model:
         from .errors import ParameterError
 
         raise ParameterError(
@@ -94,8 +101,8 @@ def ring_boundaries(
         raise ParameterError(
             "c0", c0, f"must be the spontaneous curvature of the branches, {have:g}"
         )
-    out = {"ring_model": ring_model, **special_points.ring_points(ds)}
-    if asymmetric:
+    out = special_points.ring_points(ds)
+    if asymmetric and "asymmetric" not in out:
         from . import ring_asymmetric
 
         out["asymmetric"] = {}
@@ -112,7 +119,7 @@ def ring_boundaries(
                 gauge=gauge,
                 max_wall=max_wall,
             )
-            out["asymmetric"][init] = ring_asymmetric.asymmetric_points(branch)
+            out["asymmetric"][init] = ring_asymmetric.asymmetric_points(branch, init)
     return out
 
 
@@ -138,9 +145,9 @@ def branch_report(
         c0=c0,
         inits=(init,),
         max_wall=max_wall,
-        ring_model=ring_model,
+        model=ring_model,
     )
-    return {"ring_model": ring_model, **special_points.ring_branch_points(ds, init)}, ds
+    return special_points.ring_branch_points(ds, init), ds
 
 
 def rod_branch_report(

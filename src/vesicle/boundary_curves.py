@@ -73,7 +73,7 @@ def _location(value) -> float:
     return x if math.isfinite(x) else math.nan
 
 
-def _dataset(family, vs, locations, status, messages, details, walls) -> xr.Dataset:
+def _dataset(family, vs, locations, status, messages, details, walls, model=None) -> xr.Dataset:
     names = [name for name, _ in BOUNDARIES[family]]
     long_names = [text for _, text in BOUNDARIES[family]]
     grid = FAMILY_GRID[family]
@@ -108,7 +108,7 @@ def _dataset(family, vs, locations, status, messages, details, walls) -> xr.Data
             "v": ("v", np.asarray(vs, float), attrs("v")),
             "boundary": ("boundary", np.array(names, dtype=object), attrs("boundary")),
         },
-        attrs={"family": family, "grid": grid},
+        attrs={"family": family, "grid": grid, **({"ring_model": model} if model else {})},
     )
 
 
@@ -119,9 +119,10 @@ def from_branches(family: str, branches) -> xr.Dataset:
     names = [name for name, _ in BOUNDARIES[family]]
     v = float(branches.attrs["v"])
     wall = float(branches.attrs.get("wall_time_total", math.nan))
+    model = sweep.ring_model_of([branches]) if family == "ring" else None
     if sweep.is_failed(branches):
         message = str(branches.attrs.get("message", "failed"))
-        return _dataset(family, [v], [math.nan] * len(names), [1], [message], ["{}"], [wall])
+        return _dataset(family, [v], [math.nan] * len(names), [1], [message], ["{}"], [wall], model)
     answer = sweep.special_points_of(family, branches)
     locations = [_location(answer.get(name)) for name in names]
     notes = [f"{key}: {answer[key]}" for key in _NOTES if answer.get(key)]
@@ -135,7 +136,7 @@ def from_branches(family: str, branches) -> xr.Dataset:
         v,
         ", ".join(f"{k}={x:.6g}" for k, x in zip(names, locations)),
     )
-    return _dataset(family, [v], locations, [0], ["; ".join(notes)], [details], [wall])
+    return _dataset(family, [v], locations, [0], ["; ".join(notes)], [details], [wall], model)
 
 
 def boundaries_at(
@@ -145,28 +146,34 @@ def boundaries_at(
     *,
     tol: float = 1e-8,
     max_wall: float = 1800.0,
+    ring_model: str | None = None,
 ) -> xr.Dataset:
     """The located boundaries of one v, from its branch file computed here
-    (:func:`vesicle.sweep.compute_branches`, which records a failure instead of raising)."""
-    task = sweep.tasks_for(family, [v], n=n, tol=tol, max_wall=max_wall)[0]
+    (:func:`vesicle.sweep.compute_branches`, which records a failure instead of raising),
+    for the ring with its model ``ring_model`` (default pinned)."""
+    extra = sweep.ring_options(family, ring_model)
+    task = sweep.tasks_for(family, [v], n=n, tol=tol, max_wall=max_wall, **extra)[0]
     return from_branches(family, sweep.compute_branches(task))
 
 
 def assemble(pieces: Sequence[xr.Dataset], family: str | None = None) -> xr.Dataset:
     """The per-v Datasets of :func:`boundaries_at` joined along v (sorted), with the
-    provenance of the first piece kept."""
+    provenance of the first piece kept; ring pieces must be of one ring model."""
     if not pieces:
         raise ValueError("no boundary pieces to assemble")
     family = family or str(pieces[0].attrs["family"])
     for piece in pieces:
         if str(piece.attrs.get("family")) != family:
             raise ValueError(f"a {piece.attrs.get('family')} piece among {family} pieces")
+    model = sweep.ring_model_of(pieces) if family == "ring" else None
     ds = xr.concat(list(pieces), dim="v", data_vars="minimal", combine_attrs="drop_conflicts")
     ds = ds.sortby("v")
     if np.unique(ds["v"].values).size != ds.sizes["v"]:
         raise ValueError("repeated v among the boundary pieces")
     ds["boundary_long_name"] = pieces[0]["boundary_long_name"]
     ds.attrs["family"] = family
+    if model is not None:
+        ds.attrs["ring_model"] = model
     return ds
 
 
@@ -177,10 +184,14 @@ def boundary_curves(
     *,
     tol: float = 1e-8,
     max_wall: float = 1800.0,
+    ring_model: str | None = None,
 ) -> xr.Dataset:
     """The located boundaries of ``family`` at every v of ``vs``, dims ``(v, boundary)``
-    (module docstring), with provenance attributes."""
-    pieces = [boundaries_at(family, v, n, tol=tol, max_wall=max_wall) for v in vs]
+    (module docstring), with provenance attributes (the ring's model ``ring_model``,
+    default pinned, as ``ring_model``)."""
+    pieces = [
+        boundaries_at(family, v, n, tol=tol, max_wall=max_wall, ring_model=ring_model) for v in vs
+    ]
     ds = assemble(pieces, family)
     ds.attrs.update(
         provenance(
@@ -201,12 +212,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--n", type=int, default=120)
     p.add_argument("--tol", type=float, default=1e-8)
     p.add_argument("--max-wall", type=float, default=1800.0)
+    p.add_argument("--ring-model", default=None, help="ring: pinned (default), area, sliding")
     p.add_argument("--out", required=True)
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO)
     from .io import write_netcdf
 
-    ds = boundary_curves(args.family, args.v, args.n, tol=args.tol, max_wall=args.max_wall)
+    ds = boundary_curves(
+        args.family,
+        args.v,
+        args.n,
+        tol=args.tol,
+        max_wall=args.max_wall,
+        ring_model=args.ring_model,
+    )
     write_netcdf(ds, args.out)
     return int((ds["status"].values != 0).any())
 

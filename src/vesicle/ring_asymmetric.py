@@ -37,6 +37,7 @@ its least stable mode
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import replace
@@ -52,17 +53,23 @@ from .gauge import DEFAULT as DEFAULT_GAUGE
 from .gauge import RING as RING_GAUGE
 from .gauge import Gauge
 from .geometry import Contour, Geometry
-from .io import provenance, var
+from .io import provenance
 from .mirror import STABILITY_CACHE, least_stable_mode
+from .rod import asymmetry as mirror_asymmetry
 from .second_variation import second_variation
 from .solvers import Result, fast
-from .units import FORCE_UNIT, UNITS
+from .units import FORCE_UNIT
 
 __all__ = [
     "RELAX_KICK",
     "RELAX_PERIODS",
+    "SCALARS",
+    "SOURCE",
     "asymmetric_branches",
     "asymmetric_points",
+    "asymmetric_rows",
+    "branch_attrs",
+    "lowest_state",
     "measures",
     "relax_asymmetric",
     "symmetric_state",
@@ -88,6 +95,9 @@ RELAX_STEADY_STEPS = 4000
 #: W-distance of the first point of a switched branch from its branch point
 SWITCH_AMPLITUDE = 0.02
 
+#: continuation points of one asymmetric branch, at most
+MAX_POINTS = 400
+
 #: a zero of the growth rate this close in r to a fold of its branch is at the fold
 AT_FOLD = 1e-5
 
@@ -98,7 +108,8 @@ ASYMMETRIC_NEWTON = 5
 def measures(geo: Geometry) -> dict[str, float]:
     """Where the ring sits on a state and how asymmetric it is (module docstring): the
     area fraction below the ring, the centroid's height above the ring's plane, the
-    arclength fraction below the ring, max |ρ_i − ρ_{N−i}| and the pole distance."""
+    arclength fraction below the ring, the mirror asymmetry of :func:`vesicle.rod.asymmetry`
+    (rms node-to-mirror-node distance over the pole distance) and the pole distance."""
     n = geo.n
     m = ring_models.ring_node(n)
     w = geo.ops.w
@@ -114,7 +125,7 @@ def measures(geo: Geometry) -> dict[str, float]:
         "area_fraction_below": below / area,
         "centroid_height": z_mean - float(geo.z[m]),
         "ring_arclength_fraction": s_below / length,
-        "asymmetry": float(np.max(np.abs(geo.rho - geo.rho[::-1]))),
+        "asymmetry": mirror_asymmetry(geo),
         "pole_distance": geo.pole_distance,
     }
 
@@ -395,21 +406,171 @@ def _follow(sym, full, res: Result, r_bp: float, lo: float, hi: float, max_point
     return branch, ""
 
 
-#: the scalars of a point of an asymmetric branch: (name, unit kind, long name)
-_POINT_VARS = (
-    ("energy", "energy", "bending energy (Eq. 1)"),
-    ("force", "force", "ring force f = F R0/(4 pi kappa), multiplier"),
-    ("ring_slip", "1", "multiplier of the ring's position constraint (the tie's force)"),
-    ("sigma", "tension", "surface tension (multiplier)"),
-    ("pressure", "pressure", "pressure (multiplier)"),
-    ("pole_distance", "length", "z_N - z_0"),
-    ("area_fraction_below", "1", "membrane area below the ring over the whole"),
-    ("centroid_height", "length", "area-weighted mean z above the ring's plane"),
-    ("ring_arclength_fraction", "1", "meridian arclength below the ring over its length"),
-    ("asymmetry", "length", "max |rho_i - rho_(N-i)|"),
-    ("growth_rate", "kappa/(eta R0^4)", "largest growth rate of all modes"),
-    ("stable", "1", "linear stability, every mode (1 stable, 0 unstable, -1 unknown)"),
+#: the source of the asymmetric branches' states in a ring branch file
+SOURCE = "asymmetric"
+
+#: the float scalars stored for every state of an asymmetric branch (names of
+#: :mod:`vesicle.variables`)
+SCALARS = (
+    "energy",
+    "force",
+    "ring_slip",
+    "sigma",
+    "pressure",
+    "pole_distance",
+    "area_fraction_below",
+    "centroid_height",
+    "ring_arclength_fraction",
+    "asymmetry",
+    "growth_rate",
+    "branch_point_r",
 )
+
+
+def _asymmetric_row(full, kind, x, r, reduced, k, parent, r_bp, **extra) -> branch_file.Row:
+    """One state of the asymmetric branch ``k`` (leaving the symmetric branch ``parent``
+    at r = ``r_bp``) as a row of a ring branch file (:mod:`vesicle.branch_file`)."""
+    rho, z, lam = full.unpack(x)
+    geo = Geometry(rho, z)
+    scalars = dict.fromkeys(SCALARS, math.nan)
+    scalars.update(
+        energy=geo.energy(full.problem.c0),
+        force=float(lam.get("ring_force", 0.0)) / FORCE_UNIT,
+        ring_slip=float(lam.get(ring_models.SLIP, 0.0)),
+        sigma=float(lam.get("sigma", math.nan)),
+        pressure=float(lam.get("pressure", math.nan)),
+        pole_distance=geo.pole_distance,
+        growth_rate=float(reduced.get("growth_rate", math.nan)),
+        branch_point_r=float(r_bp),
+    )
+    scalars.update({key: val for key, val in measures(geo).items() if key in SCALARS})
+    stable = reduced.get("stable", math.nan)
+    ints = {
+        "stable": int(stable) if math.isfinite(float(stable)) else -1,
+        "parent_branch": ring.branch_code(parent),
+        "asymmetric_branch": int(k),
+    }
+    return branch_file.Row(
+        source=SOURCE,
+        kind=kind,
+        lam=float(r),
+        rho=np.asarray(rho, float).copy(),
+        z=np.asarray(z, float).copy(),
+        scalars=scalars,
+        ints=ints,
+        **extra,
+    )
+
+
+def _branch_rows(full, branch, k: int, parent: str, r_bp: float) -> list[branch_file.Row]:
+    """The rows of one switched branch: its steps (``step``; the last one ``bound`` if
+    the run stopped at a bound of r) and its located folds and zeros (of the largest
+    growth rate, ``growth``, and of the force); ``segment`` counts the folds passed."""
+    folds = sorted(q.point.s for q in branch.special if q.kind == "fold")
+    rows = []
+    for j in range(branch.lam.size):
+        red = {key: val[j] for key, val in branch.reduced.items()}
+        s_j = float(branch.s[j])
+        rows.append(
+            _asymmetric_row(
+                full,
+                "step",
+                branch.x[j],
+                branch.lam[j],
+                red,
+                k,
+                parent,
+                r_bp,
+                arclength=s_j,
+                segment=int(np.searchsorted(folds, s_j, side="left")),
+                tangent_lam=float(branch.tangent_lam[j]),
+                steps=int(branch.newton[j]),
+            )
+        )
+    for q in branch.special:
+        if q.kind not in ("fold", "zero"):
+            continue
+        p = q.point
+        red = {"growth_rate": q.tests.get("growth", math.nan)}
+        red["stable"] = (
+            float(red["growth_rate"] <= 0.0) if math.isfinite(red["growth_rate"]) else math.nan
+        )
+        rows.append(
+            _asymmetric_row(
+                full,
+                q.kind,
+                p.x,
+                p.lam,
+                red,
+                k,
+                parent,
+                r_bp,
+                name=q.name or "",
+                locate_status=q.status,
+                arclength=float(p.s),
+                segment=int(np.searchsorted(folds, float(p.s), side="left")),
+                tangent_lam=float(p.tangent_lam),
+                steps=int(p.newton),
+            )
+        )
+    return rows
+
+
+def asymmetric_rows(
+    branches: xr.Dataset,
+    init: str,
+    *,
+    first: int = 0,
+    max_points: int | None = None,
+    max_wall: float = 1800.0,
+    gauge: Gauge | None = None,
+) -> tuple[list[branch_file.Row], list[dict]]:
+    """The states of the asymmetric branches leaving the symmetric branch ``init`` of the
+    ring branch file ``branches`` at its located antisymmetric branch points (module
+    docstring), as rows of source :data:`SOURCE` numbered from ``first``, and per branch
+    its description (``index``, ``from``, ``branch_point_r``, ``branch_point_segment``,
+    ``end_status``, ``end_reason``); each branch is followed for ``max_points`` points at
+    most (default :data:`MAX_POINTS`)."""
+    t_start = time.perf_counter()
+    init = check_choice("init", init, ring.BRANCHES)
+    max_points = MAX_POINTS if max_points is None else int(max_points)
+    lo, hi = float(branches.attrs["r_lo"]), float(branches.attrs["r_hi"])
+    sym = _system(branches, gauge=gauge)
+    full = _system(branches, "full", _AsymmetricSystem, gauge=gauge)
+    full.stability_on = True
+    full.deadline = t_start + max_wall
+    rows: list[branch_file.Row] = []
+    info: list[dict] = []
+    for k, (r_bp, segment, i) in enumerate(_branch_points(branches, init), start=first):
+        rho, z, lam = branch_file.state(branches, i)
+        lam = {
+            "ring_force": lam.get("force", 0.0),
+            "sigma": lam["sigma"],
+            "pressure": lam["pressure"],
+        }
+        x_bp = sym.pack(rho, z, lam)
+        res = sym.result(x_bp, r_bp)
+        branch, why = _follow(sym, full, res, r_bp, lo, hi, max_points)
+        desc = {"index": k, "from": init, "branch_point_r": r_bp, "branch_point_segment": segment}
+        if branch is None or branch.lam.size == 0:
+            info.append({**desc, "end_status": "start_failed", "end_reason": why or branch.message})
+            continue
+        info.append({**desc, "end_status": branch.status, "end_reason": branch.message})
+        start = _asymmetric_row(
+            full,
+            "branch_point",
+            full.pack(*sym.unpack(x_bp)),
+            r_bp,
+            sym.stability_reduction(x_bp, r_bp),
+            k,
+            init,
+            r_bp,
+            locate_status=str(branches["locate_status"].values[i]),
+            arclength=0.0,
+            segment=0,
+        )
+        rows += [start, *_branch_rows(full, branch, k, init, r_bp)]
+    return rows, info
 
 
 def asymmetric_branches(
@@ -421,14 +582,15 @@ def asymmetric_branches(
     c0: float = 0.0,
     branches: xr.Dataset | None = None,
     tol: float = 1e-8,
-    max_points: int = 400,
+    max_points: int | None = None,
     max_wall: float = 1800.0,
     gauge: Gauge = RING_GAUGE,
 ) -> xr.Dataset:
     """The mirror-asymmetric branches that bifurcate from the symmetric branch of
     ``init`` at reduced volume ``v`` (module docstring), one per located antisymmetric
     branch point, each followed in r (between max(r_min, 0.02) and r_max) through its
-    folds with its stability.
+    folds with its stability, as a ring branch file (:mod:`vesicle.branch_file`) of the
+    source :data:`SOURCE` alone (:func:`asymmetric_rows`).
 
     Parameters
     ----------
@@ -438,14 +600,15 @@ def asymmetric_branches(
     Returns
     -------
     xarray.Dataset
-        dims ``point`` (every branch's points, in the order followed), ``s`` (node index /
-        N), ``branch`` and ``special``: per point ``branch_index``, ``r``, ``arclength``,
-        the scalars of :data:`_POINT_VARS` and the shape ``rho``, ``z``; per branch
-        ``branch_point_r``, ``branch_point_segment``, ``end_status``, ``end_reason``;
-        per special point (folds, zeros of the largest growth rate and of the force,
-        bounds) ``special_branch``, ``special_kind``, ``special_name``, ``special_status``,
-        ``special_r``, ``special_energy``, ``special_force``, ``special_growth_rate``;
-        attrs: provenance, ``ring_model``, ``v``, ``N``, ``c0``, ``init``.
+        dims ``point`` and ``s``: per state ``source`` (asymmetric), ``kind``
+        (``branch_point``: the symmetric state it leaves; ``step``; ``fold``; ``zero`` of
+        the test ``growth``, the largest growth rate, or ``force``), ``r``,
+        ``arclength`` from the branch point, ``segment`` (folds passed), the scalars of
+        :data:`SCALARS`, ``stable``, ``parent_branch`` (the branch code of ``init``),
+        ``asymmetric_branch`` (its index) and the shape; attrs: provenance,
+        ``ring_model``, ``v``, ``N``, ``c0``, ``r_lo``, ``r_hi`` and
+        ``asymmetric_branches`` (JSON: per branch its index, the symmetric branch and the
+        branch point it leaves from, and why it ended).
     """
     from . import ring_branches
 
@@ -461,163 +624,81 @@ def asymmetric_branches(
             c0=c0,
             inits=(init,),
             max_wall=max_wall,
-            ring_model=ring_model,
+            model=ring_model,
         )
     if str(branches.attrs.get("ring_model", ring_models.DEFAULT)) != ring_model:
         raise ParameterError(
             "branches", branches.attrs.get("ring_model"), f"must be a {ring_model} branch file"
         )
-    v, n = float(branches.attrs["v"]), int(branches.attrs["N"])
-    c0 = float(branches.attrs.get("c0", 0.0))
-    lo, hi = float(branches.attrs["r_lo"]), float(branches.attrs["r_hi"])
-    sym = _system(branches, gauge=gauge)
-    full = _system(branches, "full", _AsymmetricSystem, gauge=gauge)
-    full.stability_on = True
-    full.deadline = t_start + max_wall
-    rows, specials, per_branch = [], [], []
-    for k, (r_bp, segment, i) in enumerate(_branch_points(branches, init)):
-        rho, z, lam = branch_file.state(branches, i)
-        lam = {
-            "ring_force": lam.get("force", 0.0),
-            "sigma": lam["sigma"],
-            "pressure": lam["pressure"],
-        }
-        res = sym.result(sym.pack(rho, z, lam), r_bp)
-        branch, why = _follow(sym, full, res, r_bp, lo, hi, max_points)
-        if branch is None or branch.lam.size == 0:
-            per_branch.append((r_bp, segment, "start_failed", why or branch.message))
-            continue
-        per_branch.append((r_bp, segment, branch.status, branch.message))
-        for j in range(branch.lam.size):
-            rows.append((k, float(branch.lam[j]), float(branch.s[j]), branch.x[j], j, branch))
-        for q in branch.special:
-            red = full.reduce(q.x, q.lam)
-            specials.append(
-                {
-                    "branch": k,
-                    "kind": q.kind,
-                    "name": q.name or "",
-                    "status": q.status,
-                    "r": float(q.lam),
-                    "energy": red.get("energy", math.nan),
-                    "force": red.get("force", math.nan),
-                    "growth_rate": q.tests.get("growth", math.nan),
-                }
-            )
-    npt = len(rows)
-    num = {name: np.full(npt, np.nan) for name, _, _ in _POINT_VARS}
-    rho = np.full((npt, n + 1), np.nan)
-    zz = np.full((npt, n + 1), np.nan)
-    for i, (_, _, _, x, j, branch) in enumerate(rows):
-        for name in num:
-            if name in branch.reduced:
-                num[name][i] = branch.reduced[name][j]
-        rho[i], zz[i], _ = full.unpack(x)
-    dims, sdim, bdim = ("point",), ("special",), ("branch",)
+    rows, info = asymmetric_rows(
+        branches, init, max_points=max_points, max_wall=max_wall, gauge=gauge
+    )
+    keep = ("v", "N", "tol", "c0", "gauge", "r_lo", "r_hi", "r_min_geom", "r_max_geom")
+    attrs = provenance(
+        family="ring",
+        ring_model=ring_model,
+        **{key: branches.attrs[key] for key in keep if key in branches.attrs},
+        **branch_attrs(info),
+        wall_time_total=time.perf_counter() - t_start,
+    )
+    return branch_file.rows_to_dataset(rows, "r", int(branches.attrs["N"]), attrs)
 
-    def col(key, dtype=float):
-        return np.array([o[key] for o in specials], dtype=dtype)
 
-    def column(values, dtype=float):
-        return np.array(values, dtype=dtype)
-
-    data = {
-        "branch_index": var(column([r[0] for r in rows], np.int16), dims, "1", "branch"),
-        "r": var(column([r[1] for r in rows]), dims, "length", "ring radius"),
-        "arclength": var(
-            column([r[2] for r in rows]), dims, "1", "continuation arclength from the branch point"
+def branch_attrs(info: list[dict]) -> dict:
+    """The attributes that describe the asymmetric branches of a branch file: the method
+    and, as JSON, the description of each (:func:`asymmetric_rows`)."""
+    return {
+        "asymmetric_method": (
+            "switch_branch at the antisymmetric branch points (the antisymmetric null "
+            "vector), pseudo-arclength in r on all states"
         ),
-        "rho": var(rho, ("point", "s"), "length", "distance from the symmetry axis"),
-        "z": var(zz, ("point", "s"), "length", "height along the symmetry axis"),
-        "branch_point_r": var(
-            column([b[0] for b in per_branch]), bdim, "length", "ring radius of the branch point"
-        ),
-        "branch_point_segment": var(
-            column([b[1] for b in per_branch], np.int8),
-            bdim,
-            "1",
-            "segment of the symmetric branch the branch point is on",
-        ),
-        "end_status": var(column([b[2] for b in per_branch], object), bdim, "1", "why it ended"),
-        "end_reason": var(column([b[3] for b in per_branch], object), bdim, "1", "the message"),
-        "special_branch": var(col("branch", np.int16), sdim, "1", "branch of the special point"),
-        "special_kind": var(col("kind", object), sdim, "1", "fold, zero (of a test), bound"),
-        "special_name": var(col("name", object), sdim, "1", "test of a zero: growth, force"),
-        "special_status": var(col("status", object), sdim, "1", "located or not_located"),
-        "special_r": var(col("r"), sdim, "length", "ring radius of the special point"),
-        "special_energy": var(col("energy"), sdim, "energy", "bending energy there"),
-        "special_force": var(col("force"), sdim, "force", "ring force f there"),
-        "special_growth_rate": var(
-            col("growth_rate"), sdim, "kappa/(eta R0^4)", "largest growth rate there"
-        ),
+        "asymmetric_switch_amplitude": SWITCH_AMPLITUDE,
+        "asymmetric_branches": json.dumps(info),
     }
-    for name, kind, long_name in _POINT_VARS:
-        data[name] = var(num[name], dims, UNITS.get(kind, kind), long_name)
-    ds = xr.Dataset(
-        data,
-        coords={
-            "point": var(np.arange(npt), "point", "1", "index along the branches"),
-            "s": var(np.arange(n + 1) / n, "s", "1", "relative arclength s/L (node index / N)"),
-            "branch": var(np.arange(len(per_branch)), "branch", "1", "index of the branch"),
-            "special": var(np.arange(len(specials)), "special", "1", "index of the special point"),
-        },
-    )
-    ds.attrs.update(
-        provenance(
-            family="ring",
-            N=n,
-            tol=tol,
-            v=v,
-            c0=c0,
-            init=init,
-            ring_model=ring_model,
-            gauge=str(branches.attrs.get("gauge", gauge.label())),
-            method="switch_branch at the antisymmetric branch points, pseudo-arclength in r",
-            r_lo=lo,
-            r_hi=hi,
-            switch_amplitude=SWITCH_AMPLITUDE,
-            wall_time_total=time.perf_counter() - t_start,
-        )
-    )
-    return ds
 
 
-def asymmetric_points(ds: xr.Dataset) -> list[dict]:
-    """The special points of the asymmetric branches of :func:`asymmetric_branches`, per
-    branch (JSON-ready): its branch point (r, segment of the symmetric branch), the range
-    of r it covers, why it ended, and its folds, stability changes (zeros of the largest
-    growth rate, with the side of r where the branch is unstable) and force zeros."""
+def asymmetric_points(ds: xr.Dataset, init: str | None = None) -> list[dict]:
+    """The special points of the asymmetric branches of a ring branch file (source
+    :data:`SOURCE`; those leaving the symmetric branch ``init``, or all), per branch
+    (JSON-ready): its branch point (r, segment of the symmetric branch), the range of r it
+    covers, why it ended, and its folds, stability changes (zeros of the largest growth
+    rate, with the side of r where the branch is unstable) and force zeros."""
     out = []
-    for k in range(ds.sizes.get("branch", 0)):
-        sel = np.flatnonzero(ds["branch_index"].values == k)
-        r = ds["r"].values[sel]
+    for desc in json.loads(str(ds.attrs.get("asymmetric_branches", "[]"))):
+        if init is not None and desc["from"] != init:
+            continue
+        k = int(desc["index"])
+        mine = branch_file.select(ds, SOURCE)
+        mine = mine[ds["asymmetric_branch"].values[mine] == k]
+        kinds = ds["kind"].values[mine].astype(str)
+        steps = mine[kinds == "step"]
+        r = ds["r"].values[steps]
+        folds = ds["r"].values[mine[kinds == "fold"]]
         specials = []
-        for j in np.flatnonzero(ds["special_branch"].values == k):
+        for j in mine[np.isin(kinds, ("fold", "zero"))]:
             row = {
-                "kind": str(ds["special_kind"].values[j]),
-                "name": str(ds["special_name"].values[j]) or None,
-                "status": str(ds["special_status"].values[j]),
-                "r": _num(ds["special_r"].values[j]),
-                "energy": _num(ds["special_energy"].values[j]),
-                "force": _num(ds["special_force"].values[j]),
-                "growth_rate": _num(ds["special_growth_rate"].values[j]),
+                "kind": str(ds["kind"].values[j]),
+                "name": str(ds["name"].values[j]) or None,
+                "status": str(ds["locate_status"].values[j]),
+                "r": _num(ds["r"].values[j]),
+                "energy": _num(ds["energy"].values[j]),
+                "force": _num(ds["force"].values[j]),
+                "growth_rate": _num(ds["growth_rate"].values[j]),
             }
             if row["kind"] == "zero" and row["name"] == "growth":
-                r0 = float(ds["special_r"].values[j])
-                folds = ds["special_r"].values[
-                    (ds["special_branch"].values == k) & (ds["special_kind"].values == "fold")
-                ]
+                r0 = float(ds["r"].values[j])
                 at_fold = bool(np.any(np.abs(folds - r0) < AT_FOLD))
-                row["unstable"] = "at the fold" if at_fold else _unstable_side(ds, sel, r0)
+                row["unstable"] = "at the fold" if at_fold else _unstable_side(ds, steps, r0)
             specials.append(row)
         out.append(
             {
-                "branch_point_r": _num(ds["branch_point_r"].values[k]),
-                "branch_point_segment": int(ds["branch_point_segment"].values[k]),
+                "from": desc["from"],
+                "branch_point_r": _num(desc["branch_point_r"]),
+                "branch_point_segment": int(desc["branch_point_segment"]),
                 "r_range": [_num(r.min()), _num(r.max())] if r.size else None,
-                "points": int(sel.size),
-                "end_status": str(ds["end_status"].values[k]),
-                "end_reason": str(ds["end_reason"].values[k]),
+                "points": int(steps.size),
+                "end_status": str(desc["end_status"]),
+                "end_reason": str(desc["end_reason"]),
                 "special_points": specials,
             }
         )
@@ -629,14 +710,15 @@ def _num(x) -> float | None:
     return x if math.isfinite(x) else None
 
 
-def _unstable_side(ds: xr.Dataset, sel: np.ndarray, r0: float) -> str | None:
-    """On which side of r0 the largest growth rate of a branch is positive, from the
-    stored points next to the zero (None if they do not say)."""
-    r = ds["r"].values[sel]
-    g = ds["growth_rate"].values[sel]
+def _unstable_side(ds: xr.Dataset, steps: np.ndarray, r0: float) -> str | None:
+    """On which side of r0 the largest growth rate of a branch is positive, from its
+    stored steps (in the order of their arclength) next to the zero (None if they do not
+    say)."""
+    r = ds["r"].values[steps]
+    g = ds["growth_rate"].values[steps]
     i = int(np.argmin(np.abs(r - r0)))
     for a, b in ((i - 1, i), (i, i + 1)):
-        if a >= 0 and b < sel.size and (r[a] - r0) * (r[b] - r0) < 0:
+        if a >= 0 and b < steps.size and (r[a] - r0) * (r[b] - r0) < 0:
             if not (math.isfinite(g[a]) and math.isfinite(g[b])):
                 return None
             return "above" if (g[b] - g[a]) * (r[b] - r[a]) > 0 else "below"
@@ -644,10 +726,11 @@ def _unstable_side(ds: xr.Dataset, sel: np.ndarray, r0: float) -> str | None:
 
 
 def lowest_state(ds: xr.Dataset, r: float) -> dict | None:
-    """The lowest-energy point of the asymmetric branches of ``ds`` within 1e-9 of ring
-    radius ``r`` (a bound or target the run solved exactly), or None."""
-    sel = np.flatnonzero(np.abs(ds["r"].values - r) < 1e-9)
+    """The lowest-energy state of the asymmetric branches of a ring branch file within
+    1e-9 of ring radius ``r`` (a state the run solved exactly there), or None."""
+    mine = branch_file.select(ds, SOURCE)
+    sel = mine[np.abs(ds["r"].values[mine] - r) < 1e-9]
     if sel.size == 0:
         return None
     i = int(sel[np.argmin(ds["energy"].values[sel])])
-    return {name: float(ds[name].values[i]) for name, _, _ in _POINT_VARS}
+    return {name: float(ds[name].values[i]) for name in SCALARS}

@@ -218,7 +218,8 @@ def compute(
     folds: int = ring.FULL_FOLDS,
     inits: Sequence[str] = ring.BRANCHES,
     max_wall: float = 1800.0,
-    ring_model: str = ring_models.DEFAULT,
+    model: str = ring_models.DEFAULT,
+    asymmetric: bool = False,
 ) -> xr.Dataset:
     """The ring's branch file at reduced volume ``v`` (module docstring).
 
@@ -232,13 +233,19 @@ def compute(
     folds : folds passed on each side before a side stops at the next one.
     inits : the branches followed.
     max_wall : wall-time budget of each branch, seconds.
-    ring_model : how the ring holds the membrane (:mod:`vesicle.ring_models`): the
-        symmetric states are every model's, the antisymmetric growth rates the model's.
+    model : the ring's model (:mod:`vesicle.ring_models`: pinned, area, sliding), stored
+        as the attribute ``ring_model``: the symmetric states are every model's, the
+        antisymmetric growth rates and their zeros the model's.
+    asymmetric : also the mirror-asymmetric branches that leave each symmetric branch at
+        its located antisymmetric branch points, as the source ``asymmetric``
+        (:func:`vesicle.ring_asymmetric.asymmetric_rows`: per state ``parent_branch``,
+        ``asymmetric_branch``, ``branch_point_r`` and the measures of where the ring
+        sits; the attribute ``asymmetric_branches`` describes each branch).
     """
     t0 = time.perf_counter()
     v = check_range("v", v, 0.0, 1.0, lo_open=True)
     n = check_n(n)
-    ring_model = ring_models.check_model(ring_model)
+    ring_model = ring_models.check_model(model, "model")
     for init in inits:
         check_choice("init", init, ring.BRANCHES)
     r_min, r_max = ring_limits(v)
@@ -324,7 +331,6 @@ def compute(
                         locate_status="located",
                     )
                 )
-    info["wall_time_total"] = time.perf_counter() - t0
     attrs = provenance(
         family="ring",
         v=v,
@@ -345,6 +351,20 @@ def compute(
         continuation=ring._CONTINUATION_NOTE,
         **info,
     )
+    if asymmetric:
+        from . import ring_asymmetric
+
+        symmetric = rows_to_dataset(rows, "r", n, attrs)
+        described: list[dict] = []
+        for init in runs:
+            left = max(max_wall - (time.perf_counter() - t0), 1.0)
+            more, desc = ring_asymmetric.asymmetric_rows(
+                symmetric, init, first=len(described), max_wall=left, gauge=gauge
+            )
+            rows += more
+            described += desc
+        attrs.update(ring_asymmetric.branch_attrs(described))
+    attrs["wall_time_total"] = time.perf_counter() - t0
     return rows_to_dataset(rows, "r", n, attrs)
 
 
@@ -449,7 +469,7 @@ def _grid_dataset(ds, rs, states, status, messages, init) -> xr.Dataset:
         "s": xr.Variable("s", np.arange(n + 1), var_attrs("s")),
     }
     out = xr.Dataset(data, coords=coords)
-    keep = ("v", "N", "tol", "c0", "gauge", "r_min_geom", "r_max_geom")
+    keep = ("v", "N", "tol", "c0", "ring_model", "gauge", "r_min_geom", "r_max_geom")
     out.attrs.update(provenance(**{k: ds.attrs[k] for k in keep if k in ds.attrs}))
     for key in ("free_energy", "free_equator_radius", "free_pole_distance", "message"):
         if f"{init}_{key}" in ds.attrs:
@@ -475,9 +495,21 @@ def on_grid(
     gauge: Gauge = RING_GAUGE,
     c0: float = 0.0,
     max_wall: float = 1800.0,
+    model: str = ring_models.DEFAULT,
 ) -> xr.Dataset:
     """The states of one branch at the ring radii ``rs``: the branch file of ``v`` with
-    those targets and that branch only (:func:`compute`), read by :func:`grid`."""
+    those targets and that branch only (:func:`compute`, the ring's ``model``), read by
+    :func:`grid`."""
     check_choice("init", init, ring.BRANCHES)
-    ds = compute(v, n=n, tol=tol, gauge=gauge, c0=c0, targets=rs, inits=(init,), max_wall=max_wall)
+    ds = compute(
+        v,
+        n=n,
+        tol=tol,
+        gauge=gauge,
+        c0=c0,
+        targets=rs,
+        inits=(init,),
+        max_wall=max_wall,
+        model=model,
+    )
     return grid(ds, rs, [init])[init]

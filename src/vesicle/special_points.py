@@ -589,6 +589,14 @@ def _ring_specials(ds: xr.Dataset, source: str) -> list[dict]:
     return out
 
 
+def ring_model_of(ds: xr.Dataset) -> str:
+    """The ring model a ring branch file was computed with (:mod:`vesicle.ring_models`;
+    a file without the attribute is the default model's, the paper's scheme)."""
+    from .ring_models import DEFAULT
+
+    return str(ds.attrs.get("ring_model", DEFAULT))
+
+
 def ring_branch_points(ds: xr.Dataset, source: str) -> dict:
     """The special points along one whole ring branch (``vesicle branch ring``): the
     force-free shape, both ends with their reasons, the folds and force zeros nearest to
@@ -602,6 +610,7 @@ def ring_branch_points(ds: xr.Dataset, source: str) -> dict:
         "family": "ring",
         "v": _num(ds.attrs["v"]),
         "c0": _num(ds.attrs.get("c0", 0.0)),
+        "ring_model": ring_model_of(ds),
         "init": source,
         "N": int(ds.attrs["N"]),
         "free_r": _num(ds.attrs.get(f"{source}_free_equator_radius")),
@@ -628,8 +637,10 @@ def ring_points(ds: xr.Dataset) -> dict:
     ``energy_at_r_c``), ``prolate_fold``, ``prolate_force_zero``, ``oblate_fold`` (None if
     the lower side of the oblate ends otherwise), ``oblate_end`` and ``oblate_end_reason``
     (where and why its first pass ends toward small r: its fold, or e.g. pole contact),
-    ``oblate_force_zero``, the free radii, the other ends of the two first passes and
-    ``stability_changes`` per branch."""
+    ``oblate_force_zero``, the free radii, the other ends of the two first passes,
+    ``stability_changes`` per branch and, if the file holds them, ``asymmetric``: per
+    branch the special points of the asymmetric branches that leave it
+    (:func:`vesicle.ring_asymmetric.asymmetric_points`)."""
     a = ds.attrs
     cross = select(ds, "prolate", "crossing")
     r_c = float(ds["r"].values[cross[0]]) if cross.size else None
@@ -643,6 +654,7 @@ def ring_points(ds: xr.Dataset) -> dict:
         "family": "ring",
         "v": _num(a["v"]),
         "c0": _num(a.get("c0", 0.0)),
+        "ring_model": ring_model_of(ds),
         "N": int(a["N"]),
         "r_c": r_c,
         "energy_at_r_c": e_c,
@@ -691,6 +703,10 @@ def ring_points(ds: xr.Dataset) -> dict:
         locate_tol=_num(a.get("locate_tol")),
         r_c_xtol=XTOL,
     )
+    if "asymmetric_branches" in a:
+        from .ring_asymmetric import asymmetric_points
+
+        out["asymmetric"] = {s: asymmetric_points(ds, s) for s in present}
     return out
 
 

@@ -59,6 +59,8 @@ __all__ = [
     "grid_from_spec",
     "grid_piece",
     "main",
+    "ring_model_of",
+    "ring_options",
     "run_branches",
     "summarize",
     "sweep",
@@ -130,7 +132,12 @@ def _family_module(family: str):
 
 
 def failed_branches(task: BranchTask, message: str, wall: float = math.nan) -> xr.Dataset:
-    """The branch file of a computation that produced nothing: no state, the message."""
+    """The branch file of a computation that produced nothing: no state, the message (and
+    the options of the computation; a ring's ``model`` as ``ring_model``, as in a branch
+    file that did not fail)."""
+    options = dict(task.options)
+    if task.family == "ring" and "model" in options:
+        options["ring_model"] = options.pop("model")
     return xr.Dataset(
         coords={"point": ("point", np.zeros(0, int)), "s": ("s", np.zeros(0, int))},
         attrs=provenance(
@@ -140,7 +147,7 @@ def failed_branches(task: BranchTask, message: str, wall: float = math.nan) -> x
             message=message,
             wall_time_total=wall,
             parameter=FAMILIES[task.family].parameter,
-            **dict(task.options),
+            **options,
         ),
     )
 
@@ -162,6 +169,18 @@ def compute_branches(task: BranchTask, compute: Callable | None = None) -> xr.Da
 
 def is_failed(ds: xr.Dataset) -> bool:
     return bool(int(ds.attrs.get("failed", 0)))
+
+
+def ring_model_of(files: Iterable[xr.Dataset]) -> str:
+    """The one ring model of the ring branch files ``files`` (their ``ring_model``
+    attribute; :mod:`vesicle.ring_models`), a ValueError if they hold several: a phase
+    diagram or a boundary curve is that of one model."""
+    from .ring_models import DEFAULT
+
+    models = {str(f.attrs.get("ring_model", DEFAULT)) for f in files}
+    if len(models) > 1:
+        raise ValueError(f"ring branch files of different ring models: {sorted(models)}")
+    return models.pop() if models else DEFAULT
 
 
 def grid_piece(
@@ -689,12 +708,15 @@ def sweep(
     workers: int = 1,
     progress: bool | None = None,
     branch_files: list | None = None,
+    ring_model: str | None = None,
 ) -> xr.Dataset:
     """Run a whole sweep and return the assembled, derived Dataset; logs the point count
     and the median wall time per point.  ``branch_files``, if a list, receives the branch
-    files."""
+    files.  ``ring_model``: the ring's model (:mod:`vesicle.ring_models`; default pinned),
+    for the ring only, recorded as the attribute ``ring_model``."""
     values = grid_from_spec(grid)
-    tasks = tasks_for(family, vs, values, n=n, tol=tol, max_wall=max_wall)
+    extra = ring_options(family, ring_model)
+    tasks = tasks_for(family, vs, values, n=n, tol=tol, max_wall=max_wall, **extra)
     files = run_branches(
         tasks,
         compute=compute,
@@ -708,9 +730,23 @@ def sweep(
     pieces = [grid_piece(family, f, values, inits) for f in files]
     ds = assemble(pieces, family)
     ds = derive(ds, family, {t.v: special_points_of(family, f) for t, f in zip(tasks, files)})
-    ds.attrs.update(sweep_attrs(family, n, tol, max_wall))
+    model = {"ring_model": ring_model_of(files)} if family == "ring" else {}
+    ds.attrs.update(sweep_attrs(family, n, tol, max_wall, **model))
     log.info(format_summary(summarize(ds), f"sweep {family}"))
     return ds
+
+
+def ring_options(family: str, ring_model: str | None) -> dict:
+    """The ``model`` option of a ring's branch computation (none for the default), a
+    ParameterError for another family or an unknown model."""
+    if ring_model is None:
+        return {}
+    from .errors import ParameterError
+    from .ring_models import check_model
+
+    if family != "ring":
+        raise ParameterError("ring_model", ring_model, "applies to the ring only")
+    return {"model": check_model(ring_model)}
 
 
 def _grid_arg(text: str):
@@ -742,6 +778,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--scheduler", default="threads", choices=("threads", "processes", "synchronous")
     )
     p.add_argument("--workers", type=int, default=1)
+    p.add_argument(
+        "--ring-model",
+        default=None,
+        help="ring: pinned (default), area or sliding (vesicle.ring_models)",
+    )
     p.add_argument("--out", required=True, help="netCDF file to write")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
@@ -756,6 +797,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         scheduler_address=args.scheduler_address,
         scheduler=args.scheduler,
         workers=args.workers,
+        ring_model=args.ring_model,
     )
     ds.attrs["command"] = json.dumps(list(sys.argv))
     write_netcdf(ds, args.out)

@@ -37,6 +37,12 @@ VARIABLES: dict[str, tuple[str, str]] = {
         "dimensionless",
         "mirror asymmetry: rms node-to-mirror-node distance / pole distance",
     ),
+    "area_fraction_below": ("dimensionless", "membrane area below the ring over the whole"),
+    "centroid_height": ("length", "area-weighted mean z above the ring's plane"),
+    "ring_arclength_fraction": (
+        "dimensionless",
+        "meridian arclength below the ring over the meridian's length",
+    ),
     "centroid_offset": (
         "dimensionless",
         "(area centroid - mid-plane between the poles) / pole distance",
@@ -69,6 +75,11 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "sigma": ("tension", "surface tension sigma R0^2/kappa (multiplier of the area)"),
     "pressure": ("pressure", "pressure p = P R0^3/kappa (multiplier or imposed)"),
     "centre_multiplier": ("velocity", "multiplier that pins the centre (pole imbalance or drift)"),
+    "ring_slip": (
+        "dimensionless",
+        "multiplier mu of the ring's position constraint, kappa = R0 = 1 (pinned: energy "
+        "per length, area: per area; sliding: none, 0)",
+    ),
     # forces, f = F R0/(4 pi kappa)
     "force": ("force", "filament force f = F R0/(4 pi kappa)"),
     "force_multiplier": ("force", "filament force f = F R0/(4 pi kappa), Lagrange multiplier"),
@@ -95,6 +106,15 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "n_protrusions": ("dimensionless", "number of tubes (-1: unknown)"),
     "one_tube_source": ("dimensionless", "where the state of the asymmetric init comes from"),
     "one_tube_branch": ("dimensionless", "1 if the state comes from the one-tube continuation"),
+    "parent_branch": (
+        "dimensionless",
+        "symmetric branch an asymmetric branch leaves (0 prolate, 1 oblate; -1: none)",
+    ),
+    "asymmetric_branch": (
+        "dimensionless",
+        "index of the asymmetric branch (attribute asymmetric_branches; -1: none)",
+    ),
+    "branch_point_r": ("length", "ring radius of the branch point an asymmetric branch leaves"),
     # numerics of a point
     "residual": ("velocity", "final max |v_n|, the steady-state residual"),
     "steps": ("dimensionless", "Newton iterations of the last solve"),

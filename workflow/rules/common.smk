@@ -120,7 +120,9 @@ def ring_fig_draw_params():
 # One job per (family, N, ensemble) computes every branch of that ensemble once, by the
 # continuation engine (vesicle.rod_branches, vesicle.ring_branches), with a state at every
 # parameter value a sweep or a figure asks for there: results/branches/<family>/N<N>/v~<v>.nc
-# (or p~<p>.nc for the rod at fixed pressure, Fig. 1).  Everything else reads them.
+# (or p~<p>.nc for the rod at fixed pressure, Fig. 1).  Everything else reads them.  A ring
+# job computes with the ring's model of the config (ring.model), one of its params: a
+# change of model reruns the ring jobs, and only them.
 
 
 def ensemble_name(v=None, pressure=None):
@@ -148,6 +150,8 @@ def _branch_jobs():
                 "targets": [],
             },
         )
+        if family == "ring":
+            job["ring_model"] = str(config["ring"]["model"])
         job["targets"] = sorted(set(job["targets"]) | {round(float(t), 10) for t in targets})
 
     for family in FILAMENTS:
@@ -194,6 +198,7 @@ def phase_params(family):
         "tol": float(boundary_setting(family, "tol")),
         "max_wall": float(boundary_setting(family, "max_wall")),
         "boundary_n": int(boundary_setting(family, "N")),
+        **({"ring_model": str(config["ring"]["model"])} if family == "ring" else {}),
     }
 
 

@@ -148,6 +148,16 @@ properties:
         multipleOf: 2
         default: null
         description: Grid intervals of this sweep (null - the top-level N).
+      model:
+        enum: [pinned, area, sliding]
+        default: pinned
+        description: >-
+          The ring's model (vesicle.ring_models, docs/ring.md) for every ring job (the
+          sweep, the located boundaries, Figs. 3a-b): pinned holds the meridian at
+          mid-arclength (the paper's equal-chord scheme with the ring on the middle node),
+          area holds it on the parallel halving the area, sliding lets the ring sit where
+          the energy prefers.  The symmetric states are the same; the antisymmetric
+          stability is the model's.
 
   boundaries:
     type: object

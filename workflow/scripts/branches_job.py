@@ -1,9 +1,9 @@
 """One branch job: the branch file of one family at one v (or pressure).
 
 Called by the ``branches`` rule (``snakemake.params.job``: family, v or pressure, N, tol,
-the targets and the wall budget; ``snakemake.config["dask"]``: where it runs).  The
-computation (:func:`vesicle.sweep.compute_branches`) is submitted through Dask, locally or
-to a ``dask.distributed`` scheduler; a computation that fails is written as a failed
+the targets, the wall budget and a ring's model; ``snakemake.config["dask"]``: where it
+runs).  The computation (:func:`vesicle.sweep.compute_branches`) is submitted through Dask,
+locally or to a ``dask.distributed`` scheduler; a computation that fails is written as a failed
 branch file with its message, so that the grids and the boundaries record the failure
 and go on.
 """
@@ -22,6 +22,8 @@ def main(smk) -> None:
     options = {"n": job["n"], "tol": job["tol"], "max_wall": job["max_wall"]}
     if job.get("pressure") is not None:
         options["pressure"] = job["pressure"]
+    if job.get("ring_model") is not None:
+        options["model"] = job["ring_model"]
     task = sweep.BranchTask(
         job["family"],
         job["v"],

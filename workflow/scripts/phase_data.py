@@ -33,6 +33,7 @@ def main(smk) -> None:
     points = {float(f.attrs["v"]): sweep.special_points_of(family, f) for f in sweep_files}
     ds = sweep.derive(ds, family, points)
     summary = sweep.summarize(ds)
+    model = {"ring_model": sweep.ring_model_of(sweep_files)} if family == "ring" else {}
     ds.attrs.update(
         sweep.sweep_attrs(
             family,
@@ -42,6 +43,7 @@ def main(smk) -> None:
             summary=summary,
             config=smk.config,
             branch_files=list(smk.input.sweep),
+            **model,
         )
     )
     ds.attrs["description"] = (
