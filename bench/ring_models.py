@@ -36,12 +36,20 @@ from vesicle.second_variation import second_variation
 def changes(v: float, n: int, model: str) -> dict:
     """r_c, the folds and the antisymmetric stability changes of both first passes."""
     t0 = time.perf_counter()
-    pts = special_points.ring_points(ring_branches.compute(v, n=n, ring_model=model))
+    pts = special_points.ring_points(ring_branches.compute(v, n=n, model=model))
     anti = {
         init: [
             {"r": c["r"], "unstable": c["unstable"]}
             for c in pts["stability_changes"].get(init, [])
             if c["sector"] == "antisymmetric" and c["segment"] == 0
+        ]
+        for init in ring.BRANCHES
+    }
+    sym = {
+        init: [
+            {"r": c["r"], "unstable": c["unstable"]}
+            for c in pts["stability_changes"].get(init, [])
+            if c["sector"] == "symmetric" and c["segment"] == 0
         ]
         for init in ring.BRANCHES
     }
@@ -52,6 +60,7 @@ def changes(v: float, n: int, model: str) -> dict:
         "oblate_fold": pts["oblate_fold"],
         "oblate_end": pts["oblate_end"],
         "antisymmetric": anti,
+        "symmetric": sym,
         "wall_time": time.perf_counter() - t0,
     }
 
@@ -150,6 +159,18 @@ def run(args) -> dict:
     return out
 
 
+def upright(m: dict | None) -> dict | None:
+    """The measures of a state or of its mirror image, whichever has its area centroid
+    above the ring's plane (the two images are one state: the relaxation lands on either)."""
+    if m is None or m.get("centroid_height", 0.0) >= 0.0:
+        return m
+    out = dict(m)
+    for key in ("area_fraction_below", "ring_arclength_fraction"):
+        out[key] = 1.0 - m[key]
+    out["centroid_height"] = -m["centroid_height"]
+    return out
+
+
 def _f(x, d=5) -> str:
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{d}f}"
 
@@ -202,8 +223,9 @@ def report(res: dict) -> None:
                     return "–"
                 if x["status"] != "converged":
                     return x["status"]
+                u = upright(x)
                 where = (
-                    f" ({x['area_fraction_below']:.3f}, {x['ring_arclength_fraction']:.3f})"
+                    f" ({u['area_fraction_below']:.3f}, {u['ring_arclength_fraction']:.3f})"
                     if x["asymmetry"] > 1e-6
                     else " (back)"
                 )
@@ -220,21 +242,32 @@ def report(res: dict) -> None:
     print("|---|---|" + "---|" * len(ns) + "---|---|")
     for model, conv in res["convergence"].items():
         for init in ring.BRANCHES:
-            k = max((len(c["antisymmetric"][init]) for c in conv["changes"]), default=0)
-            for j in range(k):
-                x = [
-                    c["antisymmetric"][init][j]["r"] if len(c["antisymmetric"][init]) > j else None
-                    for c in conv["changes"]
-                ]
+            have = [c["antisymmetric"][init] for c in conv["changes"]]
+            for j in range(max((len(h) for h in have), default=0)):
+                x = [h[j]["r"] if len(h) > j else None for h in have]
                 p, ext = order(x, ns)
                 vals = " | ".join(_f(y, 7) for y in x)
-                what = f"{init}: antisymmetric change"
+                what = f"{init}: antisymmetric change r"
                 print(f"| {what} | {model} | {vals} | {_f(p, 2)} | {_f(ext, 7)} |")
-        x = conv["asymmetric_energy"]
-        p, ext = order(x, ns)
-        vals = " | ".join(_f(y, 7) for y in x)
+            x = [c[f"{init}_fold"] for c in conv["changes"]]
+            p, ext = order(x, ns)
+            vals = " | ".join(_f(y, 7) for y in x)
+            what = f"{init}: fold (symmetric change) r"
+            print(f"| {what} | {model} | {vals} | {_f(p, 2)} | {_f(ext, 7)} |")
         r_conv = args["r_conv"]
-        print(f"| E asymmetric at r = {r_conv:g} | {model} | {vals} | {_f(p, 2)} | {_f(ext, 7)} |")
+        rows = [("E", conv["asymmetric_energy"])]
+        states = [upright(m) for m in conv["asymmetric"]]
+        for key, label in (
+            ("area_fraction_below", "area fraction below"),
+            ("ring_arclength_fraction", "arclength fraction below"),
+            ("centroid_height", "centroid height"),
+        ):
+            rows.append((label, [m[key] if m else None for m in states]))
+        for label, x in rows:
+            p, ext = order(x, ns)
+            vals = " | ".join(_f(y, 7) for y in x)
+            what = f"asymmetric state at r = {r_conv:g}: {label}"
+            print(f"| {what} | {model} | {vals} | {_f(p, 2)} | {_f(ext, 7)} |")
 
 
 def main() -> None:
