@@ -238,3 +238,31 @@ def test_the_explicit_scheme_reaches_the_same_asymmetric_state(from_the_oblate):
         mx["area_fraction_below"] = 1.0 - mx["area_fraction_below"]  # the mirror image
     assert mx["area_fraction_below"] == pytest.approx(m["area_fraction_below"], abs=2e-3)
     assert mx["asymmetry"] == pytest.approx(m["asymmetry"], rel=2e-2)
+
+
+def test_the_symmetric_state_next_to_a_fold():
+    """symmetric_state solves at r within 1e-8 of a fold, where Newton's method at fixed r
+    from the stored neighbours fails, on the side of the fold asked for: from the fold's
+    parabola, the two states at r_f − δ are ~√δ apart, each on its own segment's side."""
+    from vesicle import branch_file, ring_branches
+
+    ds = ring_branches.compute(V, n=24, inits=("prolate",))
+    folds = branch_file.select(ds, "prolate", "fold")
+    i_f = int(folds[np.argmin(np.abs(ds["segment"].values[folds]))])
+    r_f = float(ds["r"].values[i_f])
+    rho_f = ds["rho"].values[i_f]
+    steps = branch_file.select(ds, "prolate", "step")
+    steps = steps[np.abs(ds["r"].values[steps] - r_f) > 1e-10]  # not the fold's own step
+    seg = ds["segment"].values[steps]
+    for delta in (1e-6, 1e-8):
+        r = r_f - delta
+        states = [ring_asymmetric.symmetric_state(ds, "prolate", r, segment=k) for k in (0, 1)]
+        assert all(s is not None and s.problem.ring == r for s in states)
+        gap = float(np.max(np.abs(states[0].contour.rho - states[1].contour.rho)))
+        assert 0.1 * math.sqrt(delta) < gap < 100 * math.sqrt(delta)
+        for k in (0, 1):
+            assert float(np.max(np.abs(states[k].contour.rho - rho_f))) < gap
+            # the stored step of segment k next to the fold is nearer the state of segment k
+            near = steps[seg == k][np.argmin(np.abs(ds["r"].values[steps[seg == k]] - r_f))]
+            d = [float(np.max(np.abs(x.contour.rho - ds["rho"].values[near]))) for x in states]
+            assert d[k] < d[1 - k]

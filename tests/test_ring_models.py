@@ -258,10 +258,17 @@ def _antisymmetric_changes(model, n, gauge):
 def test_both_gauges_locate_the_same_stability_changes_at_n120(model):
     """At N = 120 the antisymmetric stability changes of both first passes on equal
     chords and on the adaptive gauge: within 1e-5 where they converge fast (the sliding
-    ring's, at the force-free radii, and the oblate's of the area model), and within the
-    discretisation error (the change from N = 60 to 120 on equal chords) where the ring
-    holds a large force on the prolate (pinned, area: order ~1, 2e-4 and 6e-4 from N = 60
-    to 120; the gauges differ by 7e-5 and 4e-5) and on the pinned oblate (1.2e-5)."""
+    ring's, at the force-free radii: 5.6e-7 and 5.2e-7 apart; the area model's oblate:
+    6.3e-7), and within the discretisation error (below the change from N = 60 to 120
+    on equal chords) where a tied ring holds a large force: the pinned and area prolate
+    (6.6e-5 and 4.3e-5 apart, against changes of 2.2e-4 and 6.3e-4) and the pinned oblate
+    (1.2e-5 against 4.7e-5).  Those converge at first order on both gauges (pinned
+    prolate, equal chords, N = 30..240: differences 5.5e-4, 2.2e-4, 1.1e-4): under a
+    ring force the antisymmetric mode has a jump of its curvature at the ring (at
+    r = 1.1 on the prolate the one-sided second derivative of its normal displacement
+    tends to about ±2 for pinned, ±1.1 area, ±1.8 sliding, N = 60 to 240), which the
+    centred stencils across node N/2 resolve at first order; the jump goes with the
+    force, so the changes at small force converge fast (docs/ring.md)."""
     equal = _antisymmetric_changes(model, 120, EQUAL)
     adaptive = _antisymmetric_changes(model, 120, DEFAULT)
     coarse = _antisymmetric_changes(model, 60, EQUAL)

@@ -9,9 +9,13 @@ bifurcates.  :func:`asymmetric_branches` solves the symmetric state at r*, lifts
 the whole space (:meth:`vesicle.mirror.FilamentSystem.lift_point`), leaves it along that
 null vector (:func:`vesicle.continuation.switch_branch`, the engine the rod's one-tube
 branch uses) and follows the new branch in r through its folds, with the stability of
-every mode at every point (:func:`vesicle.mirror.linear_stability`, the whole pencil: the
-state has no mirror symmetry) and the zeros of the largest growth rate and of the ring
-force located.  One half of the pitchfork is followed; the other is its mirror image.
+every mode at every point (the second variation of the whole space,
+:func:`vesicle.second_variation.second_variation`: the state has no mirror symmetry) and
+the zeros of the largest growth rate and of the ring
+force located.  One half of the pitchfork is followed; the other is its mirror image.  A
+branch ends where it comes back to the mirror-symmetric states (its asymmetry falls to
+:data:`BACK` of its first point's, the test ``symmetric``): at another branch point, so
+that it joins the two, or at its own, the two halves of a closed loop.
 
 Measures of an asymmetric state (:func:`measures`), all with the fourth-order rules of
 :class:`vesicle.geometry.Geometry`:
@@ -97,6 +101,10 @@ SWITCH_AMPLITUDE = 0.02
 
 #: continuation points of one asymmetric branch, at most
 MAX_POINTS = 400
+
+#: an asymmetric branch ends where its asymmetry falls to this fraction of its first
+#: point's: it has come back to the mirror-symmetric states
+BACK = 0.5
 
 #: a zero of the growth rate this close in r to a fold of its branch is at the fold
 AT_FOLD = 1e-5
@@ -274,12 +282,11 @@ def symmetric_state(
 ) -> Result | None:
     """The symmetric state at exactly ring radius ``r`` on one segment of the branch
     ``source`` (``prolate``, ``oblate``) of a ring branch file
-    (:func:`vesicle.ring_branches.compute`): Newton's method at fixed r from the stored
-    state of that segment nearest in r (its ring model's system on ``gauge``, by default
-    the one the file names); None if it does not converge or the segment's stored states
-    do not reach r."""
-    idx = branch_file.select(ds, source)
-    idx = idx[ds["segment"].values[idx] == int(segment)]
+    (:func:`vesicle.ring_branches.compute`), the folds that end it included: Newton's
+    method at fixed r from the stored state of that segment nearest in r (its ring
+    model's system on ``gauge``, by default the one the file names); None if it does not
+    converge or the segment's stored states do not reach r."""
+    idx = _segment_states(ds, source, int(segment))
     if idx.size == 0:
         return None
     rr = ds["r"].values[idx]
@@ -301,9 +308,65 @@ def symmetric_state(
     }
     sysr = _system(ds, gauge=gauge)
     x = sysr.solve_at(sysr.pack(rho, z, lam), float(r))
-    if x is None:  # next to a fold Newton's method at fixed r may not converge: continue
-        x = _continued_to(sysr, ds, a if abs(theta) < 0.5 else b, float(r))
+    # next to a fold Newton's method at fixed r may not converge: start from the fold's
+    # parabola, else continue to r from the nearer stored state, else from the other
+    r_all = ds["r"].values
+    folds = r_all[idx[ds["kind"].values[idx].astype(str) == "fold"]]
+    for f, o in ((a, b), (b, a)):
+        if x is None and f != o and np.any(np.abs(folds - r_all[f]) < 1e-12):
+            x = _next_to_fold(sysr, ds, f, o, float(r))
+    for i in (a, b) if abs(theta) < 0.5 else (b, a):
+        if x is None:
+            x = _continued_to(sysr, ds, i, float(r))
     return None if x is None else sysr.result(x, float(r))
+
+
+def _segment_states(ds: xr.Dataset, source: str, segment: int) -> np.ndarray:
+    """The stored states of one segment of a symmetric branch and the folds that end it:
+    a fold lies between two segments and is stored with either, so it belongs to the
+    segments of the states next to it along the arclength."""
+    idx = branch_file.select(ds, source)
+    seg = ds["segment"].values[idx]
+    fold = ds["kind"].values[idx].astype(str) == "fold"
+    s = ds["arclength"].values[idx]
+    others = ~fold & np.isfinite(s)
+    s_o, seg_o = s[others], seg[others]
+    keep = seg == segment
+    for j in np.flatnonzero(fold):
+        before = seg_o[s_o < s[j]]
+        after = seg_o[s_o > s[j]]
+        near = {int(before[-1])} if before.size else set()
+        near |= {int(after[0])} if after.size else set()
+        keep[j] = segment in near
+    return idx[keep]
+
+
+def _stored_x(sysr, ds: xr.Dataset, i: int) -> np.ndarray:
+    rho, z, lam = branch_file.state(ds, i)
+    lam = {"ring_force": lam.get("force", 0.0), "sigma": lam["sigma"], "pressure": lam["pressure"]}
+    return sysr.pack(rho, z, lam)
+
+
+def _next_to_fold(sysr, ds: xr.Dataset, fold: int, other: int, r: float) -> np.ndarray | None:
+    """The state at r on the side of the fold ``fold`` where the stored state ``other``
+    lies: Newton's method at fixed r from the fold's parabola, x_f + σ t with t the fold's
+    tangent (towards ``other``) and σ = √(|r − r_f|/κ), κ = |r_o − r_f|/Δs² from the two
+    stored states (Newton's basin at fixed r shrinks like σ there, the parabola's error
+    like σ²; the tangent and the stored arclength are both in the continuation's
+    W-norm)."""
+    r_f, r_o = float(ds["r"].values[fold]), float(ds["r"].values[other])
+    d_s = float(ds["arclength"].values[other] - ds["arclength"].values[fold])
+    if not (d_s != 0.0 and (r_o - r_f) * (r - r_f) > 0.0 and abs(r - r_f) < abs(r_o - r_f)):
+        return None
+    x_f, x_o = _stored_x(sysr, ds, fold), _stored_x(sysr, ds, other)
+    p = sysr.point_at(x_f, r_f)
+    if p is None:
+        return None
+    t_x = p.tangent[:-1]
+    sign = 1.0 if float(np.dot(t_x, x_o - x_f)) >= 0.0 else -1.0
+    kappa = abs(r_o - r_f) / d_s**2
+    sigma = math.sqrt(abs(r - r_f) / kappa)
+    return sysr.solve_at(x_f + sign * sigma * t_x, r)
 
 
 def _continued_to(sysr, ds: xr.Dataset, i: int, r: float) -> np.ndarray | None:
@@ -371,6 +434,23 @@ def _branch_points(ds: xr.Dataset, source: str) -> list[tuple[float, int, int]]:
     return out
 
 
+def _back_to_symmetry(full):
+    """A test function whose zero ends an asymmetric branch where it comes back to the
+    mirror-symmetric states (at another branch point, or at its own, the two halves of a
+    closed loop): the asymmetry (:func:`vesicle.rod.asymmetry`) less :data:`BACK` times
+    that of the branch's first point."""
+    first: list[float] = []
+
+    def fn(p) -> float:
+        rho, z, _ = full.unpack(p.x)
+        a = mirror_asymmetry(Geometry(rho, z))
+        if not first:
+            first.append(a)
+        return a - BACK * first[0]
+
+    return fn
+
+
 def _follow(sym, full, res: Result, r_bp: float, lo: float, hi: float, max_points: int):
     """The switched branch at the branch point ``res`` (r = r_bp)."""
     p_sym = sym.point_at(sym.x_of(res), r_bp)
@@ -392,11 +472,15 @@ def _follow(sym, full, res: Result, r_bp: float, lo: float, hi: float, max_point
         target_newton=ASYMMETRIC_NEWTON,
         max_newton=2 * ASYMMETRIC_NEWTON,
     )
-    tests = {"growth": full.rate_test("growth_rate"), "force": full.tests()["force"]}
+    tests = {
+        "growth": full.rate_test("growth_rate"),
+        "force": full.tests()["force"],
+        "symmetric": _back_to_symmetry(full),
+    }
     branch = switch_branch(
         full.system,
         p,
-        settings,
+        replace(settings, stop_at=("symmetric",)),
         amplitude=SWITCH_AMPLITUDE,
         phi=phi,
         tests=tests,
