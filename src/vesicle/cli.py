@@ -142,10 +142,15 @@ def _check_ring(args) -> None:
             f"two-spherical-caps limit (no lower limit for v <= 1/sqrt(2) = {V_TWO_SPHERES:.4f})"
         )
     _within("--ring", args.ring, r_min, r_max, lo_open=r_min == 0.0, note=note)
-    if args.init is not None and args.init not in ("prolate", "oblate"):
+    if args.init is not None and args.init not in ("prolate", "oblate", "asymmetric"):
         raise ParameterError(
-            "--init", args.init, "must be prolate or oblate with --ring (the two ring branches)"
+            "--init",
+            args.init,
+            "must be prolate or oblate with --ring (the two ring branches), or asymmetric "
+            "(the lowest state reached off the mirror symmetry from both)",
         )
+    if args.init == "asymmetric" and args.method != "fast":
+        raise ParameterError("--method", args.method, "must be fast with --init asymmetric")
 
 
 def _check_rod(args) -> None:
@@ -158,6 +163,19 @@ def _check_rod(args) -> None:
         raise ParameterError(
             "--rod", args.rod, f"must be <= {rod_length_max(args.v):g} at --v {args.v:g}: {reason}"
         )
+
+
+def _check_ring_model(args, family: str | None = "ring") -> None:
+    """--ring-model: one of the ring's models, and only where there is a ring."""
+    from .ring_models import MODELS
+
+    model = getattr(args, "ring_model", None)
+    if model is None:
+        return
+    if model not in MODELS:
+        raise ParameterError("--ring-model", model, f"must be one of {', '.join(MODELS)}")
+    if family != "ring":
+        raise ParameterError("--ring-model", model, "applies to a ring only (--ring, or ring)")
 
 
 def _check_relax(args) -> None:
@@ -173,6 +191,7 @@ def _check_relax(args) -> None:
     _within("--rod", args.rod, 0.0, _ROD_MAX, lo_open=True, note=" (rod length ell, in R0)")
     if args.rod is not None and args.v is not None:
         _check_rod(args)
+    _check_ring_model(args, "ring" if args.ring is not None else None)
     if args.ring is not None:
         _check_ring(args)
 
@@ -221,6 +240,7 @@ def _check_continuation(args) -> None:
     _int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
     _within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     _within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+    _check_ring_model(args, args.family)
     init = getattr(args, "init", None)
     if init is not None:
         inits = _BRANCH_INITS[args.family]
@@ -287,6 +307,7 @@ _FLAGS = {
         "mode": ("--pressure",),
         "init": ("--init",),
         "method": ("--method",),
+        "ring_model": ("--ring-model",),
     },
     "limits": {"v": ("--v",)},
     "stability": {
@@ -311,6 +332,7 @@ _FLAGS = {
         "n": ("--n",),
         "tol": ("--tol",),
         "max_wall": ("--max-wall",),
+        "ring_model": ("--ring-model",),
     },
     "branch": {
         "v": ("--v",),
@@ -320,6 +342,7 @@ _FLAGS = {
         "tol": ("--tol",),
         "max_wall": ("--max-wall",),
         "init": ("--init",),
+        "ring_model": ("--ring-model",),
     },
     "curves": {
         "v_min": ("--v-min",),
@@ -412,7 +435,10 @@ def build_parser() -> argparse.ArgumentParser:
         choices=INIT_NAMES,
         default=None,
         help="start: sphere, prolate or oblate spheroid of the target v, or a "
-        "mirror-asymmetric pear (default: prolate for --v, sphere for --pressure)",
+        "mirror-asymmetric pear (default: prolate for --v, sphere for --pressure); with "
+        "--ring: the prolate or oblate branch, or asymmetric: the lowest state reached "
+        "off the mirror symmetry from both, each kicked along its least stable "
+        "antisymmetric mode",
     )
     r.add_argument(
         "--init-v",
@@ -463,6 +489,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="ring radius r held at the equator, with --v: between r_min(v) and r_max(v) "
         "(vesicle limits --v V)",
+    )
+    r.add_argument(
+        "--ring-model",
+        default=None,
+        metavar="MODEL",
+        help="with --ring: how the ring holds the membrane: pinned (at mid-arclength, the "
+        "default), area (on the parallel that halves the area) or sliding (on the parallel "
+        "the energy prefers)",
     )
     r.add_argument(
         "--out",
@@ -669,6 +703,12 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
         for flag, kw in common.items():
             cmd.add_argument(flag, **kw)
         cmd.add_argument("--json", action="store_true", help="print one JSON object")
+        cmd.add_argument(
+            "--ring-model",
+            default=None,
+            metavar="MODEL",
+            help="ring: pinned (default), area or sliding (vesicle.ring_models)",
+        )
     bd.add_argument(
         "--pressure",
         type=_float("--pressure"),
@@ -754,8 +794,11 @@ def _relax(args) -> dict:
     from .solvers import relax
 
     n = check_n(args.n)
+    model = {"ring_model": args.ring_model} if args.ring_model is not None else {}
     if args.v is not None:
-        problem = Problem(mode="area_volume", v=args.v, c0=args.c0, rod=args.rod, ring=args.ring)
+        problem = Problem(
+            mode="area_volume", v=args.v, c0=args.c0, rod=args.rod, ring=args.ring, **model
+        )
         init = args.init or "prolate"
         v0 = args.init_v if args.init_v is not None else args.v
     else:
@@ -767,6 +810,7 @@ def _relax(args) -> dict:
             c0=args.c0,
             rod=args.rod,
             ring=args.ring,
+            **model,
         )
         init = args.init or "sphere"
         v0 = args.init_v if args.init_v is not None else 0.9
@@ -785,6 +829,14 @@ def _relax(args) -> dict:
                 extra["force_axial_spread"],
                 extra["force_energy"],
             )
+    elif args.ring is not None and init == "asymmetric":
+        from . import ring, ring_asymmetric
+
+        result, starts = ring_asymmetric.relax_asymmetric(problem, n, **kw)
+        extra = ring.analyse(result)
+        extra.update(ring_asymmetric.measures(result.geometry))
+        extra["reached_from"] = result.message.rsplit(" ", 1)[-1] if result.converged else None
+        extra["starts"] = starts
     elif args.ring is not None:
         from . import ring
 
@@ -909,15 +961,20 @@ def _boundaries(args) -> dict:
     kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
     if args.family == "rod":
         return rod_boundaries(args.v, args.n, pressure=args.pressure, **kw)
-    return ring_boundaries(args.v, args.n, **kw)
+    return ring_boundaries(
+        args.v, args.n, ring_model=args.ring_model or "pinned", asymmetric=True, **kw
+    )
 
 
 def _branch(args) -> dict:
     from .boundaries import branch_report, rod_branch_report
 
     init = args.init or _BRANCH_INITS[args.family][0]
-    report = rod_branch_report if args.family == "rod" else branch_report
-    out, ds = report(args.v, init, args.n, tol=args.tol, max_wall=args.max_wall, c0=args.c0)
+    kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
+    if args.family == "rod":
+        out, ds = rod_branch_report(args.v, init, args.n, **kw)
+    else:
+        out, ds = branch_report(args.v, init, args.n, ring_model=args.ring_model or "pinned", **kw)
     if args.out:
         from .io import write_netcdf
 

@@ -37,6 +37,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from . import ring_models
 from .continuation import (
     CALLBACK_ERRORS,
     Point,
@@ -45,7 +46,7 @@ from .continuation import (
     continue_branch,
     factorised,
 )
-from .dynamics import CENTRE, Problem
+from .dynamics import ODD_MULTIPLIERS, Problem
 from .geometry import Contour, Geometry
 from .solvers import (
     FastSystem,
@@ -60,9 +61,11 @@ from .units import VOLUME_SPHERE
 
 __all__ = [
     "FilamentSystem",
+    "Mode",
     "OutOfTime",
     "Stability",
     "jacobian_step",
+    "least_stable_mode",
     "linear_stability",
     "mirror_maps",
     "sector_basis",
@@ -137,8 +140,12 @@ def stability_attrs(long_name: str) -> dict:
 def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float | None, jac=None):
     """(J, B) of the linearised constrained dynamics B ẏ = −J y (module docstring), with
     the unknowns and rows of :class:`vesicle.solvers.FastSystem` (the gauge's included);
-    ``jac``, if given, is J at this state, already computed (a continuation point's);
-    else J by central differences of step ``eps`` (default :func:`jacobian_step`)."""
+    ``jac``, if given, is J at this state, already computed (a continuation point's,
+    :meth:`FilamentSystem.full_jacobian`; a tied ring's at a mirror-symmetric state);
+    else J by central differences of step ``eps`` (default :func:`jacobian_step`) and,
+    for a tied ring off the mirror-symmetric states, the tie's own derivative
+    (:meth:`vesicle.ring_models.RingRows.tie_derivative`, held fixed in the Newton
+    Jacobian of :class:`vesicle.solvers.FastSystem`)."""
     n = contour.n
     if jac is None:
         sysm = FastSystem(problem, n)
@@ -147,7 +154,7 @@ def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float | None, ja
         r, geo, _ = sysm.residual(y, y, 0.0)
         if eps is None:
             eps = jacobian_step(n, float(np.min(geo.chords)))
-        jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps)
+        jac = sysm.jacobian(y, y, 0.0, r[: lay.n_local], geo, eps=eps, exact_tie=True)
     else:
         lay = Layout(n, problem.multipliers(), problem.gauge)
         geo = Geometry(contour.rho, contour.z)
@@ -157,17 +164,36 @@ def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float | None, ja
     i = np.arange(1, n)
     b[i, i - 1] = n_r[1:-1]
     b[np.arange(n + 1), lay.n_rho + np.arange(n + 1)] = n_z
+    if problem.ring is not None and problem.ring_model == "sliding":
+        _sliding_rows(problem, lay, geo, lam, jac, b)
     return jac, b, geo
+
+
+def _sliding_rows(problem: Problem, lay: Layout, geo: Geometry, lam: dict, jac, b) -> None:
+    """The sliding ring's row of the pencil: ζ (τ̇_m − λ_d t_z) = F t_ρ(m)
+    (:mod:`vesicle.ring_models`): the steady row t_ρ(m) times −F (the linearisation of
+    −F t_ρ where t_ρ = 0), the drag ζ on the displacement of the ring's node along its
+    tangent, less the part the rigid drift λ_d carries."""
+    row = lay.n_local + lay.names.index(ring_models.SHIFT)
+    m = ring_models.ring_node(lay.n)
+    jac[row] *= -float(lam.get("ring_force", 0.0))
+    t_r, t_z = geo.tangent
+    drag = ring_models.sliding_drag(problem.ring)
+    b[row, m - 1] = drag * t_r[m]
+    b[row, lay.n_rho + m] = drag * t_z[m]
+    # the rigid drift carries the ring: ζ(τ̇ − λ_d t_z) = F t_ρ
+    jac[row, lay.off_lam + lay.names.index("drift")] = -drag * t_z[m]
 
 
 def mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The mirror z → −z as signed permutations of the unknowns and of the equations.
 
     Unknowns: ρ_i ↔ ρ_{N−i} (+), z_i ↔ z_{N−i} (−), the gauge's W_j ↔ W_{N−1−j} (+), the
-    multipliers (+) but the one that pins the centre (−, :data:`vesicle.dynamics.CENTRE`).
-    Equations: the normal rows i ↔ N−i (+), the gauge rows i ↔ N−i (−; a difference of
-    chord terms changes sign), the smoothing rows j ↔ N−1−j (+), the constraints (+) but
-    the centring (−).
+    multipliers (+) but the odd ones (−, :data:`vesicle.dynamics.ODD_MULTIPLIERS`: the one
+    that pins the centre and the ring model's grading and slip).  Equations: the normal
+    rows i ↔ N−i (+), the gauge rows i ↔ N−i (−; a difference of chord terms changes
+    sign), the smoothing rows j ↔ N−1−j (+), the constraints (+) but those of the odd
+    multipliers (−: the centring, the ring's position and slip rows).
     Returns (target, sign) of each unknown and of each equation.
     """
     return _maps(problem.multipliers(), problem.gauge.extra(n), n)
@@ -176,7 +202,7 @@ def mirror_maps(problem: Problem, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
 def _maps(names: tuple[str, ...], n_w: int, n: int):
     """:func:`mirror_maps` for the multipliers ``names`` and ``n_w`` gauge unknowns."""
     m = len(names)
-    lam_sign = np.array([-1.0 if k in CENTRE else 1.0 for k in names])
+    lam_sign = np.array([-1.0 if k in ODD_MULTIPLIERS else 1.0 for k in names])
     i = np.arange(1, n)
     k = np.arange(n + 1)
     j = np.arange(n_w)
@@ -340,6 +366,50 @@ def linear_stability(
     return Stability(rates=mu, parity=par, margin=max(margin, 1e-6))
 
 
+@dataclass(frozen=True)
+class Mode:
+    """One eigenvector of the linearised constrained dynamics (:func:`least_stable_mode`):
+    its growth rate, the node displacements (δρ, δz) normalised to a largest node
+    displacement of 1, and the multipliers' changes that go with them."""
+
+    rate: float
+    rho: np.ndarray
+    z: np.ndarray
+    multipliers: dict[str, float]
+
+
+def least_stable_mode(result: Result, parity: int = -1, eps: float | None = None) -> Mode:
+    """The mode of largest growth rate of one mirror sector (``parity`` +1 symmetric, −1
+    antisymmetric) at the mirror-symmetric state ``result``, or of the whole pencil
+    (``parity`` 0, any state): the eigenvector of the pencil (:func:`linear_stability`)
+    in the unknowns of :class:`vesicle.solvers.FastSystem`."""
+    problem = result.problem
+    jac, b, geo = _pencil(problem, result.contour, result.multipliers, eps)
+    n = geo.n
+    if parity:
+        y_to, y_sign, e_to, e_sign = mirror_maps(problem, n)
+        qy = sector_basis(y_to, y_sign, int(parity))
+        qe = sector_basis(e_to, e_sign, int(parity))
+    else:
+        qy = qe = np.eye(jac.shape[0])
+    (alpha, beta), vecs = sla.eig(qe.T @ (-jac) @ qy, qe.T @ b @ qy, homogeneous_eigvals=True)
+    finite = np.abs(beta) > 1e-9 * np.abs(alpha)
+    if not np.any(finite):
+        raise ValueError("no finite eigenvalue in this sector")
+    mu = np.where(finite, (alpha / np.where(finite, beta, 1.0)).real, -np.inf)
+    k = int(np.argmax(mu))
+    y = qy @ vecs[:, k].real
+    lay = Layout(n, problem.multipliers(), problem.gauge)
+    d_rho, d_z, _, d_lam = lay.unpack(y)
+    scale = float(np.max(np.hypot(d_rho, d_z)))
+    return Mode(
+        rate=float(mu[k]),
+        rho=d_rho / scale,
+        z=d_z / scale,
+        multipliers={key: float(val) / scale for key, val in d_lam.items()},
+    )
+
+
 # ----------------------------------------------------------------------------------------
 # a filament problem as a continuation system, in one mirror sector or in the whole space
 # ----------------------------------------------------------------------------------------
@@ -457,7 +527,7 @@ class FilamentSystem:
     # --- states -------------------------------------------------------------------------
     def pack(self, rho, z, lam: dict) -> np.ndarray:
         """x of a contour and its multipliers (the filament force defaults to 0)."""
-        lam = {self.load: 0.0, **dict.fromkeys(CENTRE, 0.0), **dict(lam)}
+        lam = {self.load: 0.0, **dict.fromkeys(ODD_MULTIPLIERS, 0.0), **dict(lam)}
         lam = {k: lam[k] for k in self.lay.names}
         return self.qy.T @ self.lay.pack(np.asarray(rho), np.asarray(z), lam)
 
@@ -499,7 +569,10 @@ class FilamentSystem:
             return c[2]
         y, f, geo, _ = self._state(x, lam)
         eps = jacobian_step(self.n, float(np.min(geo.chords)))
-        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=eps)
+        # a tied ring off the mirror symmetry (the whole space): the tie's derivative of a
+        # nearby state (vesicle.ring_models.RingRows.tie_derivative_near)
+        exact = "near" if self.sector == "full" else False
+        jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=eps, exact_tie=exact)
         self._jac_cache = (lam, x.copy(), jac)
         return jac
 
@@ -608,10 +681,13 @@ class FilamentSystem:
         missing = tuple(p for p in wanted if p not in have)
         if missing:
             try:
+                res = self.result(x, lam)
+                # a tied ring off the mirror symmetry: the pencil needs the tie's derivative
+                tied = res.multipliers.get(ring_models.SLIP, 0.0) != 0.0
                 st = linear_stability(
-                    self.result(x, lam),
+                    res,
                     None,
-                    self.full_jacobian(x, lam),
+                    None if tied else self.full_jacobian(x, lam),
                     mirror=symmetric,
                     parities=missing if symmetric else (1, -1),
                 )
@@ -770,6 +846,32 @@ class FilamentSystem:
         f, geo, _ = self.sysm.residual(y, y, 0.0)
         eps = jacobian_step(self.n, float(np.min(geo.chords)))
         return self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=eps)
+
+    def point_at(self, x: np.ndarray, lam: float) -> Point | None:
+        """The continuation point at the converged state x, λ (its tangent, F_x and F_λ),
+        or None if Newton's method from x does not converge there."""
+        b = continue_branch(self.system, x, float(lam), self.settings(max_steps=0))
+        return b.last
+
+    def lift_point(self, sym: FilamentSystem, p: Point) -> Point:
+        """A point of the mirror-symmetric system ``sym`` as a point of this whole-space
+        system: x, the tangent and F_x of the whole space (for branch switching along an
+        antisymmetric null vector)."""
+        x = self.pack(*sym.unpack(p.x))
+        t_x = sym.lift(p.tangent[:-1])
+        tangent = np.append(t_x, p.tangent[-1])
+        jac, f_lam = self.system.linearise(x, p.lam)
+        return Point(
+            x=x,
+            lam=p.lam,
+            tangent=tangent,
+            row=np.append(self.x_weight**2 * t_x, tangent[-1]),
+            jac=jac,
+            f_lam=f_lam,
+            orientation=p.orientation,
+            newton=0,
+            s=0.0,
+        )
 
     def solve_at(self, x: np.ndarray, lam: float, **kw) -> np.ndarray | None:
         """The state at exactly λ by Newton's method from x (None if it does not

@@ -43,6 +43,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.spatial import cKDTree
 
+from . import ring_models
 from .dynamics import (
     CENTRE,
     Problem,
@@ -206,9 +207,13 @@ def constraint_scale(problem: Problem, name: str) -> float:
     return 1.0
 
 
-def _constraints_met(geo: Geometry, problem: Problem) -> float:
-    """Largest relative constraint violation (the centring excluded)."""
-    vals = constraint_values(geo, problem)
+def _constraints_met(
+    geo: Geometry, problem: Problem, lam: dict | None = None, explicit: bool = False
+) -> float:
+    """Largest relative constraint violation (the centring excluded) of the ``explicit``
+    scheme's constraints or the steady system's (the ring's slip row is an equation of
+    the multipliers, met with the normal rows)."""
+    vals = constraint_values(geo, problem, explicit=explicit)
     worst = 0.0
     for name, val in vals.items():
         if name in CENTRE:
@@ -265,12 +270,21 @@ def bad_shape(geo: Geometry, gauge: Gauge = EQUAL) -> str:
 # explicit scheme
 # --------------------------------------------------------------------------------------
 def _explicit_multipliers(geo, problem, v0, gauge, gamma):
-    """Multipliers making every constraint rate −γ(C − C0) for ṙ from v0 + Σλφ (Eq. 6)."""
+    """Multipliers making every constraint rate −γ(C − C0) for ṙ from v0 + Σλφ (Eq. 6).
+
+    The ring's field is the rate of its constraint under the node velocity of Eq. 10 over
+    the node's area, a/W (the velocity adjoint a of ρ_{N/2}, W of
+    :func:`vesicle.ring_models.node_area`): Eq. 10 keeps the node at mid-arclength (the
+    pinned ring), and the field carries the tangential part of the ring's radial force
+    where the meridian is tilted at the ring; at a mirror-symmetric state it is the
+    radial load of :func:`vesicle.dynamics.ring_load`."""
     phis = multiplier_fields(geo, problem, explicit=True)
     grads = constraint_gradients(geo, problem, explicit=True)
     vals = constraint_values(geo, problem, explicit=True)
     names = list(phis)
     adj = {j: velocity_adjoint(geo, grads[j]) for j in names}
+    if "ring_force" in phis:
+        phis["ring_force"] = adj["ring_force"] / ring_models.node_area(geo)
     gauge_rate = {j: float(grads[j][0] @ gauge[0] + grads[j][1] @ gauge[1]) for j in names}
 
     def solve(active):
@@ -335,6 +349,12 @@ def explicit(
     ``record_every`` > 0 stores (t, E, max|v_n|, A, V) every that many steps.
     """
     t0 = time.perf_counter()
+    if problem.ring is not None and problem.ring_model != "pinned":
+        raise ParameterError(
+            "ring_model",
+            problem.ring_model,
+            "the explicit scheme holds the ring by Eq. 10 at mid-arclength: pinned only",
+        )
     rho = contour.rho.copy()
     z = contour.z.copy()
     t = 0.0
@@ -359,7 +379,11 @@ def explicit(
             if not math.isfinite(residual):
                 status, message = "diverged", "non-finite normal velocity"
                 break
-            if stop_at_tol and residual <= tol_eff and _constraints_met(geo, problem) < 1e-8:
+            if (
+                stop_at_tol
+                and residual <= tol_eff
+                and _constraints_met(geo, problem, explicit=True) < 1e-8
+            ):
                 status = "converged"
                 break
         if record_every and (step - 1) % record_every == 0:
@@ -448,23 +472,43 @@ class Layout:
 
 
 class FastSystem:
-    """Residual and Jacobian of one linearly implicit step (or of the steady state)."""
+    """Residual and Jacobian of one linearly implicit step (or of the steady state).
 
-    def __init__(self, problem: Problem, n: int):
+    With a ring, the gauge's monitor carries the grading of the ring model's unknown
+    ``ring_shift`` (:func:`vesicle.ring_models.grading`), and the constraint rows hold the
+    model's position and slip rows (:mod:`vesicle.ring_models`).  ``time_accurate``: a
+    sliding ring moves with its drag (ζ τ̇ = F t_ρ) instead of sitting where t_ρ = 0 (the
+    steady row; the two agree at a steady state with F ≠ 0)."""
+
+    def __init__(self, problem: Problem, n: int, time_accurate: bool = False):
         self.problem = problem
         self.lay = Layout(n, problem.multipliers(), problem.gauge)
         self.groups = colour_groups(self.lay.row_nodes(), self.lay.fields(), band(problem))
+        self.graded = ring_models.SHIFT in self.lay.names
+        self.ring = ring_models.RingRows(problem, self.lay, time_accurate) if self.graded else None
 
-    def local(self, y, y_old, inv_dt, vn_extra=None, geo=None):
+    def grading(self, lam: dict) -> np.ndarray | None:
+        """The ring's grading of the gauge's monitor (None without a ring model)."""
+        if not self.graded:
+            return None
+        return ring_models.grading(self.lay.n, float(lam[ring_models.SHIFT]))
+
+    def local(self, y, y_old, inv_dt, vn_extra=None, geo=None, tie=None):
         """Normal rows inv_dt n·(r − r_old) − v_n and the gauge rows
         (:meth:`vesicle.gauge.Gauge.rows`); ``geo``, if given, is the Geometry of ``y``
-        (built once by the caller)."""
+        (built once by the caller); ``tie``, the ring's tie at the state the differences
+        are taken about (:meth:`vesicle.ring_models.RingRows.tie`; computed for ``y``
+        when not given)."""
         rho, z, w, lam = self.lay.unpack(y)
         if geo is None:
             geo = Geometry(rho, z)
         vn = fixed_fields(geo, self.problem)
         for k, phi in multiplier_fields(geo, self.problem).items():
             vn = vn + lam[k] * phi
+        if self.ring is not None and self.ring.tied:
+            if tie is None:
+                tie = self.ring.tie(y, geo)
+            vn = vn + self.ring.normal_extra(lam, tie)
         if vn_extra is not None:
             vn = vn + vn_extra
         n_r, n_z = geo.normal
@@ -473,24 +517,35 @@ class FastSystem:
             normal = inv_dt * ((rho - rho_o) * n_r + (z - z_o) * n_z) - vn
         else:
             normal = -vn
-        gauge = self.problem.gauge.rows(rho, z, w)
+        gauge = self.problem.gauge.rows(rho, z, w, self.grading(lam))
         return np.concatenate((normal, gauge), axis=-1), geo, vn
 
     def residual(self, y, y_old, inv_dt, geo=None):
         loc, geo, vn = self.local(y, y_old, inv_dt, geo=geo)
         vals = constraint_values(geo, self.problem)
+        if self.ring is not None:
+            lam = self.lay.unpack(y)[3]
+            self.ring.values(vals, y, y_old, inv_dt, geo, lam)
         cons = [vals[k] / constraint_scale(self.problem, k) for k in self.lay.names]
         return np.concatenate((loc, cons)), geo, vn
 
-    def jacobian(self, y, y_old, inv_dt, r_local, geo, eps=None):
+    def jacobian(self, y, y_old, inv_dt, r_local, geo, eps=None, exact_tie: bool | str = False):
         """The sparse Jacobian of :meth:`residual`: the banded local part by coloured
         central differences of step ``eps`` (default 1e-6 times the shortest chord), the
-        multiplier columns and the constraint rows exactly."""
+        multiplier columns and the constraint rows exactly.  A tied ring's tie is held
+        fixed in the differences (exact where its μ vanishes, at a mirror-symmetric
+        state); ``exact_tie`` adds its derivative where μ ≠ 0
+        (:meth:`vesicle.ring_models.RingRows.tie_derivative`: dense, one tie per state
+        unknown and direction; ``"near"``: the one of a nearby state,
+        :meth:`vesicle.ring_models.RingRows.tie_derivative_near`)."""
         lay = self.lay
         if eps is None:
             eps = 1e-6 * float(np.min(geo.chords))
+        tie = None
+        if self.ring is not None and self.ring.tied:
+            tie = self.ring.tie(y, geo)
         r, c, v = banded_fd(
-            lambda yp: self.local(yp, y_old, inv_dt)[0],
+            lambda yp: self.local(yp, y_old, inv_dt, tie=tie)[0],
             y,
             r_local,
             self.groups,
@@ -508,6 +563,8 @@ class FastSystem:
             vals_all.append(-phi[nz])
         # constraint rows
         grads = constraint_gradients(geo, self.problem)
+        if self.ring is not None and self.ring.sliding_dynamic:
+            grads[ring_models.SHIFT] = (np.zeros(lay.n + 1), np.zeros(lay.n + 1))
         for a, k in enumerate(lay.names):
             gr, gz = grads[k]
             scale = constraint_scale(self.problem, k)
@@ -516,10 +573,24 @@ class FastSystem:
             rows_all.append(np.full(len(nz), lay.n_local + a))
             cols_all.append(nz)
             vals_all.append(g[nz])
+        if self.ring is not None:
+            lam = lay.unpack(y)[3]
+            for rows, cols, vals in self.ring.entries(y, geo, lam, inv_dt):
+                rows_all.append(rows)
+                cols_all.append(cols)
+                vals_all.append(vals)
         r = np.concatenate(rows_all)
         c = np.concatenate(cols_all)
         v = np.concatenate(vals_all)
-        return sp.csc_matrix((v, (r, c)), shape=(lay.size, lay.size))
+        jac = sp.csc_matrix((v, (r, c)), shape=(lay.size, lay.size))
+        tied = exact_tie and self.ring is not None and self.ring.tied
+        if tied and lay.unpack(y)[3].get(ring_models.SLIP):
+            if exact_tie == "near":
+                extra = self.ring.tie_derivative_near(y, eps)
+            else:
+                extra = self.ring.tie_derivative(y, eps)
+            jac = (jac + sp.csc_matrix(extra)).tocsc()
+        return jac
 
 
 def _initial_multipliers(problem: Problem, geo: Geometry) -> dict[str, float]:
@@ -561,11 +632,14 @@ def fast(
     ``observer(t, rho, z, multipliers)`` is then called after every step (and at t = 0).
     """
     t0 = time.perf_counter()
-    sysm = FastSystem(problem, contour.n)
+    sysm = FastSystem(problem, contour.n, time_accurate=bool(dt_fixed))
     lay = sysm.lay
     gauge = problem.gauge
-    if not dt_fixed and gauge.misplaced(contour.rho, contour.z):
-        contour = Contour(*gauge.place(contour.rho, contour.z))
+    grading = None
+    if sysm.graded:
+        grading = sysm.grading({ring_models.SHIFT: (multipliers or {}).get(ring_models.SHIFT, 0.0)})
+    if not dt_fixed and gauge.misplaced(contour.rho, contour.z, grading):
+        contour = Contour(*gauge.place(contour.rho, contour.z, grading=grading))
     geo = contour.geometry()
     lam0 = dict(multipliers) if multipliers else _initial_multipliers(problem, geo)
     dt = dt_fixed if dt_fixed else dt0
@@ -649,7 +723,7 @@ def fast(
         if (
             stop_at_tol
             and residual <= tol_eff
-            and _constraints_met(geo_n, problem) < _CONSTRAINT_RTOL
+            and _constraints_met(geo_n, problem, lam_n) < _CONSTRAINT_RTOL
         ):
             status, message = "converged", ""
             break
