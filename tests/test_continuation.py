@@ -131,6 +131,23 @@ def test_two_dimensional_fold_and_targets_on_both_halves():
     assert np.allclose(sorted(t.x[0] for t in targets), exact, atol=1e-10)
 
 
+def test_a_target_on_the_bound_is_solved_there():
+    """A target equal to a bound of the run (a grid's smallest radius at the ring's
+    R_SMALLEST) is a target point too, at the exact λ, beside the bound's end point."""
+    br = continue_branch(
+        exp_fold(),
+        np.array([0.1, 0.9]),
+        0.1,
+        Settings(ds=0.05, lam_min=0.05, targets=(0.05, 0.2), max_steps=300),
+    )
+    assert br.status == "bound"
+    targets = br.specials("target")
+    assert [t.lam for t in targets] == [0.2, 0.2, 0.05]
+    # on the far side of the fold, x1 = −W₋₁(−0.05) at λ = 0.05
+    assert targets[-1].x[0] == pytest.approx(-lambertw(-0.05, -1).real, abs=1e-10)
+    assert br.specials("bound")[0].lam == 0.05
+
+
 def test_finite_difference_f_lam_fallback_gives_the_same_fold():
     settings = Settings(ds=0.05, lam_min=0.05, max_steps=300)
     exact = continue_branch(exp_fold(True), np.array([0.1, 0.9]), 0.1, settings)

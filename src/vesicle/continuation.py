@@ -805,7 +805,8 @@ class _Engine:
             bound = self.bound_crossed(b)
             if bound is not None:
                 end = self.solve_at(a, b, bound, "bound", record.size - 1)
-                found = [q for q in found if q.point.s < end.point.s] + [end]
+                # what lies on the bound itself (a target at the bound's λ) is kept
+                found = [q for q in found if q.point.s <= end.point.s] + [end]
             stop = next((q for q in found if self.stops(q)), None)
             if stop is not None:
                 special += found[: found.index(stop) + 1]
