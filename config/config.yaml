@@ -8,7 +8,7 @@
 #   rod:              {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
 #                      ell: {start: 2.0, stop: 6.0, step: 0.25}, inits: [symmetric, asymmetric]}
 #   ring:             {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
-#                      r: {start: 0.05, stop: 1.4, step: 0.05}, inits: [prolate, oblate]}
+#                      r: {start: 0.05, stop: 1.4, step: 0.05}, inits: [prolate, oblate, asymmetric]}
 #   boundaries.rod:   {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05}}
 #   boundaries.ring:  {N: 64, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05}}
 #   curves.rod:       {N: 96, tol: 1.0e-8, v: {start: 0.6, stop: 0.95, step: 0.05},
@@ -34,7 +34,7 @@ rod:
 ring:
   v: [0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95]
   r: {start: 0.05, stop: 1.4, step: 0.05}
-  inits: [prolate, oblate]
+  inits: [prolate, oblate, asymmetric]
 
 # phase boundaries located by continuation at each v, drawn as markers on the traced
 # curves of Figs. 2b and 3c (null: the sweep's v and N, the top-level tol)

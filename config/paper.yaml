@@ -11,7 +11,7 @@
 #   rod:              {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
 #                      ell: {start: 2.0, stop: 7.0, step: 0.1}, inits: [symmetric, asymmetric]}
 #   ring:             {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
-#                      r: {start: 0.02, stop: 1.4, step: 0.02}, inits: [prolate, oblate]}
+#                      r: {start: 0.02, stop: 1.4, step: 0.02}, inits: [prolate, oblate, asymmetric]}
 #   boundaries.rod:   {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025}}
 #   boundaries.ring:  {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025}}
 #   curves.rod:       {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
@@ -36,7 +36,7 @@ ring:
   v: [0.5, 0.525, 0.55, 0.575, 0.6, 0.625, 0.65, 0.675, 0.7, 0.725, 0.75, 0.775, 0.8, 0.825,
       0.85, 0.875, 0.9, 0.925, 0.95]
   r: {start: 0.02, stop: 1.4, step: 0.02}
-  inits: [prolate, oblate]
+  inits: [prolate, oblate, asymmetric]
 
 # phase boundaries located by continuation at each of the sweep's v, at the sweep's N = 120
 boundaries:

@@ -11,7 +11,7 @@
 #   rod:              {N: 36, tol: 1.0e-7, v: [0.7, 0.85], ell: {start: 2.5, stop: 4.5, step: 1.0},
 #                      inits: [symmetric, asymmetric]}
 #   ring:             {N: 32, tol: 1.0e-7, v: [0.7, 0.85], r: {start: 0.4, stop: 1.2, step: 0.4},
-#                      inits: [prolate, oblate]}
+#                      inits: [prolate, oblate, asymmetric]}
 #   boundaries.rod:   {N: 36, tol: 1.0e-7, v: [0.7, 0.85]}
 #   boundaries.ring:  {N: 32, tol: 1.0e-7, v: [0.7, 0.85]}
 #   curves.rod:       {N: 36, tol: 1.0e-7, v: [0.7, 0.85], v_start: 0.7, max_wall: 60.0}
@@ -33,7 +33,7 @@ rod:
 ring:
   v: [0.7, 0.85]
   r: {start: 0.4, stop: 1.2, step: 0.4}
-  inits: [prolate, oblate]
+  inits: [prolate, oblate, asymmetric]
 
 # located boundaries at the sweep's two volumes
 boundaries:

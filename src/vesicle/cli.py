@@ -251,7 +251,7 @@ def _check_continuation(args) -> None:
 
 
 #: the branches ``vesicle branch FAMILY --init`` accepts (the first is the default)
-_BRANCH_INITS = {name: FAMILIES[name].inits for name in FILAMENTS}
+_BRANCH_INITS = {name: FAMILIES[name].default_inits for name in FILAMENTS}
 
 
 def _check_curves(args) -> None:

@@ -4,13 +4,19 @@
 family     parameter   inits (branches of a v)      what it is
 =========  ==========  ===========================  =========================================
 ``rod``    ``ell``     ``symmetric``, ``asymmetric``  a rigid rod pushing the poles apart (Sec. 3)
-``ring``   ``r``       ``prolate``, ``oblate``        a ring holding the equator (Sec. 4)
+``ring``   ``r``       ``prolate``, ``oblate``,       a ring holding the equator (Sec. 4)
+                       ``asymmetric``
 ``impurity`` --        --                             curvature-coupled impurities (Sec. 5)
 =========  ==========  ===========================  =========================================
 
 The config validation (:mod:`vesicle.config`), the sweeps (:mod:`vesicle.sweep`), the
 boundary curves, the workflow rules and the command line all read this table.  The module
 imports nothing heavy, so that the workflow can read it at parse time.
+
+The ring's init ``asymmetric`` is not a branch followed from a start shape: it is the
+lowest of the mirror-asymmetric branches switched onto at the antisymmetric branch points
+of the other two (:mod:`vesicle.ring_asymmetric`), computed only when asked for
+(:attr:`Family.switched_inits`).
 """
 
 from __future__ import annotations
@@ -23,7 +29,9 @@ __all__ = ["FAMILIES", "FILAMENTS", "Family", "family"]
 @dataclass(frozen=True)
 class Family:
     """One family: its control parameter, the inits of its grid datasets and the
-    boundaries of its phase diagram (name and long name, in the order drawn)."""
+    boundaries of its phase diagram (name and long name, in the order drawn);
+    ``switched_inits``: the inits read from branches switched onto at branch points,
+    computed only when an init list names them (not a default init)."""
 
     name: str
     parameter: str | None
@@ -31,6 +39,12 @@ class Family:
     inits: tuple[str, ...]
     boundaries: tuple[tuple[str, str], ...]
     figure: str
+    switched_inits: tuple[str, ...] = ()
+
+    @property
+    def default_inits(self) -> tuple[str, ...]:
+        """The inits of a grid dataset when none are named: all but the switched ones."""
+        return tuple(i for i in self.inits if i not in self.switched_inits)
 
     @property
     def boundary_names(self) -> tuple[str, ...]:
@@ -56,7 +70,7 @@ FAMILIES: dict[str, Family] = {
         name="ring",
         parameter="r",
         parameter_long_name="ring radius (radius of the parallel held by the ring)",
-        inits=("prolate", "oblate"),
+        inits=("prolate", "oblate", "asymmetric"),
         boundaries=(
             ("r_c", "prolate and oblate energies equal (first-order transition r_c)"),
             ("prolate_fold", "fold of the prolate branch (largest r of a prolate)"),
@@ -66,6 +80,7 @@ FAMILIES: dict[str, Family] = {
             ("oblate_force_zero", "zero of the ring force on the oblate below its free shape"),
         ),
         figure="3c",
+        switched_inits=("asymmetric",),
     ),
     "impurity": Family(
         name="impurity",

@@ -451,8 +451,11 @@ def _back_to_symmetry(full):
     return fn
 
 
-def _follow(sym, full, res: Result, r_bp: float, lo: float, hi: float, max_points: int):
-    """The switched branch at the branch point ``res`` (r = r_bp)."""
+def _follow(
+    sym, full, res: Result, r_bp: float, lo: float, hi: float, max_points: int, targets=()
+):
+    """The switched branch at the branch point ``res`` (r = r_bp), with a state solved at
+    every ring radius of ``targets`` it crosses."""
     p_sym = sym.point_at(sym.x_of(res), r_bp)
     if p_sym is None:
         return None, "the symmetric state at the branch point did not converge"
@@ -469,6 +472,7 @@ def _follow(sym, full, res: Result, r_bp: float, lo: float, hi: float, max_point
             detect_branch_points=False,
             max_steps=max_points,
         ),
+        targets=tuple(float(t) for t in targets),
         target_newton=ASYMMETRIC_NEWTON,
         max_newton=2 * ASYMMETRIC_NEWTON,
     )
@@ -548,8 +552,9 @@ def _asymmetric_row(full, kind, x, r, reduced, k, parent, r_bp, **extra) -> bran
 
 def _branch_rows(full, branch, k: int, parent: str, r_bp: float) -> list[branch_file.Row]:
     """The rows of one switched branch: its steps (``step``; the last one ``bound`` if
-    the run stopped at a bound of r) and its located folds and zeros (of the largest
-    growth rate, ``growth``, and of the force); ``segment`` counts the folds passed."""
+    the run stopped at a bound of r), its located folds and zeros (of the largest
+    growth rate, ``growth``, and of the force) and its states at the target radii
+    (``target``); ``segment`` counts the folds passed."""
     folds = sorted(q.point.s for q in branch.special if q.kind == "fold")
     rows = []
     for j in range(branch.lam.size):
@@ -572,7 +577,7 @@ def _branch_rows(full, branch, k: int, parent: str, r_bp: float) -> list[branch_
             )
         )
     for q in branch.special:
-        if q.kind not in ("fold", "zero"):
+        if q.kind not in ("fold", "zero", "target"):
             continue
         p = q.point
         red = {"growth_rate": q.tests.get("growth", math.nan)}
@@ -608,14 +613,20 @@ def asymmetric_rows(
     max_points: int | None = None,
     max_wall: float = 1800.0,
     gauge: Gauge | None = None,
+    targets=None,
 ) -> tuple[list[branch_file.Row], list[dict]]:
     """The states of the asymmetric branches leaving the symmetric branch ``init`` of the
     ring branch file ``branches`` at its located antisymmetric branch points (module
     docstring), as rows of source :data:`SOURCE` numbered from ``first``, and per branch
     its description (``index``, ``from``, ``branch_point_r``, ``branch_point_segment``,
     ``end_status``, ``end_reason``); each branch is followed for ``max_points`` points at
-    most (default :data:`MAX_POINTS`)."""
+    most (default :data:`MAX_POINTS`), with a state (kind ``target``) solved at every
+    ring radius of ``targets`` it crosses (default: the branch file's ``targets``, the
+    radii of the grids read from it)."""
     t_start = time.perf_counter()
+    if targets is None:
+        targets = np.atleast_1d(branches.attrs.get("targets", [])).astype(float)
+    targets = sorted({round(float(t), 10) for t in targets})
     init = check_choice("init", init, ring.BRANCHES)
     max_points = MAX_POINTS if max_points is None else int(max_points)
     lo, hi = float(branches.attrs["r_lo"]), float(branches.attrs["r_hi"])
@@ -634,7 +645,7 @@ def asymmetric_rows(
         }
         x_bp = sym.pack(rho, z, lam)
         res = sym.result(x_bp, r_bp)
-        branch, why = _follow(sym, full, res, r_bp, lo, hi, max_points)
+        branch, why = _follow(sym, full, res, r_bp, lo, hi, max_points, targets)
         desc = {"index": k, "from": init, "branch_point_r": r_bp, "branch_point_segment": segment}
         if branch is None or branch.lam.size == 0:
             info.append({**desc, "end_status": "start_failed", "end_reason": why or branch.message})

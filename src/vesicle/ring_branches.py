@@ -15,6 +15,10 @@ are stored as a branch file (:mod:`vesicle.branch_file`).
 :func:`grid` reads the ring's grid datasets (the pieces of ``results/ring_phase.nc`` and
 the grid of Figs. 3a-b) from a branch file: at each radius the state of each branch's
 first pass (segment 0) there; a radius the first pass does not reach is ``branch_lost``.
+Its third init, ``asymmetric``, is at each radius the lowest-energy state of the
+mirror-asymmetric branches (the source ``asymmetric`` of a file computed with
+``asymmetric=True``) solved there; a radius no asymmetric branch crosses is
+``branch_lost``.
 """
 
 from __future__ import annotations
@@ -42,7 +46,11 @@ from .units import FORCE_UNIT
 from .variables import attrs as var_attrs
 from .variables import var
 
-__all__ = ["SCALARS", "compute", "grid"]
+__all__ = ["GRID_INITS", "SCALARS", "compute", "grid"]
+
+#: the inits of the ring's grid datasets: the two symmetric branches and the lowest of the
+#: asymmetric branches (:mod:`vesicle.ring_asymmetric`)
+GRID_INITS = (*ring.BRANCHES, "asymmetric")
 
 #: the float measures stored for every state (names of :mod:`vesicle.variables`)
 SCALARS = (
@@ -380,29 +388,56 @@ def _first_pass_at(ds: xr.Dataset, source: str, r: float) -> int | None:
     return hits[0] if hits else None
 
 
+def _asymmetric_at(ds: xr.Dataset, r: float) -> int | None:
+    """The lowest-energy state of the asymmetric branches solved at radius r (a target),
+    or None."""
+    if "source" not in ds or ds.sizes.get("point", 0) == 0:
+        return None
+    idx = select(ds, "asymmetric", "target")
+    hits = [i for i in idx if abs(float(ds["r"].values[i]) - r) <= _SAME * max(1.0, r)]
+    hits = [i for i in hits if math.isfinite(float(ds["energy"].values[i]))]
+    if not hits:
+        return None
+    return int(min(hits, key=lambda i: float(ds["energy"].values[i])))
+
+
+def _asymmetric_lost(ds: xr.Dataset) -> str:
+    if "asymmetric_branches" not in ds.attrs:
+        return "the branch file holds no asymmetric branches (computed without asymmetric)"
+    return "no asymmetric branch crosses r"
+
+
 def grid(
     ds: xr.Dataset, rs: Sequence[float], inits: Sequence[str] = ring.BRANCHES
 ) -> dict[str, xr.Dataset]:
     """The grid datasets of a ring branch file: for each init (branch), dims ``r`` and
     ``s``, its first pass's state at each radius of ``rs`` (status ``converged``), or
     status ``infeasible`` outside the geometric limits, or ``branch_lost`` where the first
-    pass does not reach r (the reason in ``point_messages``)."""
+    pass does not reach r (the reason in ``point_messages``); for the init
+    ``asymmetric`` the lowest-energy state of the asymmetric branches solved at r
+    (``branch_lost`` where none crosses r), its ``branch`` −1 (no mirror-symmetric
+    shape) and ``stable`` from the second variation of the whole space."""
     rs = [round(float(r), 10) for r in rs]
     r_min, r_max = float(ds.attrs["r_min_geom"]), float(ds.attrs["r_max_geom"])
     out = {}
     for init in inits:
-        check_choice("init", init, ring.BRANCHES)
+        check_choice("init", init, GRID_INITS)
         states, status, messages = [], [], {}
         for r in rs:
             if not (r > 0.0 and r_min <= r <= r_max):
                 states.append(None)
                 status.append("infeasible")
                 continue
-            i = _first_pass_at(ds, init, r)
+            if init == "asymmetric":
+                i = _asymmetric_at(ds, r)
+                lost = _asymmetric_lost(ds) if i is None else ""
+            else:
+                i = _first_pass_at(ds, init, r)
+                lost = _lost_reason(ds, init, r) if i is None else ""
             if i is None:
                 states.append(None)
                 status.append("branch_lost")
-                messages[f"{r:.10g}"] = _lost_reason(ds, init, r)
+                messages[f"{r:.10g}"] = lost
                 continue
             states.append(ds.isel(point=i))
             status.append("converged")
@@ -478,6 +513,8 @@ def _grid_dataset(ds, rs, states, status, messages, init) -> xr.Dataset:
         for key in ("end_r", "end_reason"):
             if f"{init}_{side}_{key}" in ds.attrs:
                 out.attrs[f"{side}_{key}"] = ds.attrs[f"{init}_{side}_{key}"]
+    if init == "asymmetric" and "asymmetric_branches" in ds.attrs:
+        out.attrs["asymmetric_branches"] = ds.attrs["asymmetric_branches"]
     out.attrs["init"] = init
     if messages:
         out.attrs["point_messages"] = json.dumps(messages)

@@ -138,6 +138,8 @@ def failed_branches(task: BranchTask, message: str, wall: float = math.nan) -> x
     options = dict(task.options)
     if task.family == "ring" and "model" in options:
         options["ring_model"] = options.pop("model")
+    if "asymmetric" in options:
+        options["asymmetric"] = int(bool(options["asymmetric"]))
     return xr.Dataset(
         coords={"point": ("point", np.zeros(0, int)), "s": ("s", np.zeros(0, int))},
         attrs=provenance(
@@ -191,9 +193,10 @@ def grid_piece(
 ) -> xr.Dataset:
     """One v's piece of the family's grid dataset, dims ``(v, init, <grid>[, s])`` with
     ``v`` of length one, read from its branch file (module docstring); a failed branch
-    file gives status ``failed`` at every point (``branch_message`` says why)."""
+    file gives status ``failed`` at every point (``branch_message`` says why).  ``inits``
+    default: the family's :attr:`~vesicle.families.Family.default_inits`."""
     fam = FAMILIES[family]
-    inits = tuple(inits) if inits is not None else fam.inits
+    inits = tuple(inits) if inits is not None else fam.default_inits
     grid = [float(x) for x in grid]
     v = float(branches.attrs["v"])
     if is_failed(branches):
@@ -560,8 +563,13 @@ def _derive_ring(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
     r"""Ring phase diagram (Fig. 3c).
 
     ``state_init`` / ``branch_min``: the init and the shape (prolate/oblate) of the
-    lowest-energy converged state at each (v, r); ``energy_prolate`` and ``energy_oblate``:
-    the lowest converged energy of each shape (by the ``branch`` label, whatever the init);
+    lowest-energy converged mirror-symmetric state at each (v, r) (the init
+    ``asymmetric`` left out: Fig. 3c as the paper drew it); ``energy_prolate`` and
+    ``energy_oblate``: the lowest converged energy of each shape (by the ``branch`` label,
+    whatever the init); ``energy_asymmetric``: that of the asymmetric states (init
+    ``asymmetric``, if the sweep has it); ``state_stable_min``: the lowest-energy
+    converged state that is linearly stable (``stable`` = 1) among the prolate, oblate
+    and asymmetric states (−1 where none is, or where a state is unresolved);
     per v, from the special points (:mod:`vesicle.special_points`): ``r_c`` (the crossing,
     also as ``r_cross``), the folds and force zeros, ``r_<init>_start`` and
     ``r_<init>_end`` (the ends of each branch's first pass: past them it is lost),
@@ -569,22 +577,28 @@ def _derive_ring(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
     its nearest stability changes of either mirror sector), ``r_free_<init>`` (the
     force-free radius), and the geometric limits ``r_min_geom``, ``r_max_geom``.
     """
-    idx = _lowest(ds)
+    inits = [str(i) for i in ds["init"].values]
+    symmetric = [i for i in inits if i != "asymmetric"]
+    # the symmetric inits come first (the family's order): an index among them is one
+    # along the whole init dimension
+    idx = _lowest(ds.sel(init=symmetric))
     ds["state_init"] = idx.assign_attrs(
         units="1",
-        long_name="index along init of the lowest-energy converged state (-1: none)",
+        long_name="index along init of the lowest-energy converged mirror-symmetric state "
+        "(-1: none)",
     )
     good = ds["status"] == _GOOD
     if "branch" in ds:
         shape = ds["branch"]
     else:  # the init's own shape
         shape = (ds["init"] == "oblate").astype(np.int8).broadcast_like(ds["status"])
+    shape = shape.where(ds["init"] != "asymmetric", -1)
     ds["branch_min"] = (
-        _pick(shape, idx, -1)
+        _pick(shape.sel(init=symmetric), idx, -1)
         .astype(np.int8)
         .assign_attrs(
             units="1",
-            long_name="shape branch of the lowest-energy converged state",
+            long_name="shape branch of the lowest-energy converged mirror-symmetric state",
             flag_values=np.array([-1, 0, 1], np.int8),
             flag_meanings="none prolate oblate",
         )
@@ -599,6 +613,24 @@ def _derive_ring(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
                 units="8 pi kappa", long_name=f"lowest converged energy of the {name} shapes"
             )
         )
+    if "asymmetric" in inits:
+        ds["energy_asymmetric"] = (
+            ds["energy"]
+            .sel(init="asymmetric")
+            .where(good.sel(init="asymmetric"))
+            .assign_attrs(var_attrs("energy_asymmetric"))
+        )
+    ds["state_stable_min"] = _stable_min(ds, shape).assign_attrs(
+        var_attrs(
+            "state_stable_min",
+            flag_values=np.array([-1, 0, 1, 2], np.int8),
+            flag_meanings="none prolate oblate asymmetric",
+            comment="among the converged states with stable = 1 (the second variation's "
+            "growth rates all <= 0: of both mirror sectors for a symmetric state, of the "
+            "whole space for an asymmetric one) the lowest in energy; prolate/oblate by "
+            "the branch label",
+        )
+    )
     vs = [float(v) for v in ds["v"].values]
     rows = [points.get(v, {}) for v in vs]
     for name, long_name in FAMILIES["ring"].boundaries:
@@ -630,6 +662,20 @@ def _derive_ring(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
     ds["r_min_geom"] = ("v", lims[:, 0], var_attrs("r_min_geom"))
     ds["r_max_geom"] = ("v", lims[:, 1], var_attrs("r_max_geom"))
     return ds
+
+
+def _stable_min(ds: xr.Dataset, shape: xr.DataArray) -> xr.DataArray:
+    """At each (v, r) the code (0 prolate, 1 oblate, 2 asymmetric) of the lowest-energy
+    converged state with ``stable`` = 1; −1 where there is none or a state is
+    ``unresolved``."""
+    good = ds["status"] == _GOOD
+    stable = (ds["stable"] == 1) if "stable" in ds else xr.zeros_like(good)
+    ok = good & stable & np.isfinite(ds["energy"])
+    energy = ds["energy"].where(ok)
+    has = ok.any("init") & ~(ds["status"] == status_code("unresolved")).any("init")
+    idx = energy.fillna(np.inf).argmin("init")
+    code = shape.where(ds["init"] != "asymmetric", 2)
+    return _pick(code, idx.where(has, -1), -1).astype(np.int8)
 
 
 def special_points_of(family: str, branches: xr.Dataset) -> dict:
@@ -716,6 +762,9 @@ def sweep(
     for the ring only, recorded as the attribute ``ring_model``."""
     values = grid_from_spec(grid)
     extra = ring_options(family, ring_model)
+    inits = None if inits is None else list(inits)
+    if family == "ring" and inits is not None and "asymmetric" in inits:
+        extra["asymmetric"] = True
     tasks = tasks_for(family, vs, values, n=n, tol=tol, max_wall=max_wall, **extra)
     files = run_branches(
         tasks,

@@ -149,6 +149,11 @@ VARIABLES: dict[str, tuple[str, str]] = {
     ),
     "details": ("dimensionless", "the special points located at v (JSON)"),
     "r_cross": ("length", "ring radius where the prolate and oblate energies cross (r_c)"),
+    "state_stable_min": (
+        "dimensionless",
+        "lowest-energy linearly stable state among prolate, oblate and asymmetric (-1: none)",
+    ),
+    "energy_asymmetric": ("energy", "lowest converged energy of the mirror-asymmetric states"),
     "r_min_geom": ("length", "geometric lower limit of the ring radius r at v"),
     "r_max_geom": ("length", "geometric upper limit of the ring radius r at v"),
     # impurity runs

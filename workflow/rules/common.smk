@@ -140,7 +140,15 @@ def ring_fig_draw_params():
 # parameter value a sweep or a figure asks for there: results/branches/<family>/N<N>/v~<v>.nc
 # (or p~<p>.nc for the rod at fixed pressure, Fig. 1).  Everything else reads them.  A ring
 # job computes with the ring's model of the config (ring.model), one of its params: a
-# change of model reruns the ring jobs, and only them.
+# change of model reruns the ring jobs, and only them.  When ring.inits names
+# ``asymmetric``, the ring jobs of the sweep and of Fig. 3 also follow the mirror-asymmetric
+# branches switched onto at the antisymmetric branch points (param ``asymmetric``: a
+# change of ring.inits that adds or drops it reruns those jobs).
+
+
+def ring_asymmetric():
+    """Whether the ring's sweep asks for the asymmetric states (ring.inits)."""
+    return "asymmetric" in config["ring"]["inits"]
 
 
 def ensemble_name(v=None, pressure=None):
@@ -154,7 +162,7 @@ def branch_path(family, n, v=None, pressure=None):
 def _branch_jobs():
     jobs = {}
 
-    def add(family, n, v=None, pressure=None, targets=()):
+    def add(family, n, v=None, pressure=None, targets=(), asymmetric=False):
         path = branch_path(family, n, v, pressure)
         job = jobs.setdefault(
             path,
@@ -170,12 +178,14 @@ def _branch_jobs():
         )
         if family == "ring":
             job["ring_model"] = str(config["ring"]["model"])
+            job["asymmetric"] = bool(job.get("asymmetric", False) or asymmetric)
         job["targets"] = sorted(set(job["targets"]) | {round(float(t), 10) for t in targets})
 
     for family in FILAMENTS:
         grid = grid_values(config[family][SWEEP_GRID[family]])
         for v in config[family]["v"]:
-            add(family, sweep_n(family), v, targets=grid)
+            add(family, sweep_n(family), v, targets=grid,
+                asymmetric=family == "ring" and ring_asymmetric())
         for v in boundary_setting(family, "v"):
             add(family, int(boundary_setting(family, "N")), v)
         if curves_traced(family):  # the start of the traced boundaries
@@ -183,7 +193,8 @@ def _branch_jobs():
     add("rod", ROD_FIG["n"], ROD_FIG["fig2"]["v"], targets=grid_values(ROD_FIG["fig2"]["ell"]))
     add("rod", ROD_FIG["n"], pressure=ROD_FIG["fig1"]["pressure"],
         targets=grid_values(ROD_FIG["fig1"]["ell"]))
-    add("ring", ring_fig_n(), float(RING_FIG["v"]), targets=ring_fig_radii())
+    add("ring", ring_fig_n(), float(RING_FIG["v"]), targets=ring_fig_radii(),
+        asymmetric=ring_asymmetric())
     return jobs
 
 
@@ -334,6 +345,8 @@ PHASE_TARGETS = [
     "results/figures/fig2b_rod_phase.pdf",
     "results/figures/fig3c_ring_phase.png",
     "results/figures/fig3c_ring_phase.pdf",
+    "results/figures/fig3c_ring_phase_stable.png",
+    "results/figures/fig3c_ring_phase_stable.pdf",
 ]
 
 

@@ -99,4 +99,33 @@ rule phase_figure_ring:
         "../scripts/phase_figures.py"
 
 
+# Fig. 3c's companion: the lowest linearly stable state among the prolate, oblate and
+# asymmetric ones at each (v, r) (state_stable_min of results/ring_phase.nc), in the
+# ring's model, over the same located and traced boundaries.
+rule phase_figure_ring_stable:
+    input:
+        phase="results/ring_phase.nc",
+        boundaries="results/ring_boundaries.nc",
+        curves=traced_curves("ring"),
+    priority: PRIORITY["sweep"]
+    output:
+        png=report(
+            "results/figures/fig3c_ring_phase_stable.png",
+            caption="../report/phase_ring_stable.rst",
+            category="Phase diagrams",
+            subcategory="Ring (Sec. 4)",
+            labels={"figure": "3c (stable)", "family": "ring"},
+        ),
+        pdf="results/figures/fig3c_ring_phase_stable.pdf",
+    log:
+        "logs/phase/fig3c_ring_phase_stable.log",
+    params:
+        family="ring_stable",
+        figure=figure_params("ring"),
+    conda:
+        "../envs/vesicle.yaml"
+    script:
+        "../scripts/phase_figures.py"
+
+
 TARGETS.extend(PHASE_TARGETS)

@@ -161,11 +161,15 @@ properties:
           not computed and are recorded as infeasible.
       inits:
         type: array
-        items: {enum: [prolate, oblate]}
+        items: {enum: [prolate, oblate, asymmetric]}
         minItems: 1
         uniqueItems: true
         default: [prolate, oblate]
-        description: Initial shapes; each branch is followed up and down in r.
+        description: >-
+          Initial shapes; each branch is followed up and down in r. asymmetric - also the
+          mirror-asymmetric branches switched onto at the antisymmetric branch points of
+          the ring jobs of the sweep and of Fig. 3 (the third init of ring_phase.nc,
+          Fig. 3c's companion of stable states).
       N:
         type: [integer, "null"]
         minimum: 16

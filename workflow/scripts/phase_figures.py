@@ -1,12 +1,16 @@
-"""Phase-diagram figures from the grid datasets: Fig. 2b (rod) and Fig. 3c (ring).
+"""Phase-diagram figures from the grid datasets: Fig. 2b (rod), Fig. 3c (ring) and its
+companion of the linearly stable states.
 
 Fig. 2b, in the (ell, v) plane: the morphology of the lowest-energy converged state at each
 point, the capped cylinder v = 3/ell - 4/ell^3 (dashed), typical shapes drawn at chosen
 points, and failed or unconverged points marked.
 
 Fig. 3c, in the (r, v) plane: the shape (prolate/oblate) of the lowest-energy converged
-state, the geometric limits r_min(v), r_max(v) (dashed), typical shapes and failed
-points.
+mirror-symmetric state (as the paper drew it: the asymmetric states left out), the
+geometric limits r_min(v), r_max(v) (dashed), typical shapes and failed points.  Its
+companion (``ring_stable``) fills each cell with the lowest-energy linearly stable state
+among the prolate, oblate and asymmetric ones (``state_stable_min`` of the grid dataset,
+:func:`vesicle.sweep.derive`), in the ring model of the dataset, over the same boundaries.
 
 Both are drawn over the region fill with the boundaries located on the branches at each v
 (``results/<family>_boundaries.nc`` of :mod:`vesicle.boundary_curves`: the special points
@@ -19,8 +23,8 @@ no traced curve (no curves file: its boundaries have one v; a tracing that faile
 smooth curve (monotone cubic in v) through its located points stands in, the markers
 filled.  A v whose branch computation failed is left out (and logged).
 
-Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring} in.nc out.png
-out.pdf [boundaries.nc [curves.nc]]``.
+Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring,ring_stable}
+in.nc out.png out.pdf [boundaries.nc [curves.nc]]``.
 """
 
 import logging
@@ -61,7 +65,8 @@ _ROD_COLOURS = {
     "symmetric_protrusions": "#fdbf6f",
     "asymmetric_protrusion": "#b2df8a",
 }
-_RING_COLOURS = {"prolate": "#a6cee3", "oblate": "#fdbf6f"}
+_RING_COLOURS = {"prolate": "#a6cee3", "oblate": "#fdbf6f", "asymmetric": "#b2df8a"}
+_RING_STABLE = ("prolate", "oblate", "asymmetric")
 
 
 def _region_map(ax, x, y, codes, names, colours):
@@ -377,14 +382,50 @@ def ring_figure(
     (h,) = ax.plot(lims[:, 0], vv, "k--", lw=1.0, label=r"geometric limits $r_{min}, r_{max}$")
     ax.plot(lims[:, 1], vv, "k--", lw=1.0)
     handles.append(h)
-    handles += _mark_points(ax, ds, "r")
+    symmetric = [i for i in ds["init"].values if i != "asymmetric"]
+    handles += _mark_points(ax, ds.sel(init=symmetric), "r")
     _draw_shapes(ax, ds, "r", opts["typical_shapes"], "r", opts["shape_size"], False)
     ax.set_xlabel(r"ring radius $r$ [$R_0$]")
     ax.set_ylabel(r"reduced volume $v$")
-    ax.set_title("Fig. 3c: prolate and oblate regions in the $(v, r)$ plane")
+    ax.set_title(
+        "Fig. 3c: prolate and oblate regions in the $(v, r)$ plane "
+        "(mirror-symmetric shapes only)"
+    )
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     _footer(ax, ds)
     return fig
+
+
+def ring_stable_figure(
+    ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
+):
+    """Fig. 3c's companion: the lowest-energy linearly stable state at each (v, r) among
+    the prolate, oblate and asymmetric states, the located and traced boundaries."""
+    if "state_stable_min" not in ds:
+        raise ValueError("the ring grid dataset has no state_stable_min (vesicle.sweep.derive)")
+    fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
+    r, v = ds["r"].values, ds["v"].values
+    codes = ds["state_stable_min"].transpose("v", "r").values
+    handles = _region_map(ax, r, v, codes, list(_RING_STABLE), _RING_COLOURS)
+    handles.append(Patch(facecolor="#ffffff", edgecolor="0.6", label="no stable state"))
+    _limits(ax, ds, "r")
+    handles += located_curves(ax, bds, cds)
+    vv = np.linspace(max(1e-3, ax.get_ylim()[0]), min(1.0, ax.get_ylim()[1]), 300)
+    lims = np.array([limits.ring_limits(x) for x in vv])
+    (h,) = ax.plot(lims[:, 0], vv, "k--", lw=1.0, label=r"geometric limits $r_{min}, r_{max}$")
+    ax.plot(lims[:, 1], vv, "k--", lw=1.0)
+    handles.append(h)
+    handles += _mark_points(ax, ds, "r")
+    ax.set_xlabel(r"ring radius $r$ [$R_0$]")
+    ax.set_ylabel(r"reduced volume $v$")
+    model = ds.attrs.get("ring_model", "pinned")
+    ax.set_title(f"Fig. 3c (companion): linearly stable states, model {model}")
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _footer(ax, ds)
+    return fig
+
+
+FIGURES = {"rod": rod_figure, "ring": ring_figure, "ring_stable": ring_stable_figure}
 
 
 def _one(paths) -> str | None:
@@ -413,8 +454,11 @@ def draw(
 ) -> None:
     ds = _load(path_in)
     bds, cds = _load(boundaries), _load(curves)
-    fig = (rod_figure if family == "rod" else ring_figure)(ds, opts, bds, cds)
-    meta = {"Title": f"vesicle {family} phase diagram", "Subject": ds.attrs.get("git_commit", "")}
+    fig = FIGURES[family](ds, opts, bds, cds)
+    meta = {
+        "Title": f"vesicle {family.replace('_', ' ')} phase diagram",
+        "Subject": ds.attrs.get("git_commit", ""),
+    }
     fig.savefig(png, dpi=opts["dpi"], metadata={k: v for k, v in meta.items() if k == "Title"})
     fig.savefig(pdf, metadata=meta)
     plt.close(fig)

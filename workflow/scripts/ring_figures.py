@@ -2,8 +2,13 @@
 read from the ring's branch file of that v (:mod:`vesicle.ring_branches`).
 
 The figure data ``results/ring/fig3ab.nc`` holds, with dims ``(init, r, s)``, the state of
-each branch's first pass at the figure's radii (:func:`vesicle.ring_branches.grid`) and
-the located r_c and geometric limits.  The figures are drawn from it and from the whole
+each branch's first pass at the figure's radii (:func:`vesicle.ring_branches.grid`; the
+init ``asymmetric``: the lowest asymmetric state solved there, if the branch file has
+the asymmetric branches), the located r_c and geometric limits, and the whole asymmetric
+branches (dim ``asymmetric_point``: ``asymmetric_r``, ``asymmetric_energy``,
+``asymmetric_stable``, ``asymmetric_index``; dim ``asymmetric_branch``: the branch point
+``asymmetric_branch_point_r`` and ``asymmetric_branch_point_energy`` and the symmetric
+branch ``asymmetric_parent`` each leaves).  The figures are drawn from it and from the whole
 branches of the branch file:
 
 * Fig. 3a: the bending energy E(r) on the prolate (circles) and oblate (triangles)
@@ -11,7 +16,11 @@ branches of the branch file:
   mirror-antisymmetric mode), the whole branches as lines through their folds (solid
   stable; dashed unstable to an antisymmetric mode; dash-dotted unstable to a symmetric
   mode, past a fold), every located special point (folds X, branch points stars, force
-  zeros diamonds, r_c a circle) and the geometric limits.
+  zeros diamonds, r_c a circle) and the geometric limits; where the branch file holds
+  them (ring.inits names ``asymmetric``), the mirror-asymmetric branches switched onto
+  at the antisymmetric branch points (green; solid stable, dashed unstable by the second
+  variation of the whole space, :func:`vesicle.viewer.stability_segments`), each branch
+  point where one leaves a symmetric branch marked (a green-edged star).
 * Fig. 3b: the ring force f(r) (the Lagrange multiplier, solid), 2 dE/dr along the
   branch (dashed) and twice Eq. (ring2) as printed (dotted; the printed formula counts one
   side of the ring, so it estimates f/2).
@@ -38,10 +47,11 @@ import numpy as np
 import xarray as xr
 from matplotlib.gridspec import GridSpec
 
-from vesicle import ring, ring_branches, special_points
+from vesicle import ring, ring_asymmetric, ring_branches, special_points
 from vesicle.branch_file import select
 from vesicle.io import logged, provenance, status_code, write_netcdf
 from vesicle.variables import attrs
+from vesicle.viewer import stability_segments
 
 log = logging.getLogger("ring_figures")
 
@@ -50,6 +60,7 @@ _STYLE = {
     "prolate": {"color": "#1f78b4", "marker": "o"},
     "oblate": {"color": "#e66101", "marker": "^"},
 }
+_ASYMMETRIC_COLOUR = "#33a02c"
 
 #: the workflow's config schema, the one place of the defaults (the command line uses its
 #: drawing settings; under Snakemake the job parameters come complete from the config)
@@ -76,13 +87,16 @@ def default_drawing() -> dict:
 
 
 def compute(branches: xr.Dataset, radii) -> xr.Dataset:
-    """The figure data: both branches' first passes at ``radii``, dims (init, r, s), with
-    the located r_c and the geometric limits."""
-    pieces = ring_branches.grid(branches, radii)
-    ds = xr.concat([pieces[i] for i in ring.BRANCHES], dim="init", combine_attrs="drop_conflicts")
-    ds = ds.assign_coords(
-        init=("init", list(ring.BRANCHES), attrs("init"))
-    )
+    """The figure data: both branches' first passes at ``radii``, dims (init, r, s) (and
+    the init ``asymmetric`` and the whole asymmetric branches, if the branch file has
+    them), with the located r_c and the geometric limits."""
+    has_asym = _has_asymmetric(branches)
+    inits = list(ring_branches.GRID_INITS if has_asym else ring.BRANCHES)
+    pieces = ring_branches.grid(branches, radii, inits)
+    ds = xr.concat([pieces[i] for i in inits], dim="init", combine_attrs="drop_conflicts")
+    ds = ds.assign_coords(init=("init", inits, attrs("init")))
+    if has_asym:
+        ds = ds.merge(asymmetric_view(branches))
     pts = special_points.ring_points(branches)
     ds["r_cross"] = xr.DataArray(
         np.nan if pts["r_c"] is None else pts["r_c"],
@@ -105,6 +119,101 @@ def compute(branches: xr.Dataset, radii) -> xr.Dataset:
         boundaries=pts,
     )
     return ds
+
+
+def _has_asymmetric(branches: xr.Dataset) -> bool:
+    return "asymmetric_branches" in branches.attrs
+
+
+def asymmetric_view(branches: xr.Dataset) -> xr.Dataset:
+    """The whole asymmetric branches of a branch file: their states in the order of the
+    arclength, one branch after the other (dim ``asymmetric_point``), and per branch the
+    branch point where it leaves its symmetric branch (dim ``asymmetric_branch``)."""
+    idx = select(branches, ring_asymmetric.SOURCE, ("branch_point", "step", "target"))
+    k = branches["asymmetric_branch"].values[idx].astype(int)
+    s = branches["arclength"].values[idx]
+    idx = idx[np.lexsort((s, k))]
+    bp = select(branches, ring_asymmetric.SOURCE, "branch_point")
+    parents = branches["parent_branch"].values[bp].astype(int)
+    return xr.Dataset(
+        {
+            "asymmetric_r": ("asymmetric_point", branches["r"].values[idx], attrs("r")),
+            "asymmetric_energy": (
+                "asymmetric_point",
+                branches["energy"].values[idx],
+                attrs("energy"),
+            ),
+            "asymmetric_stable": (
+                "asymmetric_point",
+                branches["stable"].values[idx].astype(np.int8),
+                attrs("stable"),
+            ),
+            "asymmetric_index": (
+                "asymmetric_point",
+                branches["asymmetric_branch"].values[idx].astype(np.int16),
+                attrs("asymmetric_branch"),
+            ),
+            "asymmetric_branch_point_r": (
+                "asymmetric_branch",
+                branches["r"].values[bp],
+                attrs("branch_point_r"),
+            ),
+            "asymmetric_branch_point_energy": (
+                "asymmetric_branch",
+                branches["energy"].values[bp],
+                attrs("energy"),
+            ),
+            "asymmetric_parent": (
+                "asymmetric_branch",
+                np.array([ring.BRANCHES[p] if 0 <= p < 2 else "" for p in parents], dtype=object),
+                {"units": "1", "long_name": "symmetric branch the asymmetric branch leaves"},
+            ),
+        },
+        coords={
+            "asymmetric_branch": (
+                "asymmetric_branch",
+                branches["asymmetric_branch"].values[bp].astype(np.int16),
+            )
+        },
+    )
+
+
+def draw_asymmetric(ax, ds: xr.Dataset) -> int:
+    """E(r) of each asymmetric branch of the figure data (solid stable, dashed unstable),
+    and the branch points where they leave the symmetric branches.  Returns the number of
+    branches drawn."""
+    if "asymmetric_r" not in ds:
+        return 0
+    index = ds["asymmetric_index"].values
+    branches = sorted(set(index.tolist()))
+    for k in branches:
+        sel = index == k
+        stability_segments(
+            ax,
+            ds["asymmetric_r"].values[sel],
+            ds["asymmetric_energy"].values[sel],
+            ds["asymmetric_stable"].values[sel],
+            _ASYMMETRIC_COLOUR,
+            lw=1.1,
+        )
+    if branches:
+        ax.plot([], [], color=_ASYMMETRIC_COLOUR, lw=1.1, label="asymmetric branch, stable")
+        ax.plot([], [], color=_ASYMMETRIC_COLOUR, lw=1.1, ls="--", label="asymmetric, unstable")
+    r_bp, e_bp = ds["asymmetric_branch_point_r"].values, ds["asymmetric_branch_point_energy"]
+    if r_bp.size:
+        ax.plot(
+            r_bp,
+            e_bp.values,
+            ls="",
+            marker="*",
+            ms=10,
+            mfc="none",
+            mec=_ASYMMETRIC_COLOUR,
+            mew=1.0,
+            zorder=8,
+            label="branch point: an asymmetric branch leaves",
+        )
+    return len(branches)
 
 
 def full_view(branches: xr.Dataset) -> xr.Dataset:
@@ -338,6 +447,7 @@ def energy_figure(ds: xr.Dataset, opts: dict, full: xr.Dataset):
             label=f"{init}, unstable (antisymmetric mode)",
             **style,
         )
+    draw_asymmetric(ax, ds)
     for kind in ("stable", "antisymmetric", "symmetric"):
         if kind in kinds_seen:
             label, dashes = _KIND_STYLE[kind]
