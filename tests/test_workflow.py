@@ -199,6 +199,10 @@ def test_dry_run(tmp_path, path):
         assert ("curves", curves) in jobs
         fig = next(b for out, b in blocks.items() if f"{figure}.png" in out)
         assert curves in re.search(r"^\s+input: (.*)$", fig, re.M).group(1)
+    # Fig. 3c's companion of the linearly stable states is part of the default target
+    for ext in ("png", "pdf"):
+        out = f"results/figures/fig3c_ring_phase_stable.{ext}"
+        assert any(rule == "phase_figure_ring_stable" and out in o for rule, o in jobs), out
     assert not (tmp_path / "results").exists()
 
 
@@ -329,6 +333,34 @@ def test_the_ring_model_changes_the_params_of_the_ring_jobs_only(tmp_path):
     same = _snakemake(tmp_path, "-n", *targets, "--configfile", str(pinned))
     assert same.returncode == 0 and "Nothing to be done" in same.stdout + same.stderr
     dry = _snakemake(tmp_path, "-n", *targets, "--configfile", str(area))
+    assert dry.returncode == 0, dry.stdout + dry.stderr
+    jobs = _jobs(dry.stdout + dry.stderr)
+    assert sorted(out for rule, out in jobs if rule == "branches") == sorted(files("ring"))
+    assert "Params have changed" in dry.stdout + dry.stderr
+
+
+def test_the_asymmetric_init_changes_the_params_of_the_ring_sweep_jobs(tmp_path):
+    """ring.inits naming ``asymmetric`` (as the test config does) makes the ring branch
+    jobs of the sweep follow the asymmetric branches (a param): after the jobs are marked
+    done without it, a dry run with it plans the ring branch files again, for changed
+    params, and no rod job."""
+    config = yaml.safe_load(TEST_CONFIG.read_text())
+    assert "asymmetric" in config["ring"]["inits"]
+    without = _write_config(tmp_path / "without.yaml", ring__inits=["prolate", "oblate"])
+
+    def files(family):
+        n = config[family].get("N") or config["N"]
+        return [f"results/branches/{family}/N{n}/v~{float(v):.10g}.nc" for v in config[family]["v"]]
+
+    targets = [*files("ring"), *files("rod")]
+    for path in targets:
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / path).write_text("")
+    done = _snakemake(
+        tmp_path, "-j", "1", "--touch", "--force", *targets, "--configfile", str(without)
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    dry = _snakemake(tmp_path, "-n", *targets, "--configfile", str(TEST_CONFIG))
     assert dry.returncode == 0, dry.stdout + dry.stderr
     jobs = _jobs(dry.stdout + dry.stderr)
     assert sorted(out for rule, out in jobs if rule == "branches") == sorted(files("ring"))

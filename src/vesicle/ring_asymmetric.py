@@ -625,7 +625,8 @@ def asymmetric_rows(
     radii of the grids read from it)."""
     t_start = time.perf_counter()
     if targets is None:
-        targets = np.atleast_1d(branches.attrs.get("targets", [])).astype(float)
+        targets = branches.attrs.get("targets", "[]")
+        targets = json.loads(targets) if isinstance(targets, str) else np.atleast_1d(targets)
     targets = sorted({round(float(t), 10) for t in targets})
     init = check_choice("init", init, ring.BRANCHES)
     max_points = MAX_POINTS if max_points is None else int(max_points)

@@ -448,6 +448,8 @@ def grid(
 def _lost_reason(ds: xr.Dataset, init: str, r: float) -> str:
     if f"{init}_message" in ds.attrs:
         return str(ds.attrs[f"{init}_message"])
+    if f"{init}_free_equator_radius" not in ds.attrs:
+        return f"the branch file does not follow the {init}"
     r0 = float(ds.attrs[f"{init}_free_equator_radius"])
     side = "upper" if r > r0 else "lower"
     fold = [
