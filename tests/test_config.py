@@ -119,7 +119,11 @@ def test_the_schema_defaults_pass():
             "rod.inits[1]",
             ["prolate", "symmetric, asymmetric"],
         ),
-        ({"ring__inits": ["asymmetric"]}, "ring.inits[0]", ["asymmetric", "prolate, oblate"]),
+        (
+            {"ring__inits": ["symmetric"]},
+            "ring.inits[0]",
+            ["symmetric", "prolate, oblate, asymmetric"],
+        ),
         ({"ring__inits": ["oblate", "oblate"]}, "ring.inits[1]", ["duplicate"]),
         (
             {"typical_shapes__ring": [{"v": 0.7, "r": 0.4, "init": "symmetric"}]},
@@ -231,7 +235,7 @@ def test_constants_are_the_solvers():
 
     assert {name: sweep.FAMILIES[name].inits for name in FAMILY_INITS} == FAMILY_INITS
     assert tuple(rod.BRANCH_INITS) == FAMILY_INITS["rod"]
-    assert tuple(ring.BRANCHES) == FAMILY_INITS["ring"]
+    assert (*ring.BRANCHES, "asymmetric") == FAMILY_INITS["ring"]
     assert shapes.N_MIN == N_MIN
     assert traced_boundaries.V_START == CURVES_V_START
     Problem(mode="area_volume", v=0.7, rod=ROD_LENGTH_MAX)
