@@ -388,8 +388,7 @@ def ring_figure(
     ax.set_xlabel(r"ring radius $r$ [$R_0$]")
     ax.set_ylabel(r"reduced volume $v$")
     ax.set_title(
-        "Fig. 3c: prolate and oblate regions in the $(v, r)$ plane "
-        "(mirror-symmetric shapes only)"
+        "Fig. 3c: prolate and oblate regions in the $(v, r)$ plane (mirror-symmetric shapes only)"
     )
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     _footer(ax, ds)
@@ -419,9 +418,23 @@ def ring_stable_figure(
     ax.set_xlabel(r"ring radius $r$ [$R_0$]")
     ax.set_ylabel(r"reduced volume $v$")
     model = ds.attrs.get("ring_model", "pinned")
-    ax.set_title(f"Fig. 3c (companion): linearly stable states, model {model}")
+    inits = [str(i) for i in ds["init"].values]
+    ax.set_title(
+        f"Fig. 3c (companion): linearly stable states among {', '.join(inits)}, model {model}",
+        fontsize=10,
+    )
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     _footer(ax, ds)
+    if "asymmetric" in inits:
+        # where no asymmetric branch reached the grid, a cell shows the symmetric states
+        found = (ds["status"].sel(init="asymmetric") == status_code("converged")).any("r")
+        missing = [f"{x:g}" for x, ok in zip(v, found.values) if not ok]
+        text = (
+            "an asymmetric state on the grid at every v"
+            if not missing
+            else f"no asymmetric state on the grid at v = {', '.join(missing)}"
+        )
+        ax.text(0.0, -0.3, text, transform=ax.transAxes, fontsize=6.5, color="0.3", va="top")
     return fig
 
 
