@@ -266,3 +266,26 @@ def test_the_symmetric_state_next_to_a_fold():
             near = steps[seg == k][np.argmin(np.abs(ds["r"].values[steps[seg == k]] - r_f))]
             d = [float(np.max(np.abs(x.contour.rho - ds["rho"].values[near]))) for x in states]
             assert d[k] < d[1 - k]
+
+
+@pytest.mark.slow
+def test_an_asymmetric_branch_joins_two_branch_points():
+    """At v = 0.8 (pinned, N = 24; 60 s) the asymmetric branch leaving the prolate ends
+    where it comes back to the symmetric states, at the oblate's branch point, and the
+    one leaving the oblate at the prolate's: one branch joins the two (it would otherwise
+    go round its closed loop, the two mirror halves, to the step budget)."""
+    from vesicle import ring_branches, special_points
+
+    ds = ring_branches.compute(0.8, n=24, asymmetric=True)
+    pts = special_points.ring_points(ds)
+    bp = {
+        init: [c["r"] for c in pts["stability_changes"][init] if c["sector"] == "antisymmetric"]
+        for init in ring.BRANCHES
+    }
+    assert len(bp["prolate"]) == len(bp["oblate"]) == 1
+    for init, other in (("prolate", "oblate"), ("oblate", "prolate")):
+        (branch,) = pts["asymmetric"][init]
+        assert branch["end_status"] == "stopped"
+        end = branch["special_points"][-1]
+        assert (end["kind"], end["name"]) == ("zero", "symmetric")
+        assert end["r"] == pytest.approx(bp[other][0], abs=1e-3)

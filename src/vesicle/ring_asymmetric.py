@@ -11,11 +11,13 @@ null vector (:func:`vesicle.continuation.switch_branch`, the engine the rod's on
 branch uses) and follows the new branch in r through its folds, with the stability of
 every mode at every point (the second variation of the whole space,
 :func:`vesicle.second_variation.second_variation`: the state has no mirror symmetry) and
-the zeros of the largest growth rate and of the ring
-force located.  One half of the pitchfork is followed; the other is its mirror image.  A
-branch ends where it comes back to the mirror-symmetric states (its asymmetry falls to
-:data:`BACK` of its first point's, the test ``symmetric``): at another branch point, so
-that it joins the two, or at its own, the two halves of a closed loop.
+the zeros of the largest growth rate and of the ring force located.  One half of the
+pitchfork is followed; the other is its mirror image.  A branch ends where it comes back
+to the mirror-symmetric states: at a zero of the test ``symmetric``, the centroid height
+above the ring's plane (odd under the mirror), with an asymmetry below :data:`BACK` of its
+first point's (a zero at an asymmetric state, its centroid in the ring's plane, is
+passed): at another branch point, so that it joins the two, or at its own, the two halves
+of a closed loop.
 
 Measures of an asymmetric state (:func:`measures`), all with the fourth-order rules of
 :class:`vesicle.geometry.Geometry`:
@@ -50,7 +52,7 @@ import numpy as np
 import xarray as xr
 
 from . import branch_file, ring, ring_models
-from .continuation import CALLBACK_ERRORS, null_vector, switch_branch
+from .continuation import CALLBACK_ERRORS, Branch, continue_branch, null_vector, switch_branch
 from .dynamics import Problem
 from .errors import ParameterError, check_choice, check_range
 from .gauge import DEFAULT as DEFAULT_GAUGE
@@ -102,9 +104,13 @@ SWITCH_AMPLITUDE = 0.02
 #: continuation points of one asymmetric branch, at most
 MAX_POINTS = 400
 
-#: an asymmetric branch ends where its asymmetry falls to this fraction of its first
-#: point's: it has come back to the mirror-symmetric states
+#: a branch has come back to the mirror-symmetric states where its centroid crosses the
+#: ring's plane with an asymmetry below this fraction of its first point's
 BACK = 0.5
+
+#: zeros of the centroid height at asymmetric states passed, at most, on one branch
+PASSES = 4
+
 
 #: a zero of the growth rate this close in r to a fold of its branch is at the fold
 AT_FOLD = 1e-5
@@ -434,21 +440,68 @@ def _branch_points(ds: xr.Dataset, source: str) -> list[tuple[float, int, int]]:
     return out
 
 
-def _back_to_symmetry(full):
-    """A test function whose zero ends an asymmetric branch where it comes back to the
-    mirror-symmetric states (at another branch point, or at its own, the two halves of a
-    closed loop): the asymmetry (:func:`vesicle.rod.asymmetry`) less :data:`BACK` times
-    that of the branch's first point."""
-    first: list[float] = []
+def _centroid_test(full, offset: float = 0.0):
+    """The test ``symmetric``: the centroid height above the ring's plane
+    (:func:`measures`) less ``offset``.  It is odd under the mirror, so it changes sign
+    where a branch passes a symmetric state (the asymmetry, even, would only touch zero
+    there, between two continuation points); it may also where an asymmetric state has
+    its centroid in the ring's plane, which :func:`_follow` passes."""
 
     def fn(p) -> float:
         rho, z, _ = full.unpack(p.x)
-        a = mirror_asymmetry(Geometry(rho, z))
-        if not first:
-            first.append(a)
-        return a - BACK * first[0]
+        return measures(Geometry(rho, z))["centroid_height"] - offset
 
     return fn
+
+
+def _asymmetry_of(full, x: np.ndarray) -> float:
+    rho, z, _ = full.unpack(x)
+    return mirror_asymmetry(Geometry(rho, z))
+
+
+def _joined(parts: list) -> Branch:
+    """Runs of one branch, each restarted where the previous stopped, as one branch (the
+    arclength continued; the stops between them left out)."""
+    if len(parts) == 1:
+        return parts[0]
+    offsets, total = [], 0.0
+    for k, b in enumerate(parts):
+        offsets.append(total)
+        if k + 1 < len(parts):
+            total += float(b.special[-1].point.s)
+    keys = sorted({key for b in parts for key in b.reduced})
+    tests = sorted({key for b in parts for key in b.tests})
+
+    def cat(get):
+        return np.concatenate([np.asarray(get(b)) for b in parts])
+
+    special = []
+    for k, (b, off) in enumerate(zip(parts, offsets)):
+        mine = b.special[:-1] if k + 1 < len(parts) else b.special
+        special += [replace(q, point=replace(q.point, s=q.point.s + off)) for q in mine]
+    last = parts[-1]
+    return Branch(
+        lam=cat(lambda b: b.lam),
+        s=np.concatenate([b.s + off for b, off in zip(parts, offsets)]),
+        tangent_lam=cat(lambda b: b.tangent_lam),
+        newton=cat(lambda b: b.newton),
+        orientation=cat(lambda b: b.orientation),
+        x=np.concatenate([b.x for b in parts]),
+        reduced={
+            key: cat(lambda b, key=key: b.reduced.get(key, np.full(b.lam.size, np.nan)))
+            for key in keys
+        },
+        tests={
+            key: cat(lambda b, key=key: b.tests.get(key, np.full(b.lam.size, np.nan)))
+            for key in tests
+        },
+        special=special,
+        status=last.status,
+        message=last.message,
+        rejected=sum(b.rejected for b in parts),
+        last=last.last,
+        tangent=np.concatenate([b.tangent for b in parts]) if last.tangent is not None else None,
+    )
 
 
 def _follow(sym, full, res: Result, r_bp: float, lo: float, hi: float, max_points: int):
@@ -472,22 +525,55 @@ def _follow(sym, full, res: Result, r_bp: float, lo: float, hi: float, max_point
         target_newton=ASYMMETRIC_NEWTON,
         max_newton=2 * ASYMMETRIC_NEWTON,
     )
-    tests = {
-        "growth": full.rate_test("growth_rate"),
-        "force": full.tests()["force"],
-        "symmetric": _back_to_symmetry(full),
-    }
+    settings = replace(settings, stop_at=("symmetric",))
+
+    def tests(offset=0.0):
+        return {
+            "growth": full.rate_test("growth_rate"),
+            "force": full.tests()["force"],
+            "symmetric": _centroid_test(full, offset),
+        }
+
     branch = switch_branch(
         full.system,
         p,
-        replace(settings, stop_at=("symmetric",)),
+        settings,
         amplitude=SWITCH_AMPLITUDE,
         phi=phi,
-        tests=tests,
+        tests=tests(),
         check=full.check,
         reduce=full.reduce,
     )
-    return branch, ""
+    if branch.lam.size == 0:
+        return branch, ""
+    # the centroid crosses the ring's plane: back at the symmetric states if the
+    # asymmetry there is below BACK times the first point's; else go on past it
+    first = _asymmetry_of(full, branch.x[0])
+    parts = [branch]
+    for _ in range(PASSES):
+        b = parts[-1]
+        stop = b.special[-1] if b.status == "stopped" and b.special else None
+        if stop is None or stop.name != "symmetric":
+            break
+        q = stop.point
+        left = max_points - sum(part.lam.size for part in parts)
+        if _asymmetry_of(full, q.x) < BACK * first or left <= 0:
+            break
+        offset = _centroid_test(full)(q)
+        more = continue_branch(
+            full.system,
+            q.x,
+            q.lam,
+            replace(settings, max_steps=left),
+            tangent=q.tangent,
+            tests=tests(offset),
+            check=full.check,
+            reduce=full.reduce,
+        )
+        if more.lam.size == 0:
+            break
+        parts.append(more)
+    return _joined(parts), ""
 
 
 #: the source of the asymmetric branches' states in a ring branch file
@@ -753,7 +839,8 @@ def asymmetric_points(ds: xr.Dataset, init: str | None = None) -> list[dict]:
             continue
         k = int(desc["index"])
         mine = branch_file.select(ds, SOURCE)
-        mine = mine[ds["asymmetric_branch"].values[mine] == k]
+        if mine.size:  # (a branch that failed to start has no states)
+            mine = mine[ds["asymmetric_branch"].values[mine] == k]
         kinds = ds["kind"].values[mine].astype(str)
         steps = mine[kinds == "step"]
         r = ds["r"].values[steps]
