@@ -242,15 +242,32 @@ def test_datasets_and_reports_carry_the_model(capsys):
     assert json.loads(capsys.readouterr().out)["ring_model"] == "sliding"
 
 
-def _antisymmetric_changes(model, n, gauge):
+def _antisymmetric_changes(model, n, gauge, inits=ring.BRANCHES):
     from vesicle import branch_file
 
-    ds = ring_branches.compute(V, n=n, model=model, gauge=gauge)
+    ds = ring_branches.compute(V, n=n, model=model, gauge=gauge, inits=inits)
     out = {}
-    for init in ring.BRANCHES:
+    for init in inits:
         idx = branch_file.select(ds, init, "zero", "growth_antisymmetric")
         out[init] = [float(ds["r"].values[i]) for i in idx if ds["segment"].values[i] == 0]
     return out
+
+
+def test_both_gauges_locate_the_same_stability_changes():
+    """The fast variant of the test below (N = 24, 48): the pinned prolate's change on
+    the two gauges differs by less than its change from N = 24 to 48 (first order); the
+    sliding ring's oblate changes stability, on both gauges, at the force-free oblate's
+    equator radius (to 1e-4 at N = 48), where the ring's force and with it the stiffness
+    of its position vanish."""
+    coarse = _antisymmetric_changes("pinned", 24, EQUAL, ("prolate",))["prolate"]
+    equal = _antisymmetric_changes("pinned", 48, EQUAL, ("prolate",))["prolate"]
+    adaptive = _antisymmetric_changes("pinned", 48, DEFAULT, ("prolate",))["prolate"]
+    assert len(coarse) == len(equal) == len(adaptive) == 1
+    assert abs(equal[0] - adaptive[0]) < abs(equal[0] - coarse[0])
+    r_free = ring.free_shape(V, "oblate", 48).geometry.equator_radius
+    for gauge in (EQUAL, DEFAULT):
+        (r,) = _antisymmetric_changes("sliding", 48, gauge, ("oblate",))["oblate"]
+        assert r == pytest.approx(r_free, abs=1e-4)
 
 
 @pytest.mark.slow
