@@ -11,9 +11,13 @@
 #   rod:              {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
 #                      ell: {start: 2.0, stop: 7.0, step: 0.1}, inits: [symmetric, asymmetric]}
 #   ring:             {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
-#                      r: {start: 0.02, stop: 1.4, step: 0.02}, inits: [prolate, oblate]}
+#                      r: {start: 0.02, stop: 1.4, step: 0.02}, inits: [prolate, oblate, asymmetric]}
 #   boundaries.rod:   {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025}}
 #   boundaries.ring:  {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025}}
+#   curves.rod:       {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
+#                      v_start: 0.7, max_wall: 120.0}
+#   curves.ring:      {N: 120, tol: 1.0e-8, v: {start: 0.5, stop: 0.95, step: 0.025},
+#                      v_start: 0.7, max_wall: 120.0}
 #   rod_figures.fig1: {N: 120, tol: 1.0e-8, ell: {start: 2.0, stop: 5.0, step: 0.1}}
 #   rod_figures.fig2: {N: 120, tol: 1.0e-8, v: 0.7, ell: {start: 3.6, stop: 7.0, step: 0.1}}
 #   ring_figures:     {N: 120, tol: 1.0e-8, v: 0.7, r: {start: 0.02, stop: 1.3, step: 0.02},
@@ -32,12 +36,19 @@ ring:
   v: [0.5, 0.525, 0.55, 0.575, 0.6, 0.625, 0.65, 0.675, 0.7, 0.725, 0.75, 0.775, 0.8, 0.825,
       0.85, 0.875, 0.9, 0.925, 0.95]
   r: {start: 0.02, stop: 1.4, step: 0.02}
-  inits: [prolate, oblate]
+  inits: [prolate, oblate, asymmetric]
 
 # phase boundaries located by continuation at each of the sweep's v, at the sweep's N = 120
 boundaries:
   rod: {v: null, N: null, tol: null, max_wall: 600.0}
   ring: {v: null, N: null, tol: null, max_wall: 600.0}
+
+# the same boundaries traced in v by two-parameter continuation over [0.5, 0.95], from
+# v_start (null: 0.7), drawn as curves on Figs. 2b and 3c (the located points as markers);
+# max_wall: seconds per curve
+curves:
+  rod: {v_start: null, max_wall: 120.0}
+  ring: {v_start: null, max_wall: 120.0}
 
 
 dask:

@@ -25,7 +25,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "r": ("length", "ring radius (radius of the parallel held by the ring)"),
     "s": ("dimensionless", "node index j along the meridian, 0 at the bottom pole"),
     "init": ("dimensionless", "branch (or initial shape) the state is taken from"),
-    "point": ("dimensionless", "index of a state of the branch file"),
+    "point": ("dimensionless", "index of a state of the branch file, or along a boundary curve"),
     "c0": ("curvature", "spontaneous curvature C0 R0"),
     # shape
     "rho": ("length", "distance from the symmetry axis"),
@@ -149,11 +149,50 @@ VARIABLES: dict[str, tuple[str, str]] = {
     ),
     "details": ("dimensionless", "the special points located at v (JSON)"),
     "r_cross": ("length", "ring radius where the prolate and oblate energies cross (r_c)"),
+    "state_stable_min": (
+        "dimensionless",
+        "lowest-energy linearly stable state among prolate, oblate and asymmetric (-1: none)",
+    ),
+    "energy_asymmetric": ("energy", "lowest converged energy of the mirror-asymmetric states"),
     "r_min_geom": ("length", "geometric lower limit of the ring radius r at v"),
     "r_max_geom": ("length", "geometric upper limit of the ring radius r at v"),
     # impurity runs
     "phi": ("concentration", "impurity field phi = Phi R0^2 (Eq. 23)"),
     "arclength_fraction": ("dimensionless", "arclength of the node from the bottom pole, s/L"),
+    # boundary curves (vesicle.traced_boundaries)
+    "on_grid": (
+        "dimensionless",
+        "1: solved at exactly a grid volume (a target of the continuation), else 0",
+    ),
+    "piece": ("dimensionless", "index of the piece of the boundary's curve (-1: no point)"),
+    "pitchfork_coefficient": (
+        "length",
+        "c of ell - ell_bp = c a^2 on the one-tube branch (a: amplitude of the "
+        "antisymmetric null vector, largest entry 1); > 0 supercritical",
+    ),
+    "pitchfork_error": ("length", "error of pitchfork_coefficient (differences of twice the step)"),
+    "per_v_location": (
+        "length",
+        "the boundary read from the branch file of this v (vesicle.special_points), at the "
+        "grid points whose branch file was at hand; NaN elsewhere",
+    ),
+    "curve_points": ("dimensionless", "number of points of the boundary's curve"),
+    "curve_method": ("dimensionless", "how the boundary's curve is traced"),
+    "curve_pieces": ("dimensionless", "the pieces of the boundary's curve and what each is"),
+    "curve_fallback": (
+        "dimensionless",
+        "grid volumes where per-v location stands in for the tracing (none: traced throughout)",
+    ),
+    "start_v": ("reduced_volume", "reduced volume the curve is started from"),
+    "start_location": (
+        "length",
+        "the per-v located value at the start volume (the special point of its branch file)",
+    ),
+    "start_traced": ("length", "the traced curve's value at the start volume"),
+    "lower_end_v": ("reduced_volume", "smallest v of the curve"),
+    "upper_end_v": ("reduced_volume", "largest v of the curve"),
+    "lower_end_reason": ("dimensionless", "why the curve ends toward small v"),
+    "upper_end_reason": ("dimensionless", "why the curve ends toward large v"),
 }
 
 

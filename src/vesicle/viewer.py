@@ -1,26 +1,36 @@
 r"""Look at stored results: draw one shape of a file, or say what a file holds.
 
-Three kinds of file are understood (:func:`file_kind`):
+The kinds of file (:func:`file_kind`) whose shapes can be drawn (:data:`KINDS`):
 
 ``relax``
     One shape, as written by ``vesicle relax --out`` (:func:`vesicle.io.result_to_dataset`):
     ``rho``, ``z``, ``H`` along ``s`` and the scalars of the solve.
 ``rod_phase``, ``ring_phase``
     A phase dataset of the workflow (``results/rod_phase.nc``, dims ``v, ell, init, s``;
-    ``results/ring_phase.nc``, dims ``v, r, init, s``) or one of its per-v pieces
-    (``results/sweep/rod/v~0.7.nc``): the contour ``rho``, ``z`` of every point and its
-    ``energy``, ``force`` and ``status``.
+    ``results/ring_phase.nc``, dims ``v, r, init, s``): the contour ``rho``, ``z`` of
+    every point and its ``energy``, ``force`` and ``status``.
 ``impurity``
     An impurity run, as written by ``vesicle impurity --out``
     (:meth:`vesicle.impurities.ImpurityRun.to_dataset`): ``rho``, ``z``, ``phi`` along
     ``time, s``.
+``curves``
+    The boundary curves of a phase diagram traced in v (``results/rod_curves.nc``,
+    ``vesicle curves --out``; :mod:`vesicle.traced_boundaries`): dims ``boundary, point``,
+    no shapes (:func:`describe` only).
+
+and two more that :func:`describe` reports on: ``branches``, a branch file
+(``results/branches/<family>/N<N>/v~<v>.nc``, :mod:`vesicle.branch_file`), and
+``boundaries``, a boundary dataset (``results/<family>_boundaries.nc``,
+:mod:`vesicle.boundary_curves`).
 
 :func:`select_shape` picks one shape (the nearest grid value of ``v`` and ``ell`` or ``r``,
 an init, or the nearest time) and says which point it took; :func:`plot_shape` draws it,
 the meridian coloured by the mean curvature :math:`H = C_1 + C_2` (by :math:`\phi` for an
 impurity run) beside the surface of revolution in 3-D, with the energy, the force and the
 status in the title; :func:`describe` gives a few lines on the dims, the grid ranges, the
-status counts and the provenance of a file.
+status counts and the provenance of a file (of a branch file: per branch its states,
+range and unstable count, and the special points; of a boundary dataset: the status of
+each v and each boundary's located range).
 
 A bad selection raises :class:`vesicle.errors.ParameterError` named ``v``, ``ell``, ``r``,
 ``init``, ``time`` or ``out``, with the valid range read from the file.
@@ -52,7 +62,7 @@ __all__ = [
 ]
 
 #: the kinds of file :func:`file_kind` recognises
-KINDS = ("relax", "rod_phase", "ring_phase", "impurity")
+KINDS = ("relax", "rod_phase", "ring_phase", "impurity", "curves")
 
 #: grid dimension of each phase kind
 _GRID = {"rod_phase": "ell", "ring_phase": "r"}
@@ -131,14 +141,19 @@ def open_result(path: str | Path) -> xr.Dataset:
 
 def file_kind(ds: xr.Dataset) -> str:
     """The kind of a result file: ``relax``, ``rod_phase``, ``ring_phase``, ``impurity``,
-    ``branches`` (a branch file, :mod:`vesicle.branch_file`) or ``boundaries`` (a boundary
-    dataset, :mod:`vesicle.boundary_curves`).
+    ``branches`` (a branch file, :mod:`vesicle.branch_file`), ``boundaries`` (a boundary
+    dataset, :mod:`vesicle.boundary_curves`) or ``curves`` (boundaries traced in v,
+    :mod:`vesicle.traced_boundaries`).
 
     Raises
     ------
     ParameterError
         Named ``FILE`` when the dataset is none of these.
     """
+    # a curves file first: it has a boundary dim and location (as a boundary dataset) and a
+    # point dim with a failed attribute (as a branch file)
+    if {"boundary", "point"} <= set(ds.dims) and "curve_points" in ds and "location" in ds:
+        return "curves"
     if ("source" in ds and "kind" in ds) or ("point" in ds.dims and "failed" in ds.attrs):
         return "branches"
     if "location" in ds and "boundary" in ds.dims:
@@ -158,7 +173,8 @@ def file_kind(ds: xr.Dataset) -> str:
         ds.encoding.get("source", "dataset"),
         "must be a vesicle result: a 'vesicle relax --out' file, a phase dataset "
         "(dims v, ell|r, init, s), an impurity run (dims time, s), a branch file "
-        "(dims point, s) or a boundary dataset (dims v, boundary)",
+        "(dims point, s), a boundary dataset (dims v, boundary) or a curves file "
+        "(dims boundary, point)",
     )
 
 
@@ -378,6 +394,12 @@ def select_shape(
         value is None).
     """
     kind = file_kind(ds)
+    if kind == "curves":
+        raise ParameterError(
+            "FILE",
+            ds.encoding.get("source", "dataset"),
+            "is a boundary-curves file: it holds no shapes ('vesicle info' describes it)",
+        )
     if kind == "relax":
         for name, value in (("v", v), ("ell", ell), ("r", r), ("init", init), ("time", time)):
             _refuse(name, value, kind)
@@ -544,6 +566,34 @@ def _status_counts(codes: np.ndarray) -> str:
     return f"status of the {codes.size} points: " + ", ".join(parts)
 
 
+def _describe_curves(ds: xr.Dataset) -> list[str]:
+    """The range and start of a curves file and one line per boundary: its points, its v
+    range, the grid points where it was checked against the per-v value and the largest
+    difference there, its fallback."""
+    a = ds.attrs
+    lines = [
+        f"v: {_fmt(a.get('v_min'))} to {_fmt(a.get('v_max'))}, started at "
+        f"v = {_fmt(a.get('v_start'))}; N = {a.get('N')}, tol = {a.get('tol')}"
+        + (f"; failed: {a.get('message')}" if int(a.get("failed", 0)) else "")
+    ]
+    for i, b in enumerate(ds["boundary"].values):
+        k = int(ds["curve_points"].values[i])
+        if k == 0:
+            lines.append(f"  {b}: not traced ({str(ds['lower_end_reason'].values[i])[:80]})")
+            continue
+        v = ds["v"].values[i, :k]
+        diff = np.abs(ds["location"].values[i, :k] - ds["per_v_location"].values[i, :k])
+        checked = np.isfinite(diff)
+        worst = f", max |traced - per-v| {np.max(diff[checked]):.2g}" if checked.any() else ""
+        fallback = str(ds["curve_fallback"].values[i])
+        lines.append(
+            f"  {b}: {k} points, v {np.nanmin(v):.6g} to {np.nanmax(v):.6g}; "
+            f"{int(checked.sum())} checked against per-v{worst}"
+            + ("" if fallback == "none" else f"; fallback: {fallback[:60]}")
+        )
+    return lines
+
+
 def describe(ds: xr.Dataset, name: str = "") -> str:
     """A few lines on a result file: its kind and dims, the grid ranges, the status counts,
     the problem or parameters, and the provenance attributes."""
@@ -556,9 +606,12 @@ def describe(ds: xr.Dataset, name: str = "") -> str:
         "impurity": "impurity run ('vesicle impurity --out')",
         "branches": f"{ds.attrs.get('family', '')} branch file",
         "boundaries": f"{ds.attrs.get('family', '')} boundary dataset",
+        "curves": f"{ds.attrs.get('family', '')} boundary curves traced in v ('vesicle curves')",
     }[kind]
     lines = [f"{name + ': ' if name else ''}{label}; dims {dims}"]
-    if kind == "branches":
+    if kind == "curves":
+        lines += _describe_curves(ds)
+    elif kind == "branches":
         lines += _describe_branches(ds)
     elif kind == "boundaries":
         lines += _describe_boundaries(ds)

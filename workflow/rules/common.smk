@@ -24,7 +24,7 @@ if importlib.util.find_spec("vesicle") is None and os.path.isdir(_SRC):
 # inits of the other family; vesicle.config), refused here at parse time, before any job.
 if importlib.util.find_spec("vesicle") is None:
     sys.path.insert(0, _SRC)
-from vesicle.config import ConfigError, validate_config
+from vesicle.config import CURVES_V_START, ConfigError, validate_config
 
 try:
     validate_config(config)
@@ -79,6 +79,24 @@ def boundary_setting(family, key):
     return setting(value, fallback.get(key))
 
 
+def curve_volumes(family):
+    """The grid of the traced boundaries of ``family``: the boundaries' volumes, sorted."""
+    return sorted(round(float(v), 10) for v in boundary_setting(family, "v"))
+
+
+def curves_traced(family):
+    """Whether the boundaries of ``family`` are traced in v (their volumes span a range)."""
+    return len(curve_volumes(family)) > 1
+
+
+def curve_start(family):
+    """The v the curves start from: ``curves.<family>.v_start`` (validate_config holds it
+    within the range of the volumes), null: CURVES_V_START moved into that range."""
+    vs = curve_volumes(family)
+    v_start = setting(config["curves"][family]["v_start"], CURVES_V_START)
+    return round(min(max(float(v_start), vs[0]), vs[-1]), 10)
+
+
 # The settings of the figures of Secs. 3-4 (Figs. 1, 2a, 2c, 3a, 3b).
 _ROD_SECTION = config["rod_figures"]
 ROD_FIG = {
@@ -122,7 +140,15 @@ def ring_fig_draw_params():
 # parameter value a sweep or a figure asks for there: results/branches/<family>/N<N>/v~<v>.nc
 # (or p~<p>.nc for the rod at fixed pressure, Fig. 1).  Everything else reads them.  A ring
 # job computes with the ring's model of the config (ring.model), one of its params: a
-# change of model reruns the ring jobs, and only them.
+# change of model reruns the ring jobs, and only them.  When ring.inits names
+# ``asymmetric``, the ring jobs of the sweep and of Fig. 3 also follow the mirror-asymmetric
+# branches switched onto at the antisymmetric branch points (param ``asymmetric``: a
+# change of ring.inits that adds or drops it reruns those jobs).
+
+
+def ring_asymmetric():
+    """Whether the ring's sweep asks for the asymmetric states (ring.inits)."""
+    return "asymmetric" in config["ring"]["inits"]
 
 
 def ensemble_name(v=None, pressure=None):
@@ -136,7 +162,7 @@ def branch_path(family, n, v=None, pressure=None):
 def _branch_jobs():
     jobs = {}
 
-    def add(family, n, v=None, pressure=None, targets=()):
+    def add(family, n, v=None, pressure=None, targets=(), asymmetric=False):
         path = branch_path(family, n, v, pressure)
         job = jobs.setdefault(
             path,
@@ -152,18 +178,23 @@ def _branch_jobs():
         )
         if family == "ring":
             job["ring_model"] = str(config["ring"]["model"])
+            job["asymmetric"] = bool(job.get("asymmetric", False) or asymmetric)
         job["targets"] = sorted(set(job["targets"]) | {round(float(t), 10) for t in targets})
 
     for family in FILAMENTS:
         grid = grid_values(config[family][SWEEP_GRID[family]])
         for v in config[family]["v"]:
-            add(family, sweep_n(family), v, targets=grid)
+            add(family, sweep_n(family), v, targets=grid,
+                asymmetric=family == "ring" and ring_asymmetric())
         for v in boundary_setting(family, "v"):
             add(family, int(boundary_setting(family, "N")), v)
+        if curves_traced(family):  # the start of the traced boundaries
+            add(family, int(boundary_setting(family, "N")), curve_start(family))
     add("rod", ROD_FIG["n"], ROD_FIG["fig2"]["v"], targets=grid_values(ROD_FIG["fig2"]["ell"]))
     add("rod", ROD_FIG["n"], pressure=ROD_FIG["fig1"]["pressure"],
         targets=grid_values(ROD_FIG["fig1"]["ell"]))
-    add("ring", ring_fig_n(), float(RING_FIG["v"]), targets=ring_fig_radii())
+    add("ring", ring_fig_n(), float(RING_FIG["v"]), targets=ring_fig_radii(),
+        asymmetric=ring_asymmetric())
     return jobs
 
 
@@ -186,6 +217,34 @@ def boundary_branch_files(family):
     """The branch files of the v of the located boundaries."""
     n = int(boundary_setting(family, "N"))
     return [branch_path(family, n, v) for v in boundary_setting(family, "v")]
+
+
+def curve_branch_files(family):
+    """The branch files the traced boundaries read: the start's and those of the
+    boundaries' volumes (their grid, checked against them and fallen back on)."""
+    n = int(boundary_setting(family, "N"))
+    files = boundary_branch_files(family) + [branch_path(family, n, curve_start(family))]
+    return sorted(set(files))
+
+
+def traced_curves(family):
+    """The traced boundaries the family's figure draws ([] if it has none)."""
+    return [f"results/{family}_curves.nc"] if curves_traced(family) else []
+
+
+def curve_params(family):
+    """What the traced boundaries of a family depend on (beyond their input files)."""
+    vs = curve_volumes(family)
+    return {
+        "family": family,
+        "n": int(boundary_setting(family, "N")),
+        "tol": float(boundary_setting(family, "tol")),
+        "v_min": vs[0],
+        "v_max": vs[-1],
+        "grid": vs,
+        "v_start": curve_start(family),
+        "max_wall": float(config["curves"][family]["max_wall"]),
+    }
 
 
 def phase_params(family):
@@ -237,6 +296,14 @@ def run_settings():
             "tol": float(boundary_setting(family, "tol")),
             "v": [float(v) for v in boundary_setting(family, "v")],
         }
+    for family in SWEEP_FAMILIES:
+        if curves_traced(family):
+            job = curve_params(family)
+            settings[f"curves.{family}"] = {
+                key: job[key] for key in ("n", "tol", "grid", "v_start", "max_wall")
+            }
+            settings[f"curves.{family}"]["N"] = settings[f"curves.{family}"].pop("n")
+            settings[f"curves.{family}"]["v"] = settings[f"curves.{family}"].pop("grid")
     for fig in ("fig1", "fig2"):
         settings[f"rod_figures.{fig}"] = {
             "N": ROD_FIG["n"],
@@ -273,10 +340,13 @@ PHASE_TARGETS = [
     "results/ring_phase.nc",
     "results/rod_boundaries.nc",
     "results/ring_boundaries.nc",
+    *(path for family in FILAMENTS for path in traced_curves(family)),
     "results/figures/fig2b_rod_phase.png",
     "results/figures/fig2b_rod_phase.pdf",
     "results/figures/fig3c_ring_phase.png",
     "results/figures/fig3c_ring_phase.pdf",
+    "results/figures/fig3c_ring_phase_stable.png",
+    "results/figures/fig3c_ring_phase_stable.pdf",
 ]
 
 
@@ -285,7 +355,8 @@ WORKFLOW_START = time.perf_counter()
 
 def sweep_summaries():
     """One line per assembled phase dataset: point count, count per status, median wall
-    time per point (from the ``summary`` attribute that phase_assemble.py stores)."""
+    time per point (from the ``summary`` attribute that workflow/scripts/phase_data.py
+    stores)."""
     import sys
 
     import netCDF4
@@ -314,7 +385,6 @@ def sweep_summaries():
 PRIORITY = {
     "impurity_fig4": 50,
     "impurity_run": 40,
-    "figure_branches": 35,  # the branch files the figures of Secs. 3-4 read
     "drawing": 32,  # the figures (ready before the sweeps end)
     "sweep": 30,  # the branch jobs of the sweeps and what joins them into the diagrams
 }

@@ -2,7 +2,9 @@
 # (Fig. 3c).  One job per family reads the branch files of its v (branches.smk) into the
 # grid dataset results/<family>_phase.nc (at each grid point the state each init follows)
 # and the located boundaries results/<family>_boundaries.nc (the special points of each
-# v); the figures are drawn from them, with the boundaries as curves.
+# v); another traces the boundaries in v from the branch file of one v,
+# results/<family>_curves.nc (checked against the branch files of the boundaries' v);
+# the figures are drawn from them, the traced curves through the located points.
 
 
 rule phase_data:
@@ -25,10 +27,31 @@ rule phase_data:
         "../scripts/phase_data.py"
 
 
+rule curves:
+    input:
+        branches=lambda wildcards: curve_branch_files(wildcards.family),
+    priority: PRIORITY["sweep"]
+    output:
+        "results/{family}_curves.nc",
+    log:
+        "logs/phase/{family}_curves.log",
+    benchmark:
+        "benchmarks/phase/{family}_curves.tsv"
+    wildcard_constraints:
+        family="|".join(FILAMENTS),
+    params:
+        job=lambda wildcards: curve_params(wildcards.family),
+    conda:
+        "../envs/vesicle.yaml"
+    script:
+        "../scripts/curves_job.py"
+
+
 rule phase_figure_rod:
     input:
         phase="results/rod_phase.nc",
         boundaries="results/rod_boundaries.nc",
+        curves=traced_curves("rod"),
     priority: PRIORITY["sweep"]
     output:
         png=report(
@@ -54,6 +77,7 @@ rule phase_figure_ring:
     input:
         phase="results/ring_phase.nc",
         boundaries="results/ring_boundaries.nc",
+        curves=traced_curves("ring"),
     priority: PRIORITY["sweep"]
     output:
         png=report(
@@ -68,6 +92,35 @@ rule phase_figure_ring:
         "logs/phase/fig3c_ring_phase.log",
     params:
         family="ring",
+        figure=figure_params("ring"),
+    conda:
+        "../envs/vesicle.yaml"
+    script:
+        "../scripts/phase_figures.py"
+
+
+# Fig. 3c's companion: the lowest linearly stable state among the prolate, oblate and
+# asymmetric ones at each (v, r) (state_stable_min of results/ring_phase.nc), in the
+# ring's model, over the same located and traced boundaries.
+rule phase_figure_ring_stable:
+    input:
+        phase="results/ring_phase.nc",
+        boundaries="results/ring_boundaries.nc",
+        curves=traced_curves("ring"),
+    priority: PRIORITY["sweep"]
+    output:
+        png=report(
+            "results/figures/fig3c_ring_phase_stable.png",
+            caption="../report/phase_ring_stable.rst",
+            category="Phase diagrams",
+            subcategory="Ring (Sec. 4)",
+            labels={"figure": "3c (stable)", "family": "ring"},
+        ),
+        pdf="results/figures/fig3c_ring_phase_stable.pdf",
+    log:
+        "logs/phase/fig3c_ring_phase_stable.log",
+    params:
+        family="ring_stable",
         figure=figure_params("ring"),
     conda:
         "../envs/vesicle.yaml"
