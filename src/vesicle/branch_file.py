@@ -32,6 +32,7 @@ import xarray as xr
 
 from .io import status_attrs, status_code
 from .variables import attrs as var_attrs
+from .variables import var
 
 __all__ = ["KINDS", "Row", "rows_to_dataset", "select", "state"]
 
@@ -157,3 +158,22 @@ def state(ds: xr.Dataset, i: int) -> tuple[np.ndarray, np.ndarray, dict[str, flo
     if "centre_multiplier" in row:
         lam["centre"] = float(row["centre_multiplier"])
     return np.asarray(row["rho"].values, float), np.asarray(row["z"].values, float), lam
+
+
+def grid_shapes(states, grid: str, grid_values, n: int) -> tuple[dict, dict]:
+    """The contours of a grid read from a branch file: the variables ``rho`` and ``z``
+    (dims ``(grid, s)``, NaN where a grid point has no state; ``states`` holds per grid
+    point a dataset with ``rho`` and ``z`` or None) and the coordinates ``grid`` and
+    ``s``."""
+    m = len(states)
+    rho = np.full((m, n + 1), np.nan)
+    z = np.full((m, n + 1), np.nan)
+    for k, st in enumerate(states):
+        if st is not None:
+            rho[k], z[k] = st["rho"].values, st["z"].values
+    data = {"rho": var("rho", rho, (grid, "s")), "z": var("z", z, (grid, "s"))}
+    coords = {
+        grid: xr.Variable(grid, np.asarray(grid_values, float), var_attrs(grid)),
+        "s": xr.Variable("s", np.arange(n + 1), var_attrs("s")),
+    }
+    return data, coords

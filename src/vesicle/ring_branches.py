@@ -32,7 +32,7 @@ import numpy as np
 import xarray as xr
 
 from . import ring, ring_models
-from .branch_file import Row, rows_to_dataset, select
+from .branch_file import Row, grid_shapes, rows_to_dataset, select
 from .errors import check_choice, check_range
 from .gauge import RING as RING_GAUGE
 from .gauge import Gauge
@@ -43,7 +43,6 @@ from .shapes import check_n
 from .solvers import DEFAULT_TOL
 from .threads import limited
 from .units import FORCE_UNIT
-from .variables import attrs as var_attrs
 from .variables import var
 
 __all__ = ["GRID_INITS", "SCALARS", "compute", "grid"]
@@ -465,7 +464,6 @@ def _lost_reason(ds: xr.Dataset, init: str, r: float) -> str:
 
 def _grid_dataset(ds, rs, states, status, messages, init) -> xr.Dataset:
     n = ds.sizes["s"] - 1
-    m = len(rs)
 
     def column(name, fill, dtype=float):
         return np.array(
@@ -494,17 +492,8 @@ def _grid_dataset(ds, rs, states, status, messages, init) -> xr.Dataset:
     codes = np.array([status_code(s) for s in status], np.int8)
     data["status"] = xr.Variable("r", codes, status_attrs())
     data["steps"] = var("steps", column("steps", -1, np.int32), "r")
-    rho = np.full((m, n + 1), np.nan)
-    z = np.full((m, n + 1), np.nan)
-    for k, st in enumerate(states):
-        if st is not None:
-            rho[k], z[k] = st["rho"].values, st["z"].values
-    data["rho"] = var("rho", rho, ("r", "s"))
-    data["z"] = var("z", z, ("r", "s"))
-    coords = {
-        "r": xr.Variable("r", np.asarray(rs, float), var_attrs("r")),
-        "s": xr.Variable("s", np.arange(n + 1), var_attrs("s")),
-    }
+    shapes, coords = grid_shapes(states, "r", rs, n)
+    data.update(shapes)
     out = xr.Dataset(data, coords=coords)
     keep = ("v", "N", "tol", "c0", "ring_model", "gauge", "r_min_geom", "r_max_geom")
     out.attrs.update(provenance(**{k: ds.attrs[k] for k in keep if k in ds.attrs}))

@@ -40,7 +40,7 @@ import numpy as np
 import xarray as xr
 
 from . import rod
-from .branch_file import Row, rows_to_dataset, select, state
+from .branch_file import Row, grid_shapes, rows_to_dataset, select, state
 from .continuation import CALLBACK_ERRORS
 from .errors import ParameterError, check_choice
 from .gauge import POINT_LOAD, Gauge
@@ -48,7 +48,6 @@ from .io import provenance, status_attrs, status_code
 from .shapes import check_n
 from .solvers import DEFAULT_TOL
 from .threads import limited
-from .variables import attrs as var_attrs
 from .variables import var
 
 __all__ = ["BRANCHES", "SCALARS", "compute", "grid"]
@@ -589,7 +588,6 @@ def solve_missing(ds: xr.Dataset, source: str, ell: float) -> xr.Dataset | None:
 
 def _grid_dataset(ds, ells, states, sources, messages, init) -> xr.Dataset:
     n = ds.sizes["s"] - 1
-    m = len(ells)
 
     def column(name, fill, dtype=float):
         return np.array(
@@ -622,17 +620,8 @@ def _grid_dataset(ds, ells, states, sources, messages, init) -> xr.Dataset:
         flag_values=np.array([0, 1], np.int8),
         flag_meanings="symmetric_continuation one_tube_continuation",
     )
-    rho = np.full((m, n + 1), np.nan)
-    z = np.full((m, n + 1), np.nan)
-    for k, st in enumerate(states):
-        if st is not None:
-            rho[k], z[k] = st["rho"].values, st["z"].values
-    data["rho"] = var("rho", rho, ("ell", "s"))
-    data["z"] = var("z", z, ("ell", "s"))
-    coords = {
-        "ell": xr.Variable("ell", np.asarray(ells, float), var_attrs("ell")),
-        "s": xr.Variable("s", np.arange(n + 1), var_attrs("s")),
-    }
+    shapes, coords = grid_shapes(states, "ell", ells, n)
+    data.update(shapes)
     out = xr.Dataset(data, coords=coords)
     keep = ("v", "pressure", "N", "tol", "c0", "mode", "gauge", "free_pole_distance", "free_energy")
     out.attrs.update(provenance(**{k: ds.attrs[k] for k in keep if k in ds.attrs}))
