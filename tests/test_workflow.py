@@ -399,7 +399,7 @@ def test_real_run_files_explain_themselves(run_dir):
     config = yaml.safe_load(TEST_CONFIG.read_text())
     for family, grid, inits in (
         ("rod", "ell", ["symmetric", "asymmetric"]),
-        ("ring", "r", ["prolate", "oblate"]),
+        ("ring", "r", list(config["ring"]["inits"])),
     ):
         path = run_dir / "results" / f"{family}_phase.nc"
         with xr.open_dataset(path) as ds:

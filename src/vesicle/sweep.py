@@ -584,8 +584,8 @@ def _derive_ring(ds: xr.Dataset, points: Mapping[float, dict]) -> xr.Dataset:
     idx = _lowest(ds.sel(init=symmetric))
     ds["state_init"] = idx.assign_attrs(
         units="1",
-        long_name="index along init of the lowest-energy converged mirror-symmetric state "
-        "(-1: none)",
+        long_name="index along init of the lowest-energy converged state (-1: none)",
+        comment="among the mirror-symmetric inits (prolate, oblate), as Fig. 3c",
     )
     good = ds["status"] == _GOOD
     if "branch" in ds:

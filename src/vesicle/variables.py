@@ -153,7 +153,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
         "dimensionless",
         "lowest-energy linearly stable state among prolate, oblate and asymmetric (-1: none)",
     ),
-    "energy_asymmetric": ("energy", "lowest converged energy of the mirror-asymmetric states"),
+    "energy_asymmetric": ("energy", "energy, asymmetric start"),
     "r_min_geom": ("length", "geometric lower limit of the ring radius r at v"),
     "r_max_geom": ("length", "geometric upper limit of the ring radius r at v"),
     # impurity runs

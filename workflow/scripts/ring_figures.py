@@ -107,9 +107,7 @@ def compute(branches: xr.Dataset, radii) -> xr.Dataset:
         attrs={"units": "8 pi kappa", "long_name": "bending energy at r_c"},
     )
     for key in ("r_min_geom", "r_max_geom"):
-        ds[key] = xr.DataArray(
-            float(branches.attrs[key]), attrs=attrs(key)
-        )
+        ds[key] = xr.DataArray(float(branches.attrs[key]), attrs=attrs(key))
     ds.attrs = provenance(
         figure="3a, 3b",
         v=float(branches.attrs["v"]),
@@ -173,6 +171,7 @@ def asymmetric_view(branches: xr.Dataset) -> xr.Dataset:
             "asymmetric_branch": (
                 "asymmetric_branch",
                 branches["asymmetric_branch"].values[bp].astype(np.int16),
+                attrs("asymmetric_branch"),
             )
         },
     )

@@ -101,9 +101,7 @@ def fig2_data(job: dict, branches: xr.Dataset) -> tuple[xr.Dataset, xr.Dataset]:
     ells = grid_from_spec(job["ell"])
     pair = rod_branches.grid(branches, ells, rod.BRANCH_INITS)
     both = xr.concat([pair[i] for i in rod.BRANCH_INITS], dim="init", combine_attrs="override")
-    both = both.assign_coords(
-        init=("init", list(rod.BRANCH_INITS), attrs("init"))
-    )
+    both = both.assign_coords(init=("init", list(rod.BRANCH_INITS), attrs("init")))
     pts = special_points.rod_points(branches)
     keep = {
         k: branches.attrs[k] for k in ("free_pole_distance", "free_energy") if k in branches.attrs
@@ -127,7 +125,7 @@ def fig2_data(job: dict, branches: xr.Dataset) -> tuple[xr.Dataset, xr.Dataset]:
         {
             "energy_difference": de.assign_attrs(attrs("energy_difference")),
             "energy_symmetric": sym["energy"].assign_attrs(long_name="energy, symmetric start"),
-            "energy_asymmetric": asym["energy"].assign_attrs(long_name="energy, asymmetric start"),
+            "energy_asymmetric": asym["energy"].assign_attrs(attrs("energy_asymmetric")),
             "one_tube_branch": asym["one_tube_branch"],
             "asymmetry": asym["asymmetry"],
             "morphology_symmetric": sym["morphology"],
