@@ -177,3 +177,15 @@ def grid_shapes(states, grid: str, grid_values, n: int) -> tuple[dict, dict]:
         "s": xr.Variable("s", np.arange(n + 1), var_attrs("s")),
     }
     return data, coords
+
+
+def share_wall_times(steps: list[Row], specials: list[Row]) -> None:
+    """The wall time of a state solved between two steps of a run (a target, a special
+    point): its share of the wall time of the step it was solved in, the one that ends
+    after it (steps ordered by |arclength|; NaN if the run has no step)."""
+    s = np.array([abs(r.arclength) for r in steps])
+    walls = np.array([r.scalars.get("wall_time", math.nan) for r in steps])
+    where = [int(np.searchsorted(s, abs(r.arclength))) for r in specials]
+    for r, k in zip(specials, where):
+        k = min(k, len(steps) - 1)
+        r.scalars["wall_time"] = float(walls[k]) / max(where.count(k), 1) if steps else math.nan

@@ -32,7 +32,7 @@ import numpy as np
 import xarray as xr
 
 from . import ring, ring_models
-from .branch_file import Row, grid_shapes, rows_to_dataset, select
+from .branch_file import Row, grid_shapes, rows_to_dataset, select, share_wall_times
 from .errors import check_choice, check_range
 from .gauge import RING as RING_GAUGE
 from .gauge import Gauge
@@ -203,13 +203,7 @@ def _side_rows(source: str, sysr, side, t0: float) -> list[Row]:
                 tests={k: float(v) for k, v in dict(p.tests).items()},
             )
         )
-    steps, specials = rows[:first_special], rows[first_special:]
-    s = np.array([abs(r.arclength) for r in steps])
-    walls = np.array([r.scalars.get("wall_time", math.nan) for r in steps])
-    where = [int(np.searchsorted(s, abs(r.arclength))) for r in specials]
-    for r, k in zip(specials, where):  # its share of the step it was solved in
-        k = min(k, len(steps) - 1)
-        r.scalars["wall_time"] = float(walls[k]) / max(where.count(k), 1) if steps else math.nan
+    share_wall_times(rows[:first_special], rows[first_special:])
     return rows
 
 

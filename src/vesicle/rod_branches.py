@@ -40,7 +40,7 @@ import numpy as np
 import xarray as xr
 
 from . import rod
-from .branch_file import Row, grid_shapes, rows_to_dataset, select, state
+from .branch_file import Row, grid_shapes, rows_to_dataset, select, share_wall_times, state
 from .continuation import CALLBACK_ERRORS
 from .errors import ParameterError, check_choice
 from .gauge import POINT_LOAD, Gauge
@@ -203,20 +203,8 @@ def _branch_rows(source: str, sysr, branch, t0: float) -> list[Row]:
                 tangent_lam=float(p.tangent_lam),
             )
         )
-    _share_wall_times(rows[:first_special], rows[first_special:])
+    share_wall_times(rows[:first_special], rows[first_special:])
     return rows
-
-
-def _share_wall_times(steps: list[Row], specials: list[Row]) -> None:
-    """The wall time of a state solved between two steps of a run (a target, a special
-    point): its share of the wall time of the step it was solved in, the one that ends
-    after it."""
-    s = np.array([r.arclength for r in steps])
-    walls = np.array([r.scalars.get("wall_time", math.nan) for r in steps])
-    where = [int(np.searchsorted(s, r.arclength)) for r in specials]
-    for r, k in zip(specials, where):
-        k = min(k, len(steps) - 1)
-        r.scalars["wall_time"] = float(walls[k]) / max(where.count(k), 1)
 
 
 def _free_row(free, problem, sysr) -> Row:
