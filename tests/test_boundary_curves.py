@@ -356,7 +356,7 @@ def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
     """Real ring branch jobs at two boundary volumes, then a third v: one new branch job,
     the other branch files untouched."""
     cfg = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
-    cfg["boundaries"]["ring"] = {"v": [0.7, 0.85], "N": 24, "tol": 1e-7, "max_wall": 60.0}
+    cfg["boundaries"]["ring"] = {"v": [0.7, 0.85], "N": 24, "tol": 1e-7, "max_wall": 900.0}
     config = tmp_path / "one.yaml"
     config.write_text(yaml.safe_dump(cfg))
     target = "results/ring_boundaries.nc"

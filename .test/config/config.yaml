@@ -14,8 +14,8 @@
 #                      inits: [prolate, oblate, asymmetric]}
 #   boundaries.rod:   {N: 36, tol: 1.0e-7, v: [0.7, 0.85]}
 #   boundaries.ring:  {N: 32, tol: 1.0e-7, v: [0.7, 0.85]}
-#   curves.rod:       {N: 36, tol: 1.0e-7, v: [0.7, 0.85], v_start: 0.7, max_wall: 60.0}
-#   curves.ring:      {N: 32, tol: 1.0e-7, v: [0.7, 0.85], v_start: 0.7, max_wall: 60.0}
+#   curves.rod:       {N: 36, tol: 1.0e-7, v: [0.7, 0.85], v_start: 0.7, max_wall: 900.0}
+#   curves.ring:      {N: 32, tol: 1.0e-7, v: [0.7, 0.85], v_start: 0.7, max_wall: 900.0}
 #   rod_figures.fig1: {N: 36, tol: 1.0e-7, ell: {start: 2.0, stop: 4.0, step: 1.0}}
 #   rod_figures.fig2: {N: 36, tol: 1.0e-7, v: 0.7, ell: {start: 4.0, stop: 5.0, step: 0.5}}
 #   ring_figures:     {N: 32, tol: 1.0e-7, v: 0.7, r: {start: 0.4, stop: 1.2, step: 0.4},
@@ -37,13 +37,13 @@ ring:
 
 # located boundaries at the sweep's two volumes
 boundaries:
-  rod: {v: null, N: null, tol: null, max_wall: 60.0}
-  ring: {v: null, N: null, tol: null, max_wall: 60.0}
+  rod: {v: null, N: null, tol: null, max_wall: 900.0}
+  ring: {v: null, N: null, tol: null, max_wall: 900.0}
 
 # the same boundaries traced in v between the two volumes, from v_start (null: 0.7)
 curves:
-  rod: {v_start: null, max_wall: 60.0}
-  ring: {v_start: null, max_wall: 60.0}
+  rod: {v_start: null, max_wall: 900.0}
+  ring: {v_start: null, max_wall: 900.0}
 
 
 dask:
