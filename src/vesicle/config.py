@@ -15,6 +15,11 @@ config stops the run at parse time, before any job starts:
 * the initial shapes belong to the family: ``symmetric``/``asymmetric`` for a rod,
   ``prolate``/``oblate`` for a ring;
 * every N is an even integer >= 16;
+* the spontaneous curvatures of a sweep (``rod.c0``, ``ring.c0``): a non-empty list of
+  numbers in [-C0_MAX, C0_MAX] (the range :class:`vesicle.dynamics.Problem` accepts), none
+  repeated; the boundaries traced in c0 (``c0_curves.rod``, ``c0_curves.ring``), when
+  enabled, need two c0 or more, a ``v`` in (0, 1] and a ``c0_start`` within the range of
+  the c0;
 * the located boundaries (``boundaries.rod``, ``boundaries.ring``): their reduced volumes
   as those of a sweep, their N as any N, a positive ``tol`` and ``max_wall``;
 * the traced boundaries (``curves.rod``, ``curves.ring``): a start volume ``v_start``
@@ -34,9 +39,17 @@ import math
 from collections.abc import Mapping, Sequence
 from numbers import Real
 
+from .errors import ParameterError
 from .families import FAMILIES, FILAMENTS
 
-__all__ = ["CURVES_V_START", "FAMILY_INITS", "ROD_LENGTH_MAX", "ConfigError", "validate_config"]
+__all__ = [
+    "C0_MAX",
+    "CURVES_V_START",
+    "FAMILY_INITS",
+    "ROD_LENGTH_MAX",
+    "ConfigError",
+    "validate_config",
+]
 
 #: the initial shapes of each sweep family (the registry :data:`vesicle.families.FAMILIES`)
 FAMILY_INITS: dict[str, tuple[str, ...]] = {name: FAMILIES[name].inits for name in FILAMENTS}
@@ -44,6 +57,8 @@ FAMILY_INITS: dict[str, tuple[str, ...]] = {name: FAMILIES[name].inits for name 
 FAMILY_GRID = {name: FAMILIES[name].parameter for name in FILAMENTS}
 #: the longest rod a problem accepts (:class:`vesicle.dynamics.Problem`)
 ROD_LENGTH_MAX = 100.0
+#: the largest |c0| a problem accepts (:class:`vesicle.dynamics.Problem`)
+C0_MAX = 50.0
 #: the smallest number of grid intervals (:data:`vesicle.shapes.N_MIN`)
 N_MIN = 16
 #: the reduced volume the traced boundaries start from when ``curves.<family>.v_start``
@@ -55,8 +70,9 @@ CURVES_V_START = 0.7
 _DECIMALS = 10
 
 
-class ConfigError(ValueError):
-    """A configuration that cannot be run.
+class ConfigError(ParameterError):
+    """A configuration that cannot be run: a :class:`~vesicle.errors.ParameterError`
+    whose ``name`` is the key path of the first problem and ``valid`` its reason.
 
     Attributes
     ----------
@@ -74,7 +90,8 @@ class ConfigError(ValueError):
             message = lines[0]
         else:
             message = f"{len(lines)} problems:\n" + "\n".join(f"  {line}" for line in lines)
-        super().__init__(message)
+        self.name, self.value, self.valid = self.path, None, self.reason
+        ValueError.__init__(self, message)
 
 
 class _Checker:
@@ -177,6 +194,23 @@ class _Checker:
             return
         xs = [self.volume(f"{path}[{i}]", v) for i, v in enumerate(vs)]
         self._duplicates(path, vs, xs)
+
+    def curvatures(self, path: str, values: object) -> list[float]:
+        """A list of spontaneous curvatures, each in [-C0_MAX, C0_MAX], none repeated; the
+        valid ones."""
+        cs = self._list(path, values, "spontaneous curvatures")
+        if cs is None:
+            return []
+        xs = [self.number(f"{path}[{i}]", c) for i, c in enumerate(cs)]
+        for i, x in enumerate(xs):
+            if x is not None and not -C0_MAX <= x <= C0_MAX:
+                self.fail(
+                    f"{path}[{i}]",
+                    f"spontaneous curvature c0 = {cs[i]!r} must lie in [{-C0_MAX:g}, {C0_MAX:g}]",
+                )
+                xs[i] = None
+        self._duplicates(path, cs, xs)
+        return [x for x in xs if x is not None]
 
     def inits(self, path: str, values: object, family: str) -> None:
         """A list of the family's initial shapes, none repeated."""
@@ -308,6 +342,35 @@ def validate_config(cfg: Mapping) -> None:
             check.inits(f"{family}.inits", section["inits"], family)
         if "N" in section:
             check.grid_n(f"{family}.N", section["N"], optional=True)
+        if "c0" in section:
+            check.curvatures(f"{family}.c0", section["c0"])
+
+    for family in FAMILY_GRID:
+        section = _section(_section(cfg, "c0_curves"), family)
+        if not section.get("enabled"):
+            continue
+        path = f"c0_curves.{family}"
+        raw = _section(cfg, family).get("c0", [0.0])
+        c0s = sorted({round(float(x), _DECIMALS) for x in raw if isinstance(x, Real)})
+        if len(c0s) < 2:
+            check.fail(
+                f"{path}.enabled",
+                f"tracing in c0 needs two c0 or more in {family}.c0, got {raw!r}",
+            )
+        if section.get("v") is not None:
+            check.volume(f"{path}.v", section["v"])
+        if section.get("c0_start") is not None:
+            x = check.number(f"{path}.c0_start", section["c0_start"])
+            if x is not None and len(c0s) >= 2 and not c0s[0] <= round(x, _DECIMALS) <= c0s[-1]:
+                check.fail(
+                    f"{path}.c0_start",
+                    f"c0_start = {section['c0_start']!r} must lie in [{c0s[0]:g}, "
+                    f"{c0s[-1]:g}], the range of {family}.c0",
+                )
+        if section.get("max_wall") is not None:
+            x = check.number(f"{path}.max_wall", section["max_wall"])
+            if x is not None and x <= 0.0:
+                check.fail(f"{path}.max_wall", f"max_wall = {section['max_wall']!r} must be > 0")
 
     shapes = _section(cfg, "typical_shapes")
     for family, grid in FAMILY_GRID.items():

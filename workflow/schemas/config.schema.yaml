@@ -88,6 +88,48 @@ $defs:
           protrusion), in seconds; a curve that exceeds it ends there, and the grid
           volumes past its end are read from their branch files.
 
+  c0_values:
+    description: >-
+      Spontaneous curvatures C0 R0 (Eq. 1) of a sweep, each in [-50, 50]; one job (one file)
+      per (v, c0).
+    type: array
+    items: {type: number, minimum: -50, maximum: 50}
+    minItems: 1
+    uniqueItems: true
+
+  c0_curves:
+    type: object
+    additionalProperties: false
+    description: >-
+      The boundaries of one family traced in c0 at one v by two-parameter continuation (the
+      (c0, ell) or (c0, r) diagram), over the range of the sweep's c0, from c0_start.
+    properties:
+      enabled:
+        type: boolean
+        default: false
+        description: >-
+          Trace them (results/<family>_c0_curves.nc and its figure); needs two c0 or more
+          in the family's sweep.
+      v:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.7
+        description: >-
+          The reduced volume of the diagram (a branch job per c0 is added there if the
+          sweep has none).
+      c0_start:
+        type: [number, "null"]
+        default: null
+        description: >-
+          The c0 the curves start from, within the range of the sweep's c0 (null - 0, or
+          the end of that range nearer to it).
+      max_wall:
+        type: number
+        exclusiveMinimum: 0
+        default: 120.0
+        description: Wall-clock budget of each traced curve, in seconds.
+
   impurity_run:
     type: object
     additionalProperties: false
@@ -142,6 +184,12 @@ properties:
         multipleOf: 2
         default: null
         description: Grid intervals of this sweep (null - the top-level N).
+      c0:
+        $ref: "#/$defs/c0_values"
+        default: [0.0]
+        description: >-
+          Spontaneous curvatures of the rod sweep (and of its located and traced
+          boundaries); one job (one file) per (v, c0). [0] - the paper's.
 
   ring:
     type: object
@@ -176,6 +224,12 @@ properties:
         multipleOf: 2
         default: null
         description: Grid intervals of this sweep (null - the top-level N).
+      c0:
+        $ref: "#/$defs/c0_values"
+        default: [0.0]
+        description: >-
+          Spontaneous curvatures of the ring sweep (and of its located and traced
+          boundaries); one job (one file) per (v, c0). [0] - the paper's.
       model:
         enum: [pinned, area, sliding]
         default: pinned
@@ -211,6 +265,20 @@ properties:
     properties:
       rod: {$ref: "#/$defs/curves", default: {}}
       ring: {$ref: "#/$defs/curves", default: {}}
+
+  c0_curves:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >-
+      Phase boundaries traced in c0 at one v by two-parameter continuation
+      (vesicle.traced_boundaries with c0 as the second parameter,
+      results/<family>_c0_curves.nc), over the range of the family's c0, each of those c0
+      solved exactly and checked against its branch file; drawn as the (c0, ell) and
+      (c0, r) diagrams (results/figures/rod_c0_ell, ring_c0_r).
+    properties:
+      rod: {$ref: "#/$defs/c0_curves", default: {}}
+      ring: {$ref: "#/$defs/c0_curves", default: {}}
 
   dask:
     type: object
