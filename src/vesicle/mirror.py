@@ -275,6 +275,9 @@ def _finite_eigenvalues(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 #: the step of the central differences is at most this times the shortest chord squared
 STEP_CHORD = 0.2
+#: the step of the central difference in c0 (:meth:`FilamentSystem.c0_residual_derivative`;
+#: exact at any step, the residual being quadratic in c0)
+C0_STEP = 0.5
 
 
 def jacobian_step(n: int, chord_min: float | None = None) -> float:
@@ -839,6 +842,39 @@ class FilamentSystem:
         d = np.zeros(self.lay.size)
         d[self.i_volume] = -geo.volume / (self.problem.v**2 * VOLUME_SPHERE)
         return self.qe_t @ d
+
+    # --- the spontaneous curvature as a second parameter (vesicle.traced_boundaries) -----
+    def set_c0(self, c0: float) -> None:
+        """Hold the spontaneous curvature at c0 (Eq. 1): the problem (and its FastSystem's)
+        becomes the one at c0; the cached states, Jacobians and stability results are
+        dropped when c0 changes."""
+        c0 = float(c0)
+        if self.problem.c0 == c0:
+            return
+        self.problem = replace(self.problem, c0=c0)
+        self.sysm.problem = self.problem
+        self._state_cache = None
+        self._jac_cache = None
+        self._stab.clear()
+
+    def c0_residual_derivative(self, y: np.ndarray) -> np.ndarray:
+        """∂F/∂c0 of the whole-space residual at the whole state y.  c0 enters the normal
+        velocity only through 2 c0 C1 C2 − ½ c0² H (:func:`vesicle.dynamics.bending_velocity`),
+        a quadratic in c0, so the central difference over ± :data:`C0_STEP` is its exact
+        derivative (to round-off); the filament's load term does not depend on c0."""
+        out = []
+        for sign in (1.0, -1.0):
+            self.sysm.problem = replace(self.problem, c0=self.problem.c0 + sign * C0_STEP)
+            try:
+                out.append(self.sysm.residual(y, y, 0.0)[0])
+            finally:
+                self.sysm.problem = self.problem
+        return (out[0] - out[1]) / (2.0 * C0_STEP)
+
+    def c0_derivative(self, x: np.ndarray, lam: float) -> np.ndarray:
+        """∂F/∂c0 of the continuation residual at (x, λ) (:meth:`c0_residual_derivative`
+        restricted to the sector)."""
+        return self.qe_t @ self.c0_residual_derivative(self.qy @ x)
 
     def jacobian_at(self, y: np.ndarray) -> sp.csc_matrix:
         """F_y of the whole space at any whole-space state y (also mirror-asymmetric, off

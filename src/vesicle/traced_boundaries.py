@@ -73,6 +73,7 @@ reasons, and ``fallback`` (docs/pipeline.md lists them with their units).
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -111,10 +112,12 @@ __all__ = [
     "V_CONTACT_START",
     "V_START",
     "branch_file_at",
+    "failed_c0_curves",
     "failed_curves",
     "read_branch_files",
     "to_json",
     "traced_boundaries",
+    "traced_in_c0",
 ]
 
 #: the two diagrams
@@ -128,6 +131,14 @@ BOUNDARIES = {name: FAMILY_REGISTRY[name].boundaries for name in FILAMENTS}
 
 #: the reduced volume the curves are started from
 V_START = 0.7
+
+#: the second parameters a boundary is traced in: the reduced volume (Figs. 2b, 3c) or the
+#: spontaneous curvature at one v (the (c0, ℓ) and (c0, r) diagrams)
+SECOND_PARAMETERS = ("v", "c0")
+
+#: the step of the central differences in c0 (exact at any step: the residual and the
+#: energy are quadratic in c0)
+C0_STEP = 0.5
 
 #: largest step of the tracing in its arclength sqrt(dv² + dλ² + mean node displacement²)
 #: (chord iterations), and of a minimally augmented system (full Newton)
@@ -162,17 +173,30 @@ NODE_STEP = 1e-6
 # ----------------------------------------------------------------------------------------
 class _VolumeFamily:
     """A :class:`vesicle.mirror.FilamentSystem` as a :class:`~vesicle.two_parameter.Family`
-    in (λ, v), with a small cache of whole-space Jacobians shared with its blocks."""
+    in (λ, μ), with a small cache of whole-space Jacobians shared with its blocks.
 
-    def __init__(self, fs):
+    ``second``: the second parameter μ, ``v`` (the reduced volume: ∂F/∂v exact, in the
+    volume row) or ``c0`` (the spontaneous curvature of Eq. 1: ∂F/∂c0 exact, the residual
+    being quadratic in c0, :meth:`~vesicle.mirror.FilamentSystem.c0_residual_derivative`;
+    J_c0 u by a central directional difference of it)."""
+
+    def __init__(self, fs, second: str = "v"):
         self.fs = fs
+        self.second = check_choice("second", second, SECOND_PARAMETERS)
         self._jac: dict = {}
         n_nodes = fs.lay.n_rho + fs.lay.n_z
         self.n_nodes = n_nodes
         self.family = Family(self.residual, self.jacobian, fs.norm)
 
+    def hold(self, mu: float) -> None:
+        """Hold the second parameter at μ."""
+        if self.second == "v":
+            self.fs.set_volume(mu)
+        else:
+            self.fs.set_c0(mu)
+
     def whole_jacobian(self, y: np.ndarray, lam: float, v: float) -> sp.csc_matrix:
-        self.fs.set_volume(v)
+        self.hold(v)
         key = (float(v), y.tobytes())
         if key not in self._jac:
             if len(self._jac) >= 3:
@@ -181,18 +205,28 @@ class _VolumeFamily:
         return self._jac[key]
 
     def residual(self, x: np.ndarray, lam: float, v: float) -> np.ndarray:
-        self.fs.set_volume(v)
+        self.hold(v)
         return self.fs.residual(x, lam)
 
     def jacobian(self, x: np.ndarray, lam: float, v: float):
         fs = self.fs
         jac = self.whole_jacobian(fs.lift(x), lam, v)
         f_x = sp.csc_matrix(fs.qe_t @ jac @ fs.qy)
+        if self.second == "c0":
+            return f_x, fs.f_lam, fs.c0_derivative(x, lam)
         return f_x, fs.f_lam, fs.volume_derivative(x, lam)
 
     def parameter_derivative(self, y, lam, v, u):
-        """(J_λ u, J_v u) exactly: J does not depend on λ, and only its volume row on v
-        (∇V/(v V_sphere): its derivative is that row over −v)."""
+        """(J_λ u, J_μ u): J does not depend on λ; in v only its volume row does
+        (∇V/(v V_sphere): its derivative is that row over −v), exactly; in c0 the
+        directional derivative of ∂F/∂c0 along u, by a central difference."""
+        if self.second == "c0":
+            self.hold(v)
+            size = float(np.max(np.abs(u)))
+            eps = NODE_STEP * max(1.0, float(np.max(np.abs(y)))) / max(size, 1e-300)
+            fs = self.fs
+            d = fs.c0_residual_derivative(y + eps * u) - fs.c0_residual_derivative(y - eps * u)
+            return np.zeros(y.size), d / (2.0 * eps)
         ju = self.whole_jacobian(y, lam, v) @ u
         d = np.zeros(y.size)
         i = self.fs.i_volume
@@ -262,6 +296,16 @@ class _VolumeFamily:
         return np.asarray(fs.qy.T @ gy).ravel()
 
     def energy_scalar(self) -> Condition:
+        """The energy of Eq. 1; in c0 (the second parameter) with its derivative in c0,
+        exact by a central difference (E is quadratic in c0)."""
+        if self.second == "c0":
+
+            def grad(x, lam, mu):
+                geo = self.geometry(x)
+                d_mu = (geo.energy(mu + C0_STEP) - geo.energy(mu - C0_STEP)) / (2.0 * C0_STEP)
+                return self.node_gradient(x, lambda g: g.energy(mu)), 0.0, float(d_mu)
+
+            return Condition(lambda x, lam, mu: self.geometry(x).energy(mu), grad)
         c0 = self.fs.problem.c0
         return Condition(
             lambda x, lam, v: self.geometry(x).energy(c0),
@@ -501,9 +545,10 @@ class _Curve:
 # the branch files the curves start from (and fall back on)
 # ----------------------------------------------------------------------------------------
 def branch_file_at(
-    family: str, v: float, n: int, tol: float, max_wall: float = 1800.0
+    family: str, v: float, n: int, tol: float, max_wall: float = 1800.0, c0: float = 0.0
 ) -> xr.Dataset:
-    """The family's branch file at v as ``vesicle boundaries`` computes it
+    """The family's branch file at v (and spontaneous curvature c0) as ``vesicle
+    boundaries`` computes it
     (:func:`vesicle.boundaries.rod_boundaries`, :func:`vesicle.boundaries.ring_boundaries`:
     the rod's one-tube branch followed :data:`vesicle.boundaries.ROD_ONE_TUBE_REACH` past
     its branch point, no seeded branch; both ring branches through their folds)."""
@@ -518,19 +563,25 @@ def branch_file_at(
             one_tube_reach=ROD_ONE_TUBE_REACH,
             seeded=False,
             max_wall=max_wall,
+            c0=c0,
         )
-    return ring_branches.compute(v, n=n, tol=tol, max_wall=max_wall)
+    return ring_branches.compute(v, n=n, tol=tol, max_wall=max_wall, c0=c0)
 
 
-def read_branch_files(paths: Sequence) -> dict[float, xr.Dataset]:
-    """Branch files (netCDF) by their v, for :func:`traced_boundaries`'s ``branches``."""
+def read_branch_files(paths: Sequence, by: str = "v") -> dict[float, xr.Dataset]:
+    """Branch files (netCDF) by their v (``by="v"``, for :func:`traced_boundaries`'s
+    ``branches``) or by their c0 (``by="c0"``, for :func:`traced_in_c0`)."""
+    by = check_choice("by", by, SECOND_PARAMETERS)
     out = {}
     for path in paths:
         with xr.open_dataset(path) as ds:
             ds = ds.load()
         if ds.attrs.get("v") is None:
             raise ParameterError("branches", str(path), "must be a branch file of one v")
-        out[_key(ds.attrs["v"])] = ds
+        key = _key(ds.attrs["v"]) if by == "v" else _key(float(ds.attrs.get("c0", 0.0)))
+        if key in out:
+            raise ParameterError("branches", str(path), f"repeats {by} = {key:g}")
+        out[key] = ds
     return out
 
 
@@ -539,35 +590,75 @@ def _key(v: float) -> float:
 
 
 class _BranchFiles:
-    """The branch files of one family, N and tol by v: those given, and those computed
-    here (:func:`branch_file_at`) when a v is first asked for."""
+    """The branch files of one family, N and tol by the second parameter μ (``second``):
+    by v at one spontaneous curvature ``c0`` (None: that of the given files, which must
+    share one, else 0), or by c0 at one reduced volume ``v``; those given, and those
+    computed here (:func:`branch_file_at`) when a μ is first asked for."""
 
-    def __init__(self, family, n, tol, max_wall, given: Mapping | None):
+    def __init__(
+        self,
+        family,
+        n,
+        tol,
+        max_wall,
+        given: Mapping | None,
+        *,
+        second: str = "v",
+        c0: float | None = None,
+        v: float | None = None,
+    ):
         self.family, self.n, self.tol, self.max_wall = family, int(n), float(tol), max_wall
+        self.second = check_choice("second", second, SECOND_PARAMETERS)
         self.files: dict[float, xr.Dataset] = {}
         self.oblate_only: dict[float, xr.Dataset] = {}
         self._points: dict[float, dict] = {}
         self.computed: list[float] = []
         self.wall_time = 0.0
-        for v, ds in (given or {}).items():
-            self._check(v, ds)
-            self.files[_key(v)] = ds
+        given = dict(given or {})
+        if self.second == "v" and c0 is None:
+            found = {_key(float(ds.attrs.get("c0", 0.0))) for ds in given.values()}
+            if len(found) > 1:
+                raise ParameterError(
+                    "branches", sorted(found), "must be branch files of one c0 (traced in v)"
+                )
+            c0 = found.pop() if found else 0.0
+        if self.second == "c0" and v is None:
+            raise ParameterError("v", v, "must be given: the volume of the curves in c0")
+        self.c0 = None if self.second == "c0" else float(c0)
+        self.v = None if self.second == "v" else _key(v)
+        for key, ds in given.items():
+            self._check(key, ds)
+            self.files[_key(key)] = ds
 
-    def _check(self, v, ds: xr.Dataset) -> None:
+    def at(self, key: float) -> tuple[float, float]:
+        """(v, c0) of the branch file at μ = ``key``."""
+        return (_key(key), self.c0) if self.second == "v" else (self.v, _key(key))
+
+    def _check(self, key, ds: xr.Dataset) -> None:
         a = ds.attrs
-        want = f"{self.family} branch files at N = {self.n}, tol = {self.tol:g} and their v"
+        v, c0 = self.at(key)
+        what = f"{self.second}={key:g}"
+        want = (
+            f"{self.family} branch files at N = {self.n}, tol = {self.tol:g}, v = {v:g} and "
+            f"c0 = {c0:g}"
+        )
         n = int(a.get("N", a.get("n", -1)))  # (a failed file keeps the job's options)
         if str(a.get("family")) != self.family or n != self.n:
-            raise ParameterError("branches", f"v={v:g}", f"must be {want}")
+            raise ParameterError("branches", what, f"must be {want}")
+        if _key(float(a.get("c0", 0.0))) != _key(c0) or _key(a.get("v", math.nan)) != v:
+            raise ParameterError("branches", what, f"must be {want}")
         failed = int(a.get("failed", 0))
-        if not failed and (float(a.get("tol", math.nan)) != self.tol or _key(a["v"]) != _key(v)):
-            raise ParameterError("branches", f"v={v:g}", f"must be {want}")
+        if not failed and float(a.get("tol", math.nan)) != self.tol:
+            raise ParameterError("branches", what, f"must be {want}")
 
     def get(self, v: float) -> xr.Dataset:
         k = _key(v)
         if k not in self.files:
             t0 = time.perf_counter()
-            self.files[k] = branch_file_at(self.family, k, self.n, self.tol, self.max_wall)
+            at_v, c0 = self.at(k)
+            self.files[k] = branch_file_at(
+                self.family, at_v, self.n, self.tol, self.max_wall, c0=c0
+            )
             self.wall_time += time.perf_counter() - t0
             self.computed.append(k)
         return self.files[k]
@@ -582,8 +673,9 @@ class _BranchFiles:
             from . import ring_branches
 
             t0 = time.perf_counter()
+            at_v, c0 = self.at(k)
             self.oblate_only[k] = ring_branches.compute(
-                k, n=self.n, tol=self.tol, inits=("oblate",), max_wall=self.max_wall
+                at_v, n=self.n, tol=self.tol, inits=("oblate",), max_wall=self.max_wall, c0=c0
             )
             self.wall_time += time.perf_counter() - t0
             self.computed.append(k)
@@ -683,13 +775,13 @@ def _ring_curves(v0, v_min, v_max, grid, files: _BranchFiles, max_wall) -> tuple
     t0 = time.perf_counter()
     ds0 = _usable(files.get(v0), v0, "ring")
     start = special_points.ring_points(ds0)
-    c0 = float(ds0.attrs.get("c0", 0.0))
+    at_v, c0 = files.at(v0)
     t_start = time.perf_counter() - t0
 
     def family():
-        fs = ring._RingSystem(v0, n, tol, ring.RING_GAUGE, c0)
+        fs = ring._RingSystem(at_v, n, tol, ring.RING_GAUGE, c0)
         fs.deadline = time.perf_counter() + max_wall
-        return _VolumeFamily(fs)
+        return _VolumeFamily(fs, files.second)
 
     pieces: dict[str, list[_Piece]] = {}
     info: dict[str, dict] = {"start": {"v": v0, "wall_time": t_start, "per_v": start}}
@@ -703,9 +795,10 @@ def _ring_curves(v0, v_min, v_max, grid, files: _BranchFiles, max_wall) -> tuple
     # the oblate's pole contact: started below the v where it begins to cut the first pass,
     # traced up to its fold in v (there the pole distance along the branch touches zero:
     # above it the first pass reaches the oblate's fold)
+    # (in v only: traced in c0 at one v, the oblate's end is the one the start's v has)
     v_cut, contact = None, None
     vc = V_CONTACT_START
-    if vc < v0:  # (below v_min too: v_cut may lie inside the range all the same)
+    if files.second == "v" and vc < v0:  # (below v_min too: v_cut may lie inside the range)
         t1 = time.perf_counter()
         ds_c = _usable(files.oblate(vc), vc, "ring")
         at = special_points.ring_points(ds_c)
@@ -1035,14 +1128,14 @@ def _rod_curves(v0, v_min, v_max, grid, files: _BranchFiles, max_wall) -> tuple[
     t0 = time.perf_counter()
     ds0 = _usable(files.get(v0), v0, "rod")
     start = special_points.rod_points(ds0)
-    c0 = float(ds0.attrs.get("c0", 0.0))
+    at_v, c0 = files.at(v0)
     t_start = time.perf_counter() - t0
-    problem = rod.rod_problem(v0, None, c0=c0, gauge=POINT_LOAD)
+    problem = rod.rod_problem(at_v, None, c0=c0, gauge=POINT_LOAD)
 
     def family(sector: str = "symmetric") -> _VolumeFamily:
         fs = rod._RodSystem(problem, n, tol, POINT_LOAD, sector)
         fs.deadline = time.perf_counter() + max_wall
-        return _VolumeFamily(fs)
+        return _VolumeFamily(fs, files.second)
 
     pieces: dict[str, list[_Piece]] = {}
     info: dict[str, dict] = {"start": {"v": v0, "wall_time": t_start, "per_v": start}}
@@ -1352,6 +1445,7 @@ def traced_boundaries(
     grid: Sequence[float] | None = None,
     max_wall: float = 1800.0,
     branches: Mapping[float, xr.Dataset] | None = None,
+    c0: float | None = None,
 ) -> xr.Dataset:
     """The boundary curves of the ``family`` diagram (``rod``: Fig. 2b in (v, ℓ);
     ``ring``: Fig. 3c in (v, r)) over ``v_range`` at N = ``n`` intervals (module
@@ -1363,7 +1457,9 @@ def traced_boundaries(
     :mod:`vesicle.ring_branches` at this N and ``tol``): the start's, the ring's contact
     start's (:data:`V_CONTACT_START`) and those of the grid volumes where a curve falls
     back on per-v location; a v not given is computed here (:func:`branch_file_at`).
-    ``max_wall``: wall-time budget of each curve's systems, seconds.
+    ``max_wall``: wall-time budget of each curve's systems, seconds.  ``c0``: the
+    spontaneous curvature of every branch file and curve (None: that of the given branch
+    files, which must share one; 0 if none is given).
     """
     family = check_choice("family", family, FAMILIES)
     v_min, v_max = (float(a) for a in v_range)
@@ -1375,7 +1471,9 @@ def traced_boundaries(
     v0 = _key(min(max(float(v_start), v_min), v_max))
     grid = PAPER_GRID if grid is None else tuple(_key(g) for g in grid)
     t0 = time.perf_counter()
-    files = _BranchFiles(family, n, tol, float(max_wall), branches)
+    if c0 is not None:
+        c0 = check_range("c0", c0, -C0_LIMIT, C0_LIMIT)
+    files = _BranchFiles(family, n, tol, float(max_wall), branches, c0=c0)
     fn = _rod_curves if family == "rod" else _ring_curves
     pieces, info = fn(v0, v_min, v_max, grid, files, float(max_wall))
     info["c0"] = float(files.get(v0).attrs.get("c0", 0.0))
@@ -1383,6 +1481,96 @@ def traced_boundaries(
     _fall_back(family, pieces, info, grid, (v_min, v_max), files)
     wall = time.perf_counter() - t0
     return _dataset(family, pieces, info, grid, n, tol, (v_min, v_max), wall, files)
+
+
+#: the largest |c0| (:data:`vesicle.config.C0_MAX`, what :class:`vesicle.dynamics.Problem`
+#: accepts)
+C0_LIMIT = 50.0
+
+#: the variables of a curves Dataset named after v, and their names traced in c0
+_C0_NAMES = {
+    "v": "c0",
+    "start_v": "start_c0",
+    "lower_end_v": "lower_end_c0",
+    "upper_end_v": "upper_end_c0",
+    "per_v_location": "per_c0_location",
+}
+
+
+@limited
+def traced_in_c0(
+    family: str,
+    v: float = V_START,
+    c0_range: tuple[float, float] = (-1.0, 2.0),
+    n: int = 120,
+    tol: float = 1e-8,
+    *,
+    c0_start: float = 0.0,
+    grid: Sequence[float] | None = None,
+    max_wall: float = 1800.0,
+    branches: Mapping[float, xr.Dataset] | None = None,
+) -> xr.Dataset:
+    """The boundaries of the ``family`` diagram at one reduced volume ``v`` as curves in
+    the spontaneous curvature c0 (Eq. 1) over ``c0_range``: the (c0, ℓ) diagram of the rod,
+    the (c0, r) one of the ring.  The same tracing as :func:`traced_boundaries` with c0 as
+    the second parameter (:class:`_VolumeFamily` ``second="c0"``): each boundary started
+    from its special point in the branch file at ``c0_start`` (moved into the range) and
+    every ``grid`` c0 in the range (default: the ends) solved exactly and checked against
+    its branch file where it is at hand.  The ring's oblate end is traced as the end the
+    start has (its fold; the pole-contact piece of the curves in v is not started).
+
+    ``branches``: branch files at ``v`` by c0 (:func:`read_branch_files` with
+    ``by="c0"``); a c0 not given is computed here.  The Dataset is that of
+    :func:`traced_boundaries` with the variables named after v named after c0 (``c0``,
+    ``start_c0``, ``lower_end_c0``, ``upper_end_c0``, ``per_c0_location``) and the
+    attributes ``parameter`` = ``c0``, ``v``, ``c0_min``, ``c0_max``, ``c0_start``.
+    """
+    family = check_choice("family", family, FAMILIES)
+    v = check_range("v", v, 0.0, 1.0, lo_open=True)
+    lo, hi = (
+        check_range(k, x, -C0_LIMIT, C0_LIMIT) for k, x in zip(("c0_min", "c0_max"), c0_range)
+    )
+    if not lo < hi:
+        raise ParameterError("c0_max", hi, f"must exceed c0_min = {lo:g}")
+    check_range("max_wall", max_wall, 0.0, None, lo_open=True)
+    mu0 = _key(min(max(float(c0_start), lo), hi))
+    grid = (lo, hi) if grid is None else tuple(_key(g) for g in grid)
+    t0 = time.perf_counter()
+    files = _BranchFiles(family, n, tol, float(max_wall), branches, second="c0", v=v)
+    fn = _rod_curves if family == "rod" else _ring_curves
+    pieces, info = fn(mu0, lo, hi, grid, files, float(max_wall))
+    _cross_check(family, pieces, info, grid, files)
+    _fall_back(family, pieces, info, grid, (lo, hi), files)
+    wall = time.perf_counter() - t0
+    ds = _dataset(family, pieces, info, grid, n, tol, (lo, hi), wall, files)
+    return _as_c0_curves(ds, v, (lo, hi), mu0)
+
+
+def _as_c0_curves(ds: xr.Dataset, v: float, c0_range, c0_start) -> xr.Dataset:
+    """A curves Dataset of :func:`_dataset` traced in c0: its v-named variables renamed
+    (:data:`_C0_NAMES`, with their units and long names) and its attributes said in c0."""
+    ds = ds.rename({k: name for k, name in _C0_NAMES.items() if k in ds})
+    # the reasons and notes the tracing writes name its second parameter as v
+    for name in ("lower_end_reason", "upper_end_reason", "curve_fallback", "curve_method"):
+        text = [
+            re.sub(r"\bin v\b", "in c0", re.sub(r"\bv=", "c0=", str(x))) for x in ds[name].values
+        ]
+        ds[name] = ds[name].copy(data=np.array(text, dtype=object))
+    for name in _C0_NAMES.values():
+        if name in ds:
+            ds[name].attrs.update(var(name, ds[name].values, ds[name].dims).attrs)
+    a = ds.attrs
+    for key in ("v_min", "v_max", "v_start", "c0"):
+        a.pop(key, None)
+    a.update(
+        parameter="c0",
+        v=float(v),
+        c0_min=float(c0_range[0]),
+        c0_max=float(c0_range[1]),
+        c0_start=float(c0_start),
+        method="two-parameter continuation in c0 at one v (vesicle.traced_boundaries)",
+    )
+    return ds
 
 
 #: a traced value and the per-v one that differ by more than this (R0) are two special
@@ -1470,6 +1658,23 @@ def failed_curves(
     ds = _dataset(family, {}, info, tuple(grid), n, tol, v_range, 0.0, files)
     ds.attrs.update(failed=1, message=str(message))
     return ds
+
+
+def failed_c0_curves(
+    family: str,
+    v: float,
+    c0_range: tuple[float, float],
+    n: int,
+    tol: float,
+    message: str,
+    *,
+    c0_start: float = 0.0,
+    grid: Sequence[float] = (),
+) -> xr.Dataset:
+    """The Dataset of a tracing in c0 (:func:`traced_in_c0`) that produced nothing, as
+    :func:`failed_curves`."""
+    ds = failed_curves(family, (V_START, V_START), n, tol, message, v_start=c0_start, grid=grid)
+    return _as_c0_curves(ds, v, c0_range, c0_start)
 
 
 def _designed_end(reason: str) -> bool:

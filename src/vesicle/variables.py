@@ -193,6 +193,15 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "upper_end_v": ("reduced_volume", "largest v of the curve"),
     "lower_end_reason": ("dimensionless", "why the curve ends toward small v"),
     "upper_end_reason": ("dimensionless", "why the curve ends toward large v"),
+    # boundary curves traced in c0 at one v (vesicle.traced_boundaries.traced_in_c0)
+    "per_c0_location": (
+        "length",
+        "the boundary read from the branch file of this c0 (vesicle.special_points), at the "
+        "grid points whose branch file was at hand; NaN elsewhere",
+    ),
+    "start_c0": ("curvature", "spontaneous curvature the curve is started from"),
+    "lower_end_c0": ("curvature", "smallest c0 of the curve"),
+    "upper_end_c0": ("curvature", "largest c0 of the curve"),
 }
 
 
