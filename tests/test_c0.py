@@ -447,7 +447,9 @@ def test_every_command_with_c0_is_walked():
         for name, p in sub.choices.items()
         if any("--c0" in a.option_strings for a in p._actions)
     }
-    walked = {case.split()[0] for case in WALK} | {"impurity"}
+    # plot's --c0 selects one of the c0 a phase dataset holds: the shape and energy drawn
+    # are that c0's (tests/test_c0_axis.py, test_vesicle_plot_draws_the_c0_asked_for)
+    walked = {case.split()[0] for case in WALK} | {"impurity", "plot"}
     assert with_c0 == walked
 
 

@@ -555,7 +555,9 @@ def _expand(path: str) -> list[str]:
 @cache
 def _output_templates() -> list[list[re.Pattern]]:
     """Every results/, logs/, benchmarks/ path a rule or a bench script writes, as one
-    regex per path component (a wildcard matches any text within a component)."""
+    regex per path component (a wildcard matches any text within a component, none
+    included: a wildcard's constraint may allow the empty string, as the c0 tag of the
+    curves files does)."""
     strings = []
     scripts = [*(ROOT / "bench").glob("*.py"), *(ROOT / "workflow" / "scripts").glob("*.py")]
     for path in [*RULE_FILES, *scripts]:
@@ -566,7 +568,7 @@ def _output_templates() -> list[list[re.Pattern]]:
         comps = []
         for comp in s.split("/"):
             pieces = re.split(r"\{[^{}]*\}", comp)
-            comps.append(re.compile(".+".join(re.escape(p) for p in pieces)))
+            comps.append(re.compile(".*".join(re.escape(p) for p in pieces)))
         out.append(comps)
     return out
 

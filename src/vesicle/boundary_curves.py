@@ -4,7 +4,10 @@ For a family (``rod`` or ``ring``) and a list of reduced volumes, the located bo
 of each v are read from that v's branch file (:mod:`vesicle.rod_branches`,
 :mod:`vesicle.ring_branches`; the special points of :mod:`vesicle.special_points`, located
 by the continuation engine to its tolerance instead of the grid step of a sweep) and
-joined into one Dataset with dims ``(v, boundary)``:
+joined into one Dataset with dims ``(v, boundary)``; the branch files of several
+spontaneous curvatures (:func:`from_branch_files`) into one with dims
+``(c0, v, boundary)`` (``c0`` leading, length one at one c0; :func:`vesicle.sweep.at_c0`
+takes one c0 out):
 
 ``location`` (v, boundary)
     ℓ or r (units ``R0``) at which each boundary lies; NaN where it does not exist at that
@@ -49,6 +52,7 @@ __all__ = [
     "assemble",
     "boundaries_at",
     "boundary_curves",
+    "from_branch_files",
     "from_branches",
 ]
 
@@ -175,6 +179,16 @@ def assemble(pieces: Sequence[xr.Dataset], family: str | None = None) -> xr.Data
     if model is not None:
         ds.attrs["ring_model"] = model
     return ds
+
+
+def from_branch_files(family: str, files: Sequence[xr.Dataset]) -> xr.Dataset:
+    """The located boundaries of the branch files of any number of (v, c0), dims
+    ``(c0, v, boundary)``: per c0 (:func:`vesicle.sweep.branch_c0`) the pieces of
+    :func:`from_branches` assembled, the c0 joined by :func:`vesicle.sweep.stack_c0`."""
+    by_c0: dict[float, list[xr.Dataset]] = {}
+    for f in files:
+        by_c0.setdefault(sweep.branch_c0(f), []).append(from_branches(family, f))
+    return sweep.stack_c0({c0: assemble(p, family) for c0, p in by_c0.items()})
 
 
 def boundary_curves(

@@ -324,7 +324,7 @@ _FLAGS = {
         "amplitude": ("--amplitude",),
         "n_frames": ("--n-frames",),
     },
-    "plot": {k: (f"--{k}",) for k in ("v", "ell", "r", "init", "time", "out")},
+    "plot": {k: (f"--{k}",) for k in ("v", "ell", "r", "init", "time", "out", "c0")},
     "boundaries": {
         "v": ("--v",),
         "pressure": ("--pressure",),
@@ -593,8 +593,9 @@ def build_parser() -> argparse.ArgumentParser:
             "phi for an impurity run) beside the surface of revolution in 3-D, with the "
             "energy, the force and the status in the title. FILE is a 'vesicle relax --out' "
             "file, a phase dataset (results/rod_phase.nc: select with --v, --ell, --init; "
-            "results/ring_phase.nc: --v, --r, --init; the nearest grid values are taken "
-            "and printed) or an impurity run ('vesicle impurity --out': --time)."
+            "results/ring_phase.nc: --v, --r, --init; --c0 where the dataset holds several "
+            "spontaneous curvatures; the nearest grid values are taken and printed) or an "
+            "impurity run ('vesicle impurity --out': --time)."
         ),
     )
     pl.add_argument("file", metavar="FILE.nc", help="the result file")
@@ -634,6 +635,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="T",
         help="impurity run: time of the frame (default the last frame)",
+    )
+    pl.add_argument(
+        "--c0",
+        type=_float("--c0"),
+        default=None,
+        metavar="C0",
+        help="phase dataset of several spontaneous curvatures: the c0 (nearest in the file)",
     )
     pl.add_argument("--dpi", type=_int("--dpi"), default=150, help="PNG resolution (default 150)")
 
@@ -942,6 +950,7 @@ def _plot(args) -> str:
         r=args.r,
         init=args.init,
         time=args.time,
+        c0=args.c0,
     )
     lines = [f"{shape.kind}: {shape.label}" if shape.point else shape.kind]
     lines += [f"  took {note}" for note in shape.notes]

@@ -21,6 +21,15 @@ phase-diagram quantities (the lowest-energy state at each point, and the special
 :mod:`vesicle.special_points` read from the branch files) and :func:`summarize` counts
 the points and gives the median wall time per point.
 
+Spontaneous curvature c0 (Eq. 1) is a third axis: one branch computation per
+(family, v, c0) (the option ``c0`` of :class:`BranchTask`, recorded as the attribute
+``c0`` of its branch file), the pieces of one c0 assembled and derived as above, and the
+datasets of the c0 joined by :func:`stack_c0` along a leading dimension ``c0`` (length one
+for a sweep at one c0): dims ``(c0, v, <grid>, init[, s])``, the per-v quantities
+``(c0, v)``; :func:`at_c0` takes one c0 back out (the dataset of a sweep at one c0,
+without the dimension, also of a file written before c0 was an axis).  A c0 at which a
+branch computation fails is recorded as its failed branch file, as a failed v.
+
 Ring radii outside the geometric limits :math:`[r_{\min}(v), r_{\max}(v)]`
 (:func:`vesicle.limits.ring_limits`) are not computed and are recorded as ``infeasible``.
 
@@ -40,28 +49,35 @@ import time
 import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from numbers import Real
 
 import numpy as np
 import xarray as xr
 
 from . import limits
+from .errors import ParameterError
 from .families import FAMILIES, FILAMENTS
 from .io import STATUS_FLAGS, jsonable, provenance, status_attrs, status_code
 from .variables import VARIABLES
 from .variables import attrs as var_attrs
 
 __all__ = [
+    "C0_INDEPENDENT",
     "BranchTask",
     "assemble",
+    "at_c0",
+    "branch_c0",
     "compute_branches",
     "derive",
     "format_summary",
     "grid_from_spec",
     "grid_piece",
     "main",
+    "phase_dataset",
     "ring_model_of",
     "ring_options",
     "run_branches",
+    "stack_c0",
     "summarize",
     "sweep",
     "tasks_for",
@@ -71,6 +87,10 @@ log = logging.getLogger("vesicle.sweep")
 
 #: statuses counted as a usable equilibrium
 _GOOD = status_code("converged")
+
+#: variables of a phase or boundary dataset that depend on v alone (not on c0): the
+#: geometric limits, which :func:`stack_c0` keeps without the c0 dimension
+C0_INDEPENDENT = ("ell_capped_cylinder", "r_min_geom", "r_max_geom", "boundary_long_name")
 
 #: fill values of integer variables at points that were not computed
 _INT_FILL = {"morphology": -1, "branch": -1, "stable": -1, "steps": -1}
@@ -183,6 +203,60 @@ def ring_model_of(files: Iterable[xr.Dataset]) -> str:
     if len(models) > 1:
         raise ValueError(f"ring branch files of different ring models: {sorted(models)}")
     return models.pop() if models else DEFAULT
+
+
+def branch_c0(ds: xr.Dataset) -> float:
+    """The spontaneous curvature of a branch file (its attribute ``c0``; 0 if absent, as in
+    a failed branch file of a c0 = 0 task)."""
+    return float(ds.attrs.get("c0", 0.0)) + 0.0
+
+
+def stack_c0(parts: Mapping[float, xr.Dataset]) -> xr.Dataset:
+    """The datasets of one family at each c0 (c0 → dataset, all on the same v and grid)
+    joined along a leading dimension ``c0`` (sorted; its coordinate with the units and
+    long name of :mod:`vesicle.variables`); the variables of :data:`C0_INDEPENDENT` keep
+    their dims; the attributes are those of the c0 = 0 dataset (else the first)."""
+    if not parts:
+        raise ValueError("no datasets to stack along c0")
+    c0s = sorted(parts)
+    first = parts[0.0] if 0.0 in parts else parts[c0s[0]]
+    shared = [k for k in C0_INDEPENDENT if k in first.variables]
+    datasets = [parts[c].drop_vars(shared).expand_dims(c0=[c]) for c in c0s]
+    ds = xr.concat(datasets, dim="c0", join="outer", combine_attrs="drop_conflicts")
+    for name in shared:
+        ds[name] = first[name]
+    ds["c0"].attrs.update(var_attrs("c0"))
+    ds.attrs = dict(first.attrs)
+    order = ["c0", *first.dims]
+    ds = ds.transpose(*[d for d in order if d in ds.dims], ...)
+    for name in ("status", *_INT_FILL):
+        if name in ds and ds[name].dtype.kind == "f":  # outer join of differing grids
+            ds[name] = ds[name].fillna(_fill_value(first[name], name)).astype(first[name].dtype)
+    return ds
+
+
+def at_c0(ds: xr.Dataset, c0: float | None = None) -> xr.Dataset:
+    """The dataset of one c0 of a phase or boundary dataset, without the c0 dimension.
+
+    ``c0`` None: the dataset's only c0 (a ParameterError if it has several); a dataset
+    without the dimension (one c0, or written before c0 was an axis) is returned as it is,
+    and only c0 = its attribute ``c0`` (default 0) is valid for it.  The value must be one
+    of the dataset's c0 (to 1e-9)."""
+
+    if "c0" not in ds.dims:
+        have = [float(ds.attrs.get("c0", 0.0))]
+        if c0 is not None and abs(float(c0) - have[0]) > 1e-9:
+            raise ParameterError("c0", c0, f"must be one of the file's c0: {have}")
+        return ds
+    values = [float(x) for x in ds["c0"].values]
+    if c0 is None:
+        if len(values) > 1:
+            raise ParameterError("c0", None, f"must be given: the file holds c0 = {values}")
+        return ds.isel(c0=0, drop=False).drop_vars("c0").assign_attrs(c0=values[0])
+    hit = [i for i, x in enumerate(values) if abs(x - float(c0)) <= 1e-9]
+    if not hit:
+        raise ParameterError("c0", c0, f"must be one of the file's c0: {values}")
+    return ds.isel(c0=hit[0]).drop_vars("c0").assign_attrs(c0=values[hit[0]])
 
 
 def grid_piece(
@@ -678,6 +752,30 @@ def _stable_min(ds: xr.Dataset, shape: xr.DataArray) -> xr.DataArray:
     return _pick(code, idx.where(has, -1), -1).astype(np.int8)
 
 
+def phase_dataset(
+    family: str,
+    files: Sequence[xr.Dataset],
+    grid: Sequence[float],
+    inits: Sequence[str] | None = None,
+) -> xr.Dataset:
+    """The phase dataset of a family from its branch files (any number of v and c0): per
+    c0 (:func:`branch_c0`) the grid pieces assembled and derived (:func:`grid_piece`,
+    :func:`assemble`, :func:`derive`), the c0 joined by :func:`stack_c0`."""
+    by_c0: dict[float, list[xr.Dataset]] = {}
+    for f in files:
+        by_c0.setdefault(branch_c0(f), []).append(f)
+    parts = {}
+    for c0, group in by_c0.items():
+        pieces = [grid_piece(family, f, grid, inits) for f in group]
+        ds = assemble(pieces, family)
+        points = {float(f.attrs["v"]): special_points_of(family, f) for f in group}
+        parts[c0] = derive(ds, family, points)
+    vs = {tuple(float(v) for v in p["v"].values) for p in parts.values()}
+    if len(vs) > 1:
+        raise ValueError(f"the c0 of a {family} sweep have different v: {sorted(vs)}")
+    return stack_c0(parts)
+
+
 def special_points_of(family: str, branches: xr.Dataset) -> dict:
     """The special points of a branch file ({} for a failed one)."""
     from . import special_points
@@ -719,7 +817,7 @@ def summarize(ds: xr.Dataset) -> dict:
         else []
     )
     return {
-        "branches": int(ds.sizes.get("v", 1)),
+        "branches": int(ds.sizes.get("v", 1) * ds.sizes.get("c0", 1)),
         "points": int(codes.size),
         "status": counts,
         "median_wall_per_point": float(np.median(wall)) if wall.size else math.nan,
@@ -755,17 +853,34 @@ def sweep(
     progress: bool | None = None,
     branch_files: list | None = None,
     ring_model: str | None = None,
+    c0: float | Sequence[float] = 0.0,
 ) -> xr.Dataset:
-    """Run a whole sweep and return the assembled, derived Dataset; logs the point count
-    and the median wall time per point.  ``branch_files``, if a list, receives the branch
-    files.  ``ring_model``: the ring's model (:mod:`vesicle.ring_models`; default pinned),
-    for the ring only, recorded as the attribute ``ring_model``."""
+    """Run a whole sweep and return the assembled, derived Dataset (dims ``(v, <grid>,
+    init[, s])``, and ``c0`` leading when ``c0`` is a list); logs the point count and the
+    median wall time per point.
+    ``branch_files``, if a list, receives the branch files.  ``ring_model``: the ring's
+    model (:mod:`vesicle.ring_models`; default pinned), for the ring only, recorded as the
+    attribute ``ring_model``.  ``c0``: the spontaneous curvature, or a list of them (one
+    branch computation per (v, c0))."""
+    from .config import C0_MAX
+    from .errors import check_range
+
     values = grid_from_spec(grid)
     extra = ring_options(family, ring_model)
     inits = None if inits is None else list(inits)
     if family == "ring" and inits is not None and "asymmetric" in inits:
         extra["asymmetric"] = True
-    tasks = tasks_for(family, vs, values, n=n, tol=tol, max_wall=max_wall, **extra)
+    c0s = [c0] if isinstance(c0, Real) else list(c0)
+    if not c0s:
+        raise ParameterError("c0", c0, "must hold at least one spontaneous curvature")
+    c0s = [check_range("c0", c, -C0_MAX, C0_MAX) + 0.0 for c in c0s]
+    if len(set(c0s)) < len(c0s):
+        raise ParameterError("c0", c0, "must not repeat a value")
+    tasks = [
+        task
+        for c in c0s
+        for task in tasks_for(family, vs, values, n=n, tol=tol, max_wall=max_wall, c0=c, **extra)
+    ]
     files = run_branches(
         tasks,
         compute=compute,
@@ -776,9 +891,11 @@ def sweep(
     )
     if branch_files is not None:
         branch_files.extend(files)
-    pieces = [grid_piece(family, f, values, inits) for f in files]
-    ds = assemble(pieces, family)
-    ds = derive(ds, family, {t.v: special_points_of(family, f) for t, f in zip(tasks, files)})
+    for task, f in zip(tasks, files):  # a failed file without the attribute: its task's c0
+        f.attrs.setdefault("c0", float(dict(task.options).get("c0", 0.0)))
+    ds = phase_dataset(family, files, values, inits)
+    if isinstance(c0, Real):  # one c0: the dataset of that c0, without the dimension
+        ds = at_c0(ds)
     model = {"ring_model": ring_model_of(files)} if family == "ring" else {}
     ds.attrs.update(sweep_attrs(family, n, tol, max_wall, **model))
     log.info(format_summary(summarize(ds), f"sweep {family}"))
@@ -821,6 +938,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--inits", nargs="+", default=None, help="initial shapes (default: all)")
     p.add_argument("--n", type=int, default=120, help="grid intervals N")
     p.add_argument("--tol", type=float, default=1e-8)
+    p.add_argument(
+        "--c0", type=float, nargs="+", default=[0.0], help="spontaneous curvatures (default 0)"
+    )
     p.add_argument("--max-wall", type=float, default=1800.0, help="seconds per branch file")
     p.add_argument("--scheduler-address", default=None, help="dask.distributed scheduler")
     p.add_argument(
@@ -847,6 +967,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         scheduler=args.scheduler,
         workers=args.workers,
         ring_model=args.ring_model,
+        c0=args.c0,
     )
     ds.attrs["command"] = json.dumps(list(sys.argv))
     write_netcdf(ds, args.out)

@@ -6,9 +6,10 @@ The kinds of file (:func:`file_kind`) whose shapes can be drawn (:data:`KINDS`):
     One shape, as written by ``vesicle relax --out`` (:func:`vesicle.io.result_to_dataset`):
     ``rho``, ``z``, ``H`` along ``s`` and the scalars of the solve.
 ``rod_phase``, ``ring_phase``
-    A phase dataset of the workflow (``results/rod_phase.nc``, dims ``v, ell, init, s``;
-    ``results/ring_phase.nc``, dims ``v, r, init, s``): the contour ``rho``, ``z`` of
-    every point and its ``energy``, ``force`` and ``status``.
+    A phase dataset of the workflow (``results/rod_phase.nc``, dims ``c0, v, ell, init, s``;
+    ``results/ring_phase.nc``, dims ``c0, v, r, init, s``; a file written before c0 was an
+    axis has no ``c0``): the contour ``rho``, ``z`` of every point and its ``energy``,
+    ``force`` and ``status``.
 ``impurity``
     An impurity run, as written by ``vesicle impurity --out``
     (:meth:`vesicle.impurities.ImpurityRun.to_dataset`): ``rho``, ``z``, ``phi`` along
@@ -275,9 +276,19 @@ def _relax_shape(ds: xr.Dataset) -> Shape:
     )
 
 
-def _phase_shape(ds: xr.Dataset, kind: str, v, x, init) -> Shape:
+def _phase_shape(ds: xr.Dataset, kind: str, v, x, init, c0=None) -> Shape:
     grid = _GRID[kind]
     notes = []
+    at_c0 = {}
+    if "c0" in ds.dims:
+        ic, note = _nearest(ds["c0"].values, c0, "c0", "spontaneous curvatures")
+        notes += [note] if note else []
+        c0_taken = float(ds["c0"].values[ic])
+        if ds.sizes["c0"] > 1 or c0_taken != 0.0:
+            at_c0 = {"c0": c0_taken}
+        ds = ds.isel(c0=ic)
+    elif c0 is not None and not math.isclose(float(c0), float(ds.attrs.get("c0", 0.0))):
+        raise ParameterError("c0", c0, f"must be {float(ds.attrs.get('c0', 0.0)):g}, the file's")
     iv, note = _nearest(ds["v"].values, v, "v", "reduced volumes")
     notes += [note] if note else []
     ix, note = _nearest(ds[grid].values, x, grid, "rod lengths" if grid == "ell" else "ring radii")
@@ -327,7 +338,7 @@ def _phase_shape(ds: xr.Dataset, kind: str, v, x, init) -> Shape:
         colour=_mean_curvature(rho, z),
         colour_label="mean curvature H (1/R0)",
         kind=kind,
-        point={"v": vv, grid: xx, "init": inits[k]},
+        point={**at_c0, "v": vv, grid: xx, "init": inits[k]},
         energy=_finite_or_nan(point_ds, "energy"),
         force=_finite_or_nan(point_ds, "force"),
         status=status,
@@ -369,6 +380,7 @@ def select_shape(
     r: float | None = None,
     init: str | None = None,
     time: float | None = None,
+    c0: float | None = None,
 ) -> Shape:
     """The shape of a file at the requested point.
 
@@ -380,6 +392,8 @@ def select_shape(
         value only
     init : for a phase dataset: the branch; default the lowest-energy converged state
     time : for an impurity run: the nearest frame is taken; default the last
+    c0 : for a phase dataset of several spontaneous curvatures: the nearest c0 is taken
+        (required unless the file holds one)
 
     Returns
     -------
@@ -401,16 +415,23 @@ def select_shape(
             "is a boundary-curves file: it holds no shapes ('vesicle info' describes it)",
         )
     if kind == "relax":
-        for name, value in (("v", v), ("ell", ell), ("r", r), ("init", init), ("time", time)):
+        for name, value in (
+            ("v", v),
+            ("ell", ell),
+            ("r", r),
+            ("init", init),
+            ("time", time),
+            ("c0", c0),
+        ):
             _refuse(name, value, kind)
         return _relax_shape(ds)
     if kind == "impurity":
-        for name, value in (("v", v), ("ell", ell), ("r", r), ("init", init)):
+        for name, value in (("v", v), ("ell", ell), ("r", r), ("init", init), ("c0", c0)):
             _refuse(name, value, kind)
         return _impurity_shape(ds, time)
     _refuse("time", time, kind)
     _refuse("r" if kind == "rod_phase" else "ell", r if kind == "rod_phase" else ell, kind)
-    return _phase_shape(ds, kind, v, ell if kind == "rod_phase" else r, init)
+    return _phase_shape(ds, kind, v, ell if kind == "rod_phase" else r, init, c0)
 
 
 # --------------------------------------------------------------------------- drawing
@@ -571,9 +592,12 @@ def _describe_curves(ds: xr.Dataset) -> list[str]:
     range, the grid points where it was checked against the per-v value and the largest
     difference there, its fallback."""
     a = ds.attrs
+    mu = "c0" if str(a.get("parameter", "v")) == "c0" else "v"  # traced in v or in c0
+    at = f" at v = {_fmt(a.get('v'))}" if mu == "c0" else ""
+    at += f" at c0 = {_fmt(a.get('c0'))}" if mu == "v" and a.get("c0") else ""
     lines = [
-        f"v: {_fmt(a.get('v_min'))} to {_fmt(a.get('v_max'))}, started at "
-        f"v = {_fmt(a.get('v_start'))}; N = {a.get('N')}, tol = {a.get('tol')}"
+        f"{mu}: {_fmt(a.get(f'{mu}_min'))} to {_fmt(a.get(f'{mu}_max'))}{at}, started at "
+        f"{mu} = {_fmt(a.get(f'{mu}_start'))}; N = {a.get('N')}, tol = {a.get('tol')}"
         + (f"; failed: {a.get('message')}" if int(a.get("failed", 0)) else "")
     ]
     for i, b in enumerate(ds["boundary"].values):
@@ -581,14 +605,14 @@ def _describe_curves(ds: xr.Dataset) -> list[str]:
         if k == 0:
             lines.append(f"  {b}: not traced ({str(ds['lower_end_reason'].values[i])[:80]})")
             continue
-        v = ds["v"].values[i, :k]
-        diff = np.abs(ds["location"].values[i, :k] - ds["per_v_location"].values[i, :k])
+        v = ds[mu].values[i, :k]
+        diff = np.abs(ds["location"].values[i, :k] - ds[f"per_{mu}_location"].values[i, :k])
         checked = np.isfinite(diff)
-        worst = f", max |traced - per-v| {np.max(diff[checked]):.2g}" if checked.any() else ""
+        worst = f", max |traced - per-{mu}| {np.max(diff[checked]):.2g}" if checked.any() else ""
         fallback = str(ds["curve_fallback"].values[i])
         lines.append(
-            f"  {b}: {k} points, v {np.nanmin(v):.6g} to {np.nanmax(v):.6g}; "
-            f"{int(checked.sum())} checked against per-v{worst}"
+            f"  {b}: {k} points, {mu} {np.nanmin(v):.6g} to {np.nanmax(v):.6g}; "
+            f"{int(checked.sum())} checked against per-{mu}{worst}"
             + ("" if fallback == "none" else f"; fallback: {fallback[:60]}")
         )
     return lines
@@ -606,7 +630,8 @@ def describe(ds: xr.Dataset, name: str = "") -> str:
         "impurity": "impurity run ('vesicle impurity --out')",
         "branches": f"{ds.attrs.get('family', '')} branch file",
         "boundaries": f"{ds.attrs.get('family', '')} boundary dataset",
-        "curves": f"{ds.attrs.get('family', '')} boundary curves traced in v ('vesicle curves')",
+        "curves": f"{ds.attrs.get('family', '')} boundary curves traced in "
+        + ("c0 (traced_in_c0)" if ds.attrs.get("parameter") == "c0" else "v ('vesicle curves')"),
     }[kind]
     lines = [f"{name + ': ' if name else ''}{label}; dims {dims}"]
     if kind == "curves":
@@ -618,7 +643,8 @@ def describe(ds: xr.Dataset, name: str = "") -> str:
     elif kind in _GRID:
         grid = _GRID[kind]
         lines.append(
-            f"v: {_range(ds['v'].values)}; {grid}: {_range(ds[grid].values)}; "
+            (f"c0: {_range(ds['c0'].values)}; " if "c0" in ds.dims else "")
+            + f"v: {_range(ds['v'].values)}; {grid}: {_range(ds[grid].values)}; "
             f"init: {_range(ds['init'].values)}"
         )
         lines.append(_status_counts(ds["status"].values))
@@ -685,14 +711,19 @@ def _describe_boundaries(ds: xr.Dataset) -> list[str]:
     counts = ", ".join(
         f"{int((codes == i).sum())} {m}" for i, m in enumerate(meanings) if (codes == i).any()
     )
-    lines = [f"v: {_range(ds['v'].values)}; status of the v: {counts}"]
+    with_c0 = "c0" in ds.dims
+    where = "(c0, v)" if with_c0 else "v"
+    lines = [
+        (f"c0: {_range(ds['c0'].values)}; " if with_c0 else "")
+        + f"v: {_range(ds['v'].values)}; status of the {where}: {counts}"
+    ]
     grid = str(ds.attrs.get("grid", ""))
     for b in ds["boundary"].values:
         loc = ds["location"].sel(boundary=b).values.astype(float)
         ok = np.isfinite(loc)
         if ok.any():
             lines.append(
-                f"  {b}: located at {int(ok.sum())} of {loc.size} v, {grid} "
+                f"  {b}: located at {int(ok.sum())} of {loc.size} {where}, {grid} "
                 f"{loc[ok].min():.6g} to {loc[ok].max():.6g}"
             )
         else:

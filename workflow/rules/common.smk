@@ -151,19 +151,32 @@ def ring_asymmetric():
     return "asymmetric" in config["ring"]["inits"]
 
 
-def ensemble_name(v=None, pressure=None):
-    return f"v~{float(v):.10g}" if v is not None else f"p~{float(pressure):.10g}"
+def family_c0(family):
+    """The spontaneous curvatures of a family's sweep (``<family>.c0``), sorted: each gives
+    its own branch jobs, located and traced boundaries (c0 = 0 those of the paper)."""
+    return sorted(round(float(c), 10) + 0.0 for c in config[family]["c0"])
 
 
-def branch_path(family, n, v=None, pressure=None):
-    return f"results/branches/{family}/N{int(n)}/{ensemble_name(v, pressure)}.nc"
+def c0_tag(c0):
+    """The part of a file name that says its c0: empty at c0 = 0 (the paper's files keep
+    their names), ``_c0~<c0>`` otherwise."""
+    return "" if float(c0) == 0.0 else f"_c0~{float(c0):.10g}"
+
+
+def ensemble_name(v=None, pressure=None, c0=0.0):
+    base = f"v~{float(v):.10g}" if v is not None else f"p~{float(pressure):.10g}"
+    return base + c0_tag(c0)
+
+
+def branch_path(family, n, v=None, pressure=None, c0=0.0):
+    return f"results/branches/{family}/N{int(n)}/{ensemble_name(v, pressure, c0)}.nc"
 
 
 def _branch_jobs():
     jobs = {}
 
-    def add(family, n, v=None, pressure=None, targets=(), asymmetric=False):
-        path = branch_path(family, n, v, pressure)
+    def add(family, n, v=None, pressure=None, targets=(), asymmetric=False, c0=0.0):
+        path = branch_path(family, n, v, pressure, c0)
         job = jobs.setdefault(
             path,
             {
@@ -174,6 +187,9 @@ def _branch_jobs():
                 "tol": float(boundary_setting(family, "tol")),
                 "max_wall": float(boundary_setting(family, "max_wall")),
                 "targets": [],
+                # a param only where it is not the paper's 0, so that the c0 = 0 jobs keep
+                # their params (and are not rerun) whatever c0 the config adds
+                **({"c0": float(c0)} if float(c0) != 0.0 else {}),
             },
         )
         if family == "ring":
@@ -183,13 +199,17 @@ def _branch_jobs():
 
     for family in FILAMENTS:
         grid = grid_values(config[family][SWEEP_GRID[family]])
-        for v in config[family]["v"]:
-            add(family, sweep_n(family), v, targets=grid,
-                asymmetric=family == "ring" and ring_asymmetric())
-        for v in boundary_setting(family, "v"):
-            add(family, int(boundary_setting(family, "N")), v)
-        if curves_traced(family):  # the start of the traced boundaries
-            add(family, int(boundary_setting(family, "N")), curve_start(family))
+        for c0 in family_c0(family):
+            for v in config[family]["v"]:
+                add(family, sweep_n(family), v, targets=grid,
+                    asymmetric=family == "ring" and ring_asymmetric(), c0=c0)
+            for v in boundary_setting(family, "v"):
+                add(family, int(boundary_setting(family, "N")), v, c0=c0)
+            if curves_traced(family):  # the start of the traced boundaries
+                add(family, int(boundary_setting(family, "N")), curve_start(family), c0=c0)
+        if c0_curves_traced(family):  # the (c0, parameter) diagram: every c0 at its v
+            for c0 in family_c0(family):
+                add(family, int(boundary_setting(family, "N")), c0_curve_v(family), c0=c0)
     add("rod", ROD_FIG["n"], ROD_FIG["fig2"]["v"], targets=grid_values(ROD_FIG["fig2"]["ell"]))
     add("rod", ROD_FIG["n"], pressure=ROD_FIG["fig1"]["pressure"],
         targets=grid_values(ROD_FIG["fig1"]["ell"]))
@@ -198,44 +218,104 @@ def _branch_jobs():
     return jobs
 
 
+def c0_curves_traced(family):
+    """Whether the config asks for the boundaries of ``family`` traced in c0
+    (``c0_curves.<family>.enabled``; validate_config holds that the sweep has two c0)."""
+    return bool(config["c0_curves"][family]["enabled"]) and len(family_c0(family)) > 1
+
+
+def c0_curve_v(family):
+    """The reduced volume of the (c0, parameter) diagram of ``family``."""
+    return round(float(config["c0_curves"][family]["v"]), 10)
+
+
+def c0_curve_start(family):
+    """The c0 the curves in c0 start from: ``c0_curves.<family>.c0_start``, null: 0 moved
+    into the range of the family's c0."""
+    cs = family_c0(family)
+    start = setting(config["c0_curves"][family]["c0_start"], 0.0)
+    return round(min(max(float(start), cs[0]), cs[-1]), 10) + 0.0
+
+
 BRANCH_JOBS = _branch_jobs()
 
 
 def branch_job_params(wildcards):
-    """What one branch job computes, and nothing else (so that another v, family or
+    """What one branch job computes, and nothing else (so that another v, c0, family or
     figure does not rerun it)."""
     path = f"results/branches/{wildcards.family}/N{wildcards.n}/{wildcards.ensemble}.nc"
     return BRANCH_JOBS[path]
 
 
 def sweep_branch_files(family):
-    """The branch files of a sweep's v."""
-    return [branch_path(family, sweep_n(family), v) for v in config[family]["v"]]
+    """The branch files of a sweep's (v, c0)."""
+    n = sweep_n(family)
+    return [
+        branch_path(family, n, v, c0=c0) for c0 in family_c0(family) for v in config[family]["v"]
+    ]
 
 
-def boundary_branch_files(family):
-    """The branch files of the v of the located boundaries."""
+def boundary_branch_files(family, c0=None):
+    """The branch files of the v of the located boundaries (at ``c0``, or at every c0 of the
+    family)."""
     n = int(boundary_setting(family, "N"))
-    return [branch_path(family, n, v) for v in boundary_setting(family, "v")]
+    c0s = family_c0(family) if c0 is None else [c0]
+    return [branch_path(family, n, v, c0=c) for c in c0s for v in boundary_setting(family, "v")]
 
 
-def curve_branch_files(family):
-    """The branch files the traced boundaries read: the start's and those of the
+def curve_branch_files(family, c0=0.0):
+    """The branch files the traced boundaries at ``c0`` read: the start's and those of the
     boundaries' volumes (their grid, checked against them and fallen back on)."""
     n = int(boundary_setting(family, "N"))
-    files = boundary_branch_files(family) + [branch_path(family, n, curve_start(family))]
+    files = boundary_branch_files(family, c0) + [branch_path(family, n, curve_start(family), c0=c0)]
     return sorted(set(files))
 
 
+def curves_path(family, c0=0.0):
+    """The traced boundaries of ``family`` at ``c0``."""
+    return f"results/{family}_curves{c0_tag(c0)}.nc"
+
+
+def c0_of_tag(tag):
+    """The c0 of a file name's tag (:func:`c0_tag`)."""
+    return float(tag.removeprefix("_c0~")) if tag else 0.0
+
+
 def traced_curves(family):
-    """The traced boundaries the family's figure draws ([] if it has none)."""
-    return [f"results/{family}_curves.nc"] if curves_traced(family) else []
+    """The traced boundaries the family's figure draws, one file per c0 ([] if it has
+    none)."""
+    return [curves_path(family, c0) for c0 in family_c0(family)] if curves_traced(family) else []
 
 
-def curve_params(family):
-    """What the traced boundaries of a family depend on (beyond their input files)."""
+def c0_curve_branch_files(family):
+    """The branch files the boundaries traced in c0 read: one per c0 of the family, at the
+    diagram's v (the start's among them)."""
+    n = int(boundary_setting(family, "N"))
+    return [branch_path(family, n, c0_curve_v(family), c0=c0) for c0 in family_c0(family)]
+
+
+def c0_curve_params(family):
+    """What the boundaries of a family traced in c0 depend on (beyond their input files)."""
+    cs = family_c0(family)
+    return {
+        "family": family,
+        "n": int(boundary_setting(family, "N")),
+        "tol": float(boundary_setting(family, "tol")),
+        "v": c0_curve_v(family),
+        "c0_min": cs[0],
+        "c0_max": cs[-1],
+        "grid": cs,
+        "c0_start": c0_curve_start(family),
+        "max_wall": float(config["c0_curves"][family]["max_wall"]),
+    }
+
+
+def curve_params(family, c0=0.0):
+    """What the traced boundaries of a family at ``c0`` depend on (beyond their input
+    files; c0 a param where it is not 0, as for the branch jobs)."""
     vs = curve_volumes(family)
     return {
+        **({"c0": float(c0)} if float(c0) != 0.0 else {}),
         "family": family,
         "n": int(boundary_setting(family, "N")),
         "tol": float(boundary_setting(family, "tol")),
@@ -258,6 +338,8 @@ def phase_params(family):
         "max_wall": float(boundary_setting(family, "max_wall")),
         "boundary_n": int(boundary_setting(family, "N")),
         **({"ring_model": str(config["ring"]["model"])} if family == "ring" else {}),
+        # the c0 axis as a param only where it is not the paper's [0]
+        **({"c0": family_c0(family)} if family_c0(family) != [0.0] else {}),
     }
 
 
@@ -290,6 +372,7 @@ def run_settings():
             "v": [float(v) for v in config[family]["v"]],
             grid: canonical_grid(config[family][grid]),
             "inits": list(config[family]["inits"]),
+            **({"c0": family_c0(family)} if family_c0(family) != [0.0] else {}),
         }
         settings[f"boundaries.{family}"] = {
             "N": int(boundary_setting(family, "N")),
@@ -304,6 +387,17 @@ def run_settings():
             }
             settings[f"curves.{family}"]["N"] = settings[f"curves.{family}"].pop("n")
             settings[f"curves.{family}"]["v"] = settings[f"curves.{family}"].pop("grid")
+    for family in SWEEP_FAMILIES:
+        if c0_curves_traced(family):
+            job = c0_curve_params(family)
+            settings[f"c0_curves.{family}"] = {
+                "N": job["n"],
+                "tol": job["tol"],
+                "v": job["v"],
+                "c0": job["grid"],
+                "c0_start": job["c0_start"],
+                "max_wall": job["max_wall"],
+            }
     for fig in ("fig1", "fig2"):
         settings[f"rod_figures.{fig}"] = {
             "N": ROD_FIG["n"],
@@ -341,6 +435,16 @@ PHASE_TARGETS = [
     "results/rod_boundaries.nc",
     "results/ring_boundaries.nc",
     *(path for family in FILAMENTS for path in traced_curves(family)),
+    *(
+        path
+        for family, figure in (("rod", "rod_c0_ell"), ("ring", "ring_c0_r"))
+        if c0_curves_traced(family)
+        for path in (
+            f"results/{family}_c0_curves.nc",
+            f"results/figures/{figure}.png",
+            f"results/figures/{figure}.pdf",
+        )
+    ),
     "results/figures/fig2b_rod_phase.png",
     "results/figures/fig2b_rod_phase.pdf",
     "results/figures/fig3c_ring_phase.png",

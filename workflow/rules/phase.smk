@@ -27,20 +27,22 @@ rule phase_data:
         "../scripts/phase_data.py"
 
 
+# the traced boundaries at each c0 of the family (tag: empty at c0 = 0, _c0~<c0> else)
 rule curves:
     input:
-        branches=lambda wildcards: curve_branch_files(wildcards.family),
+        branches=lambda wildcards: curve_branch_files(wildcards.family, c0_of_tag(wildcards.tag)),
     priority: PRIORITY["sweep"]
     output:
-        "results/{family}_curves.nc",
+        "results/{family}_curves{tag}.nc",
     log:
-        "logs/phase/{family}_curves.log",
+        "logs/phase/{family}_curves{tag}.log",
     benchmark:
-        "benchmarks/phase/{family}_curves.tsv"
+        "benchmarks/phase/{family}_curves{tag}.tsv"
     wildcard_constraints:
         family="|".join(FILAMENTS),
+        tag=r"(_c0~[0-9.eE+-]+)?",
     params:
-        job=lambda wildcards: curve_params(wildcards.family),
+        job=lambda wildcards: curve_params(wildcards.family, c0_of_tag(wildcards.tag)),
     conda:
         "../envs/vesicle.yaml"
     script:
@@ -122,6 +124,50 @@ rule phase_figure_ring_stable:
     params:
         family="ring_stable",
         figure=figure_params("ring"),
+    conda:
+        "../envs/vesicle.yaml"
+    script:
+        "../scripts/phase_figures.py"
+
+
+# The (c0, ell) and (c0, r) diagrams at one v (c0_curves.<family>, off by default): the
+# boundaries traced in c0 from the branch file at c0_start, checked against the branch
+# file of every c0 of the family's sweep at that v.
+rule c0_curves:
+    input:
+        branches=lambda wildcards: c0_curve_branch_files(wildcards.family),
+    priority: PRIORITY["sweep"]
+    output:
+        "results/{family}_c0_curves.nc",
+    log:
+        "logs/phase/{family}_c0_curves.log",
+    benchmark:
+        "benchmarks/phase/{family}_c0_curves.tsv"
+    wildcard_constraints:
+        family="|".join(FILAMENTS),
+    params:
+        job=lambda wildcards: c0_curve_params(wildcards.family),
+    conda:
+        "../envs/vesicle.yaml"
+    script:
+        "../scripts/curves_job.py"
+
+
+rule c0_figure:
+    input:
+        curves="results/{family}_c0_curves.nc",
+        boundaries="results/{family}_boundaries.nc",
+    priority: PRIORITY["sweep"]
+    output:
+        png="results/figures/{family}_c0_{x}.png",
+        pdf="results/figures/{family}_c0_{x}.pdf",
+    log:
+        "logs/phase/{family}_c0_{x}.log",
+    wildcard_constraints:
+        family="|".join(FILAMENTS),
+        x="ell|r",
+    params:
+        dpi=int(config["figures"]["dpi"]),
     conda:
         "../envs/vesicle.yaml"
     script:

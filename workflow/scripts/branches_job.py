@@ -1,8 +1,9 @@
 """One branch job: the branch file of one family at one v (or pressure).
 
 Called by the ``branches`` rule (``snakemake.params.job``: family, v or pressure, N, tol,
-the targets, the wall budget, a ring's model and whether it also follows the ring's
-asymmetric branches; ``snakemake.config["dask"]``: where it
+the targets, the wall budget, the spontaneous curvature c0 where it is not 0, a ring's
+model and whether it also follows the ring's asymmetric branches;
+``snakemake.config["dask"]``: where it
 runs).  The computation (:func:`vesicle.sweep.compute_branches`) is submitted through Dask,
 locally or to a ``dask.distributed`` scheduler; a computation that fails is written as a failed
 branch file with its message, so that the grids and the boundaries record the failure
@@ -23,6 +24,8 @@ def main(smk) -> None:
     options = {"n": job["n"], "tol": job["tol"], "max_wall": job["max_wall"]}
     if job.get("pressure") is not None:
         options["pressure"] = job["pressure"]
+    if job.get("c0"):
+        options["c0"] = float(job["c0"])
     if job.get("ring_model") is not None:
         options["model"] = job["ring_model"]
     if job.get("asymmetric"):

@@ -1,12 +1,14 @@
 """The grid dataset and the located boundaries of one family, read from its branch files.
 
-Called by the ``phase_data`` rule: the branch files of the sweep's v give, at each grid
-point, the state each init follows (:func:`vesicle.sweep.grid_piece`), joined into
+Called by the ``phase_data`` rule: the branch files of the sweep's (v, c0) give, at each
+grid point, the state each init follows (:func:`vesicle.sweep.grid_piece`), joined into
 ``results/<family>_phase.nc`` with the phase-diagram quantities
-(:func:`vesicle.sweep.derive`, the special points of :mod:`vesicle.special_points`); the
-branch files of the boundaries' v give ``results/<family>_boundaries.nc``
-(:func:`vesicle.boundary_curves.from_branches`).  Nothing is solved here but a grid value
-a branch file does not store (one corrector solve from its nearest state).
+(:func:`vesicle.sweep.phase_dataset`: per c0 :func:`vesicle.sweep.derive`, the special
+points of :mod:`vesicle.special_points`; the c0 along the leading dimension ``c0``); the
+branch files of the boundaries' (v, c0) give ``results/<family>_boundaries.nc``
+(:func:`vesicle.boundary_curves.from_branch_files`, dims ``(c0, v, boundary)``).
+Nothing is solved here but a grid value a branch file does not store (one corrector solve
+from its nearest state).
 """
 
 import logging
@@ -28,10 +30,7 @@ def main(smk) -> None:
     grid = sweep.grid_from_spec(job["grid"])
     files = {path: _open(path) for path in {*smk.input.sweep, *smk.input.boundaries}}
     sweep_files = [files[p] for p in smk.input.sweep]
-    pieces = [sweep.grid_piece(family, f, grid, job["inits"]) for f in sweep_files]
-    ds = sweep.assemble(pieces, family)
-    points = {float(f.attrs["v"]): sweep.special_points_of(family, f) for f in sweep_files}
-    ds = sweep.derive(ds, family, points)
+    ds = sweep.phase_dataset(family, sweep_files, grid, job["inits"])
     summary = sweep.summarize(ds)
     model = {"ring_model": sweep.ring_model_of(sweep_files)} if family == "ring" else {}
     ds.attrs.update(
@@ -54,8 +53,7 @@ def main(smk) -> None:
     write_netcdf(ds, smk.output.phase)
     logging.info(sweep.format_summary(summary, f"{family} phase"))
 
-    bounds = [boundary_curves.from_branches(family, files[p]) for p in smk.input.boundaries]
-    located = boundary_curves.assemble(bounds, family)
+    located = boundary_curves.from_branch_files(family, [files[p] for p in smk.input.boundaries])
     located.attrs.update(
         provenance(
             family=family,
@@ -69,7 +67,7 @@ def main(smk) -> None:
     write_netcdf(located, smk.output.boundaries)
     codes = located["status"].values
     logging.info(
-        "%s boundaries: %d volumes, %d located, %d failed",
+        "%s boundaries: %d (v, c0), %d located, %d failed",
         family,
         codes.size,
         int((codes == 0).sum()),

@@ -23,6 +23,12 @@ no traced curve (no curves file: its boundaries have one v; a tracing that faile
 smooth curve (monotone cubic in v) through its located points stands in, the markers
 filled.  A v whose branch computation failed is left out (and logged).
 
+With several spontaneous curvatures (the ``c0`` dimension of the datasets) each figure is
+a set of small multiples, one panel per c0 with the located and traced boundaries of that
+c0 (``results/<family>_curves_c0~<c0>.nc``) and one legend; with one c0 it is the single
+diagram.  The ``c0_figure`` rule draws the (c0, ℓ) and (c0, r) diagrams at one v
+(:func:`c0_figure`: the curves traced in c0, the located points of each c0 as markers).
+
 Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring,ring_stable}
 in.nc out.png out.pdf [boundaries.nc [curves.nc]]``.
 """
@@ -211,8 +217,9 @@ def _piece_labels(text: str) -> dict[int, str]:
 
 
 def traced_curves(ax, cds: xr.Dataset | None) -> dict[str, bool]:
-    """Draw each boundary's traced curve x(v), piece by piece (the pieces the tracing fell
-    back on per-v location are left to the markers); returns which styles were drawn."""
+    """Draw each boundary's traced curve x(v) (x(c0) for curves traced in c0), piece by
+    piece (the pieces the tracing fell back on per-v location are left to the markers);
+    returns which styles were drawn."""
     drawn: dict[str, bool] = {}
     if cds is None:
         return drawn
@@ -221,8 +228,8 @@ def traced_curves(ax, cds: xr.Dataset | None) -> dict[str, bool]:
         ax.text(
             0.0,
             -0.21,
-            "tracing the boundaries in v failed (curves through the located points instead): "
-            + str(cds.attrs.get("message", ""))[:120],
+            f"tracing the boundaries in {_second(cds)} failed (curves through the located "
+            "points instead): " + str(cds.attrs.get("message", ""))[:120],
             transform=ax.transAxes,
             ha="left",
             va="top",
@@ -235,7 +242,7 @@ def traced_curves(ax, cds: xr.Dataset | None) -> dict[str, bool]:
         if k == 0:
             continue
         labels = _piece_labels(cds["curve_pieces"].values[i])
-        v = cds["v"].values[i, :k]
+        v = cds[_second(cds)].values[i, :k]
         x = cds["location"].values[i, :k]
         piece = cds["piece"].values[i, :k]
         last = None  # the last point of the piece drawn before, (v, x)
@@ -259,11 +266,12 @@ def traced_curves(ax, cds: xr.Dataset | None) -> dict[str, bool]:
             ax.plot(xx, vv, color=colour, ls=ls, lw=1.3)
             last = (vv[-1], xx[-1])
             drawn[style] = True
+    mu = _second(cds)
     ax.text(
         0.0,
         -0.21,
-        f"curves traced in v by two-parameter continuation (N = {cds.attrs.get('N', '?')}, "
-        f"from v = {cds.attrs.get('v_start', '?')}); markers: located at each v",
+        f"curves traced in {mu} by two-parameter continuation (N = {cds.attrs.get('N', '?')}, "
+        f"from {mu} = {cds.attrs.get(f'{mu}_start', '?')}); markers: located at each {mu}",
         transform=ax.transAxes,
         ha="left",
         va="top",
@@ -271,6 +279,66 @@ def traced_curves(ax, cds: xr.Dataset | None) -> dict[str, bool]:
         color="0.3",
     )
     return drawn
+
+
+def _second(cds: xr.Dataset) -> str:
+    """The parameter a curves file is traced in: ``v`` or ``c0``."""
+    return "c0" if str(cds.attrs.get("parameter", "v")) == "c0" else "v"
+
+
+def c0_figure(family: str, cds: xr.Dataset, bds: xr.Dataset | None, dpi_opts: dict):
+    """The (c0, ℓ) diagram of the rod or the (c0, r) one of the ring at one v: the
+    boundaries traced in c0 (:func:`vesicle.traced_boundaries.traced_in_c0`) and, as
+    markers, those located on the branch files of each c0 at that v (the boundary dataset,
+    where its volumes hold that v)."""
+    fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
+    drawn = traced_curves(ax, cds)
+    v = float(cds.attrs.get("v", float("nan")))
+    x = "ell" if family == "rod" else "r"
+    handles = []
+    at_v = None
+    if bds is not None and "c0" in bds.dims and np.isclose(bds["v"].values, v).any():
+        at_v = bds.sel(v=bds["v"].values[np.isclose(bds["v"].values, v)][0])
+    names = [str(b) for b in cds["boundary"].values]
+    for name in names:
+        style = name if name in _LOCATED_STYLE else None
+        if name == "oblate_end":
+            continue  # at one v the end is the oblate's fold, drawn as oblate_fold
+        if style is None:
+            continue
+        colour, ls, marker, label = _LOCATED_STYLE[style]
+        pts = None
+        if at_v is not None:
+            ok = at_v["status"].values == 0
+            loc = at_v["location"].sel(boundary=name).values
+            ok &= np.isfinite(loc)
+            pts = (loc[ok], at_v["c0"].values[ok])
+            ax.plot(*pts, ls="none", marker=marker, ms=4, color=colour, mfc="none", zorder=4)
+        if style in drawn or (pts is not None and pts[0].size):
+            handles.append(
+                plt.Line2D(
+                    [], [], color=colour, ls=ls, marker=marker, ms=4, mfc="none", label=label
+                )
+            )
+    lo, hi = float(cds.attrs.get("c0_min", 0.0)), float(cds.attrs.get("c0_max", 1.0))
+    pad = 0.04 * (hi - lo)
+    ax.set_ylim(lo - pad, hi + pad)
+    ax.set_xlabel(r"rod length $\ell$ [$R_0$]" if x == "ell" else r"ring radius $r$ [$R_0$]")
+    ax.set_ylabel(r"spontaneous curvature $c_0 = C_0 R_0$")
+    plane = r"(c_0, \ell)" if x == "ell" else "(c_0, r)"
+    ax.set_title(f"{family} boundaries in the ${plane}$ plane at $v = {v:g}$")
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return fig
+
+
+def draw_c0(family: str, curves: str, boundaries: str | None, png: str, pdf: str, dpi: int):
+    """Draw the (c0, ℓ) or (c0, r) diagram (:func:`c0_figure`) into ``png`` and ``pdf``."""
+    cds = _load(curves)
+    fig = c0_figure(family, cds, _load(boundaries), {"dpi": dpi})
+    fig.savefig(png, dpi=dpi)
+    fig.savefig(pdf)
+    plt.close(fig)
+    log.info("%s (c0, parameter) figure drawn from %s", family, curves)
 
 
 def located_curves(ax, bds: xr.Dataset | None, cds: xr.Dataset | None = None):
@@ -336,10 +404,10 @@ def located_curves(ax, bds: xr.Dataset | None, cds: xr.Dataset | None = None):
     return handles
 
 
-def rod_figure(
-    ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
+def rod_panel(
+    ax, ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
 ):
-    fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
+    """Fig. 2b at one c0 on ``ax``; returns the legend handles."""
     ell, v = ds["ell"].values, ds["v"].values
     names = str(ds["morphology"].attrs.get("flag_meanings", "")).split()
     handles = _region_map(
@@ -361,16 +429,14 @@ def rod_figure(
     _draw_shapes(ax, ds, "ell", opts["typical_shapes"], "ell", opts["shape_size"], True)
     ax.set_xlabel(r"rod length $\ell$ [$R_0$]")
     ax.set_ylabel(r"reduced volume $v$")
-    ax.set_title("Fig. 2b: rod morphology in the $(v, \\ell)$ plane")
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     _footer(ax, ds)
-    return fig
+    return handles
 
 
-def ring_figure(
-    ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
+def ring_panel(
+    ax, ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
 ):
-    fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
+    """Fig. 3c at one c0 on ``ax``; returns the legend handles."""
     r, v = ds["r"].values, ds["v"].values
     handles = _region_map(
         ax, r, v, ds["branch_min"].transpose("v", "r").values, ["prolate", "oblate"], _RING_COLOURS
@@ -387,22 +453,18 @@ def ring_figure(
     _draw_shapes(ax, ds, "r", opts["typical_shapes"], "r", opts["shape_size"], False)
     ax.set_xlabel(r"ring radius $r$ [$R_0$]")
     ax.set_ylabel(r"reduced volume $v$")
-    ax.set_title(
-        "Fig. 3c: prolate and oblate regions in the $(v, r)$ plane (mirror-symmetric shapes only)"
-    )
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     _footer(ax, ds)
-    return fig
+    return handles
 
 
-def ring_stable_figure(
-    ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
+def ring_stable_panel(
+    ax, ds: xr.Dataset, opts: dict, bds: xr.Dataset | None = None, cds: xr.Dataset | None = None
 ):
-    """Fig. 3c's companion: the lowest-energy linearly stable state at each (v, r) among
-    the prolate, oblate and asymmetric states, the located and traced boundaries."""
+    """Fig. 3c's companion at one c0 on ``ax``: the lowest-energy linearly stable state at
+    each (v, r) among the prolate, oblate and asymmetric states, the located and traced
+    boundaries; returns the legend handles."""
     if "state_stable_min" not in ds:
         raise ValueError("the ring grid dataset has no state_stable_min (vesicle.sweep.derive)")
-    fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
     r, v = ds["r"].values, ds["v"].values
     codes = ds["state_stable_min"].transpose("v", "r").values
     handles = _region_map(ax, r, v, codes, list(_RING_STABLE), _RING_COLOURS)
@@ -417,13 +479,7 @@ def ring_stable_figure(
     handles += _mark_points(ax, ds, "r")
     ax.set_xlabel(r"ring radius $r$ [$R_0$]")
     ax.set_ylabel(r"reduced volume $v$")
-    model = ds.attrs.get("ring_model", "pinned")
     inits = [str(i) for i in ds["init"].values]
-    ax.set_title(
-        f"Fig. 3c (companion): linearly stable states among {', '.join(inits)}, model {model}",
-        fontsize=10,
-    )
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     _footer(ax, ds)
     if "asymmetric" in inits:
         # where no asymmetric branch reached the grid, a cell shows the symmetric states
@@ -435,18 +491,73 @@ def ring_stable_figure(
             else f"no asymmetric state on the grid at v = {', '.join(missing)}"
         )
         ax.text(0.0, -0.3, text, transform=ax.transAxes, fontsize=6.5, color="0.3", va="top")
+    return handles
+
+
+def _title(family: str, ds: xr.Dataset) -> tuple[str, int]:
+    """The title of a figure (and its font size)."""
+    if family == "rod":
+        return "Fig. 2b: rod morphology in the $(v, \\ell)$ plane", 12
+    if family == "ring":
+        return (
+            "Fig. 3c: prolate and oblate regions in the $(v, r)$ plane (mirror-symmetric "
+            "shapes only)",
+            12,
+        )
+    model = ds.attrs.get("ring_model", "pinned")
+    inits = [str(i) for i in ds["init"].values]
+    return (
+        f"Fig. 3c (companion): linearly stable states among {', '.join(inits)}, model {model}",
+        10,
+    )
+
+
+PANELS = {"rod": rod_panel, "ring": ring_panel, "ring_stable": ring_stable_panel}
+
+
+def _c0_label(c0: float) -> str:
+    return f"$c_0 = {c0:g}$"
+
+
+def figure(
+    family: str,
+    parts: list[tuple[float, xr.Dataset, xr.Dataset | None, xr.Dataset | None]],
+    opts: dict,
+):
+    """The figure of ``family`` from one (c0, grid dataset, boundaries, curves) per c0: at
+    one c0 the single diagram, at several one panel per c0 (small multiples, each with
+    its located and traced boundaries) and one legend."""
+    panel = PANELS[family]
+    title, size = _title(family, parts[0][1])
+    if len(parts) == 1:
+        c0, ds, bds, cds = parts[0]
+        fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
+        handles = panel(ax, ds, opts, bds, cds)
+        if c0 != 0.0:
+            title += f", {_c0_label(c0)}"
+        ax.set_title(title, fontsize=size)
+        ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        return fig
+    ncols = min(len(parts), 3)
+    nrows = -(-len(parts) // ncols)
+    fig, axes = plt.subplots(
+        nrows,
+        ncols,
+        figsize=(4.6 * ncols + 2.6, 5.2 * nrows),
+        constrained_layout=True,
+        squeeze=False,
+    )
+    fig.get_layout_engine().set(h_pad=0.35, w_pad=0.1)
+    legend: dict[str, object] = {}
+    for ax, (c0, ds, bds, cds) in zip(axes.flat, parts):
+        for h in panel(ax, ds, opts, bds, cds):
+            legend.setdefault(h.get_label(), h)
+        ax.set_title(_c0_label(c0), fontsize=10)
+    for ax in list(axes.flat)[len(parts) :]:
+        ax.set_axis_off()
+    fig.suptitle(f"{title}: one panel per spontaneous curvature", fontsize=size)
+    fig.legend(handles=list(legend.values()), fontsize=7, loc="outside right upper")
     return fig
-
-
-FIGURES = {"rod": rod_figure, "ring": ring_figure, "ring_stable": ring_stable_figure}
-
-
-def _one(paths) -> str | None:
-    """The one path of a named input given as a list of at most one (or as a string)."""
-    if paths is None or isinstance(paths, str):
-        return paths or None
-    paths = list(paths)
-    return paths[0] if paths else None
 
 
 def _load(path: str | None) -> xr.Dataset | None:
@@ -456,6 +567,36 @@ def _load(path: str | None) -> xr.Dataset | None:
         return ds.load()
 
 
+def _c0s(ds: xr.Dataset) -> list[float]:
+    if "c0" in ds.dims:
+        return [float(c) for c in ds["c0"].values]
+    return [float(ds.attrs.get("c0", 0.0))]
+
+
+def split_c0(
+    ds: xr.Dataset, bds: xr.Dataset | None, curves: list[xr.Dataset]
+) -> list[tuple[float, xr.Dataset, xr.Dataset | None, xr.Dataset | None]]:
+    """(c0, grid dataset, boundaries, curves) at each c0 of the grid dataset: its c0 taken
+    out (:func:`vesicle.sweep.at_c0`), the boundaries of that c0 (None if they have none),
+    the curves file whose attribute ``c0`` it is (None if none)."""
+    parts = []
+    for c0 in _c0s(ds):
+        b = None
+        if bds is not None and any(abs(c - c0) <= 1e-9 for c in _c0s(bds)):
+            b = sweep.at_c0(bds, c0)
+        c = next((x for x in curves if abs(float(x.attrs.get("c0", 0.0)) - c0) <= 1e-9), None)
+        parts.append((c0, sweep.at_c0(ds, c0), b, c))
+    return parts
+
+
+def _paths(paths) -> list[str]:
+    if paths is None:
+        return []
+    if isinstance(paths, str):
+        return [paths] if paths else []
+    return [str(p) for p in paths]
+
+
 def draw(
     family: str,
     path_in: str,
@@ -463,11 +604,14 @@ def draw(
     pdf: str,
     opts: dict,
     boundaries: str | None = None,
-    curves: str | None = None,
+    curves=None,
 ) -> None:
+    """Draw the figure of ``family`` from the grid dataset ``path_in``, the located
+    ``boundaries`` and the traced ``curves`` (a path or a list of them, one per c0)."""
     ds = _load(path_in)
-    bds, cds = _load(boundaries), _load(curves)
-    fig = FIGURES[family](ds, opts, bds, cds)
+    bds = _load(boundaries)
+    cds = [_load(p) for p in _paths(curves)]
+    fig = figure(family, split_c0(ds, bds, cds), opts)
     meta = {
         "Title": f"vesicle {family.replace('_', ' ')} phase diagram",
         "Subject": ds.attrs.get("git_commit", ""),
@@ -487,15 +631,25 @@ if __name__ == "__main__":
         with open(smk.log[0], "w") as log_file, redirect_stderr(log_file):
             logging.basicConfig(stream=log_file, level=logging.INFO)
             try:
-                draw(
-                    smk.params.family,
-                    smk.input[0],
-                    smk.output.png,
-                    smk.output.pdf,
-                    dict(smk.params.figure),
-                    smk.input.get("boundaries"),
-                    _one(smk.input.get("curves")),
-                )
+                if smk.rule == "c0_figure":
+                    draw_c0(
+                        smk.wildcards.family,
+                        smk.input.curves,
+                        smk.input.boundaries,
+                        smk.output.png,
+                        smk.output.pdf,
+                        int(smk.params.dpi),
+                    )
+                else:
+                    draw(
+                        smk.params.family,
+                        smk.input[0],
+                        smk.output.png,
+                        smk.output.pdf,
+                        dict(smk.params.figure),
+                        smk.input.get("boundaries"),
+                        _paths(smk.input.get("curves")),
+                    )
             except Exception:
                 log.exception("figure failed")
                 raise
