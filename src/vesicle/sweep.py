@@ -161,7 +161,10 @@ def failed_branches(task: BranchTask, message: str, wall: float = math.nan) -> x
     if "asymmetric" in options:
         options["asymmetric"] = int(bool(options["asymmetric"]))
     return xr.Dataset(
-        coords={"point": ("point", np.zeros(0, int)), "s": ("s", np.zeros(0, int))},
+        coords={
+            "point": ("point", np.zeros(0, int), var_attrs("point")),
+            "s": ("s", np.zeros(0, int), var_attrs("s")),
+        },
         attrs=provenance(
             family=task.family,
             v=task.v,
