@@ -5,8 +5,9 @@
 # diagrams at v = 0.7 (c0_curves). Hundreds of jobs: run it on a cluster (docs/cluster.md,
 # "Spontaneous curvature sweep": `snakemake --profile profiles/slurm --configfile
 # config/c0.yaml`). Its c0 = 0 jobs are those of config/paper.yaml (same files, same
-# params): a paper run's branch files are reused. Every key is described in
-# config/README.md; a key this file leaves out takes the schema's default.
+# params): a paper run's branch files are reused. Figs. 1, 2a, 2c, 3a, 3b and the impurity
+# runs are the paper's (c0 = 0). Every key is described in config/README.md; a key this
+# file leaves out takes the schema's default.
 #
 # What each family of jobs runs with this file (the schema's defaults and nulls resolved;
 # `snakemake results/settings.json -j 1 --configfile config/c0.yaml` writes it,

@@ -62,6 +62,15 @@ What is not a regular special point, and how it is traced
     ``upper_end_reason``.  Where the end is a failure of the tracing rather than the
     boundary's own, the grid volumes past it are read per v from their branch files.
 
+The same boundaries traced in the spontaneous curvature c0 at one v (:func:`traced_in_c0`:
+the (c0, ℓ) and (c0, r) diagrams) are the same curves with c0 as the second parameter: c0
+enters the residual only through the normal velocity's 2 c0 C1 C2 − ½ c0² H (Eq. 1's
+variational derivative), a quadratic, so ∂F/∂c0 by a central difference is exact
+(:meth:`~vesicle.mirror.FilamentSystem.c0_residual_derivative`), and so is the c0
+derivative of the energy in a crossing; the branch files checked against are those of
+each c0 at that v.  The ring's oblate end is then its fold (the pole-contact piece
+belongs to the curves in v below v_cut).
+
 The Dataset has dims (boundary, point): ``v``, ``location`` (r or ℓ), ``energy``,
 ``force``, ``pole_distance``, ``on_grid`` (1 where the point was solved at exactly a
 grid volume, the targets of the continuation), ``piece``, ``pitchfork_coefficient``; per
@@ -1550,11 +1559,25 @@ def _as_c0_curves(ds: xr.Dataset, v: float, c0_range, c0_start) -> xr.Dataset:
     """A curves Dataset of :func:`_dataset` traced in c0: its v-named variables renamed
     (:data:`_C0_NAMES`, with their units and long names) and its attributes said in c0."""
     ds = ds.rename({k: name for k, name in _C0_NAMES.items() if k in ds})
+
     # the reasons and notes the tracing writes name its second parameter as v
-    for name in ("lower_end_reason", "upper_end_reason", "curve_fallback", "curve_method"):
-        text = [
-            re.sub(r"\bin v\b", "in c0", re.sub(r"\bv=", "c0=", str(x))) for x in ds[name].values
-        ]
+    def in_c0(text: str) -> str:
+        for pattern, new in (
+            (r"\bv( ?)=", r"c0\1="),
+            (r"\bin v\b", "in c0"),
+            (r"per-v\b", "per-c0"),
+        ):
+            text = re.sub(pattern, new, text)
+        return text
+
+    for name in (
+        "lower_end_reason",
+        "upper_end_reason",
+        "curve_fallback",
+        "curve_method",
+        "curve_pieces",
+    ):
+        text = [in_c0(str(x)) for x in ds[name].values]
         ds[name] = ds[name].copy(data=np.array(text, dtype=object))
     for name in _C0_NAMES.values():
         if name in ds:

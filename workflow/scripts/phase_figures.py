@@ -252,7 +252,7 @@ def traced_curves(ax, cds: xr.Dataset | None) -> dict[str, bool]:
             if name == "oblate_end":
                 # the oblate's fold (drawn as oblate_fold) after a jump in r at v_cut
                 style = "oblate_contact" if label == "pole contact" else None
-            if label.startswith("per-v") or style not in _LOCATED_STYLE:
+            if label.startswith(("per-v", "per-c0")) or style not in _LOCATED_STYLE:
                 last = None
                 continue
             colour, ls, _, _ = _LOCATED_STYLE[style]
