@@ -46,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .config import C0_MAX
 from .errors import ParameterError
 from .families import FAMILIES, FILAMENTS
 from .io import jsonable
@@ -86,8 +87,8 @@ class _Parser(argparse.ArgumentParser):
 _N_RANGE = (16, 20000)
 #: the longest rod a problem accepts (vesicle.dynamics.Problem)
 _ROD_MAX = 100.0
-#: the spontaneous curvature a problem accepts (vesicle.dynamics.Problem)
-_C0_MAX = 50.0
+#: the spontaneous curvature a problem accepts (vesicle.dynamics.Problem; vesicle.config)
+_C0_MAX = C0_MAX
 
 
 def _interval(lo, hi, lo_open: bool, hi_open: bool) -> str:

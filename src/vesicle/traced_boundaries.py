@@ -93,6 +93,7 @@ import scipy.sparse as sp
 import xarray as xr
 
 from . import branch_file, special_points
+from .config import C0_MAX
 from .continuation import CALLBACK_ERRORS, Branch, Settings, continue_branch, factorised
 from .dynamics import CENTRE
 from .errors import ParameterError, check_choice, check_range
@@ -1481,7 +1482,7 @@ def traced_boundaries(
     grid = PAPER_GRID if grid is None else tuple(_key(g) for g in grid)
     t0 = time.perf_counter()
     if c0 is not None:
-        c0 = check_range("c0", c0, -C0_LIMIT, C0_LIMIT)
+        c0 = check_range("c0", c0, -C0_MAX, C0_MAX)
     files = _BranchFiles(family, n, tol, float(max_wall), branches, c0=c0)
     fn = _rod_curves if family == "rod" else _ring_curves
     pieces, info = fn(v0, v_min, v_max, grid, files, float(max_wall))
@@ -1491,10 +1492,6 @@ def traced_boundaries(
     wall = time.perf_counter() - t0
     return _dataset(family, pieces, info, grid, n, tol, (v_min, v_max), wall, files)
 
-
-#: the largest |c0| (:data:`vesicle.config.C0_MAX`, what :class:`vesicle.dynamics.Problem`
-#: accepts)
-C0_LIMIT = 50.0
 
 #: the variables of a curves Dataset named after v, and their names traced in c0
 _C0_NAMES = {
@@ -1536,9 +1533,7 @@ def traced_in_c0(
     """
     family = check_choice("family", family, FAMILIES)
     v = check_range("v", v, 0.0, 1.0, lo_open=True)
-    lo, hi = (
-        check_range(k, x, -C0_LIMIT, C0_LIMIT) for k, x in zip(("c0_min", "c0_max"), c0_range)
-    )
+    lo, hi = (check_range(k, x, -C0_MAX, C0_MAX) for k, x in zip(("c0_min", "c0_max"), c0_range))
     if not lo < hi:
         raise ParameterError("c0_max", hi, f"must exceed c0_min = {lo:g}")
     check_range("max_wall", max_wall, 0.0, None, lo_open=True)
