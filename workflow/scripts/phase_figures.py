@@ -543,11 +543,12 @@ def figure(
     fig, axes = plt.subplots(
         nrows,
         ncols,
-        figsize=(4.6 * ncols + 2.6, 5.2 * nrows),
+        figsize=(4.6 * ncols + 2.6, 6.0 * nrows),
         constrained_layout=True,
         squeeze=False,
     )
-    fig.get_layout_engine().set(h_pad=0.35, w_pad=0.1)
+    # the footers of a panel reach 0.3 of its height below it (inches)
+    fig.get_layout_engine().set(h_pad=0.3, hspace=0.25, w_pad=0.1)
     legend: dict[str, object] = {}
     for ax, (c0, ds, bds, cds) in zip(axes.flat, parts):
         for h in panel(ax, ds, opts, bds, cds):
@@ -555,7 +556,7 @@ def figure(
         ax.set_title(_c0_label(c0), fontsize=10)
     for ax in list(axes.flat)[len(parts) :]:
         ax.set_axis_off()
-    fig.suptitle(f"{title}: one panel per spontaneous curvature", fontsize=size)
+    fig.suptitle(title, fontsize=size)
     fig.legend(handles=list(legend.values()), fontsize=7, loc="outside right upper")
     return fig
 
