@@ -297,3 +297,74 @@ def test_both_gauges_locate_the_same_stability_changes_at_n120(model):
                 assert abs(a - b) < 1e-5
             else:
                 assert abs(a - b) < abs(a - c)
+
+
+# ------------------------------------------------------------------ the tie's derivative
+def _tied_state(n: int, model: str, gauge):
+    """An asymmetric contour (not a steady state: the tie's derivative is a function of
+    any state) on unevenly spaced nodes, with a grading a and a tie multiplier μ ≠ 0."""
+    from vesicle.solvers import FastSystem
+
+    theta = np.linspace(0.0, math.pi, n + 1)
+    theta = theta + 0.05 * np.sin(2.0 * theta)
+    rho = 0.8 * np.sin(theta) * (1.0 + 0.1 * np.cos(theta))
+    z = -1.3 * np.cos(theta) + 0.05 * np.sin(theta) ** 2
+    sysm = FastSystem(Problem(v=0.8, ring=0.8, ring_model=model, gauge=gauge), n)
+    lam = dict.fromkeys(sysm.lay.names, 0.1)
+    lam[ring_models.SHIFT], lam[ring_models.SLIP] = 0.07, 0.3
+    return sysm.ring, sysm.lay.pack(rho, z, lam)
+
+
+def _tie_by_differences(rows, y: np.ndarray, h: float) -> np.ndarray:
+    """μ × the derivative of the tie (c_n, P_τ) by central differences of the whole tie,
+    one tie per difference, with the slip row's local part (the definition that
+    :meth:`vesicle.ring_models.RingRows.tie_derivative` computes by its solve)."""
+    lay = rows.lay
+    mu = y[lay.off_lam + lay.names.index(ring_models.SLIP)]
+    row = lay.n_local + lay.names.index(ring_models.SLIP)
+    out = np.zeros((lay.size, lay.size))
+    for k in [*range(lay.off_lam), lay.off_lam + lay.names.index(ring_models.SHIFT)]:
+        parts = []
+        for sign in (1.0, -1.0):
+            yk = y.copy()
+            yk[k] += sign * h
+            rho, z, _, _ = lay.unpack(yk)
+            parts.append(rows.tie(yk, Geometry(rho, z)))
+        out[: lay.n + 1, k] = -mu * (parts[0][0] - parts[1][0]) / (2.0 * h)
+        out[row, k] = -mu * (parts[0][1] - parts[1][1]) / (2.0 * h)
+    rho, z, _, _ = lay.unpack(y)
+    local = rows._local_slip_gradient(Geometry(rho, z))
+    out[row, : local.size] += mu * local
+    return out
+
+
+@pytest.mark.parametrize("model", ["pinned", "area"])
+def test_the_tie_s_derivative_is_its_limit_of_differences(model):
+    """On equal chords the tie's derivative (implicit differentiation of its linear
+    system, exact gradients) is the limit of central differences of the whole tie: their
+    distance to it falls as h² (truncation) at N = 16, 32 and 64, to 1e-5 of its size
+    at h = 1e-4 of the shortest chord."""
+    for n in (16, 32, 64):
+        rows, y = _tied_state(n, model, EQUAL)
+        rho, z, _, _ = rows.lay.unpack(y)
+        chord = float(np.min(Geometry(rho, z).chords))
+        exact = rows.tie_derivative(y, 1e-6 * chord)
+        scale = float(np.max(np.abs(exact)))
+        assert scale > 0.1
+        err = [
+            float(np.max(np.abs(_tie_by_differences(rows, y, h * chord) - exact))) / scale
+            for h in (1e-3, 1e-4)
+        ]
+        assert err[1] < 1e-5, (n, err)
+        assert 50.0 < err[0] / err[1] < 200.0, (n, err)  # second order in h
+
+
+def test_the_tie_s_derivative_on_the_adaptive_gauge():
+    """On the adaptive gauge the gauge's Jacobian is itself differenced: the derivative
+    agrees with central differences of the whole tie to the nested differences' error."""
+    for n in (16, 32):
+        rows, y = _tied_state(n, "pinned", DEFAULT)
+        rho, z, _, _ = rows.lay.unpack(y)
+        exact = rows.tie_derivative(y, 1e-6 * float(np.min(Geometry(rho, z).chords)))
+        ref = _tie_by_differences(rows, y, 1e-4)
+        assert float(np.max(np.abs(ref - exact))) < 1e-3 * float(np.max(np.abs(exact)))

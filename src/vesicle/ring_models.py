@@ -66,6 +66,7 @@ F = 0); the time-accurate steps and the linear stability use the dynamic row.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -89,6 +90,13 @@ ODD = (SHIFT, SLIP)
 #: nodes around the ring over which a slip row depends on the contour (two stencils)
 SLIP_BAND = 4
 
+#: step, relative to the shortest chord, of the differences of the tie's derivative on
+#: the adaptive gauge, whose gauge gradient is itself differenced (an inner step of 1e-7)
+TIE_NESTED_STEP = 1e-5
+
+#: step in the grading a of the differences of the tie's derivative
+TIE_SHIFT_STEP = 1e-6
+
 
 def check_model(value: object, name: str = "ring_model") -> str:
     """The ring model ``value``, or a :class:`ParameterError` naming ``name`` and the
@@ -109,8 +117,11 @@ def ring_node(n: int) -> int:
 # ----------------------------------------------------------------------------------------
 # the gauge's grading
 # ----------------------------------------------------------------------------------------
+@lru_cache(maxsize=16)
 def _cos(n: int) -> np.ndarray:
-    return np.cos(math.pi * (np.arange(n) + 0.5) / n)
+    out = np.cos(math.pi * (np.arange(n) + 0.5) / n)
+    out.flags.writeable = False
+    return out
 
 
 def grading(n: int, a: float) -> np.ndarray:
@@ -138,8 +149,13 @@ def _signs(n: int, m: int) -> np.ndarray:
 
 def _chords(geo):
     """Chord lengths c_j and unit chord vectors (d_ρ, d_z) of a contour (or a batch)."""
-    dr = np.diff(geo.rho, axis=-1)
-    dz = np.diff(geo.z, axis=-1)
+    return _chords_of(geo.rho, geo.z)
+
+
+def _chords_of(rho, z):
+    """:func:`_chords` of node coordinates."""
+    dr = np.diff(rho, axis=-1)
+    dz = np.diff(z, axis=-1)
     c = np.hypot(dr, dz)
     return c, dr / c, dz / c
 
@@ -276,20 +292,25 @@ class RingRows:
         if lay.n_w:
             fields.append((0, n - 1, lay.off_w))
         self._gauge_groups = colour_groups(gauge.row_nodes(n), fields, gauge.band)
+        # the tie's partial derivatives at fixed (β, μ₁): tangential rows of the inner
+        # nodes, W rows of the chords, normal rows of all nodes
+        tie_rows = np.concatenate((np.arange(1, n), np.arange(lay.n_w), np.arange(n + 1)))
+        self._tie_groups = colour_groups(tie_rows, fields, SLIP_BAND + gauge.band)
 
     def grading(self, lam: dict) -> np.ndarray:
         return grading(self.lay.n, float(lam[SHIFT]))
 
     # --- the tie ------------------------------------------------------------------------
-    def gauge_jacobian(self, y: np.ndarray):
-        """∂G/∂(x, W, a) of the gauge rows at y (sparse, rows × state unknowns)."""
-        import scipy.sparse as sp
-
+    def gauge_jacobian(self, y: np.ndarray) -> np.ndarray:
+        """∂G/∂(x, W, a) of the gauge rows at y (dense, rows × state unknowns): exact on
+        equal chords (:meth:`_equal_jacobian`), else by coloured central differences."""
         from .jacobian import banded_fd
 
         lay = self.lay
         n = lay.n
         gauge = self.problem.gauge
+        if not gauge.adaptive:
+            return self._equal_jacobian(y)
         rho, z, w, lam = lay.unpack(y)
         a = float(lam[SHIFT])
         grade = grading(n, a)
@@ -305,25 +326,76 @@ class RingRows:
         chord_min = float(np.min(np.hypot(np.diff(rho), np.diff(z))))
         eps = 1e-7 * chord_min
         r, c, v = banded_fd(rows, ys, g0, self._gauge_groups, eps=eps, batched=True)
+        out = np.zeros((g0.size, k + 1))
+        np.add.at(out, (r, c), v)
         step = 1e-7
-        col = (
+        out[:, k] = (
             gauge.rows(rho, z, w, grading(n, a + step))
             - gauge.rows(rho, z, w, grading(n, a - step))
         ) / (2.0 * step)
-        nz = np.nonzero(col)[0]
-        r = np.concatenate((r, nz))
-        c = np.concatenate((c, np.full(nz.size, k)))
-        v = np.concatenate((v, col[nz]))
-        return sp.csr_matrix((v, (r, c)), shape=(g0.size, k + 1))
+        return out
 
-    def tie(self, y: np.ndarray, geo):
-        """(c_n, P_τ) of the state y: the gauge's reaction per unit μ on each node's
-        normal over its area, and the slip row's −1/μ₁ (class docstring); cached."""
+    def _equal_jacobian(self, y: np.ndarray) -> np.ndarray:
+        """∂G/∂(x, a) of the equal-chord rows G_i = N (g_i c_i − g_{i−1} c_{i−1}) (c_j the
+        chord from node j to node j + 1, g_j its grading), exact: ∂c_j/∂x_{j+1} =
+        −∂c_j/∂x_j = d_j, the unit chord vector."""
+        lay = self.lay
+        n = lay.n
+        rho, z, _, lam = lay.unpack(y)
+        a = float(lam[SHIFT])
+        grade, dgrade = grading(n, a), grading_derivative(n, a)
+        c, d_r, d_z = _chords_of(rho, z)
+        i = np.arange(1, n)  # row i − 1 is node i's
+        out = np.zeros((n - 1, lay.off_lam + 1))
+        up, lo = n * grade[i], n * grade[i - 1]  # chord i above node i, chord i − 1 below
+        for node, c_r, c_z in (
+            (i + 1, up * d_r[i], up * d_z[i]),
+            (i, -up * d_r[i] - lo * d_r[i - 1], -up * d_z[i] - lo * d_z[i - 1]),
+            (i - 1, lo * d_r[i - 1], lo * d_z[i - 1]),
+        ):
+            inner = (node >= 1) & (node <= n - 1)  # ρ is not an unknown at a pole
+            out[i[inner] - 1, node[inner] - 1] = c_r[inner]
+            out[i - 1, lay.n_rho + node] = c_z
+        out[:, lay.off_lam] = n * (c[i] * dgrade[i] - c[i - 1] * dgrade[i - 1])
+        return out
+
+    def gauge_gradient(self, ys: np.ndarray, beta: np.ndarray) -> np.ndarray:
+        """∇(β·G), the gradient of the gauge rows weighted by β, in the state unknowns
+        ys = (ρ_1..ρ_{N−1}, z_0..z_N, W, a) of a batch of states (rows): exact on equal
+        chords, where β·G = Σ_j N g_j (β_j − β_{j+1}) c_j is a weighted sum of chords (β_0 =
+        β_N = 0; :func:`_chord_gradient`), else Gᵀβ of :meth:`gauge_jacobian`."""
+        lay = self.lay
+        n = lay.n
+        ys = np.atleast_2d(ys)
+        k = lay.off_lam
+        if self.problem.gauge.adaptive:
+            out = np.empty(ys.shape)
+            y = np.zeros(lay.size)
+            for j, row in enumerate(ys):
+                y[:k] = row[:k]
+                y[k + lay.names.index(SHIFT)] = row[k]
+                out[j] = self.gauge_jacobian(y).T @ beta
+            return out
+        rho = np.zeros((ys.shape[0], n + 1))
+        rho[:, 1:-1] = ys[:, : lay.n_rho]
+        z = ys[:, lay.n_rho : lay.off_w]
+        cosine = _cos(n)
+        grade = np.exp(-np.multiply.outer(ys[:, k], math.pi * cosine))
+        c, d_r, d_z = _chords_of(rho, z)
+        b = np.zeros(n + 1)
+        b[1:n] = beta
+        diff = b[:-1] - b[1:]
+        gr, gz = _chord_gradient(n * grade * diff, d_r, d_z)
+        ga = np.sum(-math.pi * n * cosine * grade * diff * c, axis=-1)
+        return np.concatenate((gr[:, 1:-1], gz, ga[:, None]), axis=-1)
+
+    def _solve(self, y: np.ndarray, geo) -> dict:
+        """The tie's linear system at y (class docstring) and its solution: the gauge
+        Jacobian, the LU of the matrix, β, μ₁, and (c_n, P_τ); cached."""
         key = y[: self.lay.off_lam + self.lay.m].tobytes()
         if self._tie_cache is not None and self._tie_cache[0] == key:
             return self._tie_cache[1]
-        import scipy.sparse as sp
-        import scipy.sparse.linalg as spla
+        import scipy.linalg as sla
 
         lay = self.lay
         n = lay.n
@@ -332,38 +404,30 @@ class RingRows:
         t_r, t_z = geo.tangent
         n_r, n_z = geo.normal
         inner = np.arange(1, n)
-        # tangential component of a node-space gradient at the inner nodes
-        tan = sp.csr_matrix(
-            (
-                np.concatenate((t_r[inner], t_z[inner])),
-                (
-                    np.concatenate((inner - 1, inner - 1)),
-                    np.concatenate((inner - 1, lay.n_rho + inner)),
-                ),
-            ),
-            shape=(n - 1, lay.off_lam + 1),
-        )
-        n_w = lay.n_w
-        pick = sp.csr_matrix(
-            (np.ones(n_w + 1), (np.arange(n_w + 1), lay.off_w + np.arange(n_w + 1))),
-            shape=(n_w + 1, lay.off_lam + 1),
-        )
-        ops = sp.vstack((tan, pick)).tocsr()  # tangential, W and a components
         _, gr, gz = position(geo, self.model)
-        grad_p = np.concatenate((gr[1:-1], gz, np.zeros(n_w + 1)))
-        mat = sp.hstack((ops @ jg.T, sp.csr_matrix((ops @ grad_p)[:, None]))).tocsc()
+        grad_p = np.concatenate((gr[1:-1], gz, np.zeros(lay.n_w + 1)))
+        # the tangential components at the inner nodes, then the W and a components, of
+        # the gauge rows' gradients and of P's
+        both = np.vstack((jg, grad_p[None, :]))
+        tangential = t_r[inner] * both[:, : lay.n_rho] + t_z[inner] * both[:, lay.n_rho + inner]
+        mat = np.vstack((tangential.T, both[:, lay.off_w :].T))
+        lu = sla.lu_factor(mat)
         rhs = np.zeros(mat.shape[0])
         rhs[m - 1] = -1.0
-        sol = spla.spsolve(mat, rhs)
+        sol = sla.lu_solve(lu, rhs)
         beta, mu1 = sol[:-1], float(sol[-1])
         react = jg.T @ beta  # node-space gauge reaction per unit (F t_ρ)
-        normal = np.zeros(n + 1)
-        normal[1:-1] = react[: lay.n_rho] * n_r[1:-1]
-        normal += react[lay.n_rho : lay.off_w] * n_z
+        normal = react[lay.n_rho : lay.off_w] * n_z
+        normal[1:-1] += react[: lay.n_rho] * n_r[1:-1]
         c_n = normal / (mu1 * node_area(geo))
-        out = (c_n, -1.0 / mu1)
+        out = {"jg": jg, "lu": lu, "beta": beta, "mu1": mu1, "tie": (c_n, -1.0 / mu1)}
         self._tie_cache = (key, out)
         return out
+
+    def tie(self, y: np.ndarray, geo):
+        """(c_n, P_τ) of the state y: the gauge's reaction per unit μ on each node's
+        normal over its area, and the slip row's −1/μ₁ (class docstring); cached."""
+        return self._solve(y, geo)["tie"]
 
     def tie_derivative_near(self, y: np.ndarray, eps: float, reach: float = 0.2) -> np.ndarray:
         """:meth:`tie_derivative` of the last state it was computed at if no node has moved
@@ -380,37 +444,91 @@ class RingRows:
         return out
 
     def tie_derivative(self, y: np.ndarray, eps: float) -> np.ndarray:
-        """The Jacobian entries :meth:`entries` leaves out where μ ≠ 0: μ times the
+        r"""The Jacobian entries :meth:`entries` leaves out where μ ≠ 0: μ times the
         derivative of the tie with respect to the state unknowns, c_n's in the normal rows
         and, in the slip row, P_τ's beyond its local part (node m alone, which
-        :meth:`entries` has), by central differences of step ``eps`` (dense; one tie per
-        difference)."""
+        :meth:`entries` has); dense.
+
+        The tie solves M(y) s = −e_m for s = (β, μ₁), M s = T(y) ∇Λ(y) with Λ = β·G +
+        μ₁ P at fixed s and T the tangential, W and a components (class docstring).  So
+        ds/dy = −M⁻¹ ∂(T ∇Λ)/∂y|_s, and c_n = N(y)(Gᵀβ)/(μ₁ W(y)) (N the normal
+        components, W the node areas) has dc_n/dy = ∂c_n/∂y|_s + N Gᵀ(dβ/dy)/(μ₁ W) −
+        c_n (dμ₁/dy)/μ₁, dP_τ/dy = (dμ₁/dy)/μ₁².  Both partial derivatives at fixed s are
+        local in the nodes: they are taken by coloured central differences of step
+        ``eps`` (of exact gradients on equal chords, :meth:`gauge_gradient`; on the
+        adaptive gauge of its differenced one, with the step of nested differences) over
+        the nodes and W, and apart in the grading a, whose row of ∂(T∇Λ)/∂y is the column
+        a of the symmetric ∇²(β·G) (P does not depend on a).  One solve with M's LU for
+        all the columns."""
+        import scipy.linalg as sla
+
         from .geometry import Geometry
+        from .jacobian import banded_fd
 
         lay = self.lay
+        n = lay.n
         names = lay.names
         lam = lay.unpack(y)[3]
         mu = float(lam[SLIP])
         out = np.zeros((lay.size, lay.size))
         if not (self.tied and mu):
             return out
-        cols = [*range(lay.off_lam), lay.off_lam + names.index(SHIFT)]
-        row_slip = lay.n_local + names.index(SLIP)
-        for k in cols:
-            parts = []
-            for sign in (1.0, -1.0):
-                yk = y.copy()
-                yk[k] += sign * eps
-                rho, z, _, _ = lay.unpack(yk)
-                self._tie_cache = None
-                parts.append(self.tie(yk, Geometry(rho, z)))
-            d_cn = (parts[0][0] - parts[1][0]) / (2.0 * eps)
-            d_pt = (parts[0][1] - parts[1][1]) / (2.0 * eps)
-            out[: lay.n + 1, k] = -mu * d_cn  # the normal rows are −v_n
-            out[row_slip, k] = -mu * d_pt
-        self._tie_cache = None
+        k = lay.off_lam
+        i_shift = k + names.index(SHIFT)
+        cols = np.array([*range(k), i_shift])
         rho, z, _, _ = lay.unpack(y)
-        local = self._local_slip_gradient(Geometry(rho, z))
+        geo = Geometry(rho, z)
+        tie = self._solve(y, geo)
+        beta, mu1, jg = tie["beta"], tie["mu1"], tie["jg"]
+        c_n = tie["tie"][0]
+        ys = y[cols]
+        model = self.model
+        n_rho, off_w = lay.n_rho, lay.off_w
+
+        def partial(ysb):
+            """(T ∇Λ without its a row, c_n) at fixed s, for a batch of states."""
+            rr = np.zeros((ysb.shape[0], n + 1))
+            rr[:, 1:-1] = ysb[:, :n_rho]
+            zz = ysb[:, n_rho:off_w]
+            g = Geometry(rr, zz)
+            gl = self.gauge_gradient(ysb, beta)
+            _, pr, pz = position(g, model)
+            t_r, t_z = g.tangent
+            n_r, n_z = g.normal
+            top = t_r[:, 1:-1] * (gl[:, :n_rho] + mu1 * pr[:, 1:-1])
+            gl_z = gl[:, n_rho:off_w]
+            top += t_z[:, 1:-1] * (gl_z[:, 1:-1] + mu1 * pz[:, 1:-1])
+            normal = gl_z * n_z
+            normal[:, 1:-1] += gl[:, :n_rho] * n_r[:, 1:-1]
+            return np.concatenate((top, gl[:, off_w:k], normal / (mu1 * node_area(g))), axis=-1)
+
+        step = eps
+        if self.problem.gauge.adaptive:  # differences of a differenced gradient
+            step = max(eps, TIE_NESTED_STEP * float(np.min(geo.chords)))
+        f0 = partial(ys[None, :])[0]
+        r, c, v = banded_fd(partial, ys, f0, self._tie_groups, eps=step, batched=True)
+        jac = np.zeros((f0.size, ys.size))
+        np.add.at(jac, (r, c), v)
+        h = TIE_SHIFT_STEP
+        ya = np.repeat(ys[None, :], 2, axis=0)
+        ya[0, -1] += h
+        ya[1, -1] -= h
+        jac[:, -1] = (partial(ya[:1])[0] - partial(ya[1:])[0]) / (2.0 * h)
+        gla = self.gauge_gradient(ya, beta)
+        n_top = n - 1 + lay.n_w
+        d_top = np.vstack((jac[:n_top], (gla[0] - gla[1])[None, :] / (2.0 * h)))
+        ds = -sla.lu_solve(tie["lu"], d_top)  # (β, μ₁) by state unknown
+        d_beta, d_mu1 = ds[:-1], ds[-1]
+        react = jg.T @ d_beta
+        n_r, n_z = geo.normal
+        normal = react[n_rho:off_w] * n_z[:, None]
+        normal[1:-1] += react[:n_rho] * n_r[1:-1, None]
+        d_cn = jac[n_top:] + normal / (mu1 * node_area(geo))[:, None]
+        d_cn -= np.outer(c_n, d_mu1) / mu1
+        out[np.ix_(np.arange(n + 1), cols)] = -mu * d_cn  # the normal rows are −v_n
+        row_slip = lay.n_local + names.index(SLIP)
+        out[row_slip, cols] = -mu * d_mu1 / mu1**2
+        local = self._local_slip_gradient(geo)
         out[row_slip, : local.size] += mu * local
         return out
 
@@ -450,8 +568,9 @@ class RingRows:
         return lam[SLIP] * tie[0] if self.tied else 0.0
 
     def slip(self, geo, lam: dict, tie) -> float:
-        """The slip row −F t_ρ(m) − μ P_τ."""
-        return float(-lam["ring_force"] * ring_tangent(geo) - lam[SLIP] * tie[1])
+        """The slip row −F t_ρ(m) − μ P_τ (``tie`` is not needed where μ = 0)."""
+        held = lam[SLIP] * tie[1] if lam[SLIP] else 0.0
+        return float(-lam["ring_force"] * ring_tangent(geo) - held)
 
     def sliding_row(self, y, y_old, inv_dt, geo, lam) -> float:
         """The time-accurate row of a sliding ring: ζ (τ̇_m − λ_d t_z) − F t_ρ(m), τ̇_m the
@@ -470,7 +589,7 @@ class RingRows:
     def values(self, vals: dict, y, y_old, inv_dt, geo, lam) -> None:
         """The ring model's rows in ``vals`` (by multiplier name)."""
         if self.tied:
-            vals[SLIP] = self.slip(geo, lam, self.tie(y, geo))
+            vals[SLIP] = self.slip(geo, lam, self.tie(y, geo) if lam[SLIP] else None)
         if self.sliding_dynamic:
             vals[SHIFT] = self.sliding_row(y, y_old, inv_dt, geo, lam)
 

@@ -235,7 +235,18 @@ def assemble(result: Result, eps: float | None = None) -> _Assembly:
     stationarity = float(np.max(np.abs(grad - basis @ coef))) / max(force_scale, 1e-300)
     nu_max = float(np.max(np.abs(nu))) if nu.size else 0.0
     if nu_max > 1e-12 * max(force_scale, 1.0):
-        h_g = _jacobian(_gauge_gradient(sysm, y, sel, nu), ys, groups, NESTED_STEP, i_shift)
+        if sysm.ring is not None and not problem.gauge.adaptive:
+            # the exact gradient of ν·G on equal chords, differenced once
+            exact = sysm.ring.gauge_gradient
+            h_g = _jacobian(
+                lambda u: exact(u, nu) if u.ndim == 2 else exact(u, nu)[0],
+                ys,
+                groups,
+                eps,
+                i_shift,
+            )
+        else:
+            h_g = _jacobian(_gauge_gradient(sysm, y, sel, nu), ys, groups, NESTED_STEP, i_shift)
         if i_shift is not None:  # the grading's row is dense: the Hessian is symmetric
             h_g[i_shift] = h_g[:, i_shift]
         hess -= h_g

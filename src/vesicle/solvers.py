@@ -505,7 +505,7 @@ class FastSystem:
         vn = fixed_fields(geo, self.problem)
         for k, phi in multiplier_fields(geo, self.problem).items():
             vn = vn + lam[k] * phi
-        if self.ring is not None and self.ring.tied:
+        if self.ring is not None and self.ring.tied and lam[ring_models.SLIP]:
             if tie is None:
                 tie = self.ring.tie(y, geo)
             vn = vn + self.ring.normal_extra(lam, tie)
