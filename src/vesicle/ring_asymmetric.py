@@ -268,7 +268,8 @@ class _AsymmetricSystem(ring._RingSystem):
         key = np.append(x, lam).tobytes()
         if key not in self._stab:
             try:
-                st = second_variation(self.result(x, lam), sectors=False)
+                jac = self.full_jacobian(x, lam)  # the point's, already computed
+                st = second_variation(self.result(x, lam), sectors=False, jac=jac)
             except CALLBACK_ERRORS:
                 st = None
             if len(self._stab) >= STABILITY_CACHE:

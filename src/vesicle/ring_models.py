@@ -142,9 +142,24 @@ def grading_derivative(n: int, a: float) -> np.ndarray:
 # ----------------------------------------------------------------------------------------
 # the position rows and their exact gradients
 # ----------------------------------------------------------------------------------------
+@lru_cache(maxsize=16)
 def _signs(n: int, m: int) -> np.ndarray:
     """+1 on the chords below node m, −1 above."""
-    return np.where(np.arange(n) < m, 1.0, -1.0)
+    out = np.where(np.arange(n) < m, 1.0, -1.0)
+    out.flags.writeable = False
+    return out
+
+
+@lru_cache(maxsize=16)
+def _ring_stencils(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of the first-derivative stencils (odd, even) at the ring's node."""
+    from .operators import stencils
+
+    ops, m = stencils(n), ring_node(n)
+    out = tuple(np.asarray(d.getrow(m).todense()).ravel() for d in (ops.d1o, ops.d1e))
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def _chords(geo):
@@ -178,8 +193,7 @@ def position(geo, model: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     n = geo.n
     m = ring_node(n)
     if model == "sliding":
-        d1o = np.asarray(geo.ops.d1o.getrow(m).todense()).ravel()
-        d1e = np.asarray(geo.ops.d1e.getrow(m).todense()).ravel()
+        d1o, d1e = _ring_stencils(n)
         a, b, g = geo.rho_u[..., m], geo.z_u[..., m], geo.g[..., m]
         g3 = g**3
         coef_r, coef_z = np.asarray(b * b / g3), np.asarray(-a * b / g3)

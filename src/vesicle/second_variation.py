@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
@@ -141,12 +142,16 @@ class _Forces:
 def _local_groups(lay, size: int, band: int):
     """Colour groups of the state unknowns (nodes and W; the grading a, a scalar, is done
     on its own) for a function whose entries are attached to the unknowns' nodes."""
-    nodes = np.concatenate(
-        (np.arange(1, lay.n), np.arange(lay.n + 1), np.arange(lay.n_w), [lay.n // 2])
-    )[:size]
-    fields = [(1, lay.n - 1, 0), (0, lay.n, lay.n_rho)]
-    if lay.n_w:
-        fields.append((0, lay.n - 1, lay.off_w))
+    return _groups(lay.n, lay.n_w, size, band)
+
+
+@lru_cache(maxsize=32)
+def _groups(n: int, n_w: int, size: int, band: int):
+    """:func:`_local_groups` of N intervals and ``n_w`` gauge unknowns (cached)."""
+    nodes = np.concatenate((np.arange(1, n), np.arange(n + 1), np.arange(n_w), [n // 2]))[:size]
+    fields = [(1, n - 1, 0), (0, n, n - 1)]
+    if n_w:
+        fields.append((0, n - 1, 2 * n))
     return colour_groups(nodes, fields, band)
 
 
@@ -180,9 +185,10 @@ class _Assembly:
     gauge_multiplier: float
 
 
-def assemble(result: Result, eps: float | None = None) -> _Assembly:
+def assemble(result: Result, eps: float | None = None, jac=None) -> _Assembly:
     """The Hessian of L, the metric and the constraints at ``result`` (module
-    docstring)."""
+    docstring); ``jac``, if given, is the Jacobian of :class:`vesicle.solvers.FastSystem`
+    at this state (a continuation point's), whose constraint rows are used."""
     problem = result.problem
     if problem.rod is not None:
         raise ParameterError("problem", "rod", "the second variation covers free and ring states")
@@ -195,7 +201,8 @@ def assemble(result: Result, eps: float | None = None) -> _Assembly:
     res, geo, _ = sysm.residual(y, y, 0.0)
     if eps is None:
         eps = jacobian_step(n, float(np.min(geo.chords)))
-    jac = sysm.jacobian(y, y, 0.0, res[: lay.n_local], geo, eps=eps).toarray()
+    if jac is None:
+        jac = sysm.jacobian(y, y, 0.0, res[: lay.n_local], geo, eps=eps)
     sel = _state_index(lay)
     ns = sel.size
     i_shift = (
@@ -224,7 +231,10 @@ def assemble(result: Result, eps: float | None = None) -> _Assembly:
 
     # constraints, and the gauge multipliers by least squares
     rows = _constraint_rows(lay, problem)
-    c_all = jac[np.ix_(rows, sel)]
+    if hasattr(jac, "tocsr"):
+        c_all = jac.tocsr()[rows][:, sel].toarray()
+    else:
+        c_all = np.asarray(jac)[np.ix_(rows, sel)]
     n_gauge = lay.n_local - (lay.n + 1)
     g_rows = c_all[:n_gauge]
     cen = np.zeros(ns)
@@ -290,7 +300,7 @@ def assemble(result: Result, eps: float | None = None) -> _Assembly:
 
 
 def second_variation(
-    result: Result, eps: float | None = None, sectors: bool = True
+    result: Result, eps: float | None = None, sectors: bool = True, jac=None
 ) -> SecondVariation:
     """The second variation of the energy at the converged state ``result`` on the
     manifold of its problem's constraints (module docstring), split by mirror sector at
@@ -300,8 +310,9 @@ def second_variation(
     ----------
     result : a converged state (a free vesicle, or one held by a ring of any model).
     eps : step of the central differences (default :func:`vesicle.mirror.jacobian_step`).
+    jac : the Jacobian of :class:`vesicle.solvers.FastSystem` at this state, if computed.
     """
-    asm = assemble(result, eps)
+    asm = assemble(result, eps, jac)
     hess, mass = asm.hess, asm.mass
     ns = hess.shape[0]
     symmetric = sectors and bool(np.all(asm.to >= 0)) and _is_symmetric(hess, asm.to, asm.sign)
