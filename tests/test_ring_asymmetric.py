@@ -289,3 +289,37 @@ def test_an_asymmetric_branch_joins_two_branch_points():
         end = branch["special_points"][-1]
         assert (end["kind"], end["name"]) == ("zero", "symmetric")
         assert end["r"] == pytest.approx(bp[other][0], abs=1e-3)
+
+
+@pytest.mark.parametrize("model", ring_models.MODELS)
+def test_every_antisymmetric_branch_point_starts_a_followed_branch(model):
+    """At v = 0.7, N = 24, each located antisymmetric branch point of the prolate and of
+    the oblate switches onto an asymmetric branch, followed in r with its stability (a
+    second variation at every point), the asymmetry growing from zero.  A sliding ring's
+    branch points are its force-free states (where its position has no stiffness: within
+    5e-4 in r of the force-free equator radius at N = 24, 2e-5 at N = 48), and the branch
+    that leaves one is the force-free shape with the ring off the equator: F = 0 and the
+    force-free energy to discretisation error."""
+    from vesicle import ring_branches
+
+    ds = ring_branches.compute(V, n=24, model=model)
+    for init in ring.BRANCHES:
+        points = ring_asymmetric._branch_points(ds, init)
+        assert points, init
+        rows, info = ring_asymmetric.asymmetric_rows(ds, init, max_points=6)
+        assert len(info) == len(points)
+        for desc in info:
+            assert desc["end_status"] != "start_failed", desc
+            mine = [r for r in rows if r.ints["asymmetric_branch"] == desc["index"]]
+            steps = [r for r in mine if r.kind == "step"]
+            assert len(steps) >= 4
+            asym = [r.scalars["asymmetry"] for r in steps]
+            assert 0.0 < asym[0] < asym[-1]
+            assert all(math.isfinite(r.scalars["growth_rate"]) for r in steps)
+            assert all(r.ints["stable"] in (0, 1) for r in steps)
+            if model == "sliding":
+                r0 = float(ds.attrs[f"{init}_free_equator_radius"])
+                assert abs(desc["branch_point_r"] - r0) < 5e-4
+                e_free = float(ds.attrs[f"{init}_free_energy"])
+                assert max(abs(r.scalars["force"]) for r in steps) < 1e-8
+                assert max(abs(r.scalars["energy"] - e_free) for r in steps) < 1e-3

@@ -260,7 +260,20 @@ class _AsymmetricSystem(ring._RingSystem):
     """The whole-space ring system, whose points also store :func:`measures` and whose
     stability is the second variation's (:func:`vesicle.second_variation.second_variation`:
     on an asymmetric state it is the linearised dynamics', whose pencil would need the
-    tie's dense derivative, :meth:`vesicle.ring_models.RingRows.tie_derivative`)."""
+    tie's dense derivative, :meth:`vesicle.ring_models.RingRows.tie_derivative`).
+
+    A sliding ring's row is its tangential balance −F t_ρ(m) = 0
+    (:meth:`vesicle.ring_models.RingRows.balanced`), not t_ρ(m) = 0: its antisymmetric
+    branch points are the force-free states of the symmetric branches, where its
+    position has no stiffness, and the branch that leaves one is the force-free shape
+    with the ring on a parallel off the equator (F = 0, the energy the force-free one's),
+    which the row t_ρ(m) = 0 excludes (there the steady equations are regular: no
+    branch to switch onto)."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        if self.ring_model == "sliding":
+            self.sysm.ring.balanced()
 
     def stability(self, x: np.ndarray, lam: float, parities: tuple[int, ...] = (0,)):
         """The second variation of the whole space at x, λ (``parities`` is not used: a
@@ -533,11 +546,14 @@ def _follow(
     settings = replace(settings, stop_at=("symmetric",))
 
     def tests(offset=0.0):
-        return {
+        out = {
             "growth": full.rate_test("growth_rate"),
             "force": full.tests()["force"],
             "symmetric": _centroid_test(full, offset),
         }
+        if full.ring_model == "sliding":
+            del out["force"]  # zero on the whole branch (the force-free shape)
+        return out
 
     branch = switch_branch(
         full.system,

@@ -297,6 +297,9 @@ class RingRows:
         self.model = problem.ring_model
         self.tied = SLIP in lay.names
         self.sliding_dynamic = bool(time_accurate) and self.model == "sliding"
+        #: a sliding ring's steady row as its tangential balance −F t_ρ(m) = 0 instead of
+        #: t_ρ(m) = 0 (:meth:`balanced`)
+        self.balance = False
         self._tie_cache: tuple | None = None
         gauge = problem.gauge
         from .jacobian import colour_groups
@@ -600,12 +603,32 @@ class RingRows:
         drift = lam.get("drift", 0.0) * t_z[m]
         return drag * (inv_dt * move - drift) - lam["ring_force"] * t_r[m]
 
+    def balanced(self) -> None:
+        """Make a sliding ring's steady row its tangential balance −F t_ρ(m) = 0, the
+        stationarity of L in the ring's position (module docstring).  Its solutions are
+        those of t_ρ(m) = 0 and, where F = 0, the force-free shape with the ring on any
+        of its parallels: the two families cross where the force of a symmetric branch
+        vanishes, and there the row's derivative vanishes, so that the crossing is a
+        singular point of the steady equations with an antisymmetric null vector (the
+        asymmetric branches of a sliding ring, :mod:`vesicle.ring_asymmetric`)."""
+        if self.model != "sliding" or self.sliding_dynamic:
+            raise ValueError("the balance row is a sliding ring's steady row")
+        self.balance = True
+
+    @property
+    def own_shift_row(self) -> bool:
+        """Whether the row of ``ring_shift`` is the ring's (dynamic or balance) rather
+        than the position row of :func:`vesicle.dynamics.constraint_values`."""
+        return self.sliding_dynamic or self.balance
+
     def values(self, vals: dict, y, y_old, inv_dt, geo, lam) -> None:
         """The ring model's rows in ``vals`` (by multiplier name)."""
         if self.tied:
             vals[SLIP] = self.slip(geo, lam, self.tie(y, geo) if lam[SLIP] else None)
         if self.sliding_dynamic:
             vals[SHIFT] = self.sliding_row(y, y_old, inv_dt, geo, lam)
+        elif self.balance:
+            vals[SHIFT] = -float(lam["ring_force"] * ring_tangent(geo))
 
     def entries(self, y, geo, lam, inv_dt):
         """Jacobian entries (rows, cols, values) of the ring model beyond the local
@@ -643,6 +666,15 @@ class RingRows:
                 np.full(nzx.size + 2, row),
                 np.concatenate((nzx, [i_force, i_slip])),
                 np.concatenate((gx[nzx], [-float(ring_tangent(geo)), -ptau])),
+            )
+        elif self.balance:
+            row = lay.n_local + names.index(SHIFT)
+            gx = -lam["ring_force"] * grad_t
+            nzx = np.nonzero(gx)[0]
+            yield (
+                np.full(nzx.size + 1, row),
+                np.concatenate((nzx, [i_force])),
+                np.concatenate((gx[nzx], [-float(ring_tangent(geo))])),
             )
         elif self.sliding_dynamic:
             row = lay.n_local + names.index(SHIFT)

@@ -563,7 +563,7 @@ class FastSystem:
             vals_all.append(-phi[nz])
         # constraint rows
         grads = constraint_gradients(geo, self.problem)
-        if self.ring is not None and self.ring.sliding_dynamic:
+        if self.ring is not None and self.ring.own_shift_row:
             grads[ring_models.SHIFT] = (np.zeros(lay.n + 1), np.zeros(lay.n + 1))
         for a, k in enumerate(lay.names):
             gr, gz = grads[k]
