@@ -60,7 +60,9 @@ the asymmetric states.
 The sliding ring moves along the membrane with the mobility 1/ζ, ζ = 2π r (a drag of the
 membrane's viscosity over a width R0): ζ τ̇_m = F t_ρ(m) (:data:`SLIDING_DRAG`).  The
 steady equations use the row t_ρ(m) = 0 (the same solutions where F ≠ 0, and regular at
-F = 0); the time-accurate steps and the linear stability use the dynamic row.
+F = 0); the time-accurate steps and the linear stability use the dynamic row, and the
+asymmetric branches the balance −F t_ρ(m) = 0 (:meth:`RingRows.balanced`), whose
+solutions at F = 0 include the force-free shape with the ring off the equator.
 """
 
 from __future__ import annotations
