@@ -27,8 +27,26 @@ def colour_groups(
 
     Returns
     -------
-    list of (unknowns perturbed together, rows they reach, the column of each such row).
+    list of (unknowns perturbed together, rows they reach, the column of each such row),
+    cached per (row_node, fields, band): a new list of shared arrays, not to be changed.
     """
+    row_node = np.asarray(row_node)
+    key = (row_node.tobytes(), row_node.dtype.str, tuple(map(tuple, fields)), int(band))
+    hit = _GROUPS.get(key)
+    if hit is None:
+        hit = _colour_groups(row_node, fields, band)
+        if len(_GROUPS) >= _GROUPS_KEPT:
+            _GROUPS.pop(next(iter(_GROUPS)))
+        _GROUPS[key] = hit
+    return list(hit)
+
+
+#: colour groups computed, by their arguments (:func:`colour_groups`)
+_GROUPS: dict = {}
+_GROUPS_KEPT = 64
+
+
+def _colour_groups(row_node, fields, band):
     period = 2 * band + 1
     groups = []
     i = row_node

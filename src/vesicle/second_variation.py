@@ -316,8 +316,9 @@ def second_variation(
     hess, mass = asm.hess, asm.mass
     ns = hess.shape[0]
     symmetric = sectors and bool(np.all(asm.to >= 0)) and _is_symmetric(hess, asm.to, asm.sign)
-    parts = [(1, sector_basis(asm.to, asm.sign, 1)), (-1, sector_basis(asm.to, asm.sign, -1))]
-    if not symmetric:
+    if symmetric:
+        parts = [(p, sector_basis(asm.to, asm.sign, p)) for p in (1, -1)]
+    else:
         parts = [(0, np.eye(ns))]
     rates, parity, asym = [], [], 0.0
     for par, q in parts:
