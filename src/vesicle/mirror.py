@@ -144,8 +144,7 @@ def _pencil(problem: Problem, contour: Contour, lam: dict, eps: float | None, ja
     :meth:`FilamentSystem.full_jacobian`; a tied ring's at a mirror-symmetric state);
     else J by central differences of step ``eps`` (default :func:`jacobian_step`) and,
     for a tied ring off the mirror-symmetric states, the tie's own derivative
-    (:meth:`vesicle.ring_models.RingRows.tie_derivative`, held fixed in the Newton
-    Jacobian of :class:`vesicle.solvers.FastSystem`)."""
+    (:meth:`vesicle.ring_models.RingRows.tie_derivative`)."""
     n = contour.n
     if jac is None:
         sysm = FastSystem(problem, n)
@@ -569,9 +568,10 @@ class FilamentSystem:
             return c[2]
         y, f, geo, _ = self._state(x, lam)
         eps = jacobian_step(self.n, float(np.min(geo.chords)))
-        # a tied ring off the mirror symmetry (the whole space): the tie's derivative of a
-        # nearby state (vesicle.ring_models.RingRows.tie_derivative_near)
-        exact = "near" if self.sector == "full" else False
+        # a tied ring off the mirror symmetry (the whole space): with the tie's derivative
+        # (vesicle.ring_models.RingRows.tie_derivative), so that Newton's method converges
+        # quadratically there
+        exact = self.sector == "full"
         jac = self.sysm.jacobian(y, y, 0.0, f[: self.lay.n_local], geo, eps=eps, exact_tie=exact)
         self._jac_cache = (lam, x.copy(), jac)
         return jac

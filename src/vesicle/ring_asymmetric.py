@@ -528,9 +528,9 @@ def _follow(
         return None, "the symmetric state at the branch point did not converge"
     p = full.lift_point(sym, p_sym)
     phi = null_vector(p.jac, full.qy_anti, full.qe_anti)
-    # the Newton Jacobian of a tied ring off the mirror symmetry holds the gauge's share
-    # of the tie fixed (vesicle.ring_models.RingRows): the corrector converges linearly,
-    # fast, in about four iterations, which the step control is told to expect
+    # the step control aims at ASYMMETRIC_NEWTON corrector iterations: the Newton
+    # Jacobian carries the tie's exact derivative (vesicle.ring_models.RingRows), and
+    # the corrector converges in two or three
     settings = replace(
         full.settings(
             lam_min=lo,

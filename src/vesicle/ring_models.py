@@ -288,9 +288,10 @@ class RingRows:
     −F t_ρ(m) − μ P_τ = 0 with P_τ = −1/μ₁ (≈ ∂P/∂τ_m: the position rows are sums over
     chords, whose sensitivity to the other nodes' tangential positions is of order Δs³),
     and μ's field is (n·∂P/∂x + n·Gᵀβ₁/μ₁)/W, the normal part of the tie's force with the
-    gauge's reaction.  (β₁, μ₁) are computed once per state (a sparse solve) and held
-    fixed in the differences of the Jacobian, which is exact where μ = 0 (at a
-    mirror-symmetric state) and misses μ × their small derivative elsewhere.
+    gauge's reaction.  (β₁, μ₁) are computed once per state (a dense LU of the small
+    system) and held fixed in the differences of the Jacobian, which is exact where
+    μ = 0 (at a mirror-symmetric state); elsewhere :meth:`tie_derivative` adds μ × their
+    derivative (the Jacobians of the whole space, :mod:`vesicle.ring_asymmetric`).
     """
 
     def __init__(self, problem, lay, time_accurate: bool = False):
@@ -447,20 +448,6 @@ class RingRows:
         """(c_n, P_τ) of the state y: the gauge's reaction per unit μ on each node's
         normal over its area, and the slip row's −1/μ₁ (class docstring); cached."""
         return self._solve(y, geo)["tie"]
-
-    def tie_derivative_near(self, y: np.ndarray, eps: float, reach: float = 0.2) -> np.ndarray:
-        """:meth:`tie_derivative` of the last state it was computed at if no node has moved
-        by more than ``reach`` (R0) since, else computed here: the derivative changes
-        slowly along a branch, and a Newton Jacobian that carries it from a nearby state
-        converges at a rate of the order of the distance (a continuation of asymmetric
-        states, :mod:`vesicle.ring_asymmetric`)."""
-        k = self.lay.off_w
-        c = getattr(self, "_derivative_cache", None)
-        if c is not None and c[1].size == k and float(np.max(np.abs(c[1] - y[:k]))) < reach:
-            return c[2]
-        out = self.tie_derivative(y, eps)
-        self._derivative_cache = (None, y[:k].copy(), out)
-        return out
 
     def tie_derivative(self, y: np.ndarray, eps: float) -> np.ndarray:
         r"""The Jacobian entries :meth:`entries` leaves out where μ ≠ 0: μ times the

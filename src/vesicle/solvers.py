@@ -529,15 +529,14 @@ class FastSystem:
         cons = [vals[k] / constraint_scale(self.problem, k) for k in self.lay.names]
         return np.concatenate((loc, cons)), geo, vn
 
-    def jacobian(self, y, y_old, inv_dt, r_local, geo, eps=None, exact_tie: bool | str = False):
+    def jacobian(self, y, y_old, inv_dt, r_local, geo, eps=None, exact_tie: bool = False):
         """The sparse Jacobian of :meth:`residual`: the banded local part by coloured
         central differences of step ``eps`` (default 1e-6 times the shortest chord), the
         multiplier columns and the constraint rows exactly.  A tied ring's tie is held
         fixed in the differences (exact where its μ vanishes, at a mirror-symmetric
         state); ``exact_tie`` adds its derivative where μ ≠ 0
-        (:meth:`vesicle.ring_models.RingRows.tie_derivative`: dense, one tie per state
-        unknown and direction; ``"near"``: the one of a nearby state,
-        :meth:`vesicle.ring_models.RingRows.tie_derivative_near`)."""
+        (:meth:`vesicle.ring_models.RingRows.tie_derivative`: one solve of the tie's
+        linear system for all the state unknowns)."""
         lay = self.lay
         if eps is None:
             eps = 1e-6 * float(np.min(geo.chords))
@@ -585,11 +584,7 @@ class FastSystem:
         jac = sp.csc_matrix((v, (r, c)), shape=(lay.size, lay.size))
         tied = exact_tie and self.ring is not None and self.ring.tied
         if tied and lay.unpack(y)[3].get(ring_models.SLIP):
-            if exact_tie == "near":
-                extra = self.ring.tie_derivative_near(y, eps)
-            else:
-                extra = self.ring.tie_derivative(y, eps)
-            jac = (jac + sp.csc_matrix(extra)).tocsc()
+            jac = (jac + sp.csc_matrix(self.ring.tie_derivative(y, eps))).tocsc()
         return jac
 
 
