@@ -260,7 +260,20 @@ class _AsymmetricSystem(ring._RingSystem):
     """The whole-space ring system, whose points also store :func:`measures` and whose
     stability is the second variation's (:func:`vesicle.second_variation.second_variation`:
     on an asymmetric state it is the linearised dynamics', whose pencil would need the
-    tie's dense derivative, :meth:`vesicle.ring_models.RingRows.tie_derivative`)."""
+    tie's dense derivative, :meth:`vesicle.ring_models.RingRows.tie_derivative`).
+
+    A sliding ring's row is its tangential balance −F t_ρ(m) = 0
+    (:meth:`vesicle.ring_models.RingRows.balanced`), not t_ρ(m) = 0: its antisymmetric
+    branch points are the force-free states of the symmetric branches, where its
+    position has no stiffness, and the branch that leaves one is the force-free shape
+    with the ring on a parallel off the equator (F = 0, the energy the force-free one's),
+    which the row t_ρ(m) = 0 excludes (there the steady equations are regular: no
+    branch to switch onto)."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        if self.ring_model == "sliding":
+            self.sysm.ring.balanced()
 
     def stability(self, x: np.ndarray, lam: float, parities: tuple[int, ...] = (0,)):
         """The second variation of the whole space at x, λ (``parities`` is not used: a
@@ -268,7 +281,8 @@ class _AsymmetricSystem(ring._RingSystem):
         key = np.append(x, lam).tobytes()
         if key not in self._stab:
             try:
-                st = second_variation(self.result(x, lam), sectors=False)
+                jac = self.full_jacobian(x, lam)  # the point's, already computed
+                st = second_variation(self.result(x, lam), sectors=False, jac=jac)
             except CALLBACK_ERRORS:
                 st = None
             if len(self._stab) >= STABILITY_CACHE:
@@ -514,9 +528,9 @@ def _follow(
         return None, "the symmetric state at the branch point did not converge"
     p = full.lift_point(sym, p_sym)
     phi = null_vector(p.jac, full.qy_anti, full.qe_anti)
-    # the Newton Jacobian of a tied ring off the mirror symmetry holds the gauge's share
-    # of the tie fixed (vesicle.ring_models.RingRows): the corrector converges linearly,
-    # fast, in about four iterations, which the step control is told to expect
+    # the step control aims at ASYMMETRIC_NEWTON corrector iterations: the Newton
+    # Jacobian carries the tie's exact derivative (vesicle.ring_models.RingRows), and
+    # the corrector converges in two or three
     settings = replace(
         full.settings(
             lam_min=lo,
@@ -532,11 +546,14 @@ def _follow(
     settings = replace(settings, stop_at=("symmetric",))
 
     def tests(offset=0.0):
-        return {
+        out = {
             "growth": full.rate_test("growth_rate"),
             "force": full.tests()["force"],
             "symmetric": _centroid_test(full, offset),
         }
+        if full.ring_model == "sliding":
+            del out["force"]  # zero on the whole branch (the force-free shape)
+        return out
 
     branch = switch_branch(
         full.system,
