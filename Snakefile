@@ -54,6 +54,8 @@ rule settings:
         "results/settings.json",
     log:
         "logs/settings.log",
+    benchmark:
+        "benchmarks/settings.tsv"
     params:
         settings=run_settings(),
     run:

@@ -100,6 +100,8 @@ rule impurity_figure:
         ),
     log:
         "logs/impurity/{fig}_figure.log",
+    benchmark:
+        "benchmarks/impurity/{fig}_figure.tsv"
     wildcard_constraints:
         fig=IMPURITY_FIG_RE,
     params:
@@ -125,6 +127,8 @@ rule impurity_summary:
         ),
     log:
         "logs/impurity/summary.log",
+    benchmark:
+        "benchmarks/impurity/summary.tsv"
     params:
         kind="summary",
         job={"figures": IMPURITY_FIGS},

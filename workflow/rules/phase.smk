@@ -17,6 +17,8 @@ rule phase_data:
         boundaries="results/{family}_boundaries.nc",
     log:
         "logs/phase/{family}_data.log",
+    benchmark:
+        "benchmarks/phase/{family}_data.tsv"
     wildcard_constraints:
         family="|".join(FILAMENTS),
     params:
@@ -64,6 +66,8 @@ rule phase_figure_rod:
         pdf="results/figures/fig2b_rod_phase.pdf",
     log:
         "logs/phase/fig2b_rod_phase.log",
+    benchmark:
+        "benchmarks/phase/fig2b_rod_phase.tsv"
     params:
         family="rod",
         figure=figure_params("rod"),
@@ -90,6 +94,8 @@ rule phase_figure_ring:
         pdf="results/figures/fig3c_ring_phase.pdf",
     log:
         "logs/phase/fig3c_ring_phase.log",
+    benchmark:
+        "benchmarks/phase/fig3c_ring_phase.tsv"
     params:
         family="ring",
         figure=figure_params("ring"),
@@ -119,6 +125,8 @@ rule phase_figure_ring_stable:
         pdf="results/figures/fig3c_ring_phase_stable.pdf",
     log:
         "logs/phase/fig3c_ring_phase_stable.log",
+    benchmark:
+        "benchmarks/phase/fig3c_ring_phase_stable.tsv"
     params:
         family="ring_stable",
         figure=figure_params("ring"),

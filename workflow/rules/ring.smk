@@ -33,6 +33,8 @@ rule ring_fig3:
         b_pdf="results/figures/fig3b.pdf",
     log:
         "logs/ring/fig3.log",
+    benchmark:
+        "benchmarks/ring/fig3.tsv"
     params:
         radii=ring_fig_radii(),
         figure=ring_fig_draw_params(),

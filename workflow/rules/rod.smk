@@ -26,6 +26,8 @@ rule rod_fig1:
         pdf="results/figures/fig1.pdf",
     log:
         "logs/rod/fig1.log",
+    benchmark:
+        "benchmarks/rod/fig1.tsv"
     params:
         task="fig1",
         job={"ell": canonical_grid(ROD_FIG["fig1"]["ell"])},
@@ -60,6 +62,8 @@ rule rod_fig2:
         c_pdf="results/figures/fig2c.pdf",
     log:
         "logs/rod/fig2.log",
+    benchmark:
+        "benchmarks/rod/fig2.tsv"
     params:
         task="fig2",
         job={"ell": canonical_grid(ROD_FIG["fig2"]["ell"])},
