@@ -74,3 +74,35 @@ def check_choice(name: str, value: object, choices) -> str:
     if value not in choices:
         raise ParameterError(name, value, f"must be one of {', '.join(map(str, choices))}")
     return str(value)
+
+
+class RunError(RuntimeError):
+    """A fault of the machinery a job runs on, not of its input parameters: a cluster that
+    cannot be reached or lost its workers, a data file that cannot be read.  Its message is
+    one line that names what failed and what to change (a config key, a file); a workflow
+    job reports it as that one line (:func:`vesicle.io.logged`)."""
+
+
+class SchedulerError(RunError):
+    """The dask.distributed scheduler of ``dask.scheduler_address`` is unreachable, or has
+    had no worker for longer than ``dask.worker_timeout``, or lost a task
+    (:mod:`vesicle.dask_cluster`)."""
+
+
+class DamagedFileError(RunError):
+    """A data file that cannot be what it should be: truncated, not a netCDF file, or not
+    a file of the expected kind (:func:`vesicle.branch_file.open_branch_file`).
+
+    Attributes
+    ----------
+    path : the file
+    problem : what is wrong with it
+    """
+
+    def __init__(self, path: object, problem: str):
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(
+            f"damaged file {self.path}: {problem}; delete it and rerun the same command to "
+            "rebuild it"
+        )

@@ -14,6 +14,7 @@ import logging
 import math
 import os
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -21,6 +22,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .errors import RunError
 from .units import UNITS
 from .variables import attrs as variable_attrs
 
@@ -188,7 +190,10 @@ def result_to_dataset(result, **extra_attrs) -> xr.Dataset:
 @contextlib.contextmanager
 def logged(log_path: str | os.PathLike, what: str = "job"):
     """Run the body with stdout, stderr and :mod:`logging` sent to ``log_path`` (the log of
-    a workflow rule); an exception is logged with its traceback and raised again."""
+    a workflow rule); an exception is logged with its traceback and raised again, but a
+    :class:`vesicle.errors.RunError` (a cluster fault, a damaged input file), whose message
+    says all, is logged as one line, printed as that line on stderr, and ends the job with
+    exit status 1."""
     with (
         open(log_path, "w") as fh,
         contextlib.redirect_stdout(fh),
@@ -202,6 +207,10 @@ def logged(log_path: str | os.PathLike, what: str = "job"):
         )
         try:
             yield fh
+        except RunError as exc:
+            logging.error("%s failed: %s", what, exc)
+            print(f"{what} failed: {exc}", file=sys.__stderr__, flush=True)
+            raise SystemExit(1) from None
         except Exception:
             logging.exception("%s failed", what)
             raise

@@ -269,6 +269,8 @@ def run_branches(
     scheduler: str = "threads",
     workers: int = 1,
     progress: bool | None = None,
+    connect_timeout: float | None = None,
+    worker_timeout: float | None = None,
 ) -> list[xr.Dataset]:
     """Map :func:`compute_branches` over ``tasks`` with Dask; branch files in the input
     order.
@@ -278,8 +280,11 @@ def run_branches(
     otherwise the local scheduler ``scheduler`` (``threads``, ``processes`` or
     ``synchronous``) runs them on ``workers`` workers.  One log line per finished task
     (``[k/n] <task>: <what it holds> in <s>``), and with ``progress`` (default: when
-    stderr is a terminal) a progress bar; a task that is itself lost (a killed worker) is
-    recorded as failed."""
+    stderr is a terminal) a progress bar.  On a ``dask.distributed`` cluster a task lost
+    with a killed worker is redone on the other workers; a scheduler that does not answer
+    within ``connect_timeout`` seconds, no worker for ``worker_timeout`` seconds, or a task
+    the scheduler gives up on raise :class:`vesicle.errors.SchedulerError`
+    (:mod:`vesicle.dask_cluster`; None: its defaults)."""
     n = len(tasks)
     if n == 0:
         return []
@@ -291,7 +296,16 @@ def run_branches(
     if progress is None:
         progress = sys.stderr.isatty()
     if scheduler_address:
-        return _run_distributed(tasks, compute, scheduler_address, progress)
+        from . import dask_cluster
+
+        return _run_distributed(
+            tasks,
+            compute,
+            scheduler_address,
+            progress,
+            dask_cluster.CONNECT_TIMEOUT if connect_timeout is None else connect_timeout,
+            dask_cluster.WORKER_TIMEOUT if worker_timeout is None else worker_timeout,
+        )
     return _run_local(tasks, compute, scheduler, workers, progress)
 
 
@@ -329,27 +343,25 @@ def _run_local(tasks, compute, scheduler, workers, progress):
             cb.unregister()
 
 
-def _run_distributed(tasks, compute, address, progress):
-    from distributed import Client, as_completed
-    from distributed import progress as progress_bar
+def _run_distributed(tasks, compute, address, progress, connect_timeout, worker_timeout):
+    from . import dask_cluster
 
-    with Client(address) as client:
-        log.info("dask.distributed client: %s (dashboard %s)", address, client.dashboard_link)
-        futures = client.map(compute_branches, tasks, compute=compute, pure=False)
+    out: list[xr.Dataset | None] = [None] * len(tasks)
+    labels = [t.label for t in tasks]
+    finished = dask_cluster.run_tasks(
+        compute_branches,
+        tasks,
+        labels,
+        address,
+        connect_timeout=connect_timeout,
+        worker_timeout=worker_timeout,
+        compute=compute,
+    )
+    for k, (i, ds, note) in enumerate(finished, start=1):
+        out[i] = ds
+        log.info("[%d/%d] %s: %s%s", k, len(tasks), labels[i], describe(ds), note)
         if progress:
-            progress_bar(futures, notebook=False)  # blocks until all are done
-        position = {f.key: i for i, f in enumerate(futures)}
-        out: list[xr.Dataset | None] = [None] * len(futures)
-        for k, fut in enumerate(as_completed(futures), start=1):
-            i = position[fut.key]
-            try:
-                ds = fut.result()
-            except Exception as exc:
-                message = f"{type(exc).__name__}: {exc}"
-                log.error("%s lost: %s", tasks[i].label, message)
-                ds = failed_branches(tasks[i], message)
-            out[i] = ds
-            log.info("[%d/%d] %s: %s", k, len(futures), tasks[i].label, describe(ds))
+            print(f"[{k}/{len(tasks)}] branch files done", file=sys.stderr, flush=True)
     return out
 
 

@@ -224,6 +224,22 @@ properties:
         description: >-
           Address of a dask.distributed scheduler (tcp://host:8786); null runs on the
           local scheduler inside the job.
+      connect_timeout:
+        type: number
+        exclusiveMinimum: 0
+        default: 30
+        description: >-
+          Seconds a branch job waits for the scheduler of scheduler_address to answer;
+          then it fails with one line naming the address (vesicle.dask_cluster).
+      worker_timeout:
+        type: number
+        exclusiveMinimum: 0
+        default: 300
+        description: >-
+          Seconds a branch job waits while the scheduler of scheduler_address has no
+          worker at all (every worker lost, or none started yet); then it fails naming
+          the scheduler and the unfinished tasks. A worker lost while others remain costs
+          only the redoing of its tasks.
       scheduler:
         enum: [threads, processes, synchronous]
         default: threads

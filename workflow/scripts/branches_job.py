@@ -6,7 +6,9 @@ asymmetric branches; ``snakemake.config["dask"]``: where it
 runs).  The computation (:func:`vesicle.sweep.compute_branches`) is submitted through Dask,
 locally or to a ``dask.distributed`` scheduler; a computation that fails is written as a failed
 branch file with its message, so that the grids and the boundaries record the failure
-and go on.
+and go on.  A fault of the cluster (a scheduler that does not answer, no worker left, a
+task lost: :mod:`vesicle.dask_cluster`) fails the job with one line, and no branch file is
+written.
 """
 
 import json
@@ -38,6 +40,8 @@ def main(smk) -> None:
         scheduler_address=dask_cfg["scheduler_address"],
         scheduler=dask_cfg["scheduler"],
         workers=dask_cfg["workers"],
+        connect_timeout=dask_cfg["connect_timeout"],
+        worker_timeout=dask_cfg["worker_timeout"],
     )
     ds.attrs["job"] = json.dumps(job)
     write_netcdf(ds, smk.output[0])

@@ -1,0 +1,100 @@
+"""The faults of a dask.distributed cluster a job meets (vesicle.dask_cluster): a scheduler
+that does not answer and a scheduler without workers stop the job within their stated
+timeouts with one line naming the address and the config key; a job that runs reports
+its results in input order.  Killing a worker process of a real cluster mid-task is in
+tests/cluster/run_cluster_tests.sh."""
+
+import socket
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from vesicle import dask_cluster
+from vesicle.errors import RunError, SchedulerError
+from vesicle.io import logged
+
+ROOT = Path(__file__).resolve().parents[1]
+
+distributed = pytest.importorskip("distributed")
+
+
+def _closed_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _square(x):
+    return x * x
+
+
+def test_an_unreachable_scheduler_fails_within_the_connect_timeout():
+    address = f"tcp://127.0.0.1:{_closed_port()}"
+    t0 = time.monotonic()
+    with pytest.raises(SchedulerError) as err:
+        list(dask_cluster.run_tasks(_square, [1], ["one"], address, connect_timeout=1.0))
+    elapsed = time.monotonic() - t0
+    message = str(err.value)
+    assert address in message and "dask.scheduler_address" in message
+    assert "dask.connect_timeout" in message and "\n" not in message
+    assert isinstance(err.value, RunError)
+    assert elapsed < 20  # 1 s asked, plus the client's own set-up
+
+
+def test_a_malformed_address_names_the_key():
+    with pytest.raises(SchedulerError, match=r"dask\.scheduler_address"):
+        dask_cluster.connect("tcp://127.0.0.1:notaport", connect_timeout=1.0)
+
+
+def test_a_scheduler_without_workers_fails_within_the_worker_timeout():
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster:
+        t0 = time.monotonic()
+        with pytest.raises(SchedulerError) as err:
+            list(
+                dask_cluster.run_tasks(
+                    _square,
+                    [2, 3],
+                    ["two", "three"],
+                    cluster.scheduler_address,
+                    worker_timeout=1.0,
+                )
+            )
+        elapsed = time.monotonic() - t0
+    message = str(err.value)
+    assert cluster.scheduler_address in message and "dask.worker_timeout" in message
+    assert "two" in message and "three" in message and "\n" not in message
+    assert 1.0 <= elapsed < 20
+
+
+def test_results_come_with_their_index():
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0"
+    ) as cluster:
+        got = {
+            i: r
+            for i, r, _ in dask_cluster.run_tasks(
+                _square, [2, 3, 4], ["a", "b", "c"], cluster.scheduler_address
+            )
+        }
+    assert got == {0: 4, 1: 9, 2: 16}
+
+
+def test_the_workflow_defaults_are_the_modules():
+    schema = yaml.safe_load((ROOT / "workflow/schemas/config.schema.yaml").read_text())
+    dask = schema["properties"]["dask"]["properties"]
+    assert dask["connect_timeout"]["default"] == dask_cluster.CONNECT_TIMEOUT
+    assert dask["worker_timeout"]["default"] == dask_cluster.WORKER_TIMEOUT
+
+
+def test_a_job_reports_a_fault_as_one_line(tmp_path, capfd):
+    """vesicle.io.logged: a RunError ends the job with status 1 and one line, in its log
+    and on stderr, no traceback."""
+    log_path = tmp_path / "job.log"
+    with pytest.raises(SystemExit) as stop, logged(log_path, "branch job"):
+        raise SchedulerError("the scheduler tcp://h:1 (config key dask.scheduler_address)")
+    assert stop.value.code == 1
+    lines = [line for line in log_path.read_text().splitlines() if line.strip()]
+    assert len(lines) == 1 and "branch job failed: the scheduler tcp://h:1" in lines[0]
+    assert "Traceback" not in capfd.readouterr().err
