@@ -30,11 +30,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from .io import status_attrs, status_code
+from .io import read_netcdf, status_attrs, status_code
 from .variables import attrs as var_attrs
 from .variables import var
 
-__all__ = ["KINDS", "Row", "rows_to_dataset", "select", "state"]
+__all__ = ["KINDS", "Row", "open_branch_file", "rows_to_dataset", "select", "state"]
 
 #: what a stored state is
 KINDS = ("free", "step", "target", "fold", "zero", "branch_point", "bound", "crossing")
@@ -65,6 +65,15 @@ class Row:
     scalars: dict[str, float] = field(default_factory=dict)
     ints: dict[str, int] = field(default_factory=dict)
     tests: dict[str, float] = field(default_factory=dict)
+
+
+def open_branch_file(path) -> xr.Dataset:
+    """The branch file at ``path``, loaded: the one place the workflow reads branch files
+    (the grid and boundary datasets, the traced boundaries, the figures).  A truncated
+    file, one that is not netCDF or one without the ``family`` attribute of a branch file
+    raises :class:`vesicle.errors.DamagedFileError` naming the file and what is wrong
+    (:func:`vesicle.io.read_netcdf`)."""
+    return read_netcdf(path, "branch file", require=("family",))
 
 
 def rows_to_dataset(rows: list[Row], parameter: str, n: int, attrs: dict) -> xr.Dataset:

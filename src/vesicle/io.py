@@ -243,6 +243,87 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     return path
 
 
+#: the first bytes of an HDF5 file (a netCDF-4 file, what :func:`write_netcdf` writes)
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+#: the first bytes of a classic netCDF file (formats 1, 2 and 5)
+CLASSIC_SIGNATURES = (b"CDF\x01", b"CDF\x02", b"CDF\x05")
+
+
+def _hdf5_end_of_file(head: bytes) -> int | None:
+    """The end-of-file address an HDF5 superblock (at offset 0) records, or None if the
+    superblock's version is unknown or the header is cut short."""
+    version = head[8]
+    if version in (0, 1):
+        size = head[13]
+        at = (24 if version == 0 else 28) + 2 * size
+    elif version in (2, 3):
+        size = head[9]
+        at = 12 + 2 * size
+    else:
+        return None
+    if size not in (2, 4, 8) or len(head) < at + size:
+        return None
+    return int.from_bytes(head[at : at + size], "little")
+
+
+def check_netcdf(path: str | os.PathLike) -> None:
+    """Raise :class:`vesicle.errors.DamagedFileError` if ``path`` cannot be a whole netCDF
+    file: empty, not starting with the HDF5 signature of a netCDF-4 file nor with the
+    ``CDF`` of a classic one, or shorter than the end-of-file address its HDF5 superblock
+    records (a file cut short by a full disk, a copy interrupted, a job killed while
+    another program wrote it).  A file damaged inside, at its full length, passes here and
+    fails in :func:`read_netcdf`."""
+    from .errors import DamagedFileError
+
+    path = Path(path)
+    size = path.stat().st_size
+    if size == 0:
+        raise DamagedFileError(path, "empty (0 bytes), not a netCDF file")
+    with open(path, "rb") as fh:
+        head = fh.read(64)
+    if head.startswith(CLASSIC_SIGNATURES):
+        return
+    if len(head) < 64 and HDF5_SIGNATURE.startswith(head[:8]):
+        raise DamagedFileError(path, f"truncated: {size} bytes, shorter than an HDF5 header")
+    if not head.startswith(HDF5_SIGNATURE):
+        raise DamagedFileError(
+            path,
+            f"not a netCDF file (it starts with {head[:8]!r}, neither the HDF5 signature of "
+            "a netCDF-4 file nor the 'CDF' of a classic one)",
+        )
+    end = _hdf5_end_of_file(head)
+    if end is not None and size < end:
+        raise DamagedFileError(
+            path, f"truncated: {size} bytes, where its HDF5 header records {end}"
+        )
+
+
+def read_netcdf(
+    path: str | os.PathLike, kind: str = "netCDF file", require: tuple[str, ...] = ()
+) -> xr.Dataset:
+    """The dataset of ``path``, loaded into memory, after :func:`check_netcdf`; a file that
+    netCDF cannot read, or that lacks one of the global attributes ``require`` (what makes
+    it a ``kind``), raises :class:`vesicle.errors.DamagedFileError` naming the file and
+    what is wrong, never a traceback from inside the netCDF library."""
+    from .errors import DamagedFileError
+
+    check_netcdf(path)
+    try:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+    except Exception as exc:
+        text = str(exc).strip().splitlines()
+        raise DamagedFileError(
+            path, f"cannot be read as netCDF ({type(exc).__name__}: {text[0] if text else ''})"
+        ) from None
+    missing = [name for name in require if name not in ds.attrs]
+    if missing:
+        raise DamagedFileError(
+            path, f"not a {kind} (no global attribute {', '.join(map(repr, missing))})"
+        )
+    return ds
+
+
 def jsonable(x):
     """``x`` with numpy scalars and arrays as Python ones and non-finite floats as None
     (the JSON the command line prints and the ``details`` of the boundary files)."""

@@ -526,8 +526,7 @@ def read_branch_files(paths: Sequence) -> dict[float, xr.Dataset]:
     """Branch files (netCDF) by their v, for :func:`traced_boundaries`'s ``branches``."""
     out = {}
     for path in paths:
-        with xr.open_dataset(path) as ds:
-            ds = ds.load()
+        ds = branch_file.open_branch_file(path)
         if ds.attrs.get("v") is None:
             raise ParameterError("branches", str(path), "must be a branch file of one v")
         out[_key(ds.attrs["v"])] = ds

@@ -6,27 +6,23 @@ point, the state each init follows (:func:`vesicle.sweep.grid_piece`), joined in
 (:func:`vesicle.sweep.derive`, the special points of :mod:`vesicle.special_points`); the
 branch files of the boundaries' v give ``results/<family>_boundaries.nc``
 (:func:`vesicle.boundary_curves.from_branches`).  Nothing is solved here but a grid value
-a branch file does not store (one corrector solve from its nearest state).
+a branch file does not store (one corrector solve from its nearest state).  A damaged
+branch file (truncated, not netCDF) fails the job with one line naming it
+(:func:`vesicle.branch_file.open_branch_file`).
 """
 
 import logging
 
-import xarray as xr
-
 from vesicle import boundary_curves, sweep
+from vesicle.branch_file import open_branch_file
 from vesicle.io import logged, provenance, write_netcdf
-
-
-def _open(path):
-    with xr.open_dataset(path) as ds:
-        return ds.load()
 
 
 def main(smk) -> None:
     job = dict(smk.params.job)
     family = job["family"]
     grid = sweep.grid_from_spec(job["grid"])
-    files = {path: _open(path) for path in {*smk.input.sweep, *smk.input.boundaries}}
+    files = {path: open_branch_file(path) for path in {*smk.input.sweep, *smk.input.boundaries}}
     sweep_files = [files[p] for p in smk.input.sweep]
     pieces = [sweep.grid_piece(family, f, grid, job["inits"]) for f in sweep_files]
     ds = sweep.assemble(pieces, family)

@@ -48,7 +48,7 @@ import xarray as xr
 from matplotlib.gridspec import GridSpec
 
 from vesicle import ring, ring_asymmetric, ring_branches, special_points
-from vesicle.branch_file import select
+from vesicle.branch_file import open_branch_file, select
 from vesicle.io import logged, provenance, status_code, write_netcdf
 from vesicle.variables import attrs
 from vesicle.viewer import stability_segments
@@ -536,8 +536,7 @@ def draw(ds: xr.Dataset, full: xr.Dataset, outputs: dict, opts: dict) -> None:
 
 
 def run(branches_path: str, radii, out: str, outputs: dict, opts: dict) -> None:
-    with xr.open_dataset(branches_path) as f:
-        branches = f.load()
+    branches = open_branch_file(branches_path)
     ds = compute(branches, radii)
     write_netcdf(ds, out)
     draw(ds, full_view(branches), outputs, opts)

@@ -29,6 +29,7 @@ import numpy as np
 import xarray as xr
 
 from vesicle import rod, rod_branches, special_points
+from vesicle.branch_file import open_branch_file
 from vesicle.families import FAMILIES
 from vesicle.io import jsonable, logged, provenance, status_code, write_netcdf
 from vesicle.sweep import grid_from_spec
@@ -46,11 +47,6 @@ FORCE_STYLE = {
     "force_energy": ("s", "2 dG/dℓ"),
 }
 ROD_BOUNDARIES = FAMILIES["rod"].boundaries
-
-
-def _open(path):
-    with xr.open_dataset(path) as ds:
-        return ds.load()
 
 
 def _unstable_ranges(changes: list[dict], sector: str, lo: float, hi: float) -> list[list[float]]:
@@ -429,13 +425,13 @@ def plot(ds: xr.Dataset, png: str, pdf: str, insets, dpi: int = 150) -> None:
 
 
 def fig1(job, branches_path, out, png, pdf, insets, dpi) -> None:
-    ds = fig1_data(job, _open(branches_path))
+    ds = fig1_data(job, open_branch_file(branches_path))
     write_netcdf(ds, out)
     plot(ds, png, pdf, insets, dpi)
 
 
 def fig2(job, branches_path, out_a, out_c, png_a, pdf_a, png_c, pdf_c, insets, dpi) -> None:
-    a, c = fig2_data(job, _open(branches_path))
+    a, c = fig2_data(job, open_branch_file(branches_path))
     write_netcdf(a, out_a)
     write_netcdf(c, out_c)
     plot(a, png_a, pdf_a, insets, dpi)
