@@ -98,3 +98,54 @@ def test_a_job_reports_a_fault_as_one_line(tmp_path, capfd):
     lines = [line for line in log_path.read_text().splitlines() if line.strip()]
     assert len(lines) == 1 and "branch job failed: the scheduler tcp://h:1" in lines[0]
     assert "Traceback" not in capfd.readouterr().err
+
+
+def _slow_times_ten(x):
+    time.sleep(3.0)
+    return 10 * x
+
+
+@pytest.mark.slow
+def test_a_killed_worker_is_named_and_its_task_redone(caplog):
+    """A worker process killed (SIGKILL) while it runs a task: the task is redone on the
+    other worker, its result is the same, and the log names the lost worker and the task
+    (two worker processes and a restart: about 20 s; the branch jobs of the test config
+    meet the same fault in tests/cluster/run_cluster_tests.sh)."""
+    import os
+    import signal
+    import threading
+
+    def kill_the_first_busy_worker(address, killed):
+        with distributed.Client(address) as client:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:
+                busy = [a for a, keys in client.processing().items() if keys]
+                if busy:
+                    pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(busy[0])
+                    return
+                time.sleep(0.1)
+
+    caplog.set_level("INFO", logger="vesicle.dask_cluster")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+    ) as cluster:
+        killed = []
+        killer = threading.Thread(
+            target=kill_the_first_busy_worker, args=(cluster.scheduler_address, killed)
+        )
+        killer.start()
+        out = list(
+            dask_cluster.run_tasks(
+                _slow_times_ten, [1, 2], ["one", "two"], cluster.scheduler_address
+            )
+        )
+        killer.join()
+    assert killed
+    assert sorted((i, r) for i, r, _ in out) == [(0, 10), (1, 20)]
+    notes = {i: note for i, _, note in out}
+    lost = [r.message for r in caplog.records if "lost;" in r.message]
+    assert len(lost) == 1 and killed[0] in lost[0] and "are redone" in lost[0]
+    redone = [i for i, note in notes.items() if killed[0] in note]
+    assert len(redone) == 1 and ("one", "two")[redone[0]] in lost[0]

@@ -69,6 +69,20 @@ def _workers(client) -> dict[str, str]:
     return {addr: str(w.get("name", addr)) for addr, w in info["workers"].items()}
 
 
+def _suspicious(client, keys) -> dict:
+    """How many workers died while running each of ``keys``, as the scheduler counts them
+    ({} where the scheduler does not run functions sent to it)."""
+
+    def count(dask_scheduler, keys=tuple(keys)):
+        tasks = dask_scheduler.tasks
+        return {k: tasks[k].suspicious for k in keys if k in tasks}
+
+    try:
+        return client.run_on_scheduler(count)
+    except Exception:
+        return {}
+
+
 def run_tasks(
     fn: Callable,
     args: Sequence,
@@ -93,6 +107,7 @@ def run_tasks(
         workers = _workers(client)
         where: dict = {}  # task key -> address of the worker last seen running it
         redone: dict = {}  # task key -> name of the lost worker it was on
+        suspicious: dict = {}  # task key -> workers lost under it, as last counted
         idle_since = None
         while pending:
             try:
@@ -130,11 +145,18 @@ def run_tasks(
                     f"{len(pending)} task(s) unfinished: {_first_line(exc)}"
                 ) from None
             open_keys = {f.key for f in pending}
-            for addr in sorted(set(workers) - set(now)):
-                lost = sorted(index[k] for k, a in where.items() if a == addr and k in open_keys)
-                for k, a in list(where.items()):
-                    if a == addr and k in open_keys:
-                        redone[k] = f"{workers[addr]} ({addr})"
+            gone = sorted(set(workers) - set(now))
+            # the tasks each lost worker ran: as the scheduler counts them (a task running
+            # on a worker that dies is "suspicious"), else as last seen here
+            hit = _suspicious(client, open_keys) if gone else {}
+            for addr in gone:
+                keys = {k for k, a in where.items() if a == addr and k in open_keys}
+                if len(gone) == 1:
+                    keys |= {k for k, count in hit.items() if count > suspicious.get(k, 0)}
+                suspicious.update(hit)
+                lost = sorted(index[k] for k in keys)
+                for k in keys:
+                    redone[k] = f"{workers[addr]} ({addr})"
                 log.warning(
                     "dask.distributed worker %s (%s) lost; %s",
                     workers[addr],
