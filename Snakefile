@@ -56,6 +56,9 @@ rule settings:
         "logs/settings.log",
     benchmark:
         "benchmarks/settings.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         settings=run_settings(),
     run:

@@ -12,6 +12,8 @@
 #   --default-resources slurm_account=myproject slurm_partition=compute
 # (that replaces the whole default-resources list below, so repeat mem_mb and runtime),
 # or per rule: --set-resources branches:slurm_partition=long.
+# After a failure (a job cancelled, a node lost) run the same command again: the failed
+# jobs and what depends on them run, nothing else (docs/cluster.md, the fault table).
 # Without slurmdbd (no sacct): --slurm-status-command squeue.
 
 executor: slurm
@@ -28,53 +30,10 @@ rerun-incomplete: true
 printshellcmds: true
 show-failed-logs: true
 
-# mem_mb in MB and runtime in minutes for every job; threads become --cpus-per-task
+# mem_mb in MB and runtime in minutes of every job: each rule declares its own, measured
+# on the paper config with a margin (workflow/rules/common.smk, docs/cluster.md "Memory and
+# time of the jobs"); these apply only to a rule that declares none. threads become
+# --cpus-per-task. One rule's limit: --set-resources branches:runtime=120.
 default-resources:
   - mem_mb=1000
   - runtime=30
-
-# Budgets of the rules in workflow/rules/*.smk, from their wall-clock limits in the
-# configs: a branches job continues every branch of one family at one v, at most
-# boundaries.<family>.max_wall seconds (config/paper.yaml: 600 s); phase_data assembles
-# a grid and its boundaries from the branch files; the figure rules read branch files
-# and draw; an impurity run has max_wall (3600 s by default). A rule not listed gets
-# default-resources.
-set-resources:
-  branches:
-    mem_mb: 2000
-    runtime: 30
-  phase_data:
-    mem_mb: 2000
-    runtime: 15
-  phase_figure_rod:
-    mem_mb: 2000
-    runtime: 15
-  phase_figure_ring:
-    mem_mb: 2000
-    runtime: 15
-  rod_fig1:
-    mem_mb: 2000
-    runtime: 15
-  rod_fig2:
-    mem_mb: 2000
-    runtime: 15
-  ring_fig3:
-    mem_mb: 2000
-    runtime: 15
-  impurity_run:
-    mem_mb: 2000
-    runtime: 75
-  impurity_fig4:
-    mem_mb: 2000
-    runtime: 30
-  impurity_figure:
-    mem_mb: 2000
-    runtime: 15
-  impurity_summary:
-    mem_mb: 1000
-    runtime: 15
-  # a curves job traces the boundaries of one family in v, each curve within
-  # curves.<family>.max_wall (120 s by default; about 15 s each at N = 120)
-  curves:
-    mem_mb: 2000
-    runtime: 15

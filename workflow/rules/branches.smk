@@ -14,6 +14,9 @@ rule branches:
         "logs/branches/{family}/N{n}/{ensemble}.log",
     benchmark:
         "benchmarks/branches/{family}/N{n}/{ensemble}.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=lambda wildcards: budget_runtime(19, branch_job_params(wildcards)["max_wall"]),
     wildcard_constraints:
         family="|".join(FILAMENTS),
         n=r"[0-9]+",

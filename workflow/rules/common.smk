@@ -6,6 +6,7 @@
 
 import importlib.util
 import json
+import math
 import os
 import sys
 import time
@@ -334,6 +335,23 @@ def write_settings(settings, path, log_path):
 # Local Dask workers run inside the job, so the job reserves them; a distributed cluster
 # does the work elsewhere and the job only waits.
 SWEEP_THREADS = 1 if config["dask"]["scheduler_address"] else config["dask"]["workers"]
+
+# Memory (mem_mb, MB) and time limit (runtime, minutes) of the jobs, declared by every rule
+# (docs/cluster.md): the largest peak resident memory and wall time of the rule's jobs in a
+# run of config/paper.yaml (docs/benchmarks/paper_resources.tsv, bench/resources.py) times
+# RESOURCE_MARGIN, rounded up to 100 MB and to the minute, at least the floors.
+# tests/test_resources.py holds every declaration to that table.
+RESOURCE_MARGIN = 1.5
+MEM_FLOOR_MB = 1000
+RUNTIME_FLOOR_MIN = 5
+
+
+def budget_runtime(minutes, budget_s):
+    """A job's runtime (minutes): the rule's measured one, or RESOURCE_MARGIN times the
+    wall-clock budget ``budget_s`` (seconds) the config gives the job, if that is longer
+    (so that SLURM does not stop a job the config lets run that long)."""
+    return max(int(minutes), math.ceil(RESOURCE_MARGIN * float(budget_s) / 60.0))
+
 
 PHASE_TARGETS = [
     "results/rod_phase.nc",

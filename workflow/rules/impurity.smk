@@ -46,6 +46,9 @@ rule impurity_fig4:
         "logs/impurity/fig4.log",
     benchmark:
         "benchmarks/impurity/fig4.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         kind="fig4",
         job={
@@ -67,6 +70,9 @@ rule impurity_run:
         "logs/impurity/{fig}_run.log",
     benchmark:
         "benchmarks/impurity/{fig}_run.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=lambda wildcards: budget_runtime(5, IMPURITY_JOBS[wildcards.fig]["max_wall"]),
     wildcard_constraints:
         fig=IMPURITY_FIG_RE,
     params:
@@ -102,6 +108,9 @@ rule impurity_figure:
         "logs/impurity/{fig}_figure.log",
     benchmark:
         "benchmarks/impurity/{fig}_figure.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     wildcard_constraints:
         fig=IMPURITY_FIG_RE,
     params:
@@ -129,6 +138,9 @@ rule impurity_summary:
         "logs/impurity/summary.log",
     benchmark:
         "benchmarks/impurity/summary.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         kind="summary",
         job={"figures": IMPURITY_FIGS},

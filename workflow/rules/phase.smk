@@ -19,6 +19,9 @@ rule phase_data:
         "logs/phase/{family}_data.log",
     benchmark:
         "benchmarks/phase/{family}_data.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     wildcard_constraints:
         family="|".join(FILAMENTS),
     params:
@@ -39,6 +42,9 @@ rule curves:
         "logs/phase/{family}_curves.log",
     benchmark:
         "benchmarks/phase/{family}_curves.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     wildcard_constraints:
         family="|".join(FILAMENTS),
     params:
@@ -68,6 +74,9 @@ rule phase_figure_rod:
         "logs/phase/fig2b_rod_phase.log",
     benchmark:
         "benchmarks/phase/fig2b_rod_phase.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         family="rod",
         figure=figure_params("rod"),
@@ -96,6 +105,9 @@ rule phase_figure_ring:
         "logs/phase/fig3c_ring_phase.log",
     benchmark:
         "benchmarks/phase/fig3c_ring_phase.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         family="ring",
         figure=figure_params("ring"),
@@ -127,6 +139,9 @@ rule phase_figure_ring_stable:
         "logs/phase/fig3c_ring_phase_stable.log",
     benchmark:
         "benchmarks/phase/fig3c_ring_phase_stable.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         family="ring_stable",
         figure=figure_params("ring"),

@@ -35,6 +35,9 @@ rule ring_fig3:
         "logs/ring/fig3.log",
     benchmark:
         "benchmarks/ring/fig3.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         radii=ring_fig_radii(),
         figure=ring_fig_draw_params(),

@@ -28,6 +28,9 @@ rule rod_fig1:
         "logs/rod/fig1.log",
     benchmark:
         "benchmarks/rod/fig1.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         task="fig1",
         job={"ell": canonical_grid(ROD_FIG["fig1"]["ell"])},
@@ -64,6 +67,9 @@ rule rod_fig2:
         "logs/rod/fig2.log",
     benchmark:
         "benchmarks/rod/fig2.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         task="fig2",
         job={"ell": canonical_grid(ROD_FIG["fig2"]["ell"])},
