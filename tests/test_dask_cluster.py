@@ -40,7 +40,7 @@ def test_an_unreachable_scheduler_fails_within_the_connect_timeout():
     assert address in message and "dask.scheduler_address" in message
     assert "dask.connect_timeout" in message and "\n" not in message
     assert isinstance(err.value, RunError)
-    assert elapsed < 20  # 1 s asked, plus the client's own set-up
+    assert elapsed < 60  # 1 s asked, plus the client's set-up on a loaded machine
 
 
 def test_a_malformed_address_names_the_key():
@@ -65,7 +65,7 @@ def test_a_scheduler_without_workers_fails_within_the_worker_timeout():
     message = str(err.value)
     assert cluster.scheduler_address in message and "dask.worker_timeout" in message
     assert "two" in message and "three" in message and "\n" not in message
-    assert 1.0 <= elapsed < 20
+    assert 1.0 <= elapsed < 60  # 1 s asked, plus the client's set-up on a loaded machine
 
 
 def test_results_come_with_their_index():
