@@ -54,6 +54,11 @@ rule settings:
         "results/settings.json",
     log:
         "logs/settings.log",
+    benchmark:
+        "benchmarks/settings.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         settings=run_settings(),
     run:

@@ -14,6 +14,7 @@ import logging
 import math
 import os
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -21,6 +22,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .errors import RunError
 from .units import UNITS
 from .variables import attrs as variable_attrs
 
@@ -188,7 +190,10 @@ def result_to_dataset(result, **extra_attrs) -> xr.Dataset:
 @contextlib.contextmanager
 def logged(log_path: str | os.PathLike, what: str = "job"):
     """Run the body with stdout, stderr and :mod:`logging` sent to ``log_path`` (the log of
-    a workflow rule); an exception is logged with its traceback and raised again."""
+    a workflow rule); an exception is logged with its traceback and raised again, but a
+    :class:`vesicle.errors.RunError` (a cluster fault, a damaged input file), whose message
+    says all, is logged as one line, printed as that line on stderr, and ends the job with
+    exit status 1."""
     with (
         open(log_path, "w") as fh,
         contextlib.redirect_stdout(fh),
@@ -202,6 +207,10 @@ def logged(log_path: str | os.PathLike, what: str = "job"):
         )
         try:
             yield fh
+        except RunError as exc:
+            logging.error("%s failed: %s", what, exc)
+            print(f"{what} failed: {exc}", file=sys.__stderr__, flush=True)
+            raise SystemExit(1) from None
         except Exception:
             logging.exception("%s failed", what)
             raise
@@ -232,6 +241,87 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+#: the first bytes of an HDF5 file (a netCDF-4 file, what :func:`write_netcdf` writes)
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+#: the first bytes of a classic netCDF file (formats 1, 2 and 5)
+CLASSIC_SIGNATURES = (b"CDF\x01", b"CDF\x02", b"CDF\x05")
+
+
+def _hdf5_end_of_file(head: bytes) -> int | None:
+    """The end-of-file address an HDF5 superblock (at offset 0) records, or None if the
+    superblock's version is unknown or the header is cut short."""
+    version = head[8]
+    if version in (0, 1):
+        size = head[13]
+        at = (24 if version == 0 else 28) + 2 * size
+    elif version in (2, 3):
+        size = head[9]
+        at = 12 + 2 * size
+    else:
+        return None
+    if size not in (2, 4, 8) or len(head) < at + size:
+        return None
+    return int.from_bytes(head[at : at + size], "little")
+
+
+def check_netcdf(path: str | os.PathLike) -> None:
+    """Raise :class:`vesicle.errors.DamagedFileError` if ``path`` cannot be a whole netCDF
+    file: empty, not starting with the HDF5 signature of a netCDF-4 file nor with the
+    ``CDF`` of a classic one, or shorter than the end-of-file address its HDF5 superblock
+    records (a file cut short by a full disk, a copy interrupted, a job killed while
+    another program wrote it).  A file damaged inside, at its full length, passes here and
+    fails in :func:`read_netcdf`."""
+    from .errors import DamagedFileError
+
+    path = Path(path)
+    size = path.stat().st_size
+    if size == 0:
+        raise DamagedFileError(path, "empty (0 bytes), not a netCDF file")
+    with open(path, "rb") as fh:
+        head = fh.read(64)
+    if head.startswith(CLASSIC_SIGNATURES):
+        return
+    if len(head) < 64 and HDF5_SIGNATURE.startswith(head[:8]):
+        raise DamagedFileError(path, f"truncated: {size} bytes, shorter than an HDF5 header")
+    if not head.startswith(HDF5_SIGNATURE):
+        raise DamagedFileError(
+            path,
+            f"not a netCDF file (it starts with {head[:8]!r}, neither the HDF5 signature of "
+            "a netCDF-4 file nor the 'CDF' of a classic one)",
+        )
+    end = _hdf5_end_of_file(head)
+    if end is not None and size < end:
+        raise DamagedFileError(
+            path, f"truncated: {size} bytes, where its HDF5 header records {end}"
+        )
+
+
+def read_netcdf(
+    path: str | os.PathLike, kind: str = "netCDF file", require: tuple[str, ...] = ()
+) -> xr.Dataset:
+    """The dataset of ``path``, loaded into memory, after :func:`check_netcdf`; a file that
+    netCDF cannot read, or that lacks one of the global attributes ``require`` (what makes
+    it a ``kind``), raises :class:`vesicle.errors.DamagedFileError` naming the file and
+    what is wrong, never a traceback from inside the netCDF library."""
+    from .errors import DamagedFileError
+
+    check_netcdf(path)
+    try:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+    except Exception as exc:
+        text = str(exc).strip().splitlines()
+        raise DamagedFileError(
+            path, f"cannot be read as netCDF ({type(exc).__name__}: {text[0] if text else ''})"
+        ) from None
+    missing = [name for name in require if name not in ds.attrs]
+    if missing:
+        raise DamagedFileError(
+            path, f"not a {kind} (no global attribute {', '.join(map(repr, missing))})"
+        )
+    return ds
 
 
 def jsonable(x):

@@ -584,8 +584,7 @@ def read_branch_files(paths: Sequence, by: str = "v") -> dict[float, xr.Dataset]
     by = check_choice("by", by, SECOND_PARAMETERS)
     out = {}
     for path in paths:
-        with xr.open_dataset(path) as ds:
-            ds = ds.load()
+        ds = branch_file.open_branch_file(path)
         if ds.attrs.get("v") is None:
             raise ParameterError("branches", str(path), "must be a branch file of one v")
         key = _key(ds.attrs["v"]) if by == "v" else _key(float(ds.attrs.get("c0", 0.0)))

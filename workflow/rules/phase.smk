@@ -17,6 +17,11 @@ rule phase_data:
         boundaries="results/{family}_boundaries.nc",
     log:
         "logs/phase/{family}_data.log",
+    benchmark:
+        "benchmarks/phase/{family}_data.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     wildcard_constraints:
         family="|".join(FILAMENTS),
     params:
@@ -38,6 +43,9 @@ rule curves:
         "logs/phase/{family}_curves{tag}.log",
     benchmark:
         "benchmarks/phase/{family}_curves{tag}.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     wildcard_constraints:
         family="|".join(FILAMENTS),
         tag=r"(_c0~[0-9.eE+-]+)?",
@@ -66,6 +74,11 @@ rule phase_figure_rod:
         pdf="results/figures/fig2b_rod_phase.pdf",
     log:
         "logs/phase/fig2b_rod_phase.log",
+    benchmark:
+        "benchmarks/phase/fig2b_rod_phase.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         family="rod",
         figure=figure_params("rod"),
@@ -92,6 +105,11 @@ rule phase_figure_ring:
         pdf="results/figures/fig3c_ring_phase.pdf",
     log:
         "logs/phase/fig3c_ring_phase.log",
+    benchmark:
+        "benchmarks/phase/fig3c_ring_phase.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         family="ring",
         figure=figure_params("ring"),
@@ -121,6 +139,11 @@ rule phase_figure_ring_stable:
         pdf="results/figures/fig3c_ring_phase_stable.pdf",
     log:
         "logs/phase/fig3c_ring_phase_stable.log",
+    benchmark:
+        "benchmarks/phase/fig3c_ring_phase_stable.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     params:
         family="ring_stable",
         figure=figure_params("ring"),
@@ -143,6 +166,9 @@ rule c0_curves:
         "logs/phase/{family}_c0_curves.log",
     benchmark:
         "benchmarks/phase/{family}_c0_curves.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=lambda wildcards: budget_runtime(5, c0_curve_params(wildcards.family)["max_wall"]),
     wildcard_constraints:
         family="|".join(FILAMENTS),
     params:
@@ -163,6 +189,11 @@ rule c0_figure:
         pdf="results/figures/{family}_c0_{x}.pdf",
     log:
         "logs/phase/{family}_c0_{x}.log",
+    benchmark:
+        "benchmarks/phase/{family}_c0_{x}_figure.tsv"
+    resources:
+        mem_mb=1000,
+        runtime=5,
     wildcard_constraints:
         family="|".join(FILAMENTS),
         x="ell|r",
