@@ -356,13 +356,13 @@ def test_new_boundary_v_reruns_only_its_own_job(tmp_path, job_counts):
     """Real ring branch jobs at two boundary volumes, then a third v: one new branch job,
     the other branch files untouched."""
     cfg = yaml.safe_load((ROOT / ".test" / "config" / "config.yaml").read_text())
-    cfg["boundaries"]["ring"] = {"v": [0.7, 0.85], "N": 24, "tol": 1e-7, "max_wall": 900.0}
+    cfg["boundaries"]["ring"] = {"v": [0.7, 0.85], "N": 32, "tol": 1e-7, "max_wall": 900.0}
     config = tmp_path / "one.yaml"
     config.write_text(yaml.safe_dump(cfg))
     target = "results/ring_boundaries.nc"
     proc = _snakemake(tmp_path, "-j", "2", target, "--configfile", str(config))
     assert proc.returncode == 0, proc.stderr[-3000:]
-    pieces = tmp_path / "results" / "branches" / "ring" / "N24"
+    pieces = tmp_path / "results" / "branches" / "ring" / "N32"
     before = {p.name: p.stat().st_mtime_ns for p in pieces.glob("*.nc")}
     assert sorted(before) == ["v~0.7.nc", "v~0.85.nc"]
     ds = xr.load_dataset(tmp_path / target)

@@ -390,7 +390,7 @@ WALK = {
         lambda d: d["beta_plus"][1:4],  # l = 2..4 (l = 1 is the translation, 0)
     ),
     "boundaries ring": (
-        ["boundaries", "ring", "--v", "0.7", "--n", "24"],
+        ["boundaries", "ring", "--v", "0.7", "--n", "32"],
         ("r_c", "energy_at_r_c", "prolate_free_r"),
     ),
     "boundaries rod": (
