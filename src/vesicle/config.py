@@ -116,6 +116,14 @@ class _Checker:
             return None
         return x
 
+    def positive(self, path: str, key: str, value: object) -> float | None:
+        """``value`` of ``key`` (at ``path``) as a float > 0, or None (and a problem)."""
+        x = self.number(path, value)
+        if x is not None and x <= 0.0:
+            self.fail(path, f"{key} = {value!r} must be > 0")
+            return None
+        return x
+
     def volume(self, path: str, value: object) -> float | None:
         """A reduced volume in (0, 1]."""
         x = self.number(path, value)
@@ -368,9 +376,7 @@ def validate_config(cfg: Mapping) -> None:
                     f"{c0s[-1]:g}], the range of {family}.c0",
                 )
         if section.get("max_wall") is not None:
-            x = check.number(f"{path}.max_wall", section["max_wall"])
-            if x is not None and x <= 0.0:
-                check.fail(f"{path}.max_wall", f"max_wall = {section['max_wall']!r} must be > 0")
+            check.positive(f"{path}.max_wall", "max_wall", section["max_wall"])
 
     shapes = _section(cfg, "typical_shapes")
     for family, grid in FAMILY_GRID.items():
@@ -432,9 +438,7 @@ def validate_config(cfg: Mapping) -> None:
             check.grid_n(f"{path}.N", section["N"], optional=True)
         for key in ("tol", "max_wall"):
             if section.get(key) is not None:
-                x = check.number(f"{path}.{key}", section[key])
-                if x is not None and x <= 0.0:
-                    check.fail(f"{path}.{key}", f"{key} = {section[key]!r} must be > 0")
+                check.positive(f"{path}.{key}", key, section[key])
 
     traced = _section(cfg, "curves")
     for family in FAMILY_GRID:
@@ -457,9 +461,7 @@ def validate_config(cfg: Mapping) -> None:
                         f"range of the volumes the boundaries are traced over ({source})",
                     )
         if section.get("max_wall") is not None:
-            x = check.number(f"{path}.max_wall", section["max_wall"])
-            if x is not None and x <= 0.0:
-                check.fail(f"{path}.max_wall", f"max_wall = {section['max_wall']!r} must be > 0")
+            check.positive(f"{path}.max_wall", "max_wall", section["max_wall"])
 
     impurity = _section(cfg, "impurity")
     if "n" in impurity:
