@@ -4,7 +4,11 @@ timeouts with one line naming the address and the config key; a job that runs re
 its results in input order.  Killing a worker process of a real cluster mid-task is in
 tests/cluster/run_cluster_tests.sh."""
 
+import json
+import math
 import socket
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -30,6 +34,76 @@ def _square(x):
     return x * x
 
 
+def _start(args, scheduler_file=None, wait=120.0):
+    """A dask scheduler or worker as its own process (its event loop is not a thread of
+    the test process, which a loaded machine may start too late for an in-process
+    cluster's 10 s limit); the scheduler's address once its file is written."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli." + args[0], *args[1:]],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    if scheduler_file is None:
+        return proc, None
+    deadline = time.monotonic() + wait
+    while time.monotonic() < deadline:
+        if scheduler_file.exists():
+            try:
+                return proc, json.loads(scheduler_file.read_text())["address"]
+            except (ValueError, KeyError):
+                pass
+        if proc.poll() is not None:
+            break
+        time.sleep(0.2)
+    proc.kill()
+    pytest.fail(f"the dask scheduler did not start within {wait:g} s")
+
+
+@pytest.fixture
+def scheduler(tmp_path):
+    """The address of a scheduler with no workers, and a function that adds one."""
+    scheduler_file = tmp_path / "scheduler.json"
+    procs = []
+    proc, address = _start(
+        [
+            "dask_scheduler",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            "0",
+            "--no-dashboard",
+            "--scheduler-file",
+            str(scheduler_file),
+        ],
+        scheduler_file,
+    )
+    procs.append(proc)
+
+    def add_worker():
+        worker, _ = _start(
+            [
+                "dask_worker",
+                "--nthreads",
+                "1",
+                "--nworkers",
+                "1",
+                "--no-dashboard",
+                "--scheduler-file",
+                str(scheduler_file),
+            ]
+        )
+        procs.append(worker)
+
+    yield address, add_worker
+    for proc in reversed(procs):
+        proc.terminate()
+    for proc in procs:
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
 def test_an_unreachable_scheduler_fails_within_the_connect_timeout():
     address = f"tcp://127.0.0.1:{_closed_port()}"
     t0 = time.monotonic()
@@ -48,37 +122,30 @@ def test_a_malformed_address_names_the_key():
         dask_cluster.connect("tcp://127.0.0.1:notaport", connect_timeout=1.0)
 
 
-def test_a_scheduler_without_workers_fails_within_the_worker_timeout():
-    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster:
-        t0 = time.monotonic()
-        with pytest.raises(SchedulerError) as err:
-            list(
-                dask_cluster.run_tasks(
-                    _square,
-                    [2, 3],
-                    ["two", "three"],
-                    cluster.scheduler_address,
-                    worker_timeout=1.0,
-                )
+def test_a_scheduler_without_workers_fails_within_the_worker_timeout(scheduler):
+    address, _ = scheduler
+    t0 = time.monotonic()
+    with pytest.raises(SchedulerError) as err:
+        list(
+            dask_cluster.run_tasks(
+                math.factorial, [2, 3], ["two", "three"], address, worker_timeout=1.0
             )
-        elapsed = time.monotonic() - t0
+        )
+    elapsed = time.monotonic() - t0
     message = str(err.value)
-    assert cluster.scheduler_address in message and "dask.worker_timeout" in message
+    assert address in message and "dask.worker_timeout" in message
     assert "two" in message and "three" in message and "\n" not in message
     assert 1.0 <= elapsed < 60  # 1 s asked, plus the client's set-up on a loaded machine
 
 
-def test_results_come_with_their_index():
-    with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0"
-    ) as cluster:
-        got = {
-            i: r
-            for i, r, _ in dask_cluster.run_tasks(
-                _square, [2, 3, 4], ["a", "b", "c"], cluster.scheduler_address
-            )
-        }
-    assert got == {0: 4, 1: 9, 2: 16}
+def test_results_come_with_their_index(scheduler):
+    address, add_worker = scheduler
+    add_worker()
+    got = {
+        i: r
+        for i, r, _ in dask_cluster.run_tasks(math.factorial, [2, 3, 4], ["a", "b", "c"], address)
+    }
+    assert got == {0: 2, 1: 6, 2: 24}
 
 
 def test_the_workflow_defaults_are_the_modules():
