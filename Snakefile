@@ -22,7 +22,7 @@ if not workflow.overwrite_configfiles:
 
 
 validate(config, schema="workflow/schemas/config.schema.yaml")
-# then what the schema cannot check (vesicle.config.validate_config): in
+# then what the schema cannot check (vesicle.pipeline.config.validate_config): in
 # workflow/rules/common.smk, the first include, also before any job
 
 # each rule file appends the files it produces

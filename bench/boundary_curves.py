@@ -4,16 +4,17 @@ per-v location.
     PYTHONPATH=src python bench/boundary_curves.py --n 120 [--check-v 0.5 0.6 ...] \
         [--serial] [--json out.json]
 
-1. Traces both diagrams (vesicle.traced_boundaries.traced_boundaries, rod and ring) over
+1. Traces both diagrams (vesicle.pipeline.traced_boundaries.traced_boundaries, rod and ring) over
    v in [--v-min, --v-max] at N = --n, the two families in two processes (2 cores), and
    prints the wall time of the whole, of each family (its per-v start and its curves) and
    of each curve.
-2. Locates the boundaries per v (vesicle.boundaries.rod_boundaries, ring_boundaries) at
+2. Locates the boundaries per v (vesicle.filaments.phase_boundaries.rod_boundaries,
+ring_boundaries) at
    the --check-v volumes (default: every v of the paper grid, 0.5, 0.525, ..., 0.95; a
    subset if that is too slow), two at a time, and prints, per boundary, the largest
    |traced − located| over the volumes where both exist, and the volumes where only one
    of them has a value (with the reason the curve gives).  A difference above
-   vesicle.traced_boundaries.AGREE_TOL is two special points, not an error of either (the
+   vesicle.pipeline.traced_boundaries.AGREE_TOL is two special points, not an error of either (the
    per-v definition, e.g. "the first force zero past the force-free shape", has moved to
    another zero; the workflow cuts the curve there and reads those volumes per v): for
    each such v the branch file is computed again and the stored special point nearest to
@@ -37,7 +38,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 def _trace(args):
     family, v_min, v_max, n = args
-    from vesicle.traced_boundaries import to_json, traced_boundaries
+    from vesicle.pipeline.traced_boundaries import to_json, traced_boundaries
 
     t0 = time.perf_counter()
     c0 = time.process_time()
@@ -53,7 +54,7 @@ def _trace(args):
 
 def _locate(args):
     family, v, n = args
-    from vesicle import boundaries
+    from vesicle.filaments import phase_boundaries as boundaries
 
     t0 = time.perf_counter()
     try:
@@ -66,12 +67,13 @@ def _locate(args):
 
 
 def _nearest_stored(family: str, v: float, n: int, x: float) -> dict:
-    """The special point stored in the family's branch file at v (as vesicle.boundaries
+    """The special point stored in the family's branch file at v (as
+    vesicle.filaments.phase_boundaries
     computes it) whose parameter is nearest to x: source, kind, name, value, distance."""
     import numpy as np
 
-    from vesicle import branch_file
-    from vesicle.traced_boundaries import branch_file_at
+    from vesicle.filaments import branch_file
+    from vesicle.pipeline.traced_boundaries import branch_file_at
 
     ds = branch_file_at(family, v, n, 1e-8)
     kinds = [k for k in branch_file.KINDS if k not in ("free", "step", "bound", "target")]
@@ -98,7 +100,7 @@ def _traced_at(row: dict, v: float) -> float | None:
 
 
 def main(argv=None) -> int:
-    from vesicle.traced_boundaries import AGREE_TOL, BOUNDARIES, PAPER_GRID
+    from vesicle.pipeline.traced_boundaries import AGREE_TOL, BOUNDARIES, PAPER_GRID
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--n", type=int, default=120)

@@ -7,9 +7,10 @@ in N.
     PYTHONPATH=src python bench/c0_boundaries.py --from-json F      # the tables only
 
 For every (family, v, c0, N) it computes the family's branch file without targets
-(:func:`vesicle.rod_branches.compute`, :func:`vesicle.ring_branches.compute`, the
+(:func:`vesicle.filaments.rod.branches.compute`, :func:`vesicle.filaments.ring.branches.compute`,
+the
 mirror-symmetric ring branches: the boundaries of Fig. 3c do not read the asymmetric
-ones), its special points (:func:`vesicle.special_points.rod_points`, ``ring_points``)
+ones), its special points (:func:`vesicle.filaments.special_points.rod_points`, ``ring_points``)
 and prints, per boundary, the value at each N, the observed order of the last three N and
 the Richardson extrapolation, and the shift c0 = 1 minus c0 = 0 at each N.
 """
@@ -21,8 +22,10 @@ import json
 import math
 import time
 
-from vesicle import ring_branches, rod_branches, special_points
-from vesicle.families import FAMILIES
+from vesicle.filaments import special_points
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.pipeline.families import FAMILIES
 
 
 def boundaries(family: str, v: float, c0: float, n: int) -> dict:

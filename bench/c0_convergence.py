@@ -4,11 +4,11 @@ of the rod and of the ring at c0 = 0 and c0 = 1 (v = 0.7), at N = 60, 120, 240.
     PYTHONPATH=src python bench/c0_convergence.py [--n 60 120 240] [--c0 0 1] [--json F]
     PYTHONPATH=src python bench/c0_convergence.py --from-json F      # the tables only
 
-Rod (``vesicle.rod.relax_rod`` from the prolate start, ℓ = 4.0, 4.6, 5.0): the energy,
+Rod (``vesicle.filaments.rod.relax_rod`` from the prolate start, ℓ = 4.0, 4.6, 5.0): the energy,
 2 dG/dℓ along the branch (``force_energy``), the axial first integral on the body
 (``force_axial``, with its spread along the meridian), Eq. 15 (``force_eq15``) and the
-multiplier.  Ring (``vesicle.ring.relax_ring``, r = 0.9, 1.0, both branches): the energy,
-2 dE/dr along the branch (``vesicle.ring.branch_force_energy``), the multiplier, the kink
+multiplier.  Ring (``vesicle.filaments.ring.relax_ring``, r = 0.9, 1.0, both branches): the energy,
+2 dE/dr along the branch (``vesicle.filaments.ring.branch_force_energy``), the multiplier, the kink
 of ∂_sH across the ring and twice Eq. (ring2) as printed.  For every quantity: the observed
 order p from the three finest N (doubling) and the Richardson value N → ∞; for every
 estimate its distance from 2 dG/dℓ (2 dE/dr) at each N.  Prints Markdown tables.
@@ -21,8 +21,8 @@ import json
 import math
 import time
 
-from vesicle import ring, rod
-from vesicle.dynamics import Problem
+from vesicle.filaments import ring, rod
+from vesicle.model.dynamics import Problem
 
 V = 0.7
 ROD_ELLS = (4.0, 4.6, 5.0)

@@ -5,9 +5,9 @@ v traced in the spontaneous curvature c0, against the branch files of each c0.
         [--c0 -1 -0.5 0 0.5 1 1.5 2] [--out DIR]
 
 For every family it computes the branch file at v and each c0 of the grid
-(:func:`vesicle.traced_boundaries.branch_file_at`, as the workflow's branch jobs without
+(:func:`vesicle.pipeline.traced_boundaries.branch_file_at`, as the workflow's branch jobs without
 targets), traces the boundaries in c0 from c0 = 0 over the range of the grid
-(:func:`vesicle.traced_boundaries.traced_in_c0`), writes the curves as netCDF into
+(:func:`vesicle.pipeline.traced_boundaries.traced_in_c0`), writes the curves as netCDF into
 ``--out`` (default ``bench/out``) and prints, per boundary, the traced value at each grid
 c0, the largest difference to the value located on that c0's branch file, and the slope
 d(location)/dc0 at c0 = 0 (the curve's central difference over its neighbouring points).
@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vesicle import traced_boundaries as tb
-from vesicle.io import write_netcdf
+from vesicle.model.datasets import write_netcdf
+from vesicle.pipeline import traced_boundaries as tb
 
 
 def slope_at(c0: np.ndarray, x: np.ndarray, at: float = 0.0) -> float:

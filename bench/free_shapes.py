@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 import math
 
-from vesicle.dynamics import Problem
-from vesicle.shapes import spheroid
-from vesicle.solvers import fast
+from vesicle.model.dynamics import Problem
+from vesicle.model.shapes import spheroid
+from vesicle.solvers.integrators import fast
 
 
 def solve(v, kind, n):

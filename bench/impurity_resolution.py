@@ -20,8 +20,8 @@ import time
 
 import numpy as np
 
-from vesicle.geometry import Geometry
 from vesicle.impurities import ImpurityParams, run_from_noise
+from vesicle.model.geometry import Geometry
 
 #: the parameter sets of Figs. 5-9 (b, a2, a4, lam, d, c0, p)
 FIGURES = {

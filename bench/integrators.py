@@ -2,7 +2,8 @@
 same steady-state tolerance, wall-time ratio.  Prints a Markdown table.
 
 ``--case free``: the free prolate at v = 0.7 relaxed from the prolate spheroid of the same
-v.  ``--case rod``: the rod point v = 0.7, ell = 5 by :func:`vesicle.rod.relax_rod` from the
+v.  ``--case rod``: the rod point v = 0.7, ell = 5 by :func:`vesicle.filaments.rod.relax_rod` from
+the
 same spheroid (fast: the free shape, then continuation in ell with a Newton solve at every
 step; explicit: the free shape, then the poles pushed out in stages, then relaxation at
 ell, the paper's protocol).  At the
@@ -27,11 +28,11 @@ import argparse
 import statistics
 import time
 
-from vesicle import rod
-from vesicle.dynamics import Problem
-from vesicle.gauge import EQUAL
-from vesicle.shapes import spheroid
-from vesicle.solvers import explicit, explicit_stable_dt, fast
+from vesicle.filaments import rod
+from vesicle.model.dynamics import Problem
+from vesicle.model.gauge import EQUAL
+from vesicle.model.shapes import spheroid
+from vesicle.solvers.integrators import explicit, explicit_stable_dt, fast
 
 
 def main():

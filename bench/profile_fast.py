@@ -14,10 +14,10 @@ import argparse
 import cProfile
 import pstats
 
-from vesicle import rod
-from vesicle.dynamics import Problem
-from vesicle.shapes import spheroid
-from vesicle.solvers import fast
+from vesicle.filaments import rod
+from vesicle.model.dynamics import Problem
+from vesicle.model.shapes import spheroid
+from vesicle.solvers.integrators import fast
 
 # (label, module file suffix, function name, indentation)
 PARTS = [

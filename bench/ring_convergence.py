@@ -1,12 +1,12 @@
 """The numbers of docs/ring.md: the ring filament of Sec. 4 at N = 60, 120, 240.
 
 For each N: the force-free prolate and oblate at v = 0.7; the ring's branch file at
-v = 0.7 (:func:`vesicle.ring_branches.compute`, the ring radii 0.02..1.30 (step 0.02)
+v = 0.7 (:func:`vesicle.filaments.ring.branches.compute`, the ring radii 0.02..1.30 (step 0.02)
 plus radii close to the geometric upper limit as targets) and the first passes of both
-branches at those radii (:func:`vesicle.ring_branches.grid`), with the crossing radius
+branches at those radii (:func:`vesicle.filaments.ring.branches.grid`), with the crossing radius
 r_c, the ends of the branches (fold, loss of stability, zero of the force) and the
 largest radius reached as located on the branch file
-(:func:`vesicle.special_points.ring_points`), the force extrema and the agreement of the
+(:func:`vesicle.filaments.special_points.ring_points`), the force extrema and the agreement of the
 three force measures on the grid; the closing ring at v = 0.7 and 0.65 (two almost
 spherical halves, E → 2 E_free(√2 v)); the ring that cannot close at v = 0.8 (it stops
 at r_min, two joined caps).  Prints Markdown tables; ``--json`` also stores every number.
@@ -15,8 +15,9 @@ at r_min, two joined caps).  Prints Markdown tables; ``--json`` also stores ever
     python bench/ring_convergence.py --from-json ring.json      # the tables only
 
 The special points are located by the continuation engine at the package's defaults
-(folds and zeros to :data:`vesicle.ring.LOCATE_TOL` in r, r_c to
-:data:`vesicle.special_points.XTOL`), as ``vesicle boundaries ring`` locates them.  2 dE/dr
+(folds and zeros to :data:`vesicle.filaments.ring.LOCATE_TOL` in r, r_c to
+:data:`vesicle.filaments.special_points.XTOL`), as ``vesicle boundaries ring`` locates them.  2
+dE/dr
 is given two ways: by three-point differences of E over the grid states of a first pass
 and its force-free shape (docs/ring.md), and as stored for each state (``force_energy``,
 from the branch's tangent).
@@ -31,11 +32,12 @@ import time
 
 import numpy as np
 
-from vesicle import ring, ring_branches, special_points
-from vesicle.branch_file import select
-from vesicle.io import status_code
-from vesicle.limits import ring_limits, two_caps
-from vesicle.ring import free_shape, linear_stability
+from vesicle.filaments import ring, special_points
+from vesicle.filaments.branch_file import select
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.filaments.ring import free_shape, linear_stability
+from vesicle.model.datasets import status_code
+from vesicle.model.limits import ring_limits, two_caps
 
 V = 0.7
 GRID = np.round(np.arange(0.02, 1.3001, 0.02), 10)
@@ -117,7 +119,7 @@ def _first_pass_force_energy(grid, ok, branches, init) -> np.ndarray:
 def _instability(points: dict, init: str, side: str):
     """The located stability change on the first pass of ``init`` nearest to its
     force-free shape on ``side`` past which the branch is unstable (any mirror sector),
-    from ``stability_changes`` of :func:`vesicle.special_points.ring_points`; None if
+    from ``stability_changes`` of :func:`vesicle.filaments.special_points.ring_points`; None if
     there is none."""
     unstable = "above" if side == "upper" else "below"
     rs = [
@@ -134,7 +136,7 @@ def _instability(points: dict, init: str, side: str):
 
 
 def _fill_bound_states(grid, bf, init: str) -> list[float]:
-    """Where :func:`vesicle.ring_branches.grid` gives ``branch_lost`` at a radius at which
+    """Where :func:`vesicle.filaments.ring.branches.grid` gives ``branch_lost`` at a radius at which
     the branch file stores a state of the first pass of ``init`` all the same (the last
     step of a side that stopped at its bound, e.g. r = ring.R_SMALLEST), that state is put
     into ``grid`` (in place); returns those radii."""

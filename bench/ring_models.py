@@ -3,10 +3,10 @@ between pinned, area and sliding at v = 0.7 and 0.8, and the convergence in N of
 located stability changes and of the asymmetric energies.
 
 For each model and v (at ``--n-table``): the ring's branch file (both symmetric
-branches, :func:`vesicle.ring_branches.compute`), its crossing r_c, folds and stability
-changes (:func:`vesicle.special_points.ring_points`); at each radius of ``--r`` the
+branches, :func:`vesicle.filaments.ring.branches.compute`), its crossing r_c, folds and stability
+changes (:func:`vesicle.filaments.special_points.ring_points`); at each radius of ``--r`` the
 symmetric prolate and oblate with their growth rates and the lowest state reached off
-the mirror symmetry (:func:`vesicle.ring_asymmetric.relax_asymmetric`, its stability by
+the mirror symmetry (:func:`vesicle.filaments.ring.asymmetric.relax_asymmetric`, its stability by
 the second variation).  For each model at v = 0.7 and each N of ``--n``: the
 antisymmetric stability changes of the two first passes, and the energy of the lowest
 asymmetric state at ``--r-conv``; each with its observed order
@@ -26,11 +26,14 @@ import json
 import math
 import time
 
-from vesicle import ring, ring_asymmetric, ring_branches, ring_models, special_points
-from vesicle.dynamics import Problem
-from vesicle.limits import ring_limits
-from vesicle.mirror import linear_stability
-from vesicle.second_variation import second_variation
+from vesicle.filaments import ring, special_points
+from vesicle.filaments.ring import asymmetric as ring_asymmetric
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.model import ring_models
+from vesicle.model.dynamics import Problem
+from vesicle.model.limits import ring_limits
+from vesicle.solvers.second_variation import second_variation
+from vesicle.solvers.sectors import linear_stability
 
 
 def changes(v: float, n: int, model: str) -> dict:

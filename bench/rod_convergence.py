@@ -9,18 +9,18 @@ and the Richardson extrapolation from the last three N.
 
 For every N it computes
 
-* v = 0.7: the rod's branch file (:func:`vesicle.rod_branches.compute`, every requested
+* v = 0.7: the rod's branch file (:func:`vesicle.filaments.rod.branches.compute`, every requested
   ℓ from 3.5 to 7 in steps of 0.05 a target) and its symmetric and asymmetric grids
-  (:func:`vesicle.rod_branches.grid`), with the four force estimates, E_asym − E_sym, the
-  special points of :func:`vesicle.special_points.rod_points` (ℓ_free, ℓ_protrusion, the
+  (:func:`vesicle.filaments.rod.branches.grid`), with the four force estimates, E_asym − E_sym, the
+  special points of :func:`vesicle.filaments.special_points.rod_points` (ℓ_free, ℓ_protrusion, the
   branch point, the energy crossing, the metastable end) and ℓ_c by the grid criteria of
   docs/rod.md (curvature, lines, neck) for every force estimate;
 * p = −80 (area and pressure fixed): the branch file of the symmetric branch with
   targets from ℓ = 2 to 5 in steps of 0.05, the maximum of each force estimate on the
   grid (parabola through the largest value and its neighbours) and the located force
-  maximum (``ell_force_max``, ``force_max`` of :func:`vesicle.special_points.rod_points`);
+  maximum (``ell_force_max``, ``force_max`` of :func:`vesicle.filaments.special_points.rod_points`);
 * the bulb and tube radii of the one-tube shape at ℓ = 6, 7, 8, 9 against the Sec. 3
-  formulas (:func:`vesicle.rod.relax_rod`);
+  formulas (:func:`vesicle.filaments.rod.relax_rod`);
 
 writes the branch files and the grids as netCDF and all numbers as JSON into ``--out``
 (default ``bench/out``), and prints the tables of docs/rod.md (Markdown).
@@ -37,12 +37,13 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from vesicle import rod_branches, special_points
-from vesicle.dynamics import Problem
-from vesicle.gauge import Gauge
-from vesicle.io import jsonable, status_code, write_netcdf
-from vesicle.limits import capped_cylinder_ell
-from vesicle.rod import BRANCH_INITS, MORPHOLOGIES, analyse, relax_rod
+from vesicle.filaments import special_points
+from vesicle.filaments.rod import BRANCH_INITS, MORPHOLOGIES, analyse, relax_rod
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model.datasets import jsonable, status_code, write_netcdf
+from vesicle.model.dynamics import Problem
+from vesicle.model.gauge import Gauge
+from vesicle.model.limits import capped_cylinder_ell
 
 #: the four force estimates of the tables (multiplier / axial / 2 dG/dℓ / Eq. 15)
 FORCES = ("force_multiplier", "force_axial", "force_energy", "force_eq15")
@@ -56,7 +57,8 @@ TABLE_ELLS = (3.9, 4.0, 4.2, 4.4, 4.6, 4.8, 5.0, 5.5, 6.0, 6.5, 7.0)
 TUBE_ELLS = (6.0, 7.0, 8.0, 9.0)
 #: the ℓ_c criteria on a grid of states (docs/rod.md, "Critical protrusion length")
 CRITERIA = ("curvature", "lines", "neck")
-#: the located special lengths reported (keys of :func:`vesicle.special_points.rod_points`)
+#: the located special lengths reported (keys of
+# :func:`vesicle.filaments.special_points.rod_points`)
 LOCATED = (
     "ell_free",
     "ell_protrusion",
@@ -95,7 +97,7 @@ def _maximum(ell, f):
 # --------------------------------------------------------------------------- ℓ_c on a grid
 # The grid criteria of docs/rod.md ("Critical protrusion length"): read from f(ℓ) at the
 # grid's states, not located on the branch.  The located ℓ_c of the package is
-# ``ell_protrusion`` (vesicle.special_points).
+# ``ell_protrusion`` (vesicle.filaments.special_points).
 
 
 def _most_negative_curvature(ell: np.ndarray, f: np.ndarray, after: float) -> float:
@@ -307,7 +309,7 @@ def markdown(results: dict) -> str:
                     " / ".join(_fmt(c[m], ".2f" if m == "neck" else ".3f") for m in CRITERIA)
                 )
             lines.append(f"| {FORCE_LABELS[f]} | " + " | ".join(cells) + " |")
-        lines += ["", "### v = 0.7, located (vesicle.special_points.rod_points)", ""]
+        lines += ["", "### v = 0.7, located (vesicle.filaments.special_points.rod_points)", ""]
         lines += _header(ns, "")
         for key in LOCATED:
             cells = [_fmt(results[n]["v07"]["located"][key], ".7f") for n in ns]
@@ -453,7 +455,7 @@ def main(argv=None) -> None:
         metavar="A B W [P [NB]]",
         help="with --table: the adaptive gauge's strength a, axis grading b and width w, "
         "optionally the floor exponent p and N_b, below which b grows as b N_b/N "
-        "(default: vesicle.gauge.POINT_LOAD)",
+        "(default: vesicle.model.gauge.POINT_LOAD)",
     )
     p.add_argument(
         "--v",

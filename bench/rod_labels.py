@@ -4,12 +4,12 @@
     PYTHONPATH=src python bench/rod_labels.py compare DIR_A DIR_B
 
 ``run`` computes the rod's branch file of each v with the grid's ℓ as targets
-(:func:`vesicle.rod_branches.compute`, one process, as a pipeline branch job does), reads
-the symmetric and asymmetric states at each ℓ from it (:func:`vesicle.rod_branches.grid`)
+(:func:`vesicle.filaments.rod.branches.compute`, one process, as a pipeline branch job does), reads
+the symmetric and asymmetric states at each ℓ from it (:func:`vesicle.filaments.rod.branches.grid`)
 and writes them as ``DIR/v<v>_N<N>.nc`` (dims init, ell); it prints per v the failed
 points of each init (status other than converged) and the label of every ℓ: the
 morphology of the lower-energy converged state, as Fig. 2b decides
-(``morphology_min`` of :func:`vesicle.sweep.derive`; ties go to the symmetric state).
+(``morphology_min`` of :func:`vesicle.pipeline.sweep.derive`; ties go to the symmetric state).
 ``--max-wall`` is the wall-time budget per ℓ of the grid (the branch file's budget is
 that times the number of ℓ).
 ``compare`` prints the labels of two runs at their shared (v, ℓ) and counts the
@@ -26,9 +26,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from vesicle import rod_branches, sweep
-from vesicle.io import status_code, write_netcdf
-from vesicle.rod import BRANCH_INITS, MORPHOLOGIES
+from vesicle.filaments.rod import BRANCH_INITS, MORPHOLOGIES
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model.datasets import status_code, write_netcdf
+from vesicle.pipeline import sweep
 
 #: one letter per morphology (and "x": nothing converged)
 LETTERS = {-1: "x", 0: "f", 1: "e", 2: "s", 3: "a"}
@@ -43,7 +44,7 @@ def _grid(text: str) -> np.ndarray:
 
 def labels(ds: xr.Dataset) -> np.ndarray:
     """Morphology code of the lower-energy converged state per ℓ (-1: none converged, or
-    one state unresolved): ``morphology_min`` of :func:`vesicle.sweep.derive`; ``ds`` has
+    one state unresolved): ``morphology_min`` of :func:`vesicle.pipeline.sweep.derive`; ``ds`` has
     dims (init, ell) and the attribute ``v``."""
     piece = ds[["energy", "status", "morphology"]].expand_dims(v=[float(ds.attrs["v"])])
     return sweep.derive(piece, "rod", {})["morphology_min"].isel(v=0).values

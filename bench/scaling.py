@@ -16,9 +16,9 @@ import time
 
 import numpy as np
 
-from vesicle.dynamics import Problem
-from vesicle.shapes import spheroid
-from vesicle.solvers import fast
+from vesicle.model.dynamics import Problem
+from vesicle.model.shapes import spheroid
+from vesicle.solvers.integrators import fast
 
 
 def median_time(fn, repeat):
@@ -58,7 +58,7 @@ def main():
     )
     # a rod point: v = 0.7, ell = 5 from the free shape (relax_rod continues in ell), and
     # warm-started from the neighbouring grid point ell = 4.9
-    from vesicle import rod
+    from vesicle.filaments import rod
 
     at5 = Problem(mode="area_volume", v=0.7, rod=5.0)
     wall, res = median_time(lambda: rod.relax_rod(at5, init="prolate", n=120), args.repeat)

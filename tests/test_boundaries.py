@@ -8,11 +8,13 @@ import json
 import numpy as np
 import pytest
 
-from vesicle import cli, ring, ring_branches, special_points
-from vesicle.branch_file import select
-from vesicle.dynamics import Problem
-from vesicle.io import status_code
-from vesicle.solvers import fast
+from vesicle import cli
+from vesicle.filaments import ring, special_points
+from vesicle.filaments.branch_file import select
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.model.datasets import status_code
+from vesicle.model.dynamics import Problem
+from vesicle.solvers.integrators import fast
 
 N = 40
 V = 0.7

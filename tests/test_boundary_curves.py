@@ -1,4 +1,5 @@
-"""The located boundaries over v (vesicle.boundary_curves) and their place in the workflow.
+"""The located boundaries over v (vesicle.pipeline.located_boundaries) and their place in the
+workflow.
 
 The ring and the rod run the real continuation: on a small sweep, every change of the
 lowest-energy shape (the morphology of each state, classified on its own) between
@@ -10,7 +11,6 @@ recorded while the others succeed, the config checks, the figures drawing the cu
 the workflow: a new boundary v reruns only its own branch job.
 """
 
-import importlib.util
 import json
 import math
 import shutil
@@ -23,15 +23,15 @@ import pytest
 import xarray as xr
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-if importlib.util.find_spec("vesicle") is None:
-    sys.path.insert(0, str(ROOT / "src"))
+from conftest import load_workflow_script as _script
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model.datasets import write_netcdf
+from vesicle.model.units import UNITS
+from vesicle.pipeline import located_boundaries as boundary_curves
+from vesicle.pipeline import sweep
+from vesicle.pipeline.config import ConfigError, validate_config
 
-from conftest import load_workflow_script as _script  # noqa: E402
-from vesicle import boundary_curves, rod_branches, sweep  # noqa: E402
-from vesicle.config import ConfigError, validate_config  # noqa: E402
-from vesicle.io import write_netcdf  # noqa: E402
-from vesicle.units import UNITS  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 N = 32
 TOL = 1e-7
@@ -171,7 +171,7 @@ def test_rod_grid_changes_lie_within_one_step_of_the_located_curves():
 
 
 def fake_rod_points(v):
-    """Special points with the keys of vesicle.special_points.rod_points."""
+    """Special points with the keys of vesicle.filaments.special_points.rod_points."""
     return {
         "ell_free": 2.0 + 4.0 * (1.0 - v),
         "ell_protrusion": 4.6 + (v - 0.7),

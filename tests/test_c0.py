@@ -3,7 +3,7 @@ first integral of the shape equation with c0, the force estimates at c0 ≠ 0, a
 over every command and family that accepts --c0.
 
 Conventions checked here: E_total = E + σA + pV is stationary, with σ the tension of Eq. 1
-(the one :mod:`vesicle.dynamics` reports; the paper's Eq.-5 tension is σ + c0²/2) and p
+(the one :mod:`vesicle.model.dynamics` reports; the paper's Eq.-5 tension is σ + c0²/2) and p
 the pressure multiplier (κ = R0 = 1).  On the unit sphere the shape equation reads
 2c0 − c0² − 2σ − p = 0, i.e. p + 2σ = c0(2 − c0) (p + 2σ' = 2c0 in Eq.-5 terms).
 """
@@ -15,14 +15,18 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from vesicle import boundaries, cli, mirror, ring, ring_branches, rod
-from vesicle.dynamics import Problem, bending_velocity
+from vesicle import cli
 from vesicle.errors import ParameterError
-from vesicle.gauge import POINT_LOAD
-from vesicle.geometry import Contour
-from vesicle.shapes import initial_shape, legendre, sphere, spheroid
-from vesicle.solvers import Result, fast
-from vesicle.spectra import shape_spectrum
+from vesicle.filaments import phase_boundaries as boundaries
+from vesicle.filaments import ring, rod
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.impurities.spectra import shape_spectrum
+from vesicle.model.dynamics import Problem, bending_velocity
+from vesicle.model.gauge import POINT_LOAD
+from vesicle.model.geometry import Contour
+from vesicle.model.shapes import initial_shape, legendre, sphere, spheroid
+from vesicle.solvers.integrators import Result, fast
+from vesicle.solvers.integrators import sectors as mirror
 
 V = 0.7
 

@@ -16,18 +16,20 @@ import pytest
 import xarray as xr
 import yaml
 
+from conftest import load_workflow_script as _script
+from vesicle import viewer
+from vesicle.errors import ParameterError
+from vesicle.filaments import special_points
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model.datasets import status_code
+from vesicle.model.dynamics import Problem
+from vesicle.pipeline import located_boundaries as boundary_curves
+from vesicle.pipeline import sweep
+from vesicle.pipeline import traced_boundaries as tb
+from vesicle.pipeline.config import C0_MAX, ConfigError, validate_config
+
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
-if str(SRC) not in sys.path:
-    sys.path.insert(0, str(SRC))
-
-from conftest import load_workflow_script as _script  # noqa: E402
-from vesicle import boundary_curves, rod_branches, special_points, sweep, viewer  # noqa: E402
-from vesicle import traced_boundaries as tb  # noqa: E402
-from vesicle.config import C0_MAX, ConfigError, validate_config  # noqa: E402
-from vesicle.dynamics import Problem  # noqa: E402
-from vesicle.errors import ParameterError  # noqa: E402
-from vesicle.io import status_code  # noqa: E402
 
 TEST_CONFIG = ROOT / ".test" / "config" / "config.yaml"
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
@@ -195,7 +197,7 @@ def test_the_viewer_reads_and_draws_a_dataset_of_several_c0(rod_two_c0, tmp_path
 
 def test_vesicle_plot_draws_the_c0_asked_for(rod_two_c0, tmp_path, capsys):
     from vesicle import cli
-    from vesicle.io import write_netcdf
+    from vesicle.model.datasets import write_netcdf
 
     path = write_netcdf(rod_two_c0, tmp_path / "rod_phase.nc")
     energies = {}
@@ -249,8 +251,8 @@ def test_the_derivatives_in_c0_are_exact():
     """∂F/∂c0 of a rod system (a central difference over ±0.5: exact, the residual being
     quadratic in c0) against the residuals at c0 ± 1e-6, and the c0 derivative of the
     energy condition of a crossing against Eq. 1's energy at c0 ± 1e-5."""
-    from vesicle import rod
-    from vesicle.gauge import POINT_LOAD
+    from vesicle.filaments import rod
+    from vesicle.model.gauge import POINT_LOAD
 
     ds = short_rod(0.7, n=24, tol=1e-8, c0=0.5, targets=(4.0,))
     problem = rod.rod_problem(0.7, None, c0=0.5, gauge=POINT_LOAD)

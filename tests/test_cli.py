@@ -6,8 +6,9 @@ import sys
 
 import pytest
 
-from vesicle import cli, limits
+from vesicle import cli
 from vesicle.cli import build_parser, main
+from vesicle.model import limits
 
 PY = [sys.executable, "-m", "vesicle.cli"]
 
@@ -227,7 +228,7 @@ def test_limits_json(capsys):
 def test_an_impossible_rod_is_refused_before_solving(monkeypatch, capsys):
     """At v = 1 a rod longer than the unit sphere's diameter is refused with the reason
     and exit 2, and nothing is solved; a shorter one is released: the free sphere, f = 0."""
-    from vesicle import rod
+    from vesicle.filaments import rod
 
     monkeypatch.setattr(rod, "relax_rod", lambda *a, **k: pytest.fail("a solve was started"))
     code, line = _error_line(["relax", "--v", "1.0", "--rod", "3", "--json"], capsys)
@@ -258,11 +259,11 @@ def test_method_explicit_runs_the_explicit_scheme(family, capsys):
     explicit scheme's steps (dt ~ 0.03 ds^4) to seconds."""
     from dataclasses import replace
 
-    from vesicle import ring, rod
-    from vesicle.dynamics import Problem
-    from vesicle.gauge import EQUAL
-    from vesicle.shapes import initial_shape
-    from vesicle.solvers import relax
+    from vesicle.filaments import ring, rod
+    from vesicle.model.dynamics import Problem
+    from vesicle.model.gauge import EQUAL
+    from vesicle.model.shapes import initial_shape
+    from vesicle.solvers.integrators import relax
 
     n, tol, flags = 16, 1e-6, EXPLICIT_CASES[family]
     args = ["relax", "--v", "0.7", *flags, "--n", str(n), "--tol", str(tol), "--json"]

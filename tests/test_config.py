@@ -1,4 +1,5 @@
-"""Checks of a workflow config (vesicle.config.validate_config), with and without Snakemake,
+"""Checks of a workflow config (vesicle.pipeline.config.validate_config), with and without
+Snakemake,
 and what a config runs.
 
 Every bad config is refused with the key path and the reason; the shipped configs pass;
@@ -23,7 +24,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from vesicle.config import (
+from vesicle.pipeline.config import (
     CURVES_V_START,
     FAMILY_INITS,
     N_MIN,
@@ -229,9 +230,11 @@ def test_the_schema_refuses_unknown_keys_and_bad_n(changes, words):
 
 
 def test_constants_are_the_solvers():
-    from vesicle import ring, rod, shapes, sweep, traced_boundaries
-    from vesicle.dynamics import Problem
     from vesicle.errors import ParameterError
+    from vesicle.filaments import ring, rod
+    from vesicle.model import shapes
+    from vesicle.model.dynamics import Problem
+    from vesicle.pipeline import sweep, traced_boundaries
 
     assert {name: sweep.FAMILIES[name].inits for name in FAMILY_INITS} == FAMILY_INITS
     assert tuple(rod.BRANCH_INITS) == FAMILY_INITS["rod"]
@@ -308,7 +311,7 @@ def run_settings(workdir: Path, *configfiles: Path) -> dict:
 def _same(value):
     """A stated or effective value in one spelling: a grid as its values (rounded as the
     jobs round them), a number as a float."""
-    from vesicle.sweep import grid_from_spec
+    from vesicle.pipeline.sweep import grid_from_spec
 
     if isinstance(value, dict) and set(value) == {"start", "stop", "step"}:
         return tuple(grid_from_spec(value).tolist())

@@ -1,4 +1,4 @@
-"""vesicle.continuation on problems with exact answers: folds, pitchforks, test-function
+"""vesicle.numerics.continuation on problems with exact answers: folds, pitchforks, test-function
 zeros, step control and the two modes of the engine."""
 
 import math
@@ -8,7 +8,7 @@ import pytest
 import scipy.sparse as sp
 from scipy.special import lambertw
 
-from vesicle.continuation import (
+from vesicle.numerics.continuation import (
     Settings,
     System,
     continue_branch,

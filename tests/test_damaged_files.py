@@ -1,5 +1,5 @@
 """A damaged branch file (cut short, not netCDF at all, not a branch file) is refused where
-branch files are read (vesicle.branch_file.open_branch_file) with one line naming the file
+branch files are read (vesicle.filaments.branch_file.open_branch_file) with one line naming the file
 and what is wrong with it; a whole one reads back as written.  The workflow's side (the
 assembling job fails, deleting the file and rerunning rebuilds only it) is in
 tests/cluster/run_cluster_tests.sh."""
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from vesicle.branch_file import open_branch_file
 from vesicle.errors import DamagedFileError, RunError
-from vesicle.io import HDF5_SIGNATURE, check_netcdf, write_netcdf
+from vesicle.filaments.branch_file import open_branch_file
+from vesicle.model.datasets import HDF5_SIGNATURE, check_netcdf, write_netcdf
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""The faults of a dask.distributed cluster a job meets (vesicle.dask_cluster): a scheduler
+"""The faults of a dask.distributed cluster a job meets (vesicle.pipeline.dask_cluster): a scheduler
 that does not answer and a scheduler without workers stop the job within their stated
 timeouts with one line naming the address and the config key; a job that runs reports
 its results in input order.  Killing a worker process of a real cluster mid-task is in
@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from vesicle import dask_cluster
 from vesicle.errors import RunError, SchedulerError
-from vesicle.io import logged
+from vesicle.model.datasets import logged
+from vesicle.pipeline import dask_cluster
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -156,7 +156,7 @@ def test_the_workflow_defaults_are_the_modules():
 
 
 def test_a_job_reports_a_fault_as_one_line(tmp_path, capfd):
-    """vesicle.io.logged: a RunError ends the job with status 1 and one line, in its log
+    """vesicle.model.datasets.logged: a RunError ends the job with status 1 and one line, in its log
     and on stderr, no traceback."""
     log_path = tmp_path / "job.log"
     with pytest.raises(SystemExit) as stop, logged(log_path, "branch job"):
@@ -194,7 +194,7 @@ def test_a_killed_worker_is_named_and_its_task_redone(caplog):
                     return
                 time.sleep(0.1)
 
-    caplog.set_level("INFO", logger="vesicle.dask_cluster")
+    caplog.set_level("INFO", logger="vesicle.pipeline.dask_cluster")
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:

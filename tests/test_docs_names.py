@@ -689,7 +689,7 @@ def test_each_check_finds_a_stale_name(tmp_path):
         "`snakemake -R phase_branch` and read `results/sweep/rod/v~0.7.nc` and\n"
         "`workflow/rules/boundaries.smk`; set `max_wall_per_point` or\n"
         "`boundaries.rod.max_wall_per_point`; call `ring.ring_branch_full(v)` or\n"
-        "`vesicle.rod.rod_branch`.\n\n"
+        "`vesicle.filaments.rod.rod_branch`.\n\n"
         "| rule | what |\n|---|---|\n| `phase_assemble` | joins |\n\n"
         "| key | meaning |\n|---|---|\n| `max_wall_per_point` | budget |\n"
     )

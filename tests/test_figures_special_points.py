@@ -9,7 +9,6 @@ v, drawn with the branch point's type; the figure rule reads that branch file, t
 the sweep when the figure's v is one of the sweep's.
 """
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -19,13 +18,13 @@ import pytest
 import xarray as xr
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-if importlib.util.find_spec("vesicle") is None:
-    sys.path.insert(0, str(ROOT / "src"))
+from conftest import load_workflow_script as _script
+from vesicle.filaments import special_points
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.model.datasets import write_netcdf
+from vesicle.pipeline import located_boundaries as boundary_curves
 
-from conftest import load_workflow_script as _script  # noqa: E402
-from vesicle import boundary_curves, ring_branches, special_points  # noqa: E402
-from vesicle.io import write_netcdf  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 N = 32
 V = 0.7

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from vesicle.geometry import Geometry
-from vesicle.operators import odd_quadrature_weights, stencil_matrix
-from vesicle.shapes import legendre, sphere, spheroid
+from vesicle.model.geometry import Geometry
+from vesicle.model.operators import odd_quadrature_weights, stencil_matrix
+from vesicle.model.shapes import legendre, sphere, spheroid
 
 
 @pytest.mark.parametrize("n", [60, 120, 240])
@@ -67,7 +67,7 @@ def test_spheroid_targets_and_equal_spacing():
 
 
 def test_legendre_start_has_the_mode():
-    from vesicle.spectra import shape_spectrum
+    from vesicle.impurities.spectra import shape_spectrum
 
     c = legendre(120, {3: 1e-3})
     spec = shape_spectrum(c.rho, c.z, 6)

@@ -11,8 +11,6 @@ import pytest
 from scipy.special import eval_legendre
 
 from vesicle.errors import ParameterError
-from vesicle.gauge import EQUAL
-from vesicle.geometry import Geometry
 from vesicle.impurities import (
     ImpurityParams,
     arclength_spectrum,
@@ -25,15 +23,17 @@ from vesicle.impurities import (
     run_from_noise,
     simulate,
 )
-from vesicle.shapes import legendre, sphere
-from vesicle.spectra import field_spectrum, shape_spectrum
+from vesicle.impurities.spectra import field_spectrum, shape_spectrum
+from vesicle.model.gauge import EQUAL
+from vesicle.model.geometry import Geometry
+from vesicle.model.shapes import legendre, sphere
 
 N = 32
 
 
 def unit_sphere(n: int):
     """The discrete sphere rescaled to area 4π exactly (the target of the constraint)."""
-    from vesicle.geometry import Contour
+    from vesicle.model.geometry import Contour
 
     c = sphere(n)
     k = math.sqrt(4 * math.pi / c.geometry().area)
@@ -268,9 +268,9 @@ def test_explicit_and_implicit_agree_on_a_short_run():
 
 
 def test_bordered_lu_solves_a_bordered_banded_system():
-    """The banded LU with its Schur border (vesicle.banded) against a dense solve, for a
+    """The banded LU with its Schur border (vesicle.numerics.banded) against a dense solve, for a
     random matrix whose leading block is banded only after its rows and columns are sorted."""
-    from vesicle.banded import BandPattern, BorderedLU
+    from vesicle.numerics.banded import BandPattern, BorderedLU
 
     rng = np.random.default_rng(5)
     n, m, k = 60, 2, 3
@@ -306,7 +306,7 @@ def _implicit_state(n: int = 16):
     """An adaptive-gauge state with shape and φ well away from the sphere (Fig. 5
     parameters), its system and packed unknowns."""
     import vesicle.impurities as imp
-    from vesicle.gauge import DEFAULT
+    from vesicle.model.gauge import DEFAULT
 
     params = ImpurityParams(0.1, -1.0, 1.0, 3.0, 1.0)
     c = legendre(n, {2: 0.1, 3: 0.05})

@@ -9,8 +9,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pytest
 
-from vesicle import sweep
-from vesicle.io import write_netcdf
+from vesicle.model.datasets import write_netcdf
+from vesicle.pipeline import sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "inspect.md"

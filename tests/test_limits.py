@@ -9,7 +9,7 @@ import pytest
 from scipy.optimize import brentq
 
 from vesicle.errors import ParameterError
-from vesicle.limits import (
+from vesicle.model.limits import (
     V_TWO_SPHERES,
     bulb_and_tube,
     capped_cylinder,
@@ -313,8 +313,8 @@ def test_at_v1_the_rod_is_at_most_the_unit_spheres_diameter():
 
 
 def test_relax_rod_refuses_an_impossible_rod_before_solving(monkeypatch):
-    from vesicle import rod
-    from vesicle.dynamics import Problem
+    from vesicle.filaments import rod
+    from vesicle.model.dynamics import Problem
 
     def no_solve(*args, **kwargs):
         raise AssertionError("a solve was started")

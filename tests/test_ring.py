@@ -8,21 +8,17 @@ import math
 import numpy as np
 import pytest
 
-from vesicle import cli, ring_branches, special_points
-from vesicle.dynamics import Problem
+from vesicle import cli
 from vesicle.errors import ParameterError
-from vesicle.geometry import Contour
-from vesicle.io import STATUS_FLAGS, status_code
-from vesicle.limits import ring_limits, two_caps
-from vesicle.ring import (
-    analyse,
-    free_shape,
-    linear_stability,
-    relax_ring,
-    shape_class,
-)
-from vesicle.shapes import sphere
-from vesicle.solvers import fast
+from vesicle.filaments import special_points
+from vesicle.filaments.ring import analyse, free_shape, linear_stability, relax_ring, shape_class
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.model.datasets import STATUS_FLAGS, status_code
+from vesicle.model.dynamics import Problem
+from vesicle.model.geometry import Contour
+from vesicle.model.limits import ring_limits, two_caps
+from vesicle.model.shapes import sphere
+from vesicle.solvers.integrators import fast
 
 N = 48
 V = 0.7
@@ -100,7 +96,7 @@ def test_reduced_pencil_keeps_the_finite_spectrum(case):
     basis) are the finite eigenvalues of the whole pencil, solved here directly by QZ."""
     import scipy.linalg as sla
 
-    from vesicle import mirror
+    from vesicle.solvers.integrators import sectors as mirror
 
     if case == "sphere":
         res = fast(Problem(mode="area_pressure", pressure=-20.0), sphere(24))
@@ -120,8 +116,9 @@ def test_a_continuation_point_keeps_its_jacobian_for_its_stability(monkeypatch):
     """The growth rates of a state of the continuation system are those of
     linear_stability on its Result, from the Jacobian the point already has (one
     finite-difference Jacobian per point, not two)."""
-    from vesicle import mirror, ring
-    from vesicle.gauge import RING
+    from vesicle.filaments import ring
+    from vesicle.model.gauge import RING
+    from vesicle.solvers.integrators import sectors as mirror
 
     res = relax_ring(Problem(v=V, ring=1.0), "prolate", n=24)
     sysr = ring._RingSystem(V, 24, 1e-8, RING)

@@ -9,12 +9,15 @@ import math
 import numpy as np
 import pytest
 
-from vesicle import cli, ring, ring_asymmetric, ring_models
-from vesicle.dynamics import Problem
-from vesicle.geometry import Geometry
-from vesicle.io import write_netcdf
-from vesicle.mirror import linear_stability
-from vesicle.second_variation import second_variation
+from vesicle import cli
+from vesicle.filaments import ring
+from vesicle.filaments.ring import asymmetric as ring_asymmetric
+from vesicle.model import ring_models
+from vesicle.model.datasets import write_netcdf
+from vesicle.model.dynamics import Problem
+from vesicle.model.geometry import Geometry
+from vesicle.solvers.second_variation import second_variation
+from vesicle.solvers.sectors import linear_stability
 
 V = 0.7
 N = 40
@@ -122,7 +125,8 @@ def test_a_branch_leaves_its_branch_point(tmp_path):
     symmetric branch (its first state, kind branch_point, is that symmetric state), where
     the asymmetry is zero and grows along it; the branch file says what it holds and is
     written as netCDF."""
-    from vesicle import branch_file, ring_branches
+    from vesicle.filaments import branch_file
+    from vesicle.filaments.ring import branches as ring_branches
 
     branches = ring_branches.compute(V, n=N, model="area", inits=("prolate",))
     ds = ring_asymmetric.asymmetric_branches(
@@ -164,7 +168,8 @@ def test_the_branch_file_holds_the_asymmetric_branches(tmp_path, monkeypatch):
     the file give them per symmetric branch, and the symmetric sources are unchanged."""
     import xarray as xr
 
-    from vesicle import branch_file, ring_branches, special_points
+    from vesicle.filaments import branch_file, special_points
+    from vesicle.filaments.ring import branches as ring_branches
 
     monkeypatch.setattr(ring_asymmetric, "MAX_POINTS", 6)
     ds = ring_branches.compute(V, n=24, model="area", inits=("oblate",), asymmetric=True)
@@ -244,7 +249,8 @@ def test_the_symmetric_state_next_to_a_fold():
     """symmetric_state solves at r within 1e-8 of a fold, where Newton's method at fixed r
     from the stored neighbours fails, on the side of the fold asked for: from the fold's
     parabola, the two states at r_f − δ are ~√δ apart, each on its own segment's side."""
-    from vesicle import branch_file, ring_branches
+    from vesicle.filaments import branch_file
+    from vesicle.filaments.ring import branches as ring_branches
 
     ds = ring_branches.compute(V, n=24, inits=("prolate",))
     folds = branch_file.select(ds, "prolate", "fold")
@@ -274,7 +280,8 @@ def test_an_asymmetric_branch_joins_two_branch_points():
     where it comes back to the symmetric states, at the oblate's branch point, and the
     one leaving the oblate at the prolate's: one branch joins the two (it would otherwise
     go round its closed loop, the two mirror halves, to the step budget)."""
-    from vesicle import ring_branches, special_points
+    from vesicle.filaments import special_points
+    from vesicle.filaments.ring import branches as ring_branches
 
     ds = ring_branches.compute(0.8, n=24, asymmetric=True)
     pts = special_points.ring_points(ds)
@@ -300,7 +307,7 @@ def test_every_antisymmetric_branch_point_starts_a_followed_branch(model):
     5e-4 in r of the force-free equator radius at N = 24, 2e-5 at N = 48), and the branch
     that leaves one is the force-free shape with the ring off the equator: F = 0 and the
     force-free energy to discretisation error."""
-    from vesicle import ring_branches
+    from vesicle.filaments.ring import branches as ring_branches
 
     ds = ring_branches.compute(V, n=24, model=model)
     for init in ring.BRANCHES:

@@ -8,12 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from vesicle import cli, ring, ring_branches, ring_models
-from vesicle.dynamics import Problem
+from vesicle import cli
 from vesicle.errors import ParameterError
-from vesicle.gauge import DEFAULT, EQUAL
-from vesicle.geometry import Geometry
-from vesicle.mirror import linear_stability
+from vesicle.filaments import ring
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.model import ring_models
+from vesicle.model.dynamics import Problem
+from vesicle.model.gauge import DEFAULT, EQUAL
+from vesicle.model.geometry import Geometry
+from vesicle.solvers.sectors import linear_stability
 
 V = 0.7
 
@@ -163,9 +166,9 @@ def test_both_gauges_give_the_same_states_and_rate_signs(model):
 def _leave_symmetry(res, amplitude=0.02, periods=8.0):
     """A state reached from ``res`` kicked along its least stable antisymmetric mode: the
     time-accurate dynamics for ``periods`` e-folding times, then Newton's method."""
-    from vesicle.geometry import Contour
-    from vesicle.mirror import least_stable_mode
-    from vesicle.solvers import fast
+    from vesicle.model.geometry import Contour
+    from vesicle.solvers.integrators import fast
+    from vesicle.solvers.sectors import least_stable_mode
 
     mode = least_stable_mode(res, -1)
     c = res.contour
@@ -200,7 +203,9 @@ def test_datasets_and_reports_carry_the_model(capsys):
     """The ring's model is an attribute of every ring dataset: the branch file, its grid
     pieces, its special points, its boundary piece (and a failed one's); boundary pieces
     or grids of different models are not joined, and only the ring takes a model."""
-    from vesicle import boundary_curves, special_points, sweep
+    from vesicle.filaments import special_points
+    from vesicle.pipeline import located_boundaries as boundary_curves
+    from vesicle.pipeline import sweep
 
     ds = ring_branches.compute(V, n=24, model="area", inits=("oblate",), folds=0)
     assert ds.attrs["ring_model"] == "area"
@@ -243,7 +248,7 @@ def test_datasets_and_reports_carry_the_model(capsys):
 
 
 def _antisymmetric_changes(model, n, gauge, inits=ring.BRANCHES):
-    from vesicle import branch_file
+    from vesicle.filaments import branch_file
 
     ds = ring_branches.compute(V, n=n, model=model, gauge=gauge, inits=inits)
     out = {}
@@ -303,7 +308,7 @@ def test_both_gauges_locate_the_same_stability_changes_at_n120(model):
 def _tied_state(n: int, model: str, gauge):
     """An asymmetric contour (not a steady state: the tie's derivative is a function of
     any state) on unevenly spaced nodes, with a grading a and a tie multiplier μ ≠ 0."""
-    from vesicle.solvers import FastSystem
+    from vesicle.solvers.integrators import FastSystem
 
     theta = np.linspace(0.0, math.pi, n + 1)
     theta = theta + 0.05 * np.sin(2.0 * theta)
@@ -318,7 +323,7 @@ def _tied_state(n: int, model: str, gauge):
 def _tie_by_differences(rows, y: np.ndarray, h: float) -> np.ndarray:
     """μ × the derivative of the tie (c_n, P_τ) by central differences of the whole tie,
     one tie per difference, with the slip row's local part (the definition that
-    :meth:`vesicle.ring_models.RingRows.tie_derivative` computes by its solve)."""
+    :meth:`vesicle.model.ring_models.RingRows.tie_derivative` computes by its solve)."""
     lay = rows.lay
     mu = y[lay.off_lam + lay.names.index(ring_models.SLIP)]
     row = lay.n_local + lay.names.index(ring_models.SLIP)

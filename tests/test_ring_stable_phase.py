@@ -11,8 +11,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from vesicle import branch_file, ring_asymmetric, ring_branches, sweep
-from vesicle.io import status_code
+from vesicle.filaments import branch_file
+from vesicle.filaments.ring import asymmetric as ring_asymmetric
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.model.datasets import status_code
+from vesicle.pipeline import sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 _GOOD = status_code("converged")

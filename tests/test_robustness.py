@@ -8,12 +8,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vesicle.dynamics import Problem
 from vesicle.errors import ParameterError
-from vesicle.limits import capped_cylinder_ell, check_ring_radius, ring_limits
-from vesicle.shapes import check_n, initial_shape, spheroid
-from vesicle.solvers import fast
-from vesicle.stability import growth_rates, most_unstable_mode
+from vesicle.impurities.linear_theory import growth_rates, most_unstable_mode
+from vesicle.model.dynamics import Problem
+from vesicle.model.limits import capped_cylinder_ell, check_ring_radius, ring_limits
+from vesicle.model.shapes import check_n, initial_shape, spheroid
+from vesicle.solvers.integrators import fast
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 nonfinite = st.sampled_from([math.nan, math.inf, -math.inf])
@@ -127,8 +127,8 @@ def test_wall_budget_ends_with_a_status():
 
 def test_divergence_is_a_status_not_an_exception():
     """A tension that makes the sphere blow up under the dynamics: the run reports it."""
-    from vesicle.shapes import sphere
-    from vesicle.solvers import explicit
+    from vesicle.model.shapes import sphere
+    from vesicle.solvers.integrators import explicit
 
     problem = Problem(mode="tension_pressure", tension=-50.0, pressure=0.0)
     res = explicit(problem, sphere(24), max_steps=200000, check_every=50)
@@ -136,8 +136,8 @@ def test_divergence_is_a_status_not_an_exception():
 
 
 def test_self_intersection_is_detected():
-    from vesicle.geometry import Geometry
-    from vesicle.solvers import bad_shape, self_intersects
+    from vesicle.model.geometry import Geometry
+    from vesicle.solvers.integrators import bad_shape, self_intersects
 
     c = spheroid(40, 0.8, "prolate")
     assert not self_intersects(c.rho, c.z)
@@ -173,7 +173,7 @@ def _crosses_by_brute_force(rho, z):
 def test_self_intersection_agrees_with_the_all_pairs_test(seed, n, wiggle, uneven):
     """The k-d tree pruned test and the definition agree on random meanders, smooth or
     with uneven segment lengths, crossing or not."""
-    from vesicle.solvers import self_intersects
+    from vesicle.solvers.integrators import self_intersects
 
     rng = np.random.default_rng(seed)
     t = np.linspace(0.0, np.pi, n + 1)

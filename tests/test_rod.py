@@ -16,16 +16,17 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vesicle import rod, rod_branches, special_points
 from vesicle.cli import main
-from vesicle.dynamics import Problem
 from vesicle.errors import ParameterError
-from vesicle.gauge import EQUAL
-from vesicle.geometry import Contour
-from vesicle.io import STATUS_FLAGS, status_code
-from vesicle.limits import bulb_and_tube, capped_cylinder_ell
-from vesicle.shapes import asymmetric, resample, spheroid
-from vesicle.solvers import Result
+from vesicle.filaments import rod, special_points
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model.datasets import STATUS_FLAGS, status_code
+from vesicle.model.dynamics import Problem
+from vesicle.model.gauge import EQUAL
+from vesicle.model.geometry import Contour
+from vesicle.model.limits import bulb_and_tube, capped_cylinder_ell
+from vesicle.model.shapes import asymmetric, resample, spheroid
+from vesicle.solvers.integrators import Result
 
 V = 0.7
 CONVERGED = status_code("converged")
@@ -369,7 +370,7 @@ def test_branch_dataset_explains_itself(branch60):
 
 
 def test_branch_roundtrips_through_netcdf(tmp_path, branch60):
-    from vesicle.io import write_netcdf
+    from vesicle.model.datasets import write_netcdf
 
     path = write_netcdf(branch60, tmp_path / "b.nc")
     with xr.open_dataset(path) as back:

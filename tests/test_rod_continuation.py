@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from vesicle import rod_branches
 from vesicle.cli import main
-from vesicle.dynamics import Problem
-from vesicle.gauge import POINT_LOAD
-from vesicle.shapes import initial_shape
-from vesicle.solvers import fast
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model.dynamics import Problem
+from vesicle.model.gauge import POINT_LOAD
+from vesicle.model.shapes import initial_shape
+from vesicle.solvers.integrators import fast
 
 V = 0.7
 N = 40

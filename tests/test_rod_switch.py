@@ -5,8 +5,9 @@ with the one-tube branch from a seeded start, computed without the switch."""
 import numpy as np
 import pytest
 
-from vesicle import rod, rod_branches
-from vesicle.io import status_code
+from vesicle.filaments import rod
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model.datasets import status_code
 
 V = 0.7
 N = 48

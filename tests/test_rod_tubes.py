@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 from scipy.optimize import curve_fit
 
-from vesicle import rod
-from vesicle.dynamics import Problem
+from vesicle.filaments import rod
+from vesicle.model.dynamics import Problem
 
 V = 0.7
 ELLS = np.array([6.0, 7.0, 8.0, 9.0])

@@ -10,14 +10,16 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from vesicle import branch_file, ring, ring_branches, ring_models
-from vesicle.dynamics import Problem
-from vesicle.geometry import Contour
-from vesicle.mirror import least_stable_mode, linear_stability
-from vesicle.ring_asymmetric import symmetric_state
-from vesicle.second_variation import offset_stiffness, second_variation
-from vesicle.shapes import sphere
-from vesicle.solvers import fast
+from vesicle.filaments import branch_file, ring
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.filaments.ring.asymmetric import symmetric_state
+from vesicle.model import ring_models
+from vesicle.model.dynamics import Problem
+from vesicle.model.geometry import Contour
+from vesicle.model.shapes import sphere
+from vesicle.solvers.integrators import fast
+from vesicle.solvers.second_variation import offset_stiffness, second_variation
+from vesicle.solvers.sectors import least_stable_mode, linear_stability
 
 V = 0.7
 N = 40

@@ -6,12 +6,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from vesicle.dynamics import Problem
 from vesicle.errors import ParameterError
-from vesicle.gauge import DEFAULT, EQUAL, POINT_LOAD, Gauge
-from vesicle.shapes import legendre, sphere, spheroid
-from vesicle.solvers import explicit, fast, relax
-from vesicle.spectra import shape_spectrum
+from vesicle.impurities.spectra import shape_spectrum
+from vesicle.model.dynamics import Problem
+from vesicle.model.gauge import DEFAULT, EQUAL, POINT_LOAD, Gauge
+from vesicle.model.shapes import legendre, sphere, spheroid
+from vesicle.solvers.integrators import explicit, fast, relax
 
 
 def _mode_rate(method, l, p, n):
@@ -214,7 +214,7 @@ def test_relax_rejects_bad_method_and_tolerance():
 @pytest.mark.parametrize("extra", [{}, {"rod": 3.0}, {"ring": 0.6}])
 def test_coloured_jacobian_equals_dense_jacobian(extra):
     """The banded colouring assumes every row reaches ±4 nodes; check it column by column."""
-    from vesicle.solvers import FastSystem
+    from vesicle.solvers.integrators import FastSystem
 
     n = 20
     problem = Problem(mode="area_volume", v=0.8, **extra)
@@ -222,7 +222,7 @@ def test_coloured_jacobian_equals_dense_jacobian(extra):
     sysm = FastSystem(problem, n)
     lam = dict.fromkeys(problem.multipliers(), 0.3)
     # the ring's tie is held fixed in the differences, exact where its μ vanishes (at a
-    # mirror-symmetric state; vesicle.ring_models.RingRows): the colouring is checked there
+    # mirror-symmetric state; vesicle.model.ring_models.RingRows): the colouring is checked there
     lam["ring_slip"] = 0.0
     y = sysm.lay.pack(c.rho, c.z, lam)
     r0, geo, _ = sysm.residual(y, y, 10.0)
@@ -241,7 +241,7 @@ def test_chord_steps_save_jacobians_and_keep_the_solution(monkeypatch):
     """A warm start that Newton's method finishes in a few steps takes some of them with
     the last LU factors (fewer Jacobians than steps) and ends on the state that full
     Newton steps give."""
-    import vesicle.solvers as solvers
+    import vesicle.solvers.integrators as solvers
 
     problem = Problem(mode="area_volume", v=0.7)
     base = fast(problem, spheroid(60, 0.7, "prolate"))

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vesicle.errors import ParameterError
-from vesicle.stability import (
+from vesicle.impurities.linear_theory import (
     critical_coupling,
     critical_coupling_closed_form,
     eigenvectors,

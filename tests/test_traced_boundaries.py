@@ -1,6 +1,6 @@
-"""vesicle.traced_boundaries: the boundary curves traced in v from the branch file of one
+"""vesicle.pipeline.traced_boundaries: the boundary curves traced in v from the branch file of one
 v pass through the special points the branch files of the other volumes hold
-(vesicle.special_points), the fold curve is singular (g and the smallest singular value
+(vesicle.filaments.special_points), the fold curve is singular (g and the smallest singular value
 of F_x vanish along it), and the branch-point curve is a zero of the antisymmetric growth
 rate of mirror.linear_stability along it.  Small N and short v ranges (the paper's N
 and range are measured by bench/boundary_curves.py, and by the slow test below)."""
@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from vesicle import branch_file, ring, rod, special_points
-from vesicle import traced_boundaries as tb
 from vesicle.cli import main
-from vesicle.io import write_netcdf
-from vesicle.mirror import linear_stability
-from vesicle.two_parameter import MinimallyAugmented
-from vesicle.units import UNITS
-from vesicle.variables import VARIABLES
+from vesicle.filaments import branch_file, ring, rod, special_points
+from vesicle.model.datasets import write_netcdf
+from vesicle.model.units import UNITS
+from vesicle.model.variables import VARIABLES
+from vesicle.numerics.two_parameter import MinimallyAugmented
+from vesicle.pipeline import traced_boundaries as tb
+from vesicle.solvers.sectors import linear_stability
 
 N = 32
 TOL = 1e-8
@@ -126,7 +126,7 @@ def test_rod_curves_pass_through_the_per_v_points(rod_curves, files):
 
 
 def test_dataset_and_json_contract(ring_curves, rod_curves, tmp_path):
-    """Every variable has the units and long name of vesicle.variables; the file
+    """Every variable has the units and long name of vesicle.model.variables; the file
     round-trips through netCDF; the JSON has its keys per boundary and the metadata."""
     for ds, family in ((ring_curves, "ring"), (rod_curves, "rod")):
         for name in list(ds.data_vars) + list(ds.coords):
@@ -246,7 +246,7 @@ def test_branch_point_curve_is_a_zero_of_the_antisymmetric_growth_rate(files):
 def test_pitchfork_coefficient_predicts_the_one_tube_branch():
     """At the rod's branch point (v = 0.7, N = 40) the pitchfork coefficient c of
     ℓ − ℓ_bp = c a² has the sign of the one-tube branch's direction (the switched run of
-    vesicle.rod) and its size: a, the antisymmetric part of the run's first state (a
+    vesicle.filaments.rod) and its size: a, the antisymmetric part of the run's first state (a
     ≈ 0.01) in the units of the null vector, gives (ℓ − ℓ_bp)/a² within 1 % of c (the
     next states, a = 0.10-0.18, within the a⁴ term: 7-15 %)."""
     n, v0 = 40, 0.7

@@ -1,4 +1,4 @@
-"""vesicle.two_parameter on problems with exact answers: a fold curve (the cusp), a
+"""vesicle.numerics.two_parameter on problems with exact answers: a fold curve (the cusp), a
 symmetry-breaking branch-point curve (a block of the Jacobian), the zero of a scalar and a
 crossing of two scalars, each traced in the second parameter by the engine."""
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from vesicle.continuation import Settings, max_abs
-from vesicle.two_parameter import (
+from vesicle.numerics.continuation import Settings, max_abs
+from vesicle.numerics.two_parameter import (
     Condition,
     Conditioned,
     Crossing,

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from vesicle import sweep, viewer
+from vesicle import viewer
 from vesicle.cli import main
-from vesicle.io import STATUS_FLAGS, write_netcdf
+from vesicle.model.datasets import STATUS_FLAGS, write_netcdf
+from vesicle.pipeline import sweep
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -217,7 +218,8 @@ def test_info_of_branch_files_and_a_boundary_dataset(tmp_path, capsys):
     """``vesicle info`` recognises a branch file, a failed branch file and a boundary
     dataset, and reports what each holds: the sources with their states and the special
     points located on them; the failure's message; each boundary's located range."""
-    from vesicle import boundary_curves, ring_branches
+    from vesicle.filaments.ring import branches as ring_branches
+    from vesicle.pipeline import located_boundaries as boundary_curves
 
     ring = ring_branches.compute(0.7, n=24, tol=1e-7, targets=[0.5, 1.0], max_wall=120.0)
     paths = {"branches": tmp_path / "ring_v0.7.nc", "failed": tmp_path / "failed.nc"}

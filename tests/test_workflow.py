@@ -1,4 +1,4 @@
-"""The sweep layer (vesicle.sweep) and the Snakemake workflow.
+"""The sweep layer (vesicle.pipeline.sweep) and the Snakemake workflow.
 
 The sweep layer is tested with stand-in branch solvers (the physics is tested elsewhere):
 failures are recorded and the sweep goes on, infeasible ring radii are not computed, the
@@ -11,7 +11,6 @@ needs), the schema refusing a typo or a wrong type before any job runs, and a ne
 reruns only its own job.
 """
 
-import importlib.util
 import json
 import math
 import os
@@ -27,13 +26,13 @@ import pytest
 import xarray as xr
 import yaml
 
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model import limits
+from vesicle.model.datasets import STATUS_FLAGS, status_code, write_netcdf
+from vesicle.pipeline import sweep
+
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
-if importlib.util.find_spec("vesicle") is None:
-    sys.path.insert(0, str(SRC))
-
-from vesicle import limits, rod_branches, sweep  # noqa: E402
-from vesicle.io import STATUS_FLAGS, status_code, write_netcdf  # noqa: E402
 
 TEST_CONFIG = ROOT / ".test" / "config" / "config.yaml"
 #: the configs the repository ships: the default run, the paper's, the test config
@@ -159,7 +158,9 @@ def _solvers_available() -> bool:
     env = os.environ.copy()
     env["PYTHONPATH"] = os.pathsep.join(p for p in (env.get("PYTHONPATH", ""), str(SRC)) if p)
     probe = subprocess.run(
-        [sys.executable, "-c", "import vesicle.rod, vesicle.ring"], env=env, capture_output=True
+        [sys.executable, "-c", "import vesicle.filaments.rod, vesicle.filaments.ring"],
+        env=env,
+        capture_output=True,
     )
     return probe.returncode == 0
 
@@ -371,7 +372,7 @@ def test_the_asymmetric_init_changes_the_params_of_the_ring_sweep_jobs(tmp_path)
 def run_dir(tmp_path_factory):
     """A real run of the test config, in a temporary directory."""
     if not _solvers_available():
-        pytest.skip("vesicle.rod / vesicle.ring are not available")
+        pytest.skip("vesicle.filaments.rod / vesicle.filaments.ring are not available")
     workdir = tmp_path_factory.mktemp("workflow")
     config = shutil.copy(TEST_CONFIG, workdir / "test.yaml")
     proc = _snakemake(workdir, "-j", "2", "--configfile", str(config), timeout=600)

@@ -2,7 +2,9 @@
 
 Implements the purely dissipative Helfrich dynamics of Shibuya, Saito and Hyuga (2000),
 its equilibria, the rod and ring filaments, and curvature-coupled impurities.
-All quantities are in the dimensionless units of :mod:`vesicle.units`.
+All quantities are in the dimensionless units of :mod:`vesicle.model.units`.
 """
 
-__version__ = "0.1.0"
+from vesicle.model.datasets import package_version as _package_version
+
+__version__ = _package_version()

@@ -17,20 +17,20 @@ info       what a result file holds: its kind, dims, grid ranges, status counts 
            provenance, in a few lines
 boundaries ``boundaries ring``: the phase boundaries of the ring at one reduced volume,
            located on the whole branches (r_c, the folds, the zeros of the force, the
-           stability changes; :mod:`vesicle.boundaries`)
+           stability changes; :mod:`vesicle.filaments.phase_boundaries`)
 branch     ``branch ring``: the special points along one whole branch (``--out`` stores
            the branch as netCDF)
 curves     ``curves rod|ring``: the boundaries of Fig. 2b or 3c as curves in v, traced by
            two-parameter continuation from one located point each
-           (:mod:`vesicle.traced_boundaries`; ``--out`` stores them as netCDF)
+           (:mod:`vesicle.pipeline.traced_boundaries`; ``--out`` stores them as netCDF)
 
 The computations run with one BLAS/OpenMP thread unless ``VESICLE_THREADS`` says otherwise
-(:mod:`vesicle.threads`).  Bad input prints one line naming the flag as typed (``--rod``,
+(:mod:`vesicle.numerics.threads`).  Bad input prints one line naming the flag as typed (``--rod``,
 ``--ring``, ``--v``, ``--n``, ...) and its valid range, and exits with status 2.  Where the
 range depends on another flag the line gives it for that value: the ring radius at
 ``--v V`` must lie between r_min(V) and r_max(V), the radii of the two-spherical-caps limit
-(:func:`vesicle.limits.ring_limits`), and a rod at ``--v 1`` must not be longer than 2, the
-pole distance of the unit sphere (:func:`vesicle.limits.rod_feasibility`).  The flags are
+(:func:`vesicle.model.limits.ring_limits`), and a rod at ``--v 1`` must not be longer than 2, the
+pole distance of the unit sphere (:func:`vesicle.model.limits.rod_feasibility`).  The flags are
 checked here before any computation; a :class:`~vesicle.errors.ParameterError` the library
 raises later is reported under the flag its parameter came from.  This module only parses,
 checks and calls: the drawing and the summaries are in :mod:`vesicle.viewer`.
@@ -46,11 +46,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import C0_MAX
-from .errors import ParameterError
-from .families import FAMILIES, FILAMENTS
-from .io import jsonable
-from .threads import limits
+from vesicle.errors import ParameterError
+from vesicle.model.datasets import jsonable
+from vesicle.numerics.threads import limits
+from vesicle.pipeline.config import C0_MAX
+from vesicle.pipeline.families import FAMILIES, FILAMENTS
 
 
 def _float(name):
@@ -83,11 +83,12 @@ class _Parser(argparse.ArgumentParser):
 
 # --------------------------------------------------------------------------- flag checks
 
-#: the grid intervals a run accepts (vesicle.shapes.check_n)
+#: the grid intervals a run accepts (vesicle.model.shapes.check_n)
 _N_RANGE = (16, 20000)
-#: the longest rod a problem accepts (vesicle.dynamics.Problem)
+#: the longest rod a problem accepts (vesicle.model.dynamics.Problem)
 _ROD_MAX = 100.0
-#: the spontaneous curvature a problem accepts (vesicle.dynamics.Problem; vesicle.config)
+#: the spontaneous curvature a problem accepts (vesicle.model.dynamics.Problem;
+# vesicle.pipeline.config)
 _C0_MAX = C0_MAX
 
 
@@ -123,7 +124,7 @@ def _int_within(flag, value, lo, hi=None, *, even=False, note="") -> None:
 
 def _check_ring(args) -> None:
     """The ring radius against the geometric limits at the given --v."""
-    from .limits import V_TWO_SPHERES, ring_limits
+    from vesicle.model.limits import V_TWO_SPHERES, ring_limits
 
     if args.v is None:
         raise ParameterError(
@@ -156,8 +157,8 @@ def _check_ring(args) -> None:
 
 def _check_rod(args) -> None:
     """The rod length against the geometric limit at the given --v (longer than 2 at
-    v = 1; :func:`vesicle.limits.rod_feasibility`)."""
-    from .limits import rod_feasibility, rod_length_max
+    v = 1; :func:`vesicle.model.limits.rod_feasibility`)."""
+    from vesicle.model.limits import rod_feasibility, rod_length_max
 
     reason = rod_feasibility(args.v, args.rod)
     if reason:
@@ -168,7 +169,7 @@ def _check_rod(args) -> None:
 
 def _check_ring_model(args, family: str | None = "ring") -> None:
     """--ring-model: one of the ring's models, and only where there is a ring."""
-    from .ring_models import MODELS
+    from vesicle.model.ring_models import MODELS
 
     model = getattr(args, "ring_model", None)
     if model is None:
@@ -382,8 +383,8 @@ def _message(command: str, args, exc: ParameterError) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .shapes import INIT_NAMES
-    from .solvers import DEFAULT_TOL, METHODS
+    from vesicle.model.shapes import INIT_NAMES
+    from vesicle.solvers.integrators import DEFAULT_TOL, METHODS
 
     p = _Parser(
         prog="vesicle",
@@ -716,7 +717,7 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
             "--ring-model",
             default=None,
             metavar="MODEL",
-            help="ring: pinned (default), area or sliding (vesicle.ring_models)",
+            help="ring: pinned (default), area or sliding (vesicle.model.ring_models)",
         )
     bd.add_argument(
         "--pressure",
@@ -797,10 +798,10 @@ def _add_continuation_parsers(sub, default_tol: float) -> None:
 
 
 def _relax(args) -> dict:
-    from .dynamics import Problem
-    from .io import result_to_dataset, write_netcdf
-    from .shapes import check_n, initial_shape
-    from .solvers import relax
+    from vesicle.model.datasets import result_to_dataset, write_netcdf
+    from vesicle.model.dynamics import Problem
+    from vesicle.model.shapes import check_n, initial_shape
+    from vesicle.solvers.integrators import relax
 
     n = check_n(args.n)
     model = {"ring_model": args.ring_model} if args.ring_model is not None else {}
@@ -826,7 +827,7 @@ def _relax(args) -> dict:
     kw = {"tol": args.tol, "max_wall": args.max_wall}
     extra = {}
     if args.rod is not None:
-        from . import rod
+        from vesicle.filaments import rod
 
         result = rod.relax_rod(problem, init=init, n=n, method=args.method, init_v=v0, **kw)
         f_energy = rod.branch_force_energy(result, tol=args.tol) if result.converged else None
@@ -839,7 +840,8 @@ def _relax(args) -> dict:
                 extra["force_energy"],
             )
     elif args.ring is not None and init == "asymmetric":
-        from . import ring, ring_asymmetric
+        from vesicle.filaments import ring
+        from vesicle.filaments.ring import asymmetric as ring_asymmetric
 
         result, starts = ring_asymmetric.relax_asymmetric(problem, n, **kw)
         extra = ring.analyse(result)
@@ -847,7 +849,7 @@ def _relax(args) -> dict:
         extra["reached_from"] = result.message.rsplit(" ", 1)[-1] if result.converged else None
         extra["starts"] = starts
     elif args.ring is not None:
-        from . import ring
+        from vesicle.filaments import ring
 
         result = ring.relax_ring(problem, init=init, n=n, method=args.method, init_v=v0, **kw)
         extra = ring.analyse(result)
@@ -887,7 +889,7 @@ def _relax(args) -> dict:
 
 
 def _limits(args) -> dict:
-    from .limits import capped_cylinder_ell, ring_limits, rod_length_max
+    from vesicle.model.limits import capped_cylinder_ell, ring_limits, rod_length_max
 
     r_min, r_max = ring_limits(args.v)
     ell_max = rod_length_max(args.v)
@@ -902,7 +904,7 @@ def _limits(args) -> dict:
 
 
 def _stability(args):
-    from .stability import stability_table
+    from vesicle.impurities.linear_theory import stability_table
 
     return stability_table(
         b=args.b,
@@ -917,7 +919,7 @@ def _stability(args):
 
 
 def _impurity(args) -> dict:
-    from .impurities import ImpurityParams, run_from_noise
+    from vesicle.impurities import ImpurityParams, run_from_noise
 
     params = ImpurityParams(
         b=args.b, a2=args.a2, a4=args.a4, lam=args.lam, d=args.d, c0=args.c0, p=args.p
@@ -933,14 +935,14 @@ def _impurity(args) -> dict:
         rtol=args.rtol,
     )
     if args.out:
-        from .io import write_netcdf
+        from vesicle.model.datasets import write_netcdf
 
         write_netcdf(run.to_dataset(), args.out)
     return run.summary()
 
 
 def _plot(args) -> str:
-    from . import viewer
+    from vesicle import viewer
 
     path, shape = viewer.plot_file(
         args.file,
@@ -960,13 +962,13 @@ def _plot(args) -> str:
 
 
 def _info(args) -> str:
-    from . import viewer
+    from vesicle import viewer
 
     return viewer.describe(viewer.open_result(args.file), name=str(args.file))
 
 
 def _boundaries(args) -> dict:
-    from .boundaries import ring_boundaries, rod_boundaries
+    from vesicle.filaments.phase_boundaries import ring_boundaries, rod_boundaries
 
     kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
     if args.family == "rod":
@@ -977,7 +979,7 @@ def _boundaries(args) -> dict:
 
 
 def _branch(args) -> dict:
-    from .boundaries import branch_report, rod_branch_report
+    from vesicle.filaments.phase_boundaries import branch_report, rod_branch_report
 
     init = args.init or _BRANCH_INITS[args.family][0]
     kw = {"tol": args.tol, "max_wall": args.max_wall, "c0": args.c0}
@@ -986,7 +988,7 @@ def _branch(args) -> dict:
     else:
         out, ds = branch_report(args.v, init, args.n, ring_model=args.ring_model or "pinned", **kw)
     if args.out:
-        from .io import write_netcdf
+        from vesicle.model.datasets import write_netcdf
 
         write_netcdf(ds, args.out)
         out["out"] = args.out
@@ -994,7 +996,7 @@ def _branch(args) -> dict:
 
 
 def _curves(args) -> dict:
-    from .traced_boundaries import read_branch_files, to_json, traced_boundaries
+    from vesicle.pipeline.traced_boundaries import read_branch_files, to_json, traced_boundaries
 
     ds = traced_boundaries(
         args.family,
@@ -1008,7 +1010,7 @@ def _curves(args) -> dict:
     )
     out = to_json(ds)
     if args.out:
-        from .io import write_netcdf
+        from vesicle.model.datasets import write_netcdf
 
         write_netcdf(ds, args.out)
         out["metadata"]["out"] = args.out
@@ -1045,7 +1047,7 @@ def _print_human(command: str, out) -> None:
                 print(f"{k:>26s}  {_fmt(v)}")
         return
     if command == "stability":
-        from .stability import format_table
+        from vesicle.impurities.linear_theory import format_table
 
         print(format_table(out))
         return

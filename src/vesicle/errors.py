@@ -80,18 +80,18 @@ class RunError(RuntimeError):
     """A fault of the machinery a job runs on, not of its input parameters: a cluster that
     cannot be reached or lost its workers, a data file that cannot be read.  Its message is
     one line that names what failed and what to change (a config key, a file); a workflow
-    job reports it as that one line (:func:`vesicle.io.logged`)."""
+    job reports it as that one line (:func:`vesicle.model.datasets.logged`)."""
 
 
 class SchedulerError(RunError):
     """The dask.distributed scheduler of ``dask.scheduler_address`` is unreachable, or has
     had no worker for longer than ``dask.worker_timeout``, or lost a task
-    (:mod:`vesicle.dask_cluster`)."""
+    (:mod:`vesicle.pipeline.dask_cluster`)."""
 
 
 class DamagedFileError(RunError):
     """A data file that cannot be what it should be: truncated, not a netCDF file, or not
-    a file of the expected kind (:func:`vesicle.branch_file.open_branch_file`).
+    a file of the expected kind (:func:`vesicle.filaments.branch_file.open_branch_file`).
 
     Attributes
     ----------

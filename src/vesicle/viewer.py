@@ -3,7 +3,8 @@ r"""Look at stored results: draw one shape of a file, or say what a file holds.
 The kinds of file (:func:`file_kind`) whose shapes can be drawn (:data:`KINDS`):
 
 ``relax``
-    One shape, as written by ``vesicle relax --out`` (:func:`vesicle.io.result_to_dataset`):
+    One shape, as written by ``vesicle relax --out``
+    (:func:`vesicle.model.datasets.result_to_dataset`):
     ``rho``, ``z``, ``H`` along ``s`` and the scalars of the solve.
 ``rod_phase``, ``ring_phase``
     A phase dataset of the workflow (``results/rod_phase.nc``, dims ``c0, v, ell, init, s``;
@@ -16,13 +17,13 @@ The kinds of file (:func:`file_kind`) whose shapes can be drawn (:data:`KINDS`):
     ``time, s``.
 ``curves``
     The boundary curves of a phase diagram traced in v (``results/rod_curves.nc``,
-    ``vesicle curves --out``; :mod:`vesicle.traced_boundaries`): dims ``boundary, point``,
+    ``vesicle curves --out``; :mod:`vesicle.pipeline.traced_boundaries`): dims ``boundary, point``,
     no shapes (:func:`describe` only).
 
 and two more that :func:`describe` reports on: ``branches``, a branch file
-(``results/branches/<family>/N<N>/v~<v>.nc``, :mod:`vesicle.branch_file`), and
+(``results/branches/<family>/N<N>/v~<v>.nc``, :mod:`vesicle.filaments.branch_file`), and
 ``boundaries``, a boundary dataset (``results/<family>_boundaries.nc``,
-:mod:`vesicle.boundary_curves`).
+:mod:`vesicle.pipeline.located_boundaries`).
 
 :func:`select_shape` picks one shape (the nearest grid value of ``v`` and ``ell`` or ``r``,
 an init, or the nearest time) and says which point it took; :func:`plot_shape` draws it,
@@ -47,8 +48,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .errors import ParameterError
-from .io import STATUS_FLAGS
+from vesicle.errors import ParameterError
+from vesicle.model.datasets import STATUS_FLAGS
 
 __all__ = [
     "KINDS",
@@ -142,9 +143,9 @@ def open_result(path: str | Path) -> xr.Dataset:
 
 def file_kind(ds: xr.Dataset) -> str:
     """The kind of a result file: ``relax``, ``rod_phase``, ``ring_phase``, ``impurity``,
-    ``branches`` (a branch file, :mod:`vesicle.branch_file`), ``boundaries`` (a boundary
-    dataset, :mod:`vesicle.boundary_curves`) or ``curves`` (boundaries traced in v,
-    :mod:`vesicle.traced_boundaries`).
+    ``branches`` (a branch file, :mod:`vesicle.filaments.branch_file`), ``boundaries`` (a boundary
+    dataset, :mod:`vesicle.pipeline.located_boundaries`) or ``curves`` (boundaries traced in v,
+    :mod:`vesicle.pipeline.traced_boundaries`).
 
     Raises
     ------
@@ -234,7 +235,7 @@ def _finite_or_nan(ds: xr.Dataset, name: str) -> float:
 
 
 def _mean_curvature(rho: np.ndarray, z: np.ndarray) -> np.ndarray:
-    from .geometry import Geometry
+    from vesicle.model.geometry import Geometry
 
     return np.asarray(Geometry(rho, z).h, dtype=float)
 

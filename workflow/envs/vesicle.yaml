@@ -1,5 +1,5 @@
-# Software of every rule (used with `snakemake --sdm conda`); the vesicle package itself
-# is taken from the source tree (src/) of this repository.
+# Software of every rule (used with `snakemake --sdm conda`), and the vesicle package
+# itself, installed by pip from this repository (a path relative to this file).
 channels:
   - conda-forge
 dependencies:
@@ -14,3 +14,6 @@ dependencies:
   - pandas
   - threadpoolctl >=3.1
   - pyyaml
+  - pip
+  - pip:
+      - ../..

@@ -1,5 +1,5 @@
 # The branch jobs: one per (family, N, ensemble), each computing every branch of that
-# ensemble once by the continuation engine (vesicle.sweep.compute_branches), with the
+# ensemble once by the continuation engine (vesicle.pipeline.sweep.compute_branches), with the
 # stability of every state, the special points located and a state at every parameter
 # value that a sweep or a figure asks for there (the job's targets, common.smk).  Their
 # files, results/branches/<family>/N<N>/v~<v>.nc (p~<p>.nc: the rod at fixed pressure;

@@ -8,24 +8,22 @@ import importlib.util
 import json
 import math
 import os
-import sys
 import time
 from pathlib import Path
 
 from snakemake.exceptions import WorkflowError
 
-# The package is imported by the job scripts; use the source tree next to this workflow
-# when it is not installed.
-_SRC = os.path.join(workflow.basedir, "src")
-if importlib.util.find_spec("vesicle") is None and os.path.isdir(_SRC):
-    _paths = [_SRC, os.environ.get("PYTHONPATH", "")]
-    os.environ.update(PYTHONPATH=os.pathsep.join(p for p in _paths if p))
+# The rules and their scripts import the vesicle package: it is installed into the Python
+# that runs Snakemake (README) and into the conda env of workflow/envs/vesicle.yaml.
+if importlib.util.find_spec("vesicle") is None:
+    raise WorkflowError(
+        "the vesicle package is not installed in this Python: pip install -e '.[workflow]' "
+        "in the repository (README)"
+    )
 
 # What the schema cannot check (empty or reversed grids, repeated values, v outside (0, 1],
-# inits of the other family; vesicle.config), refused here at parse time, before any job.
-if importlib.util.find_spec("vesicle") is None:
-    sys.path.insert(0, _SRC)
-from vesicle.config import CURVES_V_START, ConfigError, validate_config
+# inits of the other family; vesicle.pipeline.config), refused here at parse time, before any job.
+from vesicle.pipeline.config import CURVES_V_START, ConfigError, validate_config
 
 try:
     validate_config(config)
@@ -33,11 +31,11 @@ except ConfigError as _exc:
     raise WorkflowError(f"Error validating config: {_exc}") from None
 
 # One BLAS thread per job (unless set by the user), so that `snakemake -j C` uses C cores;
-# VESICLE_THREADS is the limit the package's entry points apply (vesicle.threads).
+# VESICLE_THREADS is the limit the package's entry points apply (vesicle.numerics.threads).
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VESICLE_THREADS"):
     os.environ.setdefault(_var, str(config["dask"]["blas_threads"]))
 
-from vesicle.families import FAMILIES, FILAMENTS
+from vesicle.pipeline.families import FAMILIES, FILAMENTS
 
 SWEEP_FAMILIES = FILAMENTS
 SWEEP_GRID = {family: FAMILIES[family].parameter for family in FILAMENTS}
@@ -52,7 +50,7 @@ def canonical_grid(spec):
 
 
 def grid_values(spec):
-    """The values of a grid spec (as vesicle.sweep.grid_from_spec: stop included when it
+    """The values of a grid spec (as vesicle.pipeline.sweep.grid_from_spec: stop included when it
     falls on the grid, rounded to 10 decimals)."""
     spec = canonical_grid(spec)
     if isinstance(spec, dict):
@@ -137,7 +135,7 @@ def ring_fig_draw_params():
 
 # --------------------------------------------------------------------------- branch jobs
 # One job per (family, N, ensemble) computes every branch of that ensemble once, by the
-# continuation engine (vesicle.rod_branches, vesicle.ring_branches), with a state at every
+# continuation engine (vesicle.filaments.rod.branches, vesicle.filaments.ring.branches), with a state at every
 # parameter value a sweep or a figure asks for there: results/branches/<family>/N<N>/v~<v>.nc
 # (or p~<p>.nc for the rod at fixed pressure, Fig. 1).  Everything else reads them.  A ring
 # job computes with the ring's model of the config (ring.model), one of its params: a
@@ -479,13 +477,10 @@ def sweep_summaries():
     """One line per assembled phase dataset: point count, count per status, median wall
     time per point (from the ``summary`` attribute that workflow/scripts/phase_data.py
     stores)."""
-    import sys
 
     import netCDF4
 
-    if importlib.util.find_spec("vesicle") is None:
-        sys.path.insert(0, _SRC)
-    from vesicle.sweep import format_summary
+    from vesicle.pipeline.sweep import format_summary
 
     lines = []
     for family in SWEEP_FAMILIES:

@@ -234,7 +234,7 @@ properties:
         enum: [pinned, area, sliding]
         default: pinned
         description: >-
-          The ring's model (vesicle.ring_models, docs/ring.md) for every ring job (the
+          The ring's model (vesicle.model.ring_models, docs/ring.md) for every ring job (the
           sweep, the located boundaries, Figs. 3a-b): pinned holds the meridian at
           mid-arclength (the paper's equal-chord scheme with the ring on the middle node),
           area holds it on the parallel halving the area, sliding lets the ring sit where
@@ -247,7 +247,7 @@ properties:
     default: {}
     description: >-
       Phase boundaries located at each v by continuation on whole branches
-      (vesicle.boundary_curves), drawn as curves on Figs. 2b and 3c; one job per (family, v).
+      (vesicle.pipeline.located_boundaries), drawn as curves on Figs. 2b and 3c; one job per (family, v).
     properties:
       rod: {$ref: "#/$defs/boundaries", default: {}}
       ring: {$ref: "#/$defs/boundaries", default: {}}
@@ -257,7 +257,7 @@ properties:
     additionalProperties: false
     default: {}
     description: >-
-      Phase boundaries traced in v by two-parameter continuation (vesicle.traced_boundaries,
+      Phase boundaries traced in v by two-parameter continuation (vesicle.pipeline.traced_boundaries,
       results/<family>_curves.nc) over the range of the family's boundary volumes, at their
       N and tol, each of those volumes solved exactly and checked against its branch file;
       drawn as curves on Figs. 2b and 3c, the located points as markers. None for a family
@@ -272,7 +272,7 @@ properties:
     default: {}
     description: >-
       Phase boundaries traced in c0 at one v by two-parameter continuation
-      (vesicle.traced_boundaries with c0 as the second parameter,
+      (vesicle.pipeline.traced_boundaries with c0 as the second parameter,
       results/<family>_c0_curves.nc), over the range of the family's c0, each of those c0
       solved exactly and checked against its branch file; drawn as the (c0, ell) and
       (c0, r) diagrams (results/figures/rod_c0_ell, ring_c0_r).
@@ -298,7 +298,7 @@ properties:
         default: 30
         description: >-
           Seconds a branch job waits for the scheduler of scheduler_address to answer;
-          then it fails with one line naming the address (vesicle.dask_cluster).
+          then it fails with one line naming the address (vesicle.pipeline.dask_cluster).
       worker_timeout:
         type: number
         exclusiveMinimum: 0

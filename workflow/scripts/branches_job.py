@@ -4,19 +4,19 @@ Called by the ``branches`` rule (``snakemake.params.job``: family, v or pressure
 the targets, the wall budget, the spontaneous curvature c0 where it is not 0, a ring's
 model and whether it also follows the ring's asymmetric branches;
 ``snakemake.config["dask"]``: where it
-runs).  The computation (:func:`vesicle.sweep.compute_branches`) is submitted through Dask,
+runs).  The computation (:func:`vesicle.pipeline.sweep.compute_branches`) is submitted through Dask,
 locally or to a ``dask.distributed`` scheduler; a computation that fails is written as a failed
 branch file with its message, so that the grids and the boundaries record the failure
 and go on.  A fault of the cluster (a scheduler that does not answer, no worker left, a
-task lost: :mod:`vesicle.dask_cluster`) fails the job with one line, and no branch file is
+task lost: :mod:`vesicle.pipeline.dask_cluster`) fails the job with one line, and no branch file is
 written.
 """
 
 import json
 import logging
 
-from vesicle import sweep
-from vesicle.io import logged, write_netcdf
+from vesicle.model.datasets import logged, write_netcdf
+from vesicle.pipeline import sweep
 
 
 def main(smk) -> None:

@@ -8,7 +8,8 @@ grid of the boundaries' volumes, the start v, the wall budget, c0 where it is no
 that c0) or by the ``c0_curves`` rule (the job names ``v``, ``c0_min``, ``c0_max``, the
 grid of the family's c0 and ``c0_start``; the branch files of each c0 at that v).  The
 curves start from the start's branch file and are checked against the others
-(:func:`vesicle.traced_boundaries.traced_boundaries`, :func:`vesicle.traced_boundaries.
+(:func:`vesicle.pipeline.traced_boundaries.traced_boundaries`,
+:func:`vesicle.pipeline.traced_boundaries.
 traced_in_c0`); a tracing that raises is written as a curves file without points and with
 its message (``failed`` = 1), so that the figures go on.
 """
@@ -16,8 +17,8 @@ its message (``failed`` = 1), so that the figures go on.
 import json
 import logging
 
-from vesicle import traced_boundaries as tb
-from vesicle.io import logged, write_netcdf
+from vesicle.model.datasets import logged, write_netcdf
+from vesicle.pipeline import traced_boundaries as tb
 
 
 def _in_c0(job, paths):

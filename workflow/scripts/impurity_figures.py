@@ -20,8 +20,8 @@ import numpy as np
 import xarray as xr
 
 from vesicle.impurities import ImpurityParams, linear_mode_rate, run_from_noise
-from vesicle.io import logged, write_netcdf
-from vesicle.stability import growth_rates, most_unstable_mode
+from vesicle.impurities.linear_theory import growth_rates, most_unstable_mode
+from vesicle.model.datasets import logged, write_netcdf
 
 log = logging.getLogger("impurity_figures")
 

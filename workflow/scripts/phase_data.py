@@ -1,22 +1,24 @@
 """The grid dataset and the located boundaries of one family, read from its branch files.
 
 Called by the ``phase_data`` rule: the branch files of the sweep's (v, c0) give, at each
-grid point, the state each init follows (:func:`vesicle.sweep.grid_piece`), joined into
+grid point, the state each init follows (:func:`vesicle.pipeline.sweep.grid_piece`), joined into
 ``results/<family>_phase.nc`` with the phase-diagram quantities
-(:func:`vesicle.sweep.phase_dataset`: per c0 :func:`vesicle.sweep.derive`, the special
-points of :mod:`vesicle.special_points`; the c0 along the leading dimension ``c0``); the
+(:func:`vesicle.pipeline.sweep.phase_dataset`: per c0 :func:`vesicle.pipeline.sweep.derive`, the
+special
+points of :mod:`vesicle.filaments.special_points`; the c0 along the leading dimension ``c0``); the
 branch files of the boundaries' (v, c0) give ``results/<family>_boundaries.nc``
-(:func:`vesicle.boundary_curves.from_branch_files`, dims ``(c0, v, boundary)``).
+(:func:`vesicle.pipeline.located_boundaries.from_branch_files`, dims ``(c0, v, boundary)``).
 Nothing is solved here but a grid value a branch file does not store (one corrector solve
 from its nearest state).  A damaged branch file (truncated, not netCDF) fails the job with
-one line naming it (:func:`vesicle.branch_file.open_branch_file`).
+one line naming it (:func:`vesicle.filaments.branch_file.open_branch_file`).
 """
 
 import logging
 
-from vesicle import boundary_curves, sweep
-from vesicle.branch_file import open_branch_file
-from vesicle.io import logged, provenance, write_netcdf
+from vesicle.filaments.branch_file import open_branch_file
+from vesicle.model.datasets import logged, provenance, write_netcdf
+from vesicle.pipeline import located_boundaries as boundary_curves
+from vesicle.pipeline import sweep
 
 
 def main(smk) -> None:
@@ -52,7 +54,7 @@ def main(smk) -> None:
     located.attrs.update(
         provenance(
             family=family,
-            method=f"vesicle.special_points of vesicle.{family}_branches.compute",
+            method=f"vesicle.filaments.special_points of vesicle.{family}_branches.compute",
             N=job["boundary_n"],
             tol=job["tol"],
             max_wall=job["max_wall"],

@@ -10,13 +10,14 @@ mirror-symmetric state (as the paper drew it: the asymmetric states left out), t
 geometric limits r_min(v), r_max(v) (dashed), typical shapes and failed points.  Its
 companion (``ring_stable``) fills each cell with the lowest-energy linearly stable state
 among the prolate, oblate and asymmetric ones (``state_stable_min`` of the grid dataset,
-:func:`vesicle.sweep.derive`), in the ring model of the dataset, over the same boundaries.
+:func:`vesicle.pipeline.sweep.derive`), in the ring model of the dataset, over the same boundaries.
 
 Both are drawn over the region fill with the boundaries located on the branches at each v
-(``results/<family>_boundaries.nc`` of :mod:`vesicle.boundary_curves`: the special points
-of :mod:`vesicle.special_points`), marked at each v, and each boundary's curve traced in v
+(``results/<family>_boundaries.nc`` of :mod:`vesicle.pipeline.located_boundaries`: the special
+points
+of :mod:`vesicle.filaments.special_points`), marked at each v, and each boundary's curve traced in v
 by two-parameter continuation (``results/<family>_curves.nc`` of
-:mod:`vesicle.traced_boundaries`, which passes through the located points: the markers
+:mod:`vesicle.pipeline.traced_boundaries`, which passes through the located points: the markers
 show the agreement), each labelled in the legend (the end of the oblate is drawn as two
 curves: its fold, and the pole contact where it ends without one).  Where a boundary has
 no traced curve (no curves file: its boundaries have one v; a tracing that failed) a
@@ -48,8 +49,9 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.patches import Patch
 from scipy.interpolate import PchipInterpolator
 
-from vesicle import limits, sweep
-from vesicle.io import STATUS_FLAGS, status_code
+from vesicle.model import limits
+from vesicle.model.datasets import STATUS_FLAGS, status_code
+from vesicle.pipeline import sweep
 
 log = logging.getLogger("phase_figures")
 
@@ -288,7 +290,7 @@ def _second(cds: xr.Dataset) -> str:
 
 def c0_figure(family: str, cds: xr.Dataset, bds: xr.Dataset | None, dpi_opts: dict):
     """The (c0, ℓ) diagram of the rod or the (c0, r) one of the ring at one v: the
-    boundaries traced in c0 (:func:`vesicle.traced_boundaries.traced_in_c0`) and, as
+    boundaries traced in c0 (:func:`vesicle.pipeline.traced_boundaries.traced_in_c0`) and, as
     markers, those located on the branch files of each c0 at that v (the boundary dataset,
     where its volumes hold that v)."""
     fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
@@ -343,10 +345,10 @@ def draw_c0(family: str, curves: str, boundaries: str | None, png: str, pdf: str
 
 def located_curves(ax, bds: xr.Dataset | None, cds: xr.Dataset | None = None):
     """Draw each located boundary's points, and its traced curve from ``cds`` (a
-    :func:`vesicle.traced_boundaries.traced_boundaries` Dataset) or, without one, a smooth
+    :func:`vesicle.pipeline.traced_boundaries.traced_boundaries` Dataset) or, without one, a smooth
     curve x(v) through the located points (a monotone cubic over each run of consecutive
     volumes where it exists); returns the legend handles.  ``bds``: a
-    :func:`vesicle.boundary_curves.boundary_curves` Dataset, or None."""
+    :func:`vesicle.pipeline.located_boundaries.boundary_curves` Dataset, or None."""
     drawn = traced_curves(ax, cds)
     if bds is None:
         handles = []
@@ -464,7 +466,9 @@ def ring_stable_panel(
     each (v, r) among the prolate, oblate and asymmetric states, the located and traced
     boundaries; returns the legend handles."""
     if "state_stable_min" not in ds:
-        raise ValueError("the ring grid dataset has no state_stable_min (vesicle.sweep.derive)")
+        raise ValueError(
+            "the ring grid dataset has no state_stable_min (vesicle.pipeline.sweep.derive)"
+        )
     r, v = ds["r"].values, ds["v"].values
     codes = ds["state_stable_min"].transpose("v", "r").values
     handles = _region_map(ax, r, v, codes, list(_RING_STABLE), _RING_COLOURS)
@@ -578,7 +582,7 @@ def split_c0(
     ds: xr.Dataset, bds: xr.Dataset | None, curves: list[xr.Dataset]
 ) -> list[tuple[float, xr.Dataset, xr.Dataset | None, xr.Dataset | None]]:
     """(c0, grid dataset, boundaries, curves) at each c0 of the grid dataset: its c0 taken
-    out (:func:`vesicle.sweep.at_c0`), the boundaries of that c0 (None if they have none),
+    out (:func:`vesicle.pipeline.sweep.at_c0`), the boundaries of that c0 (None if they have none),
     the curves file whose attribute ``c0`` it is (None if none)."""
     parts = []
     for c0 in _c0s(ds):

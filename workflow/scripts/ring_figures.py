@@ -1,8 +1,8 @@
 """Figs. 3a and 3b of the paper (Sec. 4): a vesicle holding a ring of radius r at v = 0.7,
-read from the ring's branch file of that v (:mod:`vesicle.ring_branches`).
+read from the ring's branch file of that v (:mod:`vesicle.filaments.ring.branches`).
 
 The figure data ``results/ring/fig3ab.nc`` holds, with dims ``(init, r, s)``, the state of
-each branch's first pass at the figure's radii (:func:`vesicle.ring_branches.grid`; the
+each branch's first pass at the figure's radii (:func:`vesicle.filaments.ring.branches.grid`; the
 init ``asymmetric``: the lowest asymmetric state solved there, if the branch file has
 the asymmetric branches), the located r_c and geometric limits, and the whole asymmetric
 branches (dim ``asymmetric_point``: ``asymmetric_r``, ``asymmetric_energy``,
@@ -47,10 +47,12 @@ import numpy as np
 import xarray as xr
 from matplotlib.gridspec import GridSpec
 
-from vesicle import ring, ring_asymmetric, ring_branches, special_points
-from vesicle.branch_file import open_branch_file, select
-from vesicle.io import logged, provenance, status_code, write_netcdf
-from vesicle.variables import attrs
+from vesicle.filaments import ring, special_points
+from vesicle.filaments.branch_file import open_branch_file, select
+from vesicle.filaments.ring import asymmetric as ring_asymmetric
+from vesicle.filaments.ring import branches as ring_branches
+from vesicle.model.datasets import logged, provenance, status_code, write_netcdf
+from vesicle.model.variables import attrs
 from vesicle.viewer import stability_segments
 
 log = logging.getLogger("ring_figures")
@@ -113,7 +115,7 @@ def compute(branches: xr.Dataset, radii) -> xr.Dataset:
         v=float(branches.attrs["v"]),
         N=int(branches.attrs["N"]),
         tol=float(branches.attrs["tol"]),
-        method="vesicle.ring_branches.grid of the ring's branch file",
+        method="vesicle.filaments.ring.branches.grid of the ring's branch file",
         boundaries=pts,
     )
     return ds

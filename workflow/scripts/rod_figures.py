@@ -10,7 +10,7 @@ argument)
 ``fig2``   the symmetric and asymmetric states at v = 0.7 from its branch file:
            ``fig2c.nc`` (dim ``init``, with the located critical length ℓ_c),
            ``fig2a.nc`` (E_asym − E_sym, with the linear stability of both states and the
-           special lengths of :func:`vesicle.special_points.rod_points`) and both figures
+           special lengths of :func:`vesicle.filaments.special_points.rod_points`) and both figures
 
 Command line: ``python workflow/scripts/rod_figures.py fig1 BRANCHES.nc OUT.nc OUT.png
 OUT.pdf '<job json>'``, ``... fig2 BRANCHES.nc A.nc C.nc A.png A.pdf C.png C.pdf '<job>'``.
@@ -28,12 +28,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
-from vesicle import rod, rod_branches, special_points
-from vesicle.branch_file import open_branch_file
-from vesicle.families import FAMILIES
-from vesicle.io import jsonable, logged, provenance, status_code, write_netcdf
-from vesicle.sweep import grid_from_spec
-from vesicle.variables import attrs
+from vesicle.filaments import rod, special_points
+from vesicle.filaments.branch_file import open_branch_file
+from vesicle.filaments.rod import branches as rod_branches
+from vesicle.model.datasets import jsonable, logged, provenance, status_code, write_netcdf
+from vesicle.model.variables import attrs
+from vesicle.pipeline.families import FAMILIES
+from vesicle.pipeline.sweep import grid_from_spec
 from vesicle.viewer import stability_segments
 
 log = logging.getLogger("rod_figures")
@@ -141,7 +142,7 @@ def fig2_data(job: dict, branches: xr.Dataset) -> tuple[xr.Dataset, xr.Dataset]:
                 attrs={
                     "units": "R0",
                     "long_name": "rod length of each special length located by continuation "
-                    "(vesicle.special_points; NaN: none)",
+                    "(vesicle.filaments.special_points; NaN: none)",
                 },
             ),
             "located_ell_long_name": xr.DataArray(
