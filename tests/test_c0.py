@@ -26,7 +26,7 @@ from vesicle.model.gauge import POINT_LOAD
 from vesicle.model.geometry import Contour
 from vesicle.model.shapes import initial_shape, legendre, sphere, spheroid
 from vesicle.solvers.integrators import Result, fast
-from vesicle.solvers.integrators import sectors as mirror
+from vesicle.solvers import sectors as mirror
 
 V = 0.7
 

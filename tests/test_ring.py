@@ -96,7 +96,7 @@ def test_reduced_pencil_keeps_the_finite_spectrum(case):
     basis) are the finite eigenvalues of the whole pencil, solved here directly by QZ."""
     import scipy.linalg as sla
 
-    from vesicle.solvers.integrators import sectors as mirror
+    from vesicle.solvers import sectors as mirror
 
     if case == "sphere":
         res = fast(Problem(mode="area_pressure", pressure=-20.0), sphere(24))
@@ -118,7 +118,7 @@ def test_a_continuation_point_keeps_its_jacobian_for_its_stability(monkeypatch):
     finite-difference Jacobian per point, not two)."""
     from vesicle.filaments import ring
     from vesicle.model.gauge import RING
-    from vesicle.solvers.integrators import sectors as mirror
+    from vesicle.solvers import sectors as mirror
 
     res = relax_ring(Problem(v=V, ring=1.0), "prolate", n=24)
     sysr = ring._RingSystem(V, 24, 1e-8, RING)
