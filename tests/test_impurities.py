@@ -153,7 +153,7 @@ def test_single_mode_grows_at_eq26_rate(case):
 def test_frozen_jacobian_keeps_the_measured_rate(monkeypatch):
     """The fixed-step runs of linear_mode_rate solve with their first step's LU: one
     Jacobian per run instead of one per step, the same rate to 1e-5 of max(|β+|, 1)."""
-    import vesicle.impurities as imp
+    import vesicle.impurities.implicit_system as imp
 
     calls = []
     stiffness = imp._ImplicitSystem.stiffness
@@ -305,7 +305,7 @@ def test_bordered_lu_solves_a_bordered_banded_system():
 def _implicit_state(n: int = 16):
     """An adaptive-gauge state with shape and φ well away from the sphere (Fig. 5
     parameters), its system and packed unknowns."""
-    import vesicle.impurities as imp
+    import vesicle.impurities.implicit_system as imp
     from vesicle.model.gauge import DEFAULT
 
     params = ImpurityParams(0.1, -1.0, 1.0, 3.0, 1.0)
