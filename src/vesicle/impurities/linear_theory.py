@@ -1,53 +1,20 @@
 r"""Linear stability of the sphere with curvature-coupled impurities (Sec. 5, Eqs. 24-26).
 
-A spherical vesicle of radius :math:`R_0 = 1` at fixed pressure :math:`p`, carrying an
-impurity field of zero mean, is perturbed by one spherical harmonic (Eq. 24),
+The sphere R0 = 1 at fixed pressure p with a zero-mean impurity field, perturbed by one
+spherical harmonic (Eq. 24), r = {1 + δ Y_l^m} e_r and φ = ζ Y_l^m, evolves as
+∂_t(δ, ζ) = M (δ, ζ) with the m-independent matrix M of Eq. 25 (:func:`matrix`); its
+eigenvalues β± of Eq. 26 (:func:`growth_rates`) are the rates of the coupled modes, with
+eigenvectors (δ±, ζ±) = (M_rφ, β± − M_rr) (:func:`eigenvectors`).  Also here: the most
+unstable mode l* (:func:`most_unstable_mode`), the critical coupling λ* of Sec. 5
+(:func:`critical_coupling`, :func:`critical_coupling_closed_form`), the spontaneous
+separation at λ = 0 (:func:`spontaneous_separation`) and the JSON and text tables of the
+``vesicle stability`` command (:func:`stability_table`, :func:`format_table`).
 
-.. math::
-
-    \vec r = \{1 + \delta^l_m(t)\,Y^l_m\}\,\vec e_r, \qquad
-    \phi = \zeta^l_m(t)\,Y^l_m .
-
-Linearising Eqs. 19 and 22 gives :math:`\partial_t(\delta, \zeta)^T = M (\delta, \zeta)^T`
-with the :math:`m`-independent matrix of Eq. 25 (:math:`L = l(l+1)`)
-
-.. math::
-
-    M = \begin{pmatrix}
-        -(l+2)(l-1)\,\{L - p/2 - c_0\} & (2 + L)\,\lambda \\
-        d\,L\,(l+2)(l-1)\,\lambda      & -d\,L\,(b L + a_2)
-    \end{pmatrix}
-    \equiv \begin{pmatrix} M_{rr} & M_{r\phi} \\ M_{\phi r} & M_{\phi\phi} \end{pmatrix},
-
-whose eigenvalues (Eq. 26)
-
-.. math::
-
-    \beta_\pm = \tfrac12\left\{M_{rr} + M_{\phi\phi}
-        \pm \sqrt{(M_{rr} - M_{\phi\phi})^2 + 4 M_{r\phi} M_{\phi r}}\right\}
-
-are the growth rates of the coupled modes, with eigenvectors
-:math:`(\delta_\pm, \zeta_\pm) = (M_{r\phi}, \beta_\pm - M_{rr})`.
-
-The parameters are the dimensionless ones of Eq. 23: ``b`` :math:`= B/(\kappa R_0^4)`,
-``a2`` :math:`= A_2/(\kappa R_0^2)`, ``a4`` :math:`= A_4/(\kappa R_0^6)`,
-``lam`` :math:`= \Lambda/(\kappa R_0)`, ``d`` :math:`= \eta D R_0^4`, ``c0`` :math:`= C_0 R_0`,
-and the pressure ``p`` :math:`= P R_0^3/\kappa`.  The quartic coefficient ``a4`` enters only
-at third order in :math:`\phi` and so drops out of the linear theory; the functions accept
-it (and check it is finite) so that a full parameter set can be passed unchanged.
-
-Remarks
--------
-* Since :math:`M_{r\phi} M_{\phi r} = \lambda^2 d\,L(L+2)(l+2)(l-1) \ge 0` for
-  :math:`d > 0`, the discriminant of Eq. 26 is never negative and both growth rates are real.
-* The mode :math:`l = 1` is a rigid translation of the sphere: :math:`(l+2)(l-1) = 0`, so
-  :math:`M_{rr} = M_{\phi r} = 0` and the shape does not couple back to the impurities,
-  :math:`\beta = \{0, M_{\phi\phi}(1)\}` whatever :math:`\lambda`.  An instability at
-  :math:`l = 1` is a spontaneous phase separation of the impurities into two caps
-  (:math:`M_{\phi\phi}(1) = -2d(2b + a_2) > 0`), with the vesicle translating but not
-  deforming.  The coupling threshold :func:`critical_coupling` therefore concerns
-  :math:`l \ge 2` only.
-* The mode :math:`l = 0` (a change of volume at fixed pressure) is excluded.
+The parameters are the dimensionless ones of Eq. 23 (``b``, ``a2``, ``a4``, ``lam``, ``d``,
+``c0``) and the pressure ``p``; ``a4`` enters only at third order in φ and drops out of the
+linear theory (it is accepted and checked to be finite).  The matrix written out, the
+reality of β±, the translation mode l = 1 and the excluded l = 0 are discussed in
+docs/impurities.md (Linear theory).
 """
 
 from __future__ import annotations
@@ -531,17 +498,12 @@ def critical_coupling(
     If some :math:`l \ge 2` has :math:`M_{rr} \ge 0` or :math:`M_{\phi\phi} \ge 0`, it is
     unstable (or marginal) without coupling and :math:`\lambda^* = 0`.
 
-    The mode :math:`l = 1` is excluded: it is the rigid translation, :math:`(l+2)(l-1) = 0`
-    gives :math:`M_{rr} = M_{\phi r} = 0`, so :math:`M_{r\phi}M_{\phi r} = 0` and its rates
-    :math:`\{0, M_{\phi\phi}(1)\}` do not depend on :math:`\lambda`; whether it is unstable
-    is reported separately as ``translation_unstable``.
-
-    As an independent check, :math:`\lambda^*` is also computed as the root of
-    :math:`g(\lambda) = \max_{2 \le l \le l_{\max}} \beta_+(l; \lambda)`, which increases with
-    :math:`|\lambda|` (``lam_numeric``).  For :math:`p = c_0 = 0`, :math:`a_2 > -6b` the
-    minimiser is :math:`l = 2` and :math:`\lambda^* = \sqrt{18b + 3a_2}/2` (see
-    :func:`critical_coupling_closed_form`); with pressure or spontaneous curvature other
-    modes can come first (e.g. :math:`l = 3` for :math:`b = 0.1, a_2 = 1, p = -40`).
+    The translation mode :math:`l = 1`, whose rates do not depend on :math:`\lambda`, is
+    excluded; whether it is unstable is reported as ``translation_unstable``.  As an
+    independent check, :math:`\lambda^*` is also the root ``lam_numeric`` of
+    :math:`g(\lambda) = \max_{2 \le l \le l_{\max}} \beta_+(l; \lambda)`; for
+    :math:`p = c_0 = 0`, :math:`a_2 > -6b` it is :func:`critical_coupling_closed_form`
+    (docs/impurities.md, Linear theory).
 
     Parameters
     ----------
