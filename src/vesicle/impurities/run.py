@@ -232,7 +232,8 @@ def simulate(
     times : increasing frame times, the first ≥ 0 (frames are hit exactly).
     method : ``"implicit"`` (linearly implicit, docs/impurities.md) or ``"explicit"``.
     dt : fixed step (implicit: plain linearly implicit Euler; explicit: default
-        :func:`explicit_dt`).  ``None`` with ``"implicit"``: adaptive extrapolated steps.
+        :func:`~vesicle.impurities.stepping.explicit_dt`).  ``None`` with ``"implicit"``:
+        adaptive extrapolated steps.
     dt0, dt_max, rtol, atol : first step, largest step and the error tolerances of the
         adaptive scheme (error of a step ≤ rtol · amplitude + atol for φ and the shape).
     max_steps, max_wall : budgets; on exhaustion the run stops with status ``"stopped"``.
@@ -244,7 +245,8 @@ def simulate(
     frozen : with ``dt`` (implicit): every step of size ``dt`` solves with the LU of the
         first step's matrix M/Δt + K, the Jacobian frozen at the start (a residual and a
         back-substitution per step).  Still first order in time; about a steady state,
-        e.g. the small perturbations of the sphere in :func:`linear_mode_rate`, it changes
+        e.g. the small perturbations of the sphere in
+        :func:`~vesicle.impurities.measured_rates.linear_mode_rate`, it changes
         the linearised dynamics only by the drift of the Jacobian, of the order of the
         perturbation.
     reuse : adaptive steps (``dt`` None): the stiffness K built at an earlier point is
