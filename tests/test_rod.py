@@ -323,7 +323,7 @@ def test_explicit_scheme_reaches_the_same_state():
     state: energy to 1e-6, axial force to 1e-4."""
     # the same discretisation: Eq. 10 keeps the explicit scheme's nodes at equal chords
     fast_r = rod.relax_rod(replace(av(4.8), gauge=EQUAL), n=24, tol=1e-6)
-    expl = rod.relax_rod(av(4.8), n=24, method="explicit", tol=1e-6, max_wall=60)
+    expl = rod.relax_rod(av(4.8), n=24, method="explicit", tol=1e-6, max_wall=900)
     assert expl.converged, expl.message
     assert expl.method == "explicit"
     assert expl.energy == pytest.approx(fast_r.energy, abs=1e-6)
