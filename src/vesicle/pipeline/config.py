@@ -318,26 +318,8 @@ def _boundary_span(cfg: Mapping, family: str) -> tuple[float, float, str] | None
     return min(xs), max(xs), source
 
 
-def validate_config(cfg: Mapping) -> None:
-    """Refuse a workflow configuration that cannot be run as meant.
-
-    Checks the grids, the reduced volumes, the initial shapes and the values of N of the
-    sweeps (``rod``, ``ring``), the located and traced boundaries (``boundaries``,
-    ``curves``), the typical shapes, and the rod, ring and impurity figure settings (see
-    the module docstring).  Keys absent from ``cfg`` are not checked, so it can be given a
-    config before or after the schema has filled in the defaults.
-
-    Parameters
-    ----------
-    cfg : mapping
-        The configuration, as the Snakefile's ``config``.
-
-    Raises
-    ------
-    ConfigError
-        Listing every problem with its key path (``ring.r.stop``) and the reason.
-    """
-    check = _Checker()
+def _check_sweeps(check: _Checker, cfg: Mapping) -> None:
+    """The sweeps (``N``, ``rod``, ``ring``): grids, volumes, inits, N and c0."""
     if "N" in cfg:
         check.grid_n("N", cfg["N"])
     for family, grid in FAMILY_GRID.items():
@@ -353,6 +335,9 @@ def validate_config(cfg: Mapping) -> None:
         if "c0" in section:
             check.curvatures(f"{family}.c0", section["c0"])
 
+
+def _check_c0_curves(check: _Checker, cfg: Mapping) -> None:
+    """The boundaries traced in c0 (``c0_curves.rod``, ``c0_curves.ring``), when enabled."""
     for family in FAMILY_GRID:
         section = _section(_section(cfg, "c0_curves"), family)
         if not section.get("enabled"):
@@ -378,6 +363,9 @@ def validate_config(cfg: Mapping) -> None:
         if section.get("max_wall") is not None:
             check.positive(f"{path}.max_wall", "max_wall", section["max_wall"])
 
+
+def _check_typical_shapes(check: _Checker, cfg: Mapping) -> None:
+    """The typical shapes (``typical_shapes.<family>[i]``)."""
     shapes = _section(cfg, "typical_shapes")
     for family, grid in FAMILY_GRID.items():
         for i, point in enumerate(shapes.get(family) or []):
@@ -392,6 +380,9 @@ def validate_config(cfg: Mapping) -> None:
             if "init" in point:
                 check.init(f"{path}.init", point["init"], family)
 
+
+def _check_rod_figures(check: _Checker, cfg: Mapping) -> None:
+    """The rod figure settings (``rod_figures``)."""
     rod_figures = _section(cfg, "rod_figures")
     if "N" in rod_figures:
         check.grid_n("rod_figures.N", rod_figures["N"], optional=True)
@@ -404,6 +395,9 @@ def validate_config(cfg: Mapping) -> None:
         if "insets" in section:
             check.lengths(f"rod_figures.{fig}.insets", section["insets"], "rod")
 
+
+def _check_ring_figures(check: _Checker, cfg: Mapping) -> None:
+    """The ring figure settings (``ring_figures``)."""
     ring_figures = _section(cfg, "ring_figures")
     if ring_figures.get("v") is not None:
         check.volume("ring_figures.v", ring_figures["v"])
@@ -423,6 +417,9 @@ def validate_config(cfg: Mapping) -> None:
         if "r" in inset:
             check.length(f"{path}.r", inset["r"], "ring")
 
+
+def _check_located(check: _Checker, cfg: Mapping) -> None:
+    """The located boundaries (``boundaries.rod``, ``boundaries.ring``)."""
     located = _section(cfg, "boundaries")
     for family in FAMILY_GRID:
         section = located.get(family)
@@ -440,6 +437,9 @@ def validate_config(cfg: Mapping) -> None:
             if section.get(key) is not None:
                 check.positive(f"{path}.{key}", key, section[key])
 
+
+def _check_traced(check: _Checker, cfg: Mapping) -> None:
+    """The traced boundaries (``curves.rod``, ``curves.ring``)."""
     traced = _section(cfg, "curves")
     for family in FAMILY_GRID:
         section = traced.get(family)
@@ -463,9 +463,41 @@ def validate_config(cfg: Mapping) -> None:
         if section.get("max_wall") is not None:
             check.positive(f"{path}.max_wall", "max_wall", section["max_wall"])
 
+
+def _check_impurity(check: _Checker, cfg: Mapping) -> None:
+    """The impurity settings (``impurity``)."""
     impurity = _section(cfg, "impurity")
     if "n" in impurity:
         check.grid_n("impurity.n", impurity["n"], optional=True)
 
+
+def validate_config(cfg: Mapping) -> None:
+    """Refuse a workflow configuration that cannot be run as meant.
+
+    Checks the grids, the reduced volumes, the initial shapes and the values of N of the
+    sweeps (``rod``, ``ring``), the located and traced boundaries (``boundaries``,
+    ``curves``), the typical shapes, and the rod, ring and impurity figure settings (see
+    the module docstring).  Keys absent from ``cfg`` are not checked, so it can be given a
+    config before or after the schema has filled in the defaults.
+
+    Parameters
+    ----------
+    cfg : mapping
+        The configuration, as the Snakefile's ``config``.
+
+    Raises
+    ------
+    ConfigError
+        Listing every problem with its key path (``ring.r.stop``) and the reason.
+    """
+    check = _Checker()
+    _check_sweeps(check, cfg)
+    _check_c0_curves(check, cfg)
+    _check_typical_shapes(check, cfg)
+    _check_rod_figures(check, cfg)
+    _check_ring_figures(check, cfg)
+    _check_located(check, cfg)
+    _check_traced(check, cfg)
+    _check_impurity(check, cfg)
     if check.problems:
         raise ConfigError(check.problems)
