@@ -3,8 +3,8 @@ r"""Checks of a workflow configuration that its JSON schema cannot make.
 The schema ``workflow/schemas/config.schema.yaml`` gives every key its type and default
 and refuses unknown keys; :func:`validate_config` then checks what a schema cannot state,
 or states only without the key path.  The workflow calls it right after the schema (at
-the top of ``workflow/rules/common.smk``, the Snakefile's first include), so that a bad
-config stops the run at parse time, before any job starts:
+the top of ``workflow/rules/common.smk``, the Snakefile's first include; docs/pipeline.md),
+so that a bad config stops the run at parse time, before any job starts:
 
 * grids (``{start, stop, step}`` or a list of values): the step is positive, ``stop`` is
   not below ``start`` (the grid is not empty), a list is non-empty, finite, strictly
@@ -15,9 +15,9 @@ config stops the run at parse time, before any job starts:
 * the initial shapes belong to the family: ``symmetric``/``asymmetric`` for a rod,
   ``prolate``/``oblate`` for a ring;
 * every N is an even integer >= 16;
-* the spontaneous curvatures of a sweep (``rod.c0``, ``ring.c0``): a non-empty list of
-  numbers in [-C0_MAX, C0_MAX] (the range :class:`vesicle.model.dynamics.Problem` accepts), none
-  repeated; the boundaries traced in c0 (``c0_curves.rod``, ``c0_curves.ring``), when
+* the spontaneous curvatures C0 of Eq. 1 of a sweep (``rod.c0``, ``ring.c0``): a non-empty
+  list of numbers in [-C0_MAX, C0_MAX] (the range :class:`vesicle.model.dynamics.Problem`
+  accepts), none repeated; the boundaries traced in c0 (``c0_curves.rod``, ``c0_curves.ring``), when
   enabled, need two c0 or more, a ``v`` in (0, 1] and a ``c0_start`` within the range of
   the c0;
 * the located boundaries (``boundaries.rod``, ``boundaries.ring``): their reduced volumes

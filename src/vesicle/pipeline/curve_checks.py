@@ -2,9 +2,11 @@ r"""The traced boundary curves checked against the per-v special points, and the
 
 At every grid value of a curve whose branch file is at hand (:mod:`vesicle.pipeline.curve_starts`)
 the traced value is compared with the boundary's value located on that branch file
-(:mod:`vesicle.filaments.special_points`, the same special point of Fig. 2b or Fig. 3c found
-per v): :func:`_cross_check` records it (``per_v_location``) and cuts the curve where the
-per-v definition has moved to another zero (they differ by more than :data:`AGREE_TOL`).
+(:mod:`vesicle.filaments.special_points`: the same special point of Fig. 2b or Fig. 3c found
+per v on the branches of equilibria of Eq. 1 with the filament's force, Eq. 15 of the rod,
+Eq. (ring2) of the ring): :func:`_cross_check` records it (``per_v_location``) and cuts the
+curve where the per-v definition has moved to another zero (they differ by more than
+:data:`AGREE_TOL`).
 Where a curve ends inside the range for a reason that is not the boundary's own (a failed
 corrector, a shape check), :func:`_fall_back` reads the grid values past its end per v from
 their branch files.
