@@ -50,7 +50,6 @@ rule impurity_fig4:
         mem_mb=1000,
         runtime=5,
     params:
-        kind="fig4",
         job={
             "n": IMPURITY_SET["fig4_n"],
             "l_max": IMPURITY_SET["fig4_l_max"],
@@ -59,7 +58,7 @@ rule impurity_fig4:
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/impurity_figures.py"
+        "../scripts/impurity_fig4.py"
 
 
 rule impurity_run:
@@ -76,12 +75,11 @@ rule impurity_run:
     wildcard_constraints:
         fig=IMPURITY_FIG_RE,
     params:
-        kind="run",
         job=lambda wildcards: IMPURITY_JOBS[wildcards.fig],
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/impurity_figures.py"
+        "../scripts/impurity_run.py"
 
 
 rule impurity_figure:
@@ -114,12 +112,11 @@ rule impurity_figure:
     wildcard_constraints:
         fig=IMPURITY_FIG_RE,
     params:
-        kind="figure",
         job=lambda wildcards: IMPURITY_PLOTS[wildcards.fig],
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/impurity_figures.py"
+        "../scripts/impurity_figure.py"
 
 
 rule impurity_summary:
@@ -142,12 +139,11 @@ rule impurity_summary:
         mem_mb=1000,
         runtime=5,
     params:
-        kind="summary",
         job={"figures": IMPURITY_FIGS},
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/impurity_figures.py"
+        "../scripts/impurity_summary.py"
 
 
 TARGETS += [

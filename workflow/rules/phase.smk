@@ -80,12 +80,11 @@ rule phase_figure_rod:
         mem_mb=1000,
         runtime=5,
     params:
-        family="rod",
         figure=figure_params("rod"),
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/phase_figures.py"
+        "../scripts/phase_figure_rod.py"
 
 
 rule phase_figure_ring:
@@ -111,12 +110,11 @@ rule phase_figure_ring:
         mem_mb=1000,
         runtime=5,
     params:
-        family="ring",
         figure=figure_params("ring"),
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/phase_figures.py"
+        "../scripts/phase_figure_ring.py"
 
 
 # Fig. 3c's companion: the lowest linearly stable state among the prolate, oblate and
@@ -145,12 +143,11 @@ rule phase_figure_ring_stable:
         mem_mb=1000,
         runtime=5,
     params:
-        family="ring_stable",
         figure=figure_params("ring"),
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/phase_figures.py"
+        "../scripts/phase_figure_ring_stable.py"
 
 
 # The (c0, ell) and (c0, r) diagrams at one v (c0_curves.<family>, off by default): the
@@ -176,7 +173,7 @@ rule c0_curves:
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/curves_job.py"
+        "../scripts/c0_curves_job.py"
 
 
 rule c0_figure:
@@ -202,7 +199,7 @@ rule c0_figure:
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/phase_figures.py"
+        "../scripts/c0_figure.py"
 
 
 TARGETS.extend(PHASE_TARGETS)

@@ -32,14 +32,13 @@ rule rod_fig1:
         mem_mb=1000,
         runtime=5,
     params:
-        task="fig1",
         job={"ell": canonical_grid(ROD_FIG["fig1"]["ell"])},
         insets=ROD_FIG["fig1"]["insets"],
         dpi=ROD_FIG["dpi"],
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/rod_figures.py"
+        "../scripts/rod_fig1.py"
 
 
 rule rod_fig2:
@@ -71,14 +70,13 @@ rule rod_fig2:
         mem_mb=1000,
         runtime=5,
     params:
-        task="fig2",
         job={"ell": canonical_grid(ROD_FIG["fig2"]["ell"])},
         insets=ROD_FIG["fig2"]["insets"],
         dpi=ROD_FIG["dpi"],
     conda:
         "../envs/vesicle.yaml"
     script:
-        "../scripts/rod_figures.py"
+        "../scripts/rod_fig2.py"
 
 
 TARGETS += [

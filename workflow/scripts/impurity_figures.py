@@ -1,27 +1,29 @@
-"""Jobs of the impurity rules (Sec. 5), chosen by ``snakemake.params.kind``:
+"""The runs, figures and summary of the impurity rules (Sec. 5; workflow/rules/impurity.smk),
+one script each (no rule runs this module itself):
 
-``run``      one run of Figs. 5-9 from a noisy sphere -> results/impurity/figN.nc
-``figure``   the shape with phi in colour at three times (figN.png/.pdf) and the kymograph
-             of phi(s, t) with the dominant mode and domain count vs time (figN_kymograph.png)
-``fig4``     Fig. 4: beta+-(l) of Eq. 26 for lambda = 0 and 2, a2 = 1 (a) and -2 (b), with
-             the rates measured in the simulation at N = fig4_n
-``summary``  the digest of the five runs -> results/impurity/summary.json and summary.md
-
-Also usable without Snakemake:
-``python impurity_figures.py figure in.nc out.png out.pdf out_kymograph.png``.
+``impurity_run.py``      (rule ``impurity_run``, :func:`do_run`) one run of Figs. 5-9 from a
+                         noisy sphere -> results/impurity/figN.nc
+``impurity_figure.py``   (rule ``impurity_figure``, :func:`shapes_figure`,
+                         :func:`kymograph_figure`) the shape with phi in colour at three
+                         times (figN.png/.pdf) and the kymograph of phi(s, t) with the
+                         dominant mode and domain count vs time (figN_kymograph.png)
+``impurity_fig4.py``     (rule ``impurity_fig4``, :func:`fig4`) Fig. 4: beta+-(l) of Eq. 26
+                         for lambda = 0 and 2, a2 = 1 (a) and -2 (b), with the rates
+                         measured in the simulation at N = fig4_n
+``impurity_summary.py``  (rule ``impurity_summary``, :func:`summary`) the digest of the
+                         five runs -> results/impurity/summary.json and summary.md
 """
 
 import json
 import logging
 import math
-import sys
 
 import numpy as np
 import xarray as xr
 
 from vesicle.impurities import ImpurityParams, linear_mode_rate, run_from_noise
 from vesicle.impurities.linear_theory import growth_rates, most_unstable_mode
-from vesicle.model.datasets import logged, write_netcdf
+from vesicle.model.datasets import write_netcdf
 
 log = logging.getLogger("impurity_figures")
 
@@ -37,7 +39,7 @@ def _pyplot():
     return plt
 
 
-#: l* and what the text of Sec. 5 says about each figure (REFERENCE.md)
+#: l* and what the text of Sec. 5 says about each figure
 PAPER = {
     "fig5": (6, "6 domains early, coarsening to 4; impurities on the convex parts"),
     "fig6": (6, "6 domains early, then coarsening"),
@@ -322,41 +324,3 @@ def summary(inputs: list[str], names: list[str], json_out: str, md_out: str) -> 
     with open(md_out, "w") as fh:
         fh.write(text)
     log.info("\n%s", text)
-
-
-# ----------------------------------------------------------------------------- entry
-
-
-def main(smk) -> None:
-    kind = smk.params.kind
-    job = dict(smk.params.job)
-    if kind == "run":
-        do_run(job, smk.output[0])
-    elif kind == "figure":
-        with xr.open_dataset(smk.input[0]) as ds:
-            ds = ds.load()
-        name = job["figure"]
-        shapes_figure(ds, job["snapshots"], smk.output.png, smk.output.pdf, int(job["dpi"]), name)
-        kymograph_figure(ds, smk.output.kymograph, int(job["dpi"]), name)
-    elif kind == "fig4":
-        fig4(job, smk.output.png, smk.output.pdf, smk.output.rates)
-    elif kind == "summary":
-        summary(list(smk.input), list(job["figures"]), smk.output.json, smk.output.table)
-    else:
-        raise ValueError(f"unknown kind {kind!r}")
-
-
-if __name__ == "__main__":
-    if "snakemake" in globals():
-        smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-        with logged(smk.log[0], "impurity job"):
-            main(smk)
-    elif len(sys.argv) == 6 and sys.argv[1] == "figure":
-        logging.basicConfig(level=logging.INFO)
-        with xr.open_dataset(sys.argv[2]) as ds:
-            ds = ds.load()
-        name = ds.attrs.get("figure", "run")
-        shapes_figure(ds, None, sys.argv[3], sys.argv[4], 150, name)
-        kymograph_figure(ds, sys.argv[5], 150, name)
-    else:
-        sys.exit(__doc__)

@@ -30,12 +30,12 @@ c0 (``results/<family>_curves_c0~<c0>.nc``) and one legend; with one c0 it is th
 diagram.  The ``c0_figure`` rule draws the (c0, ℓ) and (c0, r) diagrams at one v
 (:func:`c0_figure`: the curves traced in c0, the located points of each c0 as markers).
 
-Usable from Snakemake (``script:``) or as ``python phase_figures.py {rod,ring,ring_stable}
-in.nc out.png out.pdf [boundaries.nc [curves.nc]]``.
+The drawing of the phase-diagram rules of workflow/rules/phase.smk, one script each
+(phase_figure_rod.py, phase_figure_ring.py, phase_figure_ring_stable.py, c0_figure.py:
+:func:`draw_job`, :func:`draw_c0`); no rule runs this module itself.
 """
 
 import logging
-import sys
 from contextlib import redirect_stderr
 
 import matplotlib
@@ -630,37 +630,31 @@ def draw(
     log.info("%s figure drawn from %s: %s", family, path_in, counts)
 
 
-if __name__ == "__main__":
-    if "snakemake" in globals():
-        smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-        with open(smk.log[0], "w") as log_file, redirect_stderr(log_file):
-            logging.basicConfig(stream=log_file, level=logging.INFO)
-            try:
-                if smk.rule == "c0_figure":
-                    draw_c0(
-                        smk.wildcards.family,
-                        smk.input.curves,
-                        smk.input.boundaries,
-                        smk.output.png,
-                        smk.output.pdf,
-                        int(smk.params.dpi),
-                    )
-                else:
-                    draw(
-                        smk.params.family,
-                        smk.input[0],
-                        smk.output.png,
-                        smk.output.pdf,
-                        dict(smk.params.figure),
-                        smk.input.get("boundaries"),
-                        _paths(smk.input.get("curves")),
-                    )
-            except Exception:
-                log.exception("figure failed")
-                raise
-    else:
-        logging.basicConfig(level=logging.INFO)
-        fam, src, out_png, out_pdf = sys.argv[1:5]
-        opts = {"typical_shapes": [], "dpi": 150, "shape_size": 0.09}
-        extra = [*sys.argv[5:7], None, None]
-        draw(fam, src, out_png, out_pdf, opts, extra[0], extra[1])
+def logged_job(log_path: str, job) -> None:
+    """Run ``job()`` with ``log_path`` as stderr and as the stream of logging, a failure
+    logged with its traceback and raised: the frame of every phase-figure script."""
+    with open(log_path, "w") as log_file, redirect_stderr(log_file):
+        logging.basicConfig(stream=log_file, level=logging.INFO)
+        try:
+            job()
+        except Exception:
+            log.exception("figure failed")
+            raise
+
+
+def draw_job(smk, family: str) -> None:
+    """The job of a phase-diagram rule (``phase_figure_rod``, ``phase_figure_ring``,
+    ``phase_figure_ring_stable``): :func:`draw` of ``family`` from the rule's grid dataset,
+    located boundaries and traced curves, with the figure settings of its params."""
+    logged_job(
+        smk.log[0],
+        lambda: draw(
+            family,
+            smk.input.phase,
+            smk.output.png,
+            smk.output.pdf,
+            dict(smk.params.figure),
+            smk.input.boundaries,
+            _paths(smk.input.get("curves")),
+        ),
+    )

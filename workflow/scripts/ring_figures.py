@@ -27,15 +27,11 @@ branches of the branch file:
 
 Both with the computed meridian shapes of chosen states drawn above the plot.
 
-Usable from Snakemake (``script:``) or as::
-
-    python ring_figures.py BRANCHES.nc fig3ab.nc fig3a.png fig3a.pdf fig3b.png fig3b.pdf
+The script of the ``ring_fig3`` rule (workflow/rules/ring.smk).
 """
 
-import argparse
 import logging
 import string
-import sys
 from pathlib import Path
 
 import matplotlib
@@ -64,8 +60,8 @@ _STYLE = {
 }
 _ASYMMETRIC_COLOUR = "#33a02c"
 
-#: the workflow's config schema, the one place of the defaults (the command line uses its
-#: drawing settings; under Snakemake the job parameters come complete from the config)
+#: the workflow's config schema, the one place of the defaults (under Snakemake the job
+#: parameters come complete from the validated config)
 SCHEMA = Path(__file__).resolve().parents[1] / "schemas" / "config.schema.yaml"
 
 
@@ -483,8 +479,7 @@ def energy_figure(ds: xr.Dataset, opts: dict, full: xr.Dataset):
     ax.axhline(2.0, color="0.6", lw=0.6, ls="-.")
     ax.text(0.01, 2.0, "two spheres, E = 2", fontsize=6, color="0.4", va="bottom")
     _label_points(ax, ds, drawn, "energy")
-    if opts.get("energy_ylim"):
-        ax.set_ylim(*opts["energy_ylim"])
+    ax.set_ylim(*opts["energy_ylim"])
     ax.set_ylabel(r"bending energy $E$ [$8\pi\kappa$]")
     ax.legend(fontsize=5.5, loc="upper left", framealpha=0.9)
     fig.suptitle(f"Fig. 3a: energy against ring radius, v = {ds.attrs.get('v')}", fontsize=9)
@@ -518,7 +513,7 @@ def force_figure(ds: xr.Dataset, opts: dict):
         )
     ax.axhline(0.0, color="0.5", lw=0.6)
     _label_points(ax, ds, drawn, "force")
-    ax.set_ylim(*opts.get("force_ylim") or (-10.0, 12.0))
+    ax.set_ylim(*opts["force_ylim"])
     ax.set_ylabel(r"ring force $f = F R_0/(4\pi\kappa)$")
     ax.legend(fontsize=6, loc="lower left", ncol=2)
     fig.suptitle(f"Fig. 3b: ring force against ring radius, v = {ds.attrs.get('v')}", fontsize=9)
@@ -552,23 +547,7 @@ def _run_snakemake(smk) -> None:
     run(smk.input[0], smk.params.radii, smk.output.data, outputs, dict(smk.params.figure))
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("branches")
-    p.add_argument("data")
-    p.add_argument("outputs", nargs=4, metavar="OUT")
-    p.add_argument("--r", type=float, nargs="+", default=[0.2, 0.4, 0.6, 0.8, 1.0, 1.2])
-    args = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO)
-    outputs = dict(zip(("a_png", "a_pdf", "b_png", "b_pdf"), args.outputs))
-    run(args.branches, args.r, args.data, outputs, default_drawing())
-    return 0
-
-
 if __name__ == "__main__":
-    if "snakemake" in globals():
-        smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-        with logged(smk.log[0], "ring figure job"):
-            _run_snakemake(smk)
-    else:
-        sys.exit(main())
+    smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
+    with logged(smk.log[0], "ring figure job"):
+        _run_snakemake(smk)

@@ -1,24 +1,22 @@
 """Rod filament figures of Sec. 3: Figs. 1, 2a and 2c, read from the rod's branch files.
 
-Tasks (``snakemake.params.task`` from ``workflow/rules/rod.smk``, or the first command-line
-argument)
+The data and the drawing of the rules of workflow/rules/rod.smk, one script each
+(no rule runs this module itself):
 
-``fig1``   the symmetric branch at fixed area and pressure (p = −80) from its branch file:
-           ``fig1.nc`` (the states at the figure's rod lengths, the located force maximum
-           and the ranges in which the symmetric shape is unstable to an antisymmetric
-           mode, one tether growing at the other's expense) and the figure
-``fig2``   the symmetric and asymmetric states at v = 0.7 from its branch file:
-           ``fig2c.nc`` (dim ``init``, with the located critical length ℓ_c),
-           ``fig2a.nc`` (E_asym − E_sym, with the linear stability of both states and the
-           special lengths of :func:`vesicle.filaments.special_points.rod_points`) and both figures
-
-Command line: ``python workflow/scripts/rod_figures.py fig1 BRANCHES.nc OUT.nc OUT.png
-OUT.pdf '<job json>'``, ``... fig2 BRANCHES.nc A.nc C.nc A.png A.pdf C.png C.pdf '<job>'``.
+``rod_fig1.py``  (rule ``rod_fig1``, :func:`fig1`) the symmetric branch at fixed area and
+                 pressure (p = −80) from its branch file: ``fig1.nc`` (the states at the
+                 figure's rod lengths, the located force maximum and the ranges in which
+                 the symmetric shape is unstable to an antisymmetric mode, one tether
+                 growing at the other's expense) and the figure
+``rod_fig2.py``  (rule ``rod_fig2``, :func:`fig2`) the symmetric and asymmetric states at
+                 v = 0.7 from its branch file: ``fig2c.nc`` (dim ``init``, with the
+                 located critical length ℓ_c), ``fig2a.nc`` (E_asym − E_sym, with the
+                 linear stability of both states and the special lengths of
+                 :func:`vesicle.filaments.special_points.rod_points`) and both figures
 """
 
 import json
 import logging
-import sys
 
 import matplotlib
 
@@ -31,7 +29,7 @@ import xarray as xr
 from vesicle.filaments import rod, special_points
 from vesicle.filaments.branch_file import open_branch_file
 from vesicle.filaments.rod import branches as rod_branches
-from vesicle.model.datasets import jsonable, logged, provenance, status_code, write_netcdf
+from vesicle.model.datasets import jsonable, provenance, status_code, write_netcdf
 from vesicle.model.variables import attrs
 from vesicle.pipeline.families import FAMILIES
 from vesicle.pipeline.sweep import grid_from_spec
@@ -437,45 +435,3 @@ def fig2(job, branches_path, out_a, out_c, png_a, pdf_a, png_c, pdf_c, insets, d
     write_netcdf(c, out_c)
     plot(a, png_a, pdf_a, insets, dpi)
     plot(c, png_c, pdf_c, insets, dpi)
-
-
-def _snakemake_main(smk) -> None:
-    p, o = smk.params, smk.output
-    job = dict(p.job)
-    if p.task == "fig1":
-        fig1(job, smk.input[0], o.data, o.png, o.pdf, p.insets, p.dpi)
-    else:
-        fig2(
-            job,
-            smk.input[0],
-            o.a_data,
-            o.c_data,
-            o.a_png,
-            o.a_pdf,
-            o.c_png,
-            o.c_pdf,
-            p.insets,
-            p.dpi,
-        )
-
-
-def _cli(argv) -> None:
-    task, rest = argv[0], argv[1:]
-    job = json.loads(rest[-1])
-    insets = job.get("insets", [])
-    if task == "fig1":
-        fig1(job, *rest[:4], insets, 150)
-    elif task == "fig2":
-        fig2(job, *rest[:7], insets, 150)
-    else:
-        raise ValueError(f"unknown task {task!r}")
-
-
-if __name__ == "__main__":
-    if "snakemake" in globals():
-        smk = snakemake  # noqa: F821 (provided by Snakemake's script directive)
-        with logged(smk.log[0], "rod figure job"):
-            _snakemake_main(smk)
-    else:
-        logging.basicConfig(level=logging.INFO)
-        _cli(sys.argv[1:])
