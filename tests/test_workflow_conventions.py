@@ -79,9 +79,7 @@ def script_fallbacks(source: str) -> list[str]:
     or ``.get(...) or <default>``."""
     found = []
     for node in ast.walk(ast.parse(source)):
-        if _is_config_get(node) and (len(node.args) > 1 or node.keywords):
-            found.append(f"{node.lineno}: {ast.get_source_segment(source, node)}")
-        elif (
+        if (_is_config_get(node) and (len(node.args) > 1 or node.keywords)) or (
             isinstance(node, ast.BoolOp)
             and isinstance(node.op, ast.Or)
             and _is_config_get(node.values[0])
