@@ -32,6 +32,7 @@ import importlib
 import importlib.util
 import itertools
 import re
+import types
 from functools import cache
 from pathlib import Path
 
@@ -41,7 +42,23 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), ROOT / "config" / "README.md"]
 SRC = ROOT / "src" / "vesicle"
-MODULES = frozenset(p.stem for p in SRC.glob("*.py") if p.stem != "__init__")
+
+
+def _short_names() -> dict[str, tuple[str, ...]]:
+    """The last part of every module and subpackage's name -> its dotted paths below
+    vesicle (``geometry`` -> ``model.geometry``; ``branches`` -> two)."""
+    out: dict[str, list[str]] = {}
+    for p in sorted(SRC.rglob("*.py")):
+        rel = p.relative_to(SRC).with_suffix("").parts
+        if rel[-1] == "__init__":
+            rel = rel[:-1]
+        if rel:
+            out.setdefault(rel[-1], []).append(".".join(rel))
+    return {k: tuple(v) for k, v in out.items()}
+
+
+SHORT_NAMES = _short_names()
+MODULES = frozenset(SHORT_NAMES)
 SCHEMA = ROOT / "workflow" / "schemas" / "config.schema.yaml"
 RULE_FILES = [ROOT / "Snakefile", *sorted((ROOT / "workflow" / "rules").glob("*.smk"))]
 #: top-level folders of the repository whose paths the docs may name
@@ -148,6 +165,16 @@ def _module(name: str):
     return importlib.import_module(f"vesicle.{name}")
 
 
+def _submodule(path: str):
+    """The module ``path`` if it is one (imported), else None."""
+    try:
+        return importlib.import_module(path)
+    except ModuleNotFoundError as exc:
+        if exc.name and path.startswith(exc.name):
+            return None
+        raise
+
+
 @cache
 def _package_tree() -> tuple[dict[str, set[str]], frozenset[str]]:
     """Class name -> attribute names defined in its body (methods, fields, class
@@ -157,7 +184,7 @@ def _package_tree() -> tuple[dict[str, set[str]], frozenset[str]]:
     classes: dict[str, set[str]] = {}
     names: set[str] = set(dir(builtins))
     files = [
-        *SRC.glob("*.py"),
+        *SRC.rglob("*.py"),
         *(ROOT / "workflow" / "scripts").glob("*.py"),
         *(ROOT / "bench").glob("*.py"),
         *(ROOT / "docs").glob("*.py"),
@@ -187,7 +214,7 @@ def _package_tree() -> tuple[dict[str, set[str]], frozenset[str]]:
             elif isinstance(node, ast.arg) or (isinstance(node, ast.keyword) and node.arg):
                 names.add(node.arg)
             elif (
-                path.parent == SRC
+                SRC in path.parents
                 and isinstance(node, ast.Constant)
                 and isinstance(node.value, str)
                 and re.fullmatch(r"[A-Za-z_]\w*", node.value)
@@ -209,27 +236,33 @@ def _has_attr(obj, name: str) -> bool:
 
 
 def resolve_python(parts: list[str]) -> str | None:
-    """None if ``vesicle.<parts>`` exists, else what is missing."""
+    """None if ``vesicle.<parts>`` exists (a module of any depth, then attributes), else
+    what is missing."""
     if not parts:
         return None
-    if parts[0] not in MODULES:
-        if hasattr(importlib.import_module("vesicle"), parts[0]):
-            obj = getattr(importlib.import_module("vesicle"), parts[0])
-            rest = parts[1:]
+    obj = importlib.import_module("vesicle")
+    path = "vesicle"
+    for i, name in enumerate(parts):
+        module = _submodule(f"{path}.{name}") if isinstance(obj, types.ModuleType) else None
+        if module is not None:
+            obj = module
+        elif _has_attr(obj, name):
+            obj = getattr(obj, name, None)
+            if obj is None:  # a field known from the class body only: nothing to look inside
+                return None
+        elif i == 0:
+            return f"vesicle has no module or attribute {name!r}"
         else:
-            return f"vesicle has no module or attribute {parts[0]!r}"
-    else:
-        obj = _module(parts[0])
-        rest = parts[1:]
-    path = f"vesicle.{parts[0]}"
-    for name in rest:
-        if not _has_attr(obj, name):
             return f"{path} has no attribute {name!r}"
         path += f".{name}"
-        obj = getattr(obj, name, None)
-        if obj is None:  # a field known from the class body only: nothing to look inside
-            return None
     return None
+
+
+def resolve_short(parts: list[str]) -> str | None:
+    """None if ``parts`` names something with its first part a module's short name
+    (``rod.relax_rod``, ``geometry.Geometry``) under any of the modules of that name."""
+    problems = [resolve_python([*full.split("."), *parts[1:]]) for full in SHORT_NAMES[parts[0]]]
+    return None if None in problems else problems[0]
 
 
 _VESICLE_REF = re.compile(r"(?<![\w/.~-])vesicle((?:\.[A-Za-z_]\w*)+)")
@@ -285,7 +318,7 @@ def _span_python_problems(text: str, classes, names) -> list[str]:
         if parts[0] in MODULES and len(parts) > 1:
             if _strip_file_ending(parts) is None:
                 continue
-            problem = resolve_python(parts)
+            problem = resolve_short(parts)
             if problem and not (parts[0] in config_top() and config_problem(name) is None):
                 problems.append(problem)
         elif parts[0] in classes and len(parts) > 1:
@@ -315,8 +348,8 @@ def _block_python_problems(body: str) -> list[str]:
                 problem = resolve_python([*base, a.name])
                 if problem:
                     problems.append(f"from {node.module} import {a.name}: {problem}")
-                elif not base and a.name in MODULES:
-                    aliases[a.asname or a.name] = [a.name]
+                elif isinstance(_submodule(".".join(["vesicle", *base, a.name])), types.ModuleType):
+                    aliases[a.asname or a.name] = [*base, a.name]
         elif isinstance(node, ast.Import):
             for a in node.names:
                 if a.name.split(".")[0] == "vesicle" and a.name != "vesicle":
@@ -480,7 +513,7 @@ def config_refs(path: Path) -> list[tuple[str, str]]:
             except ImportError:
                 pass
         parts = text.split(".")
-        if parts[0] in MODULES and resolve_python(parts) is None:
+        if parts[0] in MODULES and resolve_short(parts) is None:
             continue  # a module attribute (rod.relax_rod), not a key
         if _strip_file_ending(parts) is None:
             continue
@@ -649,11 +682,14 @@ def test_the_docs_name_only_what_exists(kind):
 
 
 def test_python_check_tells_existing_from_missing():
-    assert resolve_python(["sweep", "compute_branches"]) is None
-    assert resolve_python(["gauge", "POINT_LOAD"]) is None
-    assert resolve_python(["continuation", "Settings", "ds_max"]) is None
-    assert resolve_python(["ring", "ring_branch_full"])
+    assert resolve_python(["pipeline", "sweep", "compute_branches"]) is None
+    assert resolve_python(["model", "gauge", "POINT_LOAD"]) is None
+    assert resolve_python(["numerics", "continuation", "Settings", "ds_max"]) is None
+    assert resolve_python(["filaments", "ring", "ring_branch_full"])
+    assert resolve_python(["sweep", "compute_branches"])  # the flat layout is gone
     assert resolve_python(["nosuchmodule"])
+    assert resolve_short(["gauge", "POINT_LOAD"]) is None
+    assert resolve_short(["branches", "compute"]) is None  # rod's and ring's
     classes, names = _package_tree()
     assert _span_python_problems("ring.relax_ring(v, r, n)", classes, names) == []
     assert _span_python_problems("ring.solve_on_branch(ds, r)", classes, names)
@@ -661,8 +697,9 @@ def test_python_check_tells_existing_from_missing():
     assert _span_python_problems("relax_rod(problem)", classes, names) == []
     assert _span_python_problems("Problem.multipliers", classes, names) == []
     assert _span_python_problems("_OldSystem.lay.pack(rho)", classes, names)
-    assert _block_python_problems("from vesicle import ring\nring.ring_branch(0.7)\n")
-    assert _block_python_problems("from vesicle import sweep\nsweep.grid_piece\n") == []
+    assert _block_python_problems("from vesicle.filaments import ring\nring.ring_branch(0.7)\n")
+    assert _block_python_problems("from vesicle.pipeline import sweep\nsweep.grid_piece\n") == []
+    assert _block_python_problems("from vesicle import sweep\n")
 
 
 def test_rule_check_knows_the_rules():

@@ -3,7 +3,7 @@
 The contour is sampled at nodes i = 0..N, equally spaced in a parameter u (index units,
 spacing 1), from the bottom pole (i = 0) to the top pole (i = N).  Regularity at a pole
 means that, continued through the axis, ρ is odd and z even in u about each pole
-(``NUMERICS.md``): a field is continued by *parity* +1 (even: z, H, Φ) or −1 (odd: ρ).
+(docs/numerics.md): a field is continued by *parity* +1 (even: z, H, Φ) or −1 (odd: ρ).
 With this reflection every node, the poles included, gets a centred five-point stencil:
 
     f'_i  ≈ ( f_{i-2} − 8 f_{i-1} + 8 f_{i+1} − f_{i+2}) / 12,
