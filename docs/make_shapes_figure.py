@@ -13,9 +13,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vesicle.dynamics import Problem
-from vesicle.shapes import spheroid
-from vesicle.solvers import fast
+from vesicle.model.dynamics import Problem
+from vesicle.model.shapes import spheroid
+from vesicle.solvers.integrators import fast
 
 
 def main(out: Path = Path(__file__).parent / "img" / "free_shapes.png") -> None:
