@@ -6,8 +6,7 @@ import sys
 
 import pytest
 
-from vesicle import cli
-from vesicle.cli import build_parser, main
+from vesicle.cli import build_parser, checks, main
 from vesicle.model import limits
 
 PY = [sys.executable, "-m", "vesicle.cli"]
@@ -197,7 +196,7 @@ def test_ring_limit_is_r_max_of_the_two_caps(capsys):
     code, line = _error_line(["relax", "--v", "0.7", "--ring", f"{R_MAX_07 + 1e-6}"], capsys)
     assert code == 2 and "--ring" in line and "1.31859" in line
     args = build_parser().parse_args(["relax", "--v", "0.7", "--ring", f"{R_MAX_07}"])
-    cli._check_relax(args)  # no error: the limit itself is allowed
+    checks.check_relax(args)  # no error: the limit itself is allowed
 
 
 def test_bad_input_from_the_shell():
