@@ -602,6 +602,46 @@ def _initial_multipliers(problem: Problem, geo: Geometry) -> dict[str, float]:
     return out
 
 
+def _fast_start(
+    sysm: FastSystem, contour: Contour, multipliers: dict[str, float] | None, place: bool
+) -> tuple[Contour, dict[str, float]]:
+    """The start of :func:`fast`: ``contour`` with its nodes placed by the gauge (if
+    ``place`` and they are not already; graded by the ring's shift in ``multipliers``) and
+    the multipliers, those given or else :func:`_initial_multipliers`, every one of the
+    problem's present."""
+    problem, gauge = sysm.problem, sysm.problem.gauge
+    grading = None
+    if sysm.graded:
+        grading = sysm.grading({ring_models.SHIFT: (multipliers or {}).get(ring_models.SHIFT, 0.0)})
+    if place and gauge.misplaced(contour.rho, contour.z, grading):
+        contour = Contour(*gauge.place(contour.rho, contour.z, grading=grading))
+    geo = contour.geometry()
+    lam0 = dict(multipliers) if multipliers else _initial_multipliers(problem, geo)
+    for k in sysm.lay.names:
+        lam0.setdefault(k, 0.0)
+    return contour, lam0
+
+
+def _at_steady_state(
+    sysm: FastSystem,
+    tol: float,
+    y: np.ndarray,
+    vn: np.ndarray,
+    residual: float,
+    geo: Geometry,
+    lam: dict[str, float],
+) -> bool:
+    """The steady-state criterion of :func:`fast` (module docstring) at the state ``y``
+    (``vn`` its normal velocity, ``residual`` = max|v_n|, ``geo`` its geometry and ``lam``
+    its multipliers): max|v_n| at most the effective tolerance, raised to twice the
+    measured round-off noise of v_n when the residual is within a factor 10 of it, and the
+    constraints met."""
+    tol_eff = effective_tol(tol, sysm.lay.n, float(np.min(geo.chords)))
+    if tol_eff < residual <= 10.0 * tol_eff:
+        tol_eff = max(tol_eff, 2.0 * roundoff_noise(sysm, y, vn))
+    return residual <= tol_eff and _constraints_met(geo, sysm.problem, lam) < _CONSTRAINT_RTOL
+
+
 def fast(
     problem: Problem,
     contour: Contour,
@@ -630,16 +670,8 @@ def fast(
     sysm = FastSystem(problem, contour.n, time_accurate=bool(dt_fixed))
     lay = sysm.lay
     gauge = problem.gauge
-    grading = None
-    if sysm.graded:
-        grading = sysm.grading({ring_models.SHIFT: (multipliers or {}).get(ring_models.SHIFT, 0.0)})
-    if not dt_fixed and gauge.misplaced(contour.rho, contour.z, grading):
-        contour = Contour(*gauge.place(contour.rho, contour.z, grading=grading))
-    geo = contour.geometry()
-    lam0 = dict(multipliers) if multipliers else _initial_multipliers(problem, geo)
+    contour, lam0 = _fast_start(sysm, contour, multipliers, place=not dt_fixed)
     dt = dt_fixed if dt_fixed else dt0
-    for k in lay.names:
-        lam0.setdefault(k, 0.0)
     y = lay.pack(contour.rho, contour.z, lam0)
     t = 0.0
     if observer is not None:
@@ -712,14 +744,7 @@ def fast(
                 status, message = ("converged" if converged else "not_converged"), ""
                 break
             continue
-        tol_eff = effective_tol(tol, contour.n, float(np.min(geo_n.chords)))
-        if stop_at_tol and tol_eff < residual <= 10.0 * tol_eff:
-            tol_eff = max(tol_eff, 2.0 * roundoff_noise(sysm, y, vn))
-        if (
-            stop_at_tol
-            and residual <= tol_eff
-            and _constraints_met(geo_n, problem, lam_n) < _CONSTRAINT_RTOL
-        ):
+        if stop_at_tol and _at_steady_state(sysm, tol, y, vn, residual, geo_n, lam_n):
             status, message = "converged", ""
             break
         stalled = stalled + 1 if (dt >= dt_max and residual > 0.5 * prev) else 0
