@@ -296,6 +296,14 @@ if [[ -n ${MAX_WALL-600} ]]; then
         "${MAX_WALL-600}" "${MAX_WALL-600}" >>"$TMP/budget.yaml"
     CONFIGS+=("$TMP/budget.yaml")
 fi
+# The faults met here are those of the executors, not of the ring's physics: the ring's
+# mirror-symmetric branches only (its asymmetric branches, most of a ring branch job's
+# time, run in the test suite's own run of the test config). RING_INITS= keeps the
+# test config's.
+if [[ -n ${RING_INITS-prolate, oblate} ]]; then
+    printf 'ring:\n  inits: [%s]\n' "${RING_INITS-prolate, oblate}" >"$TMP/ring.yaml"
+    CONFIGS+=("$TMP/ring.yaml")
+fi
 SMK=("$PY" -m snakemake --snakefile "$ROOT/Snakefile" --show-failed-logs)
 read -r -a TARGET_LIST <<<"${TARGETS-results/rod_phase.nc results/ring_phase.nc}"
 
