@@ -6,7 +6,7 @@ For each model and v (at ``--n-table``): the ring's branch file (both symmetric
 branches, :func:`vesicle.filaments.ring.branches.compute`), its crossing r_c, folds and stability
 changes (:func:`vesicle.filaments.special_points.ring_points`); at each radius of ``--r`` the
 symmetric prolate and oblate with their growth rates and the lowest state reached off
-the mirror symmetry (:func:`vesicle.filaments.ring.asymmetric.relax_asymmetric`, its stability by
+the mirror symmetry (:func:`vesicle.filaments.ring.relax_asymmetric`, its stability by
 the second variation).  For each model at v = 0.7 and each N of ``--n``: the
 antisymmetric stability changes of the two first passes, and the energy of the lowest
 asymmetric state at ``--r-conv``; each with its observed order
@@ -27,7 +27,7 @@ import math
 import time
 
 from vesicle.filaments import ring, special_points
-from vesicle.filaments.ring import asymmetric as ring_asymmetric
+from vesicle.filaments import ring as ring_asymmetric
 from vesicle.filaments.ring import branches as ring_branches
 from vesicle.model import ring_models
 from vesicle.model.dynamics import Problem

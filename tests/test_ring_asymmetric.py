@@ -35,7 +35,7 @@ def test_measures_are_the_sphere_s_at_fourth_order():
     errors = []
     for n in (24, 48, 96):
         geo, theta = _graded_sphere(n, 0.25)
-        m = ring_asymmetric.measures(geo)
+        m = ring.measures(geo)
         exact = ((1 - math.cos(theta)) / 2, math.cos(theta), theta / math.pi)
         got = (m["area_fraction_below"], m["centroid_height"], m["ring_arclength_fraction"])
         errors.append([abs(g - e) for g, e in zip(got, exact)])
@@ -43,7 +43,7 @@ def test_measures_are_the_sphere_s_at_fourth_order():
     orders = np.log2(errors[1] / errors[2])
     assert np.all(orders > 3.5), (errors, orders)
     assert np.all(errors[-1] < 1e-5)
-    sym = ring_asymmetric.measures(_graded_sphere(48, 0.0)[0])
+    sym = ring.measures(_graded_sphere(48, 0.0)[0])
     assert sym["area_fraction_below"] == pytest.approx(0.5, abs=1e-13)
     assert sym["centroid_height"] == pytest.approx(0.0, abs=1e-13)
     assert sym["asymmetry"] < 1e-13
@@ -52,7 +52,7 @@ def test_measures_are_the_sphere_s_at_fourth_order():
 def _reached(models):
     """The lowest asymmetric state at r = 1 of each model (N = 40)."""
     return {
-        model: ring_asymmetric.relax_asymmetric(Problem(v=V, ring=1.0, ring_model=model), N)
+        model: ring.relax_asymmetric(Problem(v=V, ring=1.0, ring_model=model), N)
         for model in models
     }
 
@@ -76,7 +76,7 @@ def test_each_model_s_state_sits_on_its_parallel(reached):
     for model, (res, starts) in reached.items():
         assert res.converged, starts
         geo = res.geometry
-        m = ring_asymmetric.measures(geo)
+        m = ring.measures(geo)
         assert m["asymmetry"] > 0.05
         assert abs(float(ring_models.position(geo, model)[0])) < 1e-9
         if model == "pinned":
@@ -129,7 +129,7 @@ def test_a_branch_leaves_its_branch_point(tmp_path):
     from vesicle.filaments.ring import branches as ring_branches
 
     branches = ring_branches.compute(V, n=N, model="area", inits=("prolate",))
-    ds = ring_asymmetric.asymmetric_branches(
+    ds = ring.asymmetric_branches(
         V, "prolate", N, ring_model="area", branches=branches, max_points=12
     )
     desc = json.loads(ds.attrs["asymmetric_branches"])
@@ -154,7 +154,7 @@ def test_a_branch_leaves_its_branch_point(tmp_path):
     for name in ("energy", "area_fraction_below", "growth_rate", "r", "branch_point_r"):
         assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
     assert ds.attrs["ring_model"] == "area" and int(ds.attrs["N"]) == N
-    points = ring_asymmetric.asymmetric_points(ds)
+    points = ring.asymmetric_points(ds)
     assert points[0]["branch_point_r"] == pytest.approx(r_bp)
     assert points[0]["points"] == steps.size
     write_netcdf(ds, tmp_path / "asym.nc")
@@ -211,7 +211,7 @@ def test_boundaries_add_the_asymmetric_branches(capsys):
 def from_the_oblate():
     """v = 0.8, r = 1, pinned, N = 24: the oblate is antisymmetrically unstable, the
     prolate stable; the state the oblate relaxes to is far from both."""
-    return ring_asymmetric.relax_asymmetric(Problem(v=0.8, ring=1.0), 24)
+    return ring.relax_asymmetric(Problem(v=0.8, ring=1.0), 24)
 
 
 def test_both_starts_relax_to_a_steady_state(from_the_oblate):
@@ -238,7 +238,7 @@ def test_the_explicit_scheme_reaches_the_same_asymmetric_state(from_the_oblate):
     ex = ring.relax_ring(Problem(v=0.8, ring=1.0), init="oblate", n=24, method="explicit")
     assert ex.converged
     assert ex.energy == pytest.approx(res.energy, rel=1e-4)
-    m, mx = ring_asymmetric.measures(res.geometry), ring_asymmetric.measures(ex.geometry)
+    m, mx = ring.measures(res.geometry), ring.measures(ex.geometry)
     if (m["area_fraction_below"] - 0.5) * (mx["area_fraction_below"] - 0.5) < 0:
         mx["area_fraction_below"] = 1.0 - mx["area_fraction_below"]  # the mirror image
     assert mx["area_fraction_below"] == pytest.approx(m["area_fraction_below"], abs=2e-3)
@@ -262,7 +262,7 @@ def test_the_symmetric_state_next_to_a_fold():
     seg = ds["segment"].values[steps]
     for delta in (1e-6, 1e-8):
         r = r_f - delta
-        states = [ring_asymmetric.symmetric_state(ds, "prolate", r, segment=k) for k in (0, 1)]
+        states = [ring.symmetric_state(ds, "prolate", r, segment=k) for k in (0, 1)]
         assert all(s is not None and s.problem.ring == r for s in states)
         gap = float(np.max(np.abs(states[0].contour.rho - states[1].contour.rho)))
         assert 0.1 * math.sqrt(delta) < gap < 100 * math.sqrt(delta)

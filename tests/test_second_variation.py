@@ -12,7 +12,7 @@ from scipy.optimize import brentq
 
 from vesicle.filaments import branch_file, ring
 from vesicle.filaments.ring import branches as ring_branches
-from vesicle.filaments.ring.asymmetric import symmetric_state
+from vesicle.filaments.ring import symmetric_state
 from vesicle.model import ring_models
 from vesicle.model.dynamics import Problem
 from vesicle.model.geometry import Contour

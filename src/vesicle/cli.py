@@ -841,7 +841,7 @@ def _relax(args) -> dict:
             )
     elif args.ring is not None and init == "asymmetric":
         from vesicle.filaments import ring
-        from vesicle.filaments.ring import asymmetric as ring_asymmetric
+        from vesicle.filaments import ring as ring_asymmetric
 
         result, starts = ring_asymmetric.relax_asymmetric(problem, n, **kw)
         extra = ring.analyse(result)

@@ -77,7 +77,7 @@ def ring_boundaries(
     asked for), with the ring's model (:mod:`vesicle.model.ring_models`: the stability changes
     are that model's); with ``asymmetric`` also, under ``asymmetric``, the special points
     of the mirror-asymmetric branches switched onto at each antisymmetric branch point
-    of each branch (:func:`vesicle.filaments.ring.asymmetric.asymmetric_points`)."""
+    of each branch (:func:`vesicle.filaments.ring.asymmetric_points`)."""
     ds = branches
     if ds is None:
         ds = ring_branches.compute(
@@ -105,7 +105,7 @@ def ring_boundaries(
         )
     out = special_points.ring_points(ds)
     if asymmetric and "asymmetric" not in out:
-        from vesicle.filaments.ring import asymmetric as ring_asymmetric
+        from vesicle.filaments import ring as ring_asymmetric
 
         out["asymmetric"] = {}
         for init in ("prolate", "oblate"):

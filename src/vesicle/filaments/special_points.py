@@ -406,8 +406,8 @@ def _first_pass(sides) -> tuple[np.ndarray, np.ndarray]:
 
 def ring_energy_crossing(sys_p, sides_p, sys_o, sides_o, xtol: float = XTOL) -> dict:
     """``r_c`` (module docstring) on the sides of the prolate and oblate branches
-    (:func:`vesicle.filaments.ring._follow` runs): the sign change of E_P − E_O interpolated
-    between the steps of the two first passes brackets r_c, then Brent's method on the
+    (:func:`vesicle.filaments.ring.branch_runs._follow` runs): the sign change of E_P − E_O
+    interpolated between the steps of the two first passes brackets r_c, then Brent's method on the
     difference of two Newton solves at fixed r (each from the state interpolated between
     the two steps of its first pass around r) finds it to ``xtol``.  Returns {``r_c``,
     ``energy``, ``bracket``, ``evaluations``, ``x_prolate``, ``x_oblate``} (``r_c`` None,
@@ -640,7 +640,7 @@ def ring_points(ds: xr.Dataset) -> dict:
     ``oblate_force_zero``, the free radii, the other ends of the two first passes,
     ``stability_changes`` per branch and, if the file holds them, ``asymmetric``: per
     branch the special points of the asymmetric branches that leave it
-    (:func:`vesicle.filaments.ring.asymmetric.asymmetric_points`)."""
+    (:func:`vesicle.filaments.ring.asymmetric_file.asymmetric_points`)."""
     a = ds.attrs
     cross = select(ds, "prolate", "crossing")
     r_c = float(ds["r"].values[cross[0]]) if cross.size else None
@@ -704,7 +704,7 @@ def ring_points(ds: xr.Dataset) -> dict:
         r_c_xtol=XTOL,
     )
     if "asymmetric_branches" in a:
-        from vesicle.filaments.ring.asymmetric import asymmetric_points
+        from vesicle.filaments.ring.asymmetric_file import asymmetric_points
 
         out["asymmetric"] = {s: asymmetric_points(ds, s) for s in present}
     return out

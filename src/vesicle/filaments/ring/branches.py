@@ -10,7 +10,11 @@ rates of both mirror sectors at every step, the folds and the zeros of the test 
 ``targets`` (the grid of the phase diagram and of Figs. 3a-b) wherever the branch
 crosses it; then the crossing of the two first passes, r_c
 (:func:`vesicle.filaments.special_points.ring_energy_crossing`).  The states and their measures
-are stored as a branch file (:mod:`vesicle.filaments.branch_file`).
+are stored as a branch file (:mod:`vesicle.filaments.branch_file`).  With ``asymmetric=True``
+it adds the mirror-asymmetric branches that leave each symmetric branch at its
+antisymmetric branch points (:mod:`vesicle.filaments.ring.asymmetric`), as the source
+``asymmetric``; :func:`asymmetric_branches` gives those of one symmetric branch as a branch
+file of their own.
 
 :func:`grid` reads the ring's grid datasets (the pieces of ``results/ring_phase.nc`` and
 the grid of Figs. 3a-b) from a branch file: at each radius the state of each branch's
@@ -31,8 +35,7 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from vesicle.errors import check_choice, check_range
-from vesicle.filaments import ring
+from vesicle.errors import ParameterError, check_choice, check_range
 from vesicle.filaments.branch_file import (
     Row,
     grid_shapes,
@@ -40,6 +43,18 @@ from vesicle.filaments.branch_file import (
     select,
     share_wall_times,
 )
+from vesicle.filaments.ring.asymmetric import asymmetric_rows, branch_attrs
+from vesicle.filaments.ring.branch_runs import _CONTINUATION_NOTE, FULL_FOLDS, R_SMALLEST, _follow
+from vesicle.filaments.ring.relaxation import free_shape
+from vesicle.filaments.ring.state_measures import (
+    BRANCHES,
+    analyse,
+    branch_code,
+    pole_curvature,
+    shape_class,
+)
+from vesicle.filaments.ring.system import LOCATE_TOL, _RingSystem
+from vesicle.filaments.special_points import ring_energy_crossing
 from vesicle.model import ring_models
 from vesicle.model.datasets import provenance, status_attrs, status_code
 from vesicle.model.gauge import RING as RING_GAUGE
@@ -52,11 +67,12 @@ from vesicle.model.variables import var
 from vesicle.numerics.threads import limited
 from vesicle.solvers.integrators import DEFAULT_TOL
 
-__all__ = ["GRID_INITS", "SCALARS", "compute", "grid"]
+__all__ = ["FLAGS", "GRID_INITS", "SCALARS", "asymmetric_branches", "compute", "grid", "on_grid"]
+
 
 #: the inits of the ring's grid datasets: the two symmetric branches and the lowest of the
 #: asymmetric branches (:mod:`vesicle.filaments.ring.asymmetric`)
-GRID_INITS = (*ring.BRANCHES, "asymmetric")
+GRID_INITS = (*BRANCHES, "asymmetric")
 
 #: the float measures stored for every state (names of :mod:`vesicle.model.variables`)
 SCALARS = (
@@ -79,6 +95,19 @@ SCALARS = (
     "growth_rate_symmetric",
     "growth_rate_antisymmetric",
 )
+
+#: the comments a grid dataset gives those measures that a family computes its own way
+COMMENTS = {
+    "force": "the ring's Lagrange multiplier (f = 2 dE/dr exactly)",
+    "force_energy": "2 dE/dr along the branch, from its tangent",
+}
+
+#: the integer flags stored for every state (-1 unknown) and the meanings of -1, 0, 1
+FLAGS = {
+    "branch": "unknown prolate oblate",
+    "stable": "unknown unstable stable",
+    "stable_symmetric": "unknown unstable stable",
+}
 
 #: the arclength half-width of the difference of E along the tangent for 2 dE/dr
 TANGENT_DELTA = 1e-4
@@ -107,7 +136,7 @@ def tangent_force_energy(sysr, x: np.ndarray, tangent: np.ndarray) -> float:
 def _row(source, kind, sysr, x, r, tangent, newton, reduced, **extra) -> Row:
     res = sysr.result(x, r, steps=newton)
     geo = res.geometry
-    a = ring.analyse(res, stability=False)
+    a = analyse(res, stability=False)
     lam = res.multipliers
     scalars = {k: float(a[k]) for k in ("force_ring2", "force_kink", "z1", "c2_equator")}
     scalars.update(
@@ -116,7 +145,7 @@ def _row(source, kind, sysr, x, r, tangent, newton, reduced, **extra) -> Row:
         force_energy=(tangent_force_energy(sysr, x, tangent) if tangent is not None else math.nan),
         pole_distance=geo.pole_distance,
         equator_radius=geo.equator_radius,
-        pole_curvature=ring.pole_curvature(geo),
+        pole_curvature=pole_curvature(geo),
         sigma=res.sigma,
         pressure=res.pressure,
         centre_multiplier=lam.get("drift", math.nan),
@@ -125,7 +154,7 @@ def _row(source, kind, sysr, x, r, tangent, newton, reduced, **extra) -> Row:
     for k in ("growth_rate", "growth_rate_symmetric", "growth_rate_antisymmetric"):
         scalars[k] = float(reduced.get(k, math.nan))
     ints = {
-        "branch": ring.branch_code(a["branch"]),
+        "branch": branch_code(a["branch"]),
         "stable": _flag(reduced.get("stable")),
         "stable_symmetric": _flag(reduced.get("stable_symmetric")),
     }
@@ -149,8 +178,9 @@ def _flag(value) -> int:
 
 
 def _side_rows(source: str, sysr, side, t0: float) -> list[Row]:
-    """The rows of one side of a branch (ring._follow): its steps but the first (the
-    force-free shape, stored once), its targets and special points."""
+    """The rows of one side of a branch (:func:`vesicle.filaments.ring.branch_runs._follow`):
+    its steps but the first (the force-free shape, stored once), its targets and special
+    points."""
     lower = side.direction < 0
     sign = -1.0 if lower else 1.0
     rows = []
@@ -223,8 +253,8 @@ def compute(
     gauge: Gauge = RING_GAUGE,
     c0: float = 0.0,
     targets: Sequence[float] = (),
-    folds: int = ring.FULL_FOLDS,
-    inits: Sequence[str] = ring.BRANCHES,
+    folds: int = FULL_FOLDS,
+    inits: Sequence[str] = BRANCHES,
     max_wall: float = 1800.0,
     model: str = ring_models.DEFAULT,
     asymmetric: bool = False,
@@ -255,90 +285,20 @@ def compute(
     n = check_n(n)
     ring_model = ring_models.check_model(model, "model")
     for init in inits:
-        check_choice("init", init, ring.BRANCHES)
+        check_choice("init", init, BRANCHES)
     r_min, r_max = ring_limits(v)
-    lo, hi = max(r_min, ring.R_SMALLEST), r_max
+    lo, hi = max(r_min, R_SMALLEST), r_max
     wanted = sorted({round(float(t), 10) for t in targets if lo <= t <= hi})
     rows: list[Row] = []
     info: dict[str, object] = {}
     systems, runs = {}, {}
+    case = {"v": v, "n": n, "tol": tol, "gauge": gauge, "c0": c0, "ring_model": ring_model}
     for init in inits:
-        t1 = time.perf_counter()
-        free = ring.free_shape(v, init, n, tol=tol, max_wall=max_wall, gauge=gauge, c0=c0)
-        if free.status != "converged" or ring.shape_class(free.geometry) != init:
-            info[f"{init}_message"] = (
-                f"no force-free {init} at v={v:g} (the start relaxed to a "
-                f"{ring.shape_class(free.geometry)}, status {free.status})"
-            )
-            continue
-        r0 = free.geometry.equator_radius
-        sysr = ring._RingSystem(v, n, tol, gauge, c0, ring_model=ring_model)
-        sysr.stability_on = True
-        sysr.deadline = t1 + max_wall
-        x0 = sysr.x_of(free)
-        sides = [
-            ring._follow(
-                sysr,
-                x0,
-                r0,
-                direction,
-                folds=folds,
-                targets=wanted,
-                lam_min=lo,
-                lam_max=hi,
-                tests=sysr.tests(),
-            )
-            for direction in (-1, 1)
-        ]
-        start = _row(init, "free", sysr, x0, r0, None, 0, sysr.reduce(x0, r0), arclength=0.0)
-        start.scalars["wall_time"] = free.wall_time
-        rows.append(start)
-        for side in sides:
-            if side.r.size:
-                rows += _side_rows(init, sysr, side, t1)
-        for side, name in zip(sides, ("lower", "upper")):
-            end_reason = side.end_reason
-            if side.status == "bound":
-                geom = r_min if name == "lower" else r_max
-                bound = lo if name == "lower" else hi
-                end_reason = (
-                    f"geometric limit r={geom:.10g} reached (two spherical caps)"
-                    if bound == geom
-                    else f"bound of the run r={bound:.10g} reached"
-                )
-            info[f"{init}_{name}_end_r"] = side.end_r
-            info[f"{init}_{name}_end_reason"] = end_reason
-            info[f"{init}_{name}_status"] = side.status
-        info[f"{init}_free_energy"] = free.energy
-        info[f"{init}_free_equator_radius"] = r0
-        info[f"{init}_free_pole_distance"] = free.geometry.pole_distance
-        info[f"{init}_wall_time"] = time.perf_counter() - t1
-        systems[init] = sysr
-        runs[init] = sides
+        run = _followed(init, case, folds, wanted, (lo, hi), (r_min, r_max), max_wall, rows, info)
+        if run is not None:
+            systems[init], runs[init] = run
     if {"prolate", "oblate"} <= set(runs):
-        from vesicle.filaments.special_points import ring_energy_crossing
-
-        cross = ring_energy_crossing(
-            systems["prolate"], runs["prolate"], systems["oblate"], runs["oblate"]
-        )
-        info["r_c_note"] = cross.get("note", "")
-        info["r_c_evaluations"] = cross["evaluations"]
-        if cross["r_c"] is not None:
-            for init in ("prolate", "oblate"):
-                sysr, x = systems[init], cross[f"x_{init}"]
-                rows.append(
-                    _row(
-                        init,
-                        "crossing",
-                        sysr,
-                        x,
-                        cross["r_c"],
-                        None,
-                        0,
-                        sysr.reduce(x, cross["r_c"]),
-                        locate_status="located",
-                    )
-                )
+        rows += _crossing_rows(systems, runs, info)
     attrs = provenance(
         family="ring",
         v=v,
@@ -354,26 +314,183 @@ def compute(
         r_hi=hi,
         r_min_geom=r_min,
         r_max_geom=r_max,
-        locate_tol=ring.LOCATE_TOL,
+        locate_tol=LOCATE_TOL,
         branch_criterion="prolate if (H_0 + H_N)/4 > 1 (poles sharper than the unit sphere)",
-        continuation=ring._CONTINUATION_NOTE,
+        continuation=_CONTINUATION_NOTE,
         **info,
     )
     if asymmetric:
-        from vesicle.filaments.ring import asymmetric as ring_asymmetric
-
         symmetric = rows_to_dataset(rows, "r", n, attrs)
         described: list[dict] = []
         for init in runs:
             left = max(max_wall - (time.perf_counter() - t0), 1.0)
-            more, desc = ring_asymmetric.asymmetric_rows(
+            more, desc = asymmetric_rows(
                 symmetric, init, first=len(described), max_wall=left, gauge=gauge
             )
             rows += more
             described += desc
-        attrs.update(ring_asymmetric.branch_attrs(described))
+        attrs.update(branch_attrs(described))
     attrs["wall_time_total"] = time.perf_counter() - t0
     return rows_to_dataset(rows, "r", n, attrs)
+
+
+def _followed(init, case, folds, wanted, bounds, geometric, max_wall, rows, info):
+    """Follow the branch ``init`` of :func:`compute` (``case``: its v, n, tol, gauge, c0
+    and ring model) from its force-free shape both ways in r (within ``bounds``) into
+    ``rows``, with where and why each side ended (``geometric``: the geometric limits of
+    r) in ``info``; its continuation system and two sides, or None (the reason in
+    ``info``) if there is no force-free shape of ``init``."""
+    t1 = time.perf_counter()
+    v, n, tol, gauge, c0 = (case[key] for key in ("v", "n", "tol", "gauge", "c0"))
+    free = free_shape(v, init, n, tol=tol, max_wall=max_wall, gauge=gauge, c0=c0)
+    if free.status != "converged" or shape_class(free.geometry) != init:
+        info[f"{init}_message"] = (
+            f"no force-free {init} at v={v:g} (the start relaxed to a "
+            f"{shape_class(free.geometry)}, status {free.status})"
+        )
+        return None
+    r0 = free.geometry.equator_radius
+    sysr = _RingSystem(v, n, tol, gauge, c0, ring_model=case["ring_model"])
+    sysr.stability_on = True
+    sysr.deadline = t1 + max_wall
+    x0 = sysr.x_of(free)
+    lo, hi = bounds
+    sides = [
+        _follow(
+            sysr,
+            x0,
+            r0,
+            direction,
+            folds=folds,
+            targets=wanted,
+            lam_min=lo,
+            lam_max=hi,
+            tests=sysr.tests(),
+        )
+        for direction in (-1, 1)
+    ]
+    start = _row(init, "free", sysr, x0, r0, None, 0, sysr.reduce(x0, r0), arclength=0.0)
+    start.scalars["wall_time"] = free.wall_time
+    rows.append(start)
+    for side in sides:
+        if side.r.size:
+            rows += _side_rows(init, sysr, side, t1)
+    for side, name, bound, geom in zip(sides, ("lower", "upper"), bounds, geometric):
+        end_reason = side.end_reason
+        if side.status == "bound":
+            end_reason = (
+                f"geometric limit r={geom:.10g} reached (two spherical caps)"
+                if bound == geom
+                else f"bound of the run r={bound:.10g} reached"
+            )
+        info[f"{init}_{name}_end_r"] = side.end_r
+        info[f"{init}_{name}_end_reason"] = end_reason
+        info[f"{init}_{name}_status"] = side.status
+    info[f"{init}_free_energy"] = free.energy
+    info[f"{init}_free_equator_radius"] = r0
+    info[f"{init}_free_pole_distance"] = free.geometry.pole_distance
+    info[f"{init}_wall_time"] = time.perf_counter() - t1
+    return sysr, sides
+
+
+def _crossing_rows(systems: dict, runs: dict, info: dict) -> list[Row]:
+    """The states at r_c, where the energies of the first passes of the prolate and the
+    oblate cross (:func:`vesicle.filaments.special_points.ring_energy_crossing`), one per
+    branch, with how it was located in ``info``."""
+    cross = ring_energy_crossing(
+        systems["prolate"], runs["prolate"], systems["oblate"], runs["oblate"]
+    )
+    info["r_c_note"] = cross.get("note", "")
+    info["r_c_evaluations"] = cross["evaluations"]
+    if cross["r_c"] is None:
+        return []
+    rows = []
+    for init in ("prolate", "oblate"):
+        sysr, x = systems[init], cross[f"x_{init}"]
+        rows.append(
+            _row(
+                init,
+                "crossing",
+                sysr,
+                x,
+                cross["r_c"],
+                None,
+                0,
+                sysr.reduce(x, cross["r_c"]),
+                locate_status="located",
+            )
+        )
+    return rows
+
+
+def asymmetric_branches(
+    v: float,
+    init: str = "prolate",
+    n: int = 120,
+    *,
+    ring_model: str = ring_models.DEFAULT,
+    c0: float = 0.0,
+    branches: xr.Dataset | None = None,
+    tol: float = 1e-8,
+    max_points: int | None = None,
+    max_wall: float = 1800.0,
+    gauge: Gauge = RING_GAUGE,
+) -> xr.Dataset:
+    """The mirror-asymmetric branches that bifurcate from the symmetric branch of
+    ``init`` at reduced volume ``v`` (:mod:`vesicle.filaments.ring.asymmetric`), one per
+    located antisymmetric branch point, each followed in r (between max(r_min, 0.02) and
+    r_max) through its folds with its stability, as a ring branch file
+    (:mod:`vesicle.filaments.branch_file`) of the source ``asymmetric`` alone
+    (:func:`vesicle.filaments.ring.asymmetric.asymmetric_rows`).
+
+    Parameters
+    ----------
+    branches : the ring's branch file (:func:`vesicle.filaments.ring.branches.compute` with the same
+        v, N, c0, model and gauge), computed (for ``init`` only) if not given.
+
+    Returns
+    -------
+    xarray.Dataset
+        dims ``point`` and ``s``: per state ``source`` (asymmetric), ``kind``
+        (``branch_point``: the symmetric state it leaves; ``step``; ``fold``; ``zero`` of
+        the test ``growth``, the largest growth rate, or ``force``), ``r``,
+        ``arclength`` from the branch point, ``segment`` (folds passed), the scalars of
+        :data:`SCALARS`, ``stable``, ``parent_branch`` (the branch code of ``init``),
+        ``asymmetric_branch`` (its index) and the shape; attrs: provenance,
+        ``ring_model``, ``v``, ``N``, ``c0``, ``r_lo``, ``r_hi`` and
+        ``asymmetric_branches`` (JSON: per branch its index, the symmetric branch and the
+        branch point it leaves from, and why it ended).
+    """
+    t_start = time.perf_counter()
+    ring_model = ring_models.check_model(ring_model)
+    init = check_choice("init", init, BRANCHES)
+    if branches is None:
+        branches = compute(
+            v,
+            n=n,
+            tol=tol,
+            gauge=gauge,
+            c0=c0,
+            inits=(init,),
+            max_wall=max_wall,
+            model=ring_model,
+        )
+    if str(branches.attrs.get("ring_model", ring_models.DEFAULT)) != ring_model:
+        raise ParameterError(
+            "branches", branches.attrs.get("ring_model"), f"must be a {ring_model} branch file"
+        )
+    rows, info = asymmetric_rows(
+        branches, init, max_points=max_points, max_wall=max_wall, gauge=gauge
+    )
+    keep = ("v", "N", "tol", "c0", "gauge", "r_lo", "r_hi", "r_min_geom", "r_max_geom")
+    attrs = provenance(
+        family="ring",
+        ring_model=ring_model,
+        **{key: branches.attrs[key] for key in keep if key in branches.attrs},
+        **branch_attrs(info),
+        wall_time_total=time.perf_counter() - t_start,
+    )
+    return rows_to_dataset(rows, "r", int(branches.attrs["N"]), attrs)
 
 
 # --------------------------------------------------------------------------- grids
@@ -408,7 +525,7 @@ def _asymmetric_lost(ds: xr.Dataset) -> str:
 
 
 def grid(
-    ds: xr.Dataset, rs: Sequence[float], inits: Sequence[str] = ring.BRANCHES
+    ds: xr.Dataset, rs: Sequence[float], inits: Sequence[str] = BRANCHES
 ) -> dict[str, xr.Dataset]:
     """The grid datasets of a ring branch file: for each init (branch), dims ``r`` and
     ``s``, its first pass's state at each radius of ``rs`` (status ``converged``), or
@@ -473,22 +590,15 @@ def _grid_dataset(ds, rs, states, status, messages, init) -> xr.Dataset:
         )
 
     data = {name: var(name, column(name, np.nan), "r") for name in SCALARS}
-    data["force"].attrs["comment"] = "the ring's Lagrange multiplier (f = 2 dE/dr exactly)"
-    data["force_energy"].attrs["comment"] = "2 dE/dr along the branch, from its tangent"
-    data["branch"] = var(
-        "branch",
-        column("branch", -1, np.int8),
-        "r",
-        flag_values=np.array([-1, 0, 1], dtype=np.int8),
-        flag_meanings="unknown prolate oblate",
-    )
-    for name in ("stable", "stable_symmetric"):
+    for name, comment in COMMENTS.items():
+        data[name].attrs["comment"] = comment
+    for name, meanings in FLAGS.items():
         data[name] = var(
             name,
             column(name, -1, np.int8),
             "r",
             flag_values=np.array([-1, 0, 1], np.int8),
-            flag_meanings="unknown unstable stable",
+            flag_meanings=meanings,
         )
     codes = np.array([status_code(s) for s in status], np.int8)
     data["status"] = xr.Variable("r", codes, status_attrs())
@@ -529,7 +639,7 @@ def on_grid(
     """The states of one branch at the ring radii ``rs``: the branch file of ``v`` with
     those targets and that branch only (:func:`compute`, the ring's ``model``), read by
     :func:`grid`."""
-    check_choice("init", init, ring.BRANCHES)
+    check_choice("init", init, BRANCHES)
     ds = compute(
         v,
         n=n,
