@@ -73,14 +73,9 @@ def ring2_force(geo: Geometry, r: float, k: int = RING2_OFFSET) -> tuple[float, 
         estimate of the total ring force f.
     z1 : the mean of :math:`|z_{N/2\pm k} - z_{N/2}|` used.
 
-    Spontaneous curvature: neither estimate has a c0 term, at any c0.  The jump
-    :math:`[\partial_s H] = -F n_\rho/(2\pi r\kappa)` comes from integrating the shape
-    equation across the ring, where only :math:`\tilde\Delta H` holds the δ; the c0
-    terms of :math:`v_n` (:math:`2c_0C_1C_2 - \tfrac12 c_0^2 H`, and the σ of Eq. 1) are
-    bounded there and drop out of the jump, which Eq. (ring1) integrates.  c0 enters
-    only the O(z1) bias of Eq. (ring2) and the remainders of the quartic fits, through
-    the curvature of H(s) beside the ring, which the shape equation sets
-    (``docs/ring.md``, spontaneous curvature).
+    Neither estimate has a c0 term, at any c0 (docs/ring.md, "Where c0 enters the
+    force estimates"): H at the ring is extrapolated from the nodes 3..8 of each side by
+    a quartic in s, whose slopes give the kink.
     """
     n = geo.n
     m = n // 2
