@@ -5,7 +5,7 @@ a rod or with a ring), and the geometric limits at a reduced volume.
 (``--pressure``, with ``--tension`` also the tension) by the dissipative dynamics of Sec. 2
 (Eqs. 10, 11; :func:`vesicle.solvers.integrators.relax`; with ``--rod``
 :func:`vesicle.filaments.rod.relax_rod`, with ``--ring`` :func:`vesicle.filaments.ring.relax_ring`,
-from the asymmetric start :func:`vesicle.filaments.ring.asymmetric.relax_asymmetric`).
+from the asymmetric start :func:`vesicle.filaments.ring.asymmetric_relaxation.relax_asymmetric`).
 ``limits`` gives the ring radii of the two-spherical-caps limit (Sec. 4), the longest rod
 and the capped cylinder (Sec. 3) of :mod:`vesicle.model.limits`.  Each module of
 :mod:`vesicle.cli` adds its parsers (:func:`add_parsers`) and runs its commands; the flags
@@ -221,11 +221,10 @@ def relax(args) -> dict:
             )
     elif args.ring is not None and init == "asymmetric":
         from vesicle.filaments import ring
-        from vesicle.filaments.ring import asymmetric as ring_asymmetric
 
-        result, starts = ring_asymmetric.relax_asymmetric(problem, n, **kw)
+        result, starts = ring.relax_asymmetric(problem, n, **kw)
         extra = ring.analyse(result)
-        extra.update(ring_asymmetric.measures(result.geometry))
+        extra.update(ring.measures(result.geometry))
         extra["reached_from"] = result.message.rsplit(" ", 1)[-1] if result.converged else None
         extra["starts"] = starts
     elif args.ring is not None:
