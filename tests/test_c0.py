@@ -25,8 +25,8 @@ from vesicle.model.dynamics import Problem, bending_velocity
 from vesicle.model.gauge import POINT_LOAD
 from vesicle.model.geometry import Contour
 from vesicle.model.shapes import initial_shape, legendre, sphere, spheroid
-from vesicle.solvers.integrators import Result, fast
 from vesicle.solvers import sectors as mirror
+from vesicle.solvers.integrators import Result, fast
 
 V = 0.7
 

@@ -251,7 +251,7 @@ def test_the_derivatives_in_c0_are_exact():
     """∂F/∂c0 of a rod system (a central difference over ±0.5: exact, the residual being
     quadratic in c0) against the residuals at c0 ± 1e-6, and the c0 derivative of the
     energy condition of a crossing against Eq. 1's energy at c0 ± 1e-5."""
-    from vesicle.filaments import rod
+    from vesicle.filaments.rod import continuation as rod
     from vesicle.model.gauge import POINT_LOAD
 
     ds = short_rod(0.7, n=24, tol=1e-8, c0=0.5, targets=(4.0,))

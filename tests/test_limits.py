@@ -313,7 +313,7 @@ def test_at_v1_the_rod_is_at_most_the_unit_spheres_diameter():
 
 
 def test_relax_rod_refuses_an_impossible_rod_before_solving(monkeypatch):
-    from vesicle.filaments import rod
+    from vesicle.filaments.rod import relaxation as rod
     from vesicle.model.dynamics import Problem
 
     def no_solve(*args, **kwargs):

@@ -20,6 +20,9 @@ from vesicle.cli import main
 from vesicle.errors import ParameterError
 from vesicle.filaments import rod, special_points
 from vesicle.filaments.rod import branches as rod_branches
+from vesicle.filaments.rod import continuation as rod_continuation
+from vesicle.filaments.rod import measures as rod_measures
+from vesicle.filaments.rod import relaxation as rod_relaxation
 from vesicle.model.datasets import STATUS_FLAGS, status_code
 from vesicle.model.dynamics import Problem
 from vesicle.model.gauge import EQUAL
@@ -110,9 +113,9 @@ def test_neck_is_read_between_the_nodes():
     z = np.linspace(0.0, 2.0, n + 1)
     c2 = np.full(n + 1, 0.1)
     c2[10:12] = [-0.05, 0.0]  # one node below the threshold
-    assert rod._neck(rho, z, c2) is None
+    assert rod_measures._neck(rho, z, c2) is None
     c2[9:14] = [0.0, -0.03, -0.05, -0.03, 0.0]
-    neck = rod._neck(rho, z, c2)
+    neck = rod_measures._neck(rho, z, c2)
     t = rod.NECK_C2 / 0.03
     assert neck[0] == pytest.approx(rho[9] + t * (rho[10] - rho[9]), abs=1e-12)
     assert neck[1] == pytest.approx(z[9] + t * (z[10] - z[9]), abs=1e-12)
@@ -383,14 +386,14 @@ def test_a_failure_on_the_branch_is_recorded_and_the_grid_goes_on(monkeypatch):
     steps over the window (its predictor lands beyond it), the rod length inside it gets
     status ``not_converged`` with the reason (its target and the solve from the nearest
     state both fail), the others keep their states, and nothing raises."""
-    residual = rod._RodSystem.residual
+    residual = rod_continuation._RodSystem.residual
 
     def failing_residual(self, x, ell):
         if 4.19 <= ell <= 4.21:
             raise FloatingPointError("injected failure")
         return residual(self, x, ell)
 
-    monkeypatch.setattr(rod._RodSystem, "residual", failing_residual)
+    monkeypatch.setattr(rod_continuation._RodSystem, "residual", failing_residual)
     ds = rod_branches.on_grid(V, [3.0, 4.0, 4.2, 4.4], n=40, max_wall=60)
     status = ds["status"].values
     assert status.tolist() == [CONVERGED, CONVERGED, status_code("not_converged"), CONVERGED]
@@ -545,8 +548,8 @@ def test_a_run_out_of_steps_goes_on_from_its_last_point(monkeypatch):
     same state."""
     problem = Problem(mode="area_volume", v=V, rod=4.4)
     full = rod.relax_rod(problem, init="prolate", n=40)
-    monkeypatch.setattr(rod, "MAX_POINTS", 2)
-    monkeypatch.setattr(rod, "RESTARTS", 40)
+    monkeypatch.setattr(rod_continuation, "MAX_POINTS", 2)
+    monkeypatch.setattr(rod_relaxation, "RESTARTS", 40)
     short = rod.relax_rod(problem, init="prolate", n=40)
     assert full.converged and short.converged, short.message
     assert short.geometry.pole_distance == pytest.approx(4.4, abs=1e-8)

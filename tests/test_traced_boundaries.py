@@ -14,6 +14,7 @@ import xarray as xr
 
 from vesicle.cli import main
 from vesicle.filaments import branch_file, ring, rod, special_points
+from vesicle.filaments.rod import continuation as rod_continuation
 from vesicle.model.datasets import write_netcdf
 from vesicle.model.units import UNITS
 from vesicle.model.variables import VARIABLES
@@ -228,7 +229,7 @@ def test_branch_point_curve_is_a_zero_of_the_antisymmetric_growth_rate(files):
     ell = special_points.rod_points(ds)["ell_branch_point"]
     i = tb._stored(ds, "symmetric", "zero", ell, ("growth_antisymmetric",))
     problem = rod.rod_problem(0.7)
-    fam = tb._VolumeFamily(rod._RodSystem(problem, N, TOL, problem.gauge, "symmetric"))
+    fam = tb._VolumeFamily(rod_continuation._RodSystem(problem, N, TOL, problem.gauge, "symmetric"))
     x0 = tb._x_of(fam.fs, ds, i)
     ext = MinimallyAugmented(fam.family, fam.block("antisymmetric"), g_tol=tb.G_TOL, scale="branch")
     curve = tb._Curve(ext, [fam], [x0.size])
@@ -253,7 +254,7 @@ def test_pitchfork_coefficient_predicts_the_one_tube_branch():
     sym_sys, _, sym = rod.symmetric_run(v0, n, ell_max=4.9)
     q = rod.first_branch_point(sym)
     fam = tb._VolumeFamily(
-        rod._RodSystem(sym_sys.problem, n, sym_sys.tol, sym_sys.gauge, "symmetric")
+        rod_continuation._RodSystem(sym_sys.problem, n, sym_sys.tol, sym_sys.gauge, "symmetric")
     )
     ext = MinimallyAugmented(fam.family, fam.block("antisymmetric"), g_tol=tb.G_TOL, scale="branch")
     curve = tb._Curve(ext, [fam], [q.x.size])

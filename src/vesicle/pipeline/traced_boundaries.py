@@ -1143,7 +1143,7 @@ def _within_type(piece: _Piece, bp: _Piece, kind: str, info: dict, name: str) ->
 
 
 def _rod_curves(v0, v_min, v_max, grid, files: _BranchFiles, max_wall) -> tuple[dict, dict]:
-    from vesicle.filaments import rod
+    from vesicle.filaments.rod import continuation as rod
     from vesicle.model.gauge import POINT_LOAD
 
     n, tol = files.n, files.tol

@@ -35,12 +35,12 @@ import json
 import math
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 import xarray as xr
 
 from vesicle.errors import ParameterError, check_choice
-from vesicle.filaments import rod
 from vesicle.filaments.branch_file import (
     Row,
     grid_shapes,
@@ -49,11 +49,41 @@ from vesicle.filaments.branch_file import (
     share_wall_times,
     state,
 )
+from vesicle.filaments.rod.analysis import (
+    TANGENT_DELTA,
+    analyse,
+    resolution,
+    stability_record,
+    tangent_force_energy,
+)
+from vesicle.filaments.rod.continuation import (
+    BRANCH_INITS,
+    ELL_MAX,
+    ELL_REACH,
+    LOCATE_TOL,
+    STEP_MAX,
+    SWITCH_AMPLITUDE,
+    _RodSystem,
+    first_branch_point,
+    one_tube_run,
+    rod_problem,
+    symmetric_run,
+)
+from vesicle.filaments.rod.measures import (
+    ASYMMETRY_THRESHOLD,
+    EQ15_NODES,
+    PROTRUSION_CRITERION,
+    morphology_attrs,
+    protrusion_measure,
+)
+from vesicle.filaments.rod.relaxation import ONE_TUBE_SOURCES, _check_tol, _check_wall
+from vesicle.filaments.rod.starts import _as_rod_result, _check_ell, _free_state, one_tube_seed
+from vesicle.filaments.special_points import rod_energy_crossing, rod_points
 from vesicle.model.datasets import provenance, status_attrs, status_code
 from vesicle.model.gauge import POINT_LOAD, Gauge
 from vesicle.model.shapes import check_n
-from vesicle.model.variables import var
-from vesicle.numerics.continuation import CALLBACK_ERRORS
+from vesicle.model.variables import attrs as variable_attrs
+from vesicle.numerics.continuation import CALLBACK_ERRORS, continue_branch
 from vesicle.numerics.threads import limited
 from vesicle.solvers.integrators import DEFAULT_TOL
 
@@ -93,6 +123,46 @@ SCALARS = (
     "growth_rate_antisymmetric",
 )
 
+#: the variables of a grid dataset (:func:`grid`), in their order: name, the value where
+#: no state was reached, dtype and attributes; ``one_tube_source`` and ``one_tube_branch``
+#: say which branch the state was taken from, every other one is the stored state's
+GRID_VARIABLES = (
+    *((name, math.nan, np.float64, variable_attrs(name)) for name in SCALARS),
+    (
+        "morphology",
+        -1,
+        np.int8,
+        {**variable_attrs("morphology"), **morphology_attrs(), "_FillValue": np.int8(-1)},
+    ),
+    ("n_protrusions", -1, np.int8, variable_attrs("n_protrusions")),
+    ("stable", -1, np.int8, variable_attrs("stable")),
+    ("status", status_code("not_converged"), np.int8, status_attrs()),
+    ("steps", -1, np.int32, variable_attrs("steps")),
+    (
+        "one_tube_source",
+        0,
+        np.int8,
+        variable_attrs(
+            "one_tube_source",
+            flag_values=np.arange(len(ONE_TUBE_SOURCES), dtype=np.int8),
+            flag_meanings=" ".join(ONE_TUBE_SOURCES),
+            comment="0 the symmetric state (init symmetric; below the branch point; no "
+            "one-tube state there), 1 the one-tube branch switched onto at the symmetric "
+            "branch point, 2 the one-tube branch from a seeded start",
+        ),
+    ),
+    (
+        "one_tube_branch",
+        0,
+        np.int8,
+        variable_attrs(
+            "one_tube_branch",
+            flag_values=np.array([0, 1], np.int8),
+            flag_meanings="symmetric_continuation one_tube_continuation",
+        ),
+    ),
+)
+
 #: how far past the branch point the one-tube branch is followed when no target lies
 #: beyond (enough for its fold and the energy crossing at every v of the paper's grid)
 ONE_TUBE_REACH = 0.6
@@ -107,19 +177,19 @@ _SAME = 1e-9
 def _row(source, kind, sysr, x, lam, tangent, newton, tests, reduced, **extra) -> Row:
     """The stored state x at ℓ = lam of the system ``sysr`` with its measures."""
     res = sysr.result(x, lam, steps=newton)
-    fe = rod.tangent_force_energy(sysr, x, tangent) if tangent is not None else math.nan
+    fe = tangent_force_energy(sysr, x, tangent) if tangent is not None else math.nan
     return _record(source, kind, res, fe, tests, reduced, newton=newton, **extra)
 
 
 def _record(source, kind, res, force_energy, tests, reduced, newton=0, **extra) -> Row:
     geo = res.geometry
-    a = rod.analyse(res, force_energy=force_energy)
+    a = analyse(res, force_energy=force_energy)
     lam = res.multipliers
     centre = next((lam[k] for k in ("pole_imbalance", "drift") if k in lam), math.nan)
     scalars = {k: a[k] for k in SCALARS if k in a}
     scalars.update(
         pole_distance=a["pole_separation"],
-        protrusion=rod.protrusion_measure(geo),
+        protrusion=protrusion_measure(geo),
         reduced_volume=geo.reduced_volume,
         sigma=res.sigma,
         pressure=res.pressure,
@@ -135,9 +205,7 @@ def _record(source, kind, res, force_energy, tests, reduced, newton=0, **extra) 
         "stable_symmetric": _flag(reduced.get("stable_symmetric")),
     }
     status, message = "converged", ""
-    why = rod.resolution(
-        a["force_multiplier"], a["force_axial"], a["force_axial_spread"], force_energy
-    )
+    why = resolution(a["force_multiplier"], a["force_axial"], a["force_axial_spread"], force_energy)
     if why:
         status, message = "unresolved", f"unresolved at N = {geo.n}: {why}"
     return Row(
@@ -216,11 +284,9 @@ def _branch_rows(source: str, sysr, branch, t0: float) -> list[Row]:
 
 def _free_row(free, problem, sysr) -> Row:
     """The free shape as the state of every rod shorter than it (f = 0)."""
-    from dataclasses import replace
-
     pd = free.geometry.pole_distance
-    res = rod._as_rod_result(free, replace(problem, rod=pd))
-    st = rod.stability_record(res)
+    res = _as_rod_result(free, replace(problem, rod=pd))
+    st = stability_record(res)
     reduced = {**st, "stable_symmetric": math.nan}
     return _record("free", "free", res, 0.0, {}, reduced, arclength=math.nan)
 
@@ -273,95 +339,34 @@ def compute(
     """
     t0 = time.perf_counter()
     n = check_n(n)
-    tol = rod._check_tol(tol)
-    max_wall = rod._check_wall("max_wall", max_wall)
-    problem = rod.rod_problem(v, pressure, c0=c0, gauge=gauge)
+    tol = _check_tol(tol)
+    max_wall = _check_wall("max_wall", max_wall)
+    problem = rod_problem(v, pressure, c0=c0, gauge=gauge)
     wanted = sorted({round(float(t), 10) for t in targets})
     for t in wanted:
-        rod._check_ell(t)
-    hi = max([*wanted, rod.ELL_MAX]) if ell_max is None else float(ell_max)
-    free = rod._free_state(problem, "prolate", n, None, tol, max_wall)
+        _check_ell(t)
+    hi = max([*wanted, ELL_MAX]) if ell_max is None else float(ell_max)
+    free = _free_state(problem, "prolate", n, None, tol, max_wall)
     if not free.converged:
         raise ArithmeticError(f"free shape not found: {free.message}")
     free_len = free.geometry.pole_distance
-    hi = max(hi, free_len + rod.ELL_REACH) if ell_max is None else hi
+    hi = max(hi, free_len + ELL_REACH) if ell_max is None else hi
 
     def left() -> float:
         return max(max_wall - (time.perf_counter() - t0), 1e-3)
 
-    sysr, _, sym = rod.symmetric_run(
-        problem=problem,
-        n=n,
-        tol=tol,
-        ell_max=hi,
-        max_wall=left(),
-        stability=stability,
-        targets=wanted,
-        force_maximum=pressure is not None,
-        free=free,
+    sysr, sym, rows, info = _symmetric_rows(
+        problem, free, n, tol, hi, wanted, stability, pressure is not None, left, t0
     )
-    rows = [_free_row(free, problem, sysr)]
-    rows[0].scalars["wall_time"] = free.wall_time
-    rows += _branch_rows("symmetric", sysr, sym, t0)
-    info = {
-        "symmetric_end": float(sym.lam[-1]) if sym.lam.size else math.nan,
-        "symmetric_end_reason": sym.message,
-        "symmetric_status": sym.status,
-    }
-    bp = rod.first_branch_point(sym)
+    bp = first_branch_point(sym)
     reached: set[float] = set()
     if bp is not None and one_tube:
-        t1 = time.perf_counter()
         top = hi if one_tube_reach is None else min(hi, bp.lam + one_tube_reach)
-        above = [t for t in wanted if bp.lam < t <= top]
-        full, one = rod.one_tube_run(
-            sysr,
-            bp,
-            amplitude=rod.SWITCH_AMPLITUDE,
-            ell_min=free_len,
-            ell_max=top,
-            max_wall=left(),
-            stability=stability,
-            targets=above,
+        one_rows, reached, one_info = _one_tube_rows(
+            sysr, sym, bp, wanted, free_len, top, stability, left
         )
-        one_rows = _branch_rows("one_tube", full, one, t1)
         rows += one_rows
-        reached = {
-            round(r.lam, 10)
-            for r in one_rows
-            if r.kind in ("target", "bound") and r.scalars["force_multiplier"] > 0
-        }
-        info.update(
-            one_tube_end=float(one.lam[-1]) if one.lam.size else math.nan,
-            one_tube_end_reason=one.message,
-            one_tube_status=one.status,
-        )
-        from vesicle.filaments.special_points import rod_energy_crossing
-
-        crossing = rod_energy_crossing(sysr, sym, full, one, float(bp.lam))
-        info["energy_crossing_method"] = crossing["method"] or ""
-        for source, system, x in (
-            ("symmetric", sysr, crossing["x_symmetric"]),
-            ("one_tube", full, crossing["x_one_tube"]),
-        ):
-            if x is not None:
-                rows.append(
-                    _row(
-                        source,
-                        "crossing",
-                        system,
-                        x,
-                        crossing["ell"],
-                        None,
-                        0,
-                        {},
-                        system.reduce(x, crossing["ell"]),
-                        locate_status="located",
-                    )
-                )
-        if crossing["ell"] is not None and crossing["x_symmetric"] is None:
-            # a supercritical branch point: the crossing is the branch point itself
-            info["energy_crossing_at"] = float(crossing["ell"])
+        info.update(one_info)
     if seeded:
         floor = bp.lam if (bp is not None and one_tube) else free_len
         missing = [t for t in wanted if t > floor and round(t, 10) not in reached]
@@ -382,14 +387,106 @@ def compute(
         free_pole_distance=free_len,
         free_energy=free.energy,
         stability=int(stability),
-        locate_tol=rod.LOCATE_TOL,
-        tangent_delta=rod.TANGENT_DELTA,
-        max_step=rod.STEP_MAX,
-        eq15_nodes=f"{rod.EQ15_NODES[0]},{rod.EQ15_NODES[1]}",
-        protrusion_criterion=rod.PROTRUSION_CRITERION,
+        locate_tol=LOCATE_TOL,
+        tangent_delta=TANGENT_DELTA,
+        max_step=STEP_MAX,
+        eq15_nodes=f"{EQ15_NODES[0]},{EQ15_NODES[1]}",
+        protrusion_criterion=PROTRUSION_CRITERION,
         **info,
     )
     return rows_to_dataset(rows, "ell", n, attrs)
+
+
+def _symmetric_rows(problem, free, n, tol, hi, wanted, stability, force_maximum, left, t0):
+    """The free shape's row and the rows of the symmetric run from it to ``hi``
+    (:func:`vesicle.filaments.rod.continuation.symmetric_run`), with the run's system and
+    branch and the branch file's attributes of its end."""
+    sysr, _, sym = symmetric_run(
+        problem=problem,
+        n=n,
+        tol=tol,
+        ell_max=hi,
+        max_wall=left(),
+        stability=stability,
+        targets=wanted,
+        force_maximum=force_maximum,
+        free=free,
+    )
+    rows = [_free_row(free, problem, sysr)]
+    rows[0].scalars["wall_time"] = free.wall_time
+    rows += _branch_rows("symmetric", sysr, sym, t0)
+    info = {
+        "symmetric_end": float(sym.lam[-1]) if sym.lam.size else math.nan,
+        "symmetric_end_reason": sym.message,
+        "symmetric_status": sym.status,
+    }
+    return sysr, sym, rows, info
+
+
+def _one_tube_rows(sysr, sym, bp, wanted, free_len, top, stability, left):
+    """The rows of the one-tube branch switched onto at the branch point ``bp`` of the
+    symmetric run ``sym`` and followed to ``top``, then those of the energy crossing of the
+    two branches; with the requested rod lengths it reached with a pushing rod and the
+    branch file's attributes of the run."""
+    t1 = time.perf_counter()
+    above = [t for t in wanted if bp.lam < t <= top]
+    full, one = one_tube_run(
+        sysr,
+        bp,
+        amplitude=SWITCH_AMPLITUDE,
+        ell_min=free_len,
+        ell_max=top,
+        max_wall=left(),
+        stability=stability,
+        targets=above,
+    )
+    rows = _branch_rows("one_tube", full, one, t1)
+    reached = {
+        round(r.lam, 10)
+        for r in rows
+        if r.kind in ("target", "bound") and r.scalars["force_multiplier"] > 0
+    }
+    info = {
+        "one_tube_end": float(one.lam[-1]) if one.lam.size else math.nan,
+        "one_tube_end_reason": one.message,
+        "one_tube_status": one.status,
+    }
+    crossing_rows, crossing_info = _crossing_rows(sysr, sym, full, one, float(bp.lam))
+    info.update(crossing_info)
+    return rows + crossing_rows, reached, info
+
+
+def _crossing_rows(sysr, sym, full, one, ell_bp: float) -> tuple[list[Row], dict]:
+    """The states of the symmetric and one-tube branches at their energy crossing
+    (:func:`vesicle.filaments.special_points.rod_energy_crossing`) as rows, and the
+    attributes that say how it was found (at a supercritical branch point: the branch
+    point itself, ``energy_crossing_at``)."""
+    crossing = rod_energy_crossing(sysr, sym, full, one, ell_bp)
+    info = {"energy_crossing_method": crossing["method"] or ""}
+    rows = []
+    for source, system, x in (
+        ("symmetric", sysr, crossing["x_symmetric"]),
+        ("one_tube", full, crossing["x_one_tube"]),
+    ):
+        if x is not None:
+            rows.append(
+                _row(
+                    source,
+                    "crossing",
+                    system,
+                    x,
+                    crossing["ell"],
+                    None,
+                    0,
+                    {},
+                    system.reduce(x, crossing["ell"]),
+                    locate_status="located",
+                )
+            )
+    if crossing["ell"] is not None and crossing["x_symmetric"] is None:
+        # a supercritical branch point: the crossing is the branch point itself
+        info["energy_crossing_at"] = float(crossing["ell"])
+    return rows, info
 
 
 def _seeded_rows(problem, n, v, missing, tol, max_wall) -> list[Row]:
@@ -403,13 +500,13 @@ def _seeded_rows(problem, n, v, missing, tol, max_wall) -> list[Row]:
         left = max_wall - (time.perf_counter() - t0)
         if left <= 0:
             return []
-        seed = rod.one_tube_seed(problem, n, v, ell, tol, left)
+        seed = one_tube_seed(problem, n, v, ell, tol, left)
         if seed is not None:
             break
     if seed is None:
         return []
     start = float(seed.problem.rod)
-    full = rod._RodSystem(problem, n, tol, problem.gauge, sector="full")
+    full = _RodSystem(problem, n, tol, problem.gauge, sector="full")
     full.stability_on = True
     rows = []
     for direction, bound in ((-1, min(missing)), (1, max(missing))):
@@ -423,8 +520,6 @@ def _seeded_rows(problem, n, v, missing, tol, max_wall) -> list[Row]:
             targets=tuple(missing),
             detect_branch_points=False,
         )
-        from vesicle.numerics.continuation import continue_branch
-
         branch = continue_branch(
             full.system, full.x_of(seed), start, settings, check=full.check, reduce=full.reduce
         )
@@ -437,7 +532,7 @@ def _seeded_rows(problem, n, v, missing, tol, max_wall) -> list[Row]:
         elif run and any(abs(start - t) <= _SAME * max(1.0, t) for t in missing):
             run[0].kind = "target"  # the seed is the state at a requested rod length
         rows += run
-    return [r for r in rows if r.kind != "step" or r.scalars["asymmetry"] > rod.ASYMMETRY_THRESHOLD]
+    return [r for r in rows if r.kind != "step" or r.scalars["asymmetry"] > ASYMMETRY_THRESHOLD]
 
 
 # --------------------------------------------------------------------------- grids
@@ -469,7 +564,7 @@ def _held(ds: xr.Dataset, i: int | None) -> bool:
 
 
 def grid(
-    ds: xr.Dataset, ells: Sequence[float], inits: Sequence[str] = rod.BRANCH_INITS
+    ds: xr.Dataset, ells: Sequence[float], inits: Sequence[str] = BRANCH_INITS
 ) -> dict[str, xr.Dataset]:
     """The grid datasets of a rod branch file: for each init, dims ``ell`` and ``s``, the
     state at each rod length of ``ells`` (module docstring), with the variables of
@@ -484,7 +579,7 @@ def grid(
     from its nearest stored state (:func:`solve_missing`)."""
     ells = [round(float(e), 10) for e in ells]
     for init in inits:
-        check_choice("init", init, rod.BRANCH_INITS)
+        check_choice("init", init, BRANCH_INITS)
     free_len = float(ds.attrs["free_pole_distance"])
     free = ds.isel(point=int(select(ds, "free")[0]))
     bp = _branch_point(ds)
@@ -515,7 +610,7 @@ def grid(
             if init == "asymmetric" and (bp is None or ell > bp):
                 for code, branch in ((1, "one_tube"), (2, "one_tube_seeded")):
                     j = _first_at(ds, branch, ell)
-                    if _held(ds, j) and ds["asymmetry"].values[j] > rod.ASYMMETRY_THRESHOLD:
+                    if _held(ds, j) and ds["asymmetry"].values[j] > ASYMMETRY_THRESHOLD:
                         state, source, msg = ds.isel(point=j), code, ""
                         if float(state["centroid_offset"]) > 0.0:
                             state = _mirror(state)
@@ -528,8 +623,6 @@ def grid(
 
 
 def _branch_point(ds: xr.Dataset) -> float | None:
-    from vesicle.filaments.special_points import rod_points
-
     return rod_points(ds)["ell_branch_point"]
 
 
@@ -543,13 +636,13 @@ def _system_for(ds: xr.Dataset, sector: str):
         )
     v = ds.attrs.get("v")
     pressure = ds.attrs.get("pressure")
-    problem = rod.rod_problem(
+    problem = rod_problem(
         None if v is None else float(v),
         None if pressure is None else float(pressure),
         c0=float(ds.attrs.get("c0", 0.0)),
         gauge=POINT_LOAD,
     )
-    sysr = rod._RodSystem(problem, int(ds.attrs["N"]), float(ds.attrs["tol"]), POINT_LOAD, sector)
+    sysr = _RodSystem(problem, int(ds.attrs["N"]), float(ds.attrs["tol"]), POINT_LOAD, sector)
     sysr.stability_on = bool(int(ds.attrs.get("stability", 1)))
     return sysr
 
@@ -558,8 +651,6 @@ def solve_missing(ds: xr.Dataset, source: str, ell: float) -> xr.Dataset | None:
     """A state at ℓ on the branch ``source`` that ``ds`` does not store: one corrector
     solve at fixed ℓ from the nearest stored state of that branch, with its measures, as a
     one-point row of a branch file; None if it does not converge."""
-    from vesicle.numerics.continuation import continue_branch
-
     idx = select(ds, source, ("step", "target", "bound"))
     if idx.size == 0:
         return None
@@ -583,39 +674,25 @@ def solve_missing(ds: xr.Dataset, source: str, ell: float) -> xr.Dataset | None:
 
 
 def _grid_dataset(ds, ells, states, sources, messages, init) -> xr.Dataset:
+    """The grid dataset of one init from the state at each rod length (None: not reached),
+    the branch each was taken from (:data:`ONE_TUBE_SOURCES`) and the reason for each
+    missing one: the variables of :data:`GRID_VARIABLES`, then the shapes."""
     n = ds.sizes["s"] - 1
+    sources = np.asarray(sources)
+    from_sources = {"one_tube_source": sources, "one_tube_branch": sources > 0}
 
-    def column(name, fill, dtype=float):
+    def column(name, fill, dtype):
+        if name in from_sources:
+            return from_sources[name].astype(dtype)
         return np.array(
             [fill if st is None or name not in st else st[name].values for st in states],
             dtype=dtype,
         )
 
-    data = {name: var(name, column(name, np.nan), "ell") for name in SCALARS}
-    for name in ("morphology", "n_protrusions", "stable"):
-        data[name] = var(name, column(name, -1, np.int8), "ell")
-    data["morphology"].attrs.update(rod.morphology_attrs())
-    data["morphology"].attrs["_FillValue"] = np.int8(-1)
-    status = column("status", status_code("not_converged"), np.int8)
-    data["status"] = xr.Variable("ell", status, status_attrs())
-    data["steps"] = var("steps", column("steps", -1, np.int32), "ell")
-    data["one_tube_source"] = var(
-        "one_tube_source",
-        np.asarray(sources, np.int8),
-        "ell",
-        flag_values=np.arange(len(rod.ONE_TUBE_SOURCES), dtype=np.int8),
-        flag_meanings=" ".join(rod.ONE_TUBE_SOURCES),
-        comment="0 the symmetric state (init symmetric; below the branch point; no one-tube "
-        "state there), 1 the one-tube branch switched onto at the symmetric branch point, "
-        "2 the one-tube branch from a seeded start",
-    )
-    data["one_tube_branch"] = var(
-        "one_tube_branch",
-        (np.asarray(sources) > 0).astype(np.int8),
-        "ell",
-        flag_values=np.array([0, 1], np.int8),
-        flag_meanings="symmetric_continuation one_tube_continuation",
-    )
+    data = {
+        name: xr.Variable("ell", column(name, fill, dtype), dict(attrs))
+        for name, fill, dtype, attrs in GRID_VARIABLES
+    }
     shapes, coords = grid_shapes(states, "ell", ells, n)
     data.update(shapes)
     out = xr.Dataset(data, coords=coords)
@@ -643,8 +720,8 @@ def on_grid(
     """The states of one init at the rod lengths ``ells``: the branch file of ``v`` (or
     ``pressure``) computed with those targets (:func:`compute`), read by :func:`grid`;
     its attributes those of the grid and ``ell_branch_point``."""
-    check_choice("init", init, rod.BRANCH_INITS)
-    ells = [rod._check_ell(e) for e in np.atleast_1d(np.asarray(ells, dtype=object)).tolist()]
+    check_choice("init", init, BRANCH_INITS)
+    ells = [_check_ell(e) for e in np.atleast_1d(np.asarray(ells, dtype=object)).tolist()]
     if not ells:
         raise ParameterError("ells", ells, "must hold at least one rod length")
     ds = compute(
