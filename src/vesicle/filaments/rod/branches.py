@@ -22,7 +22,9 @@ continuation engine, over the whole range of rod lengths asked for:
 each with a state solved at every requested rod length (``targets``: the grid of the
 phase diagram and of the figures at that v) the branch crosses, and the energy crossing of
 the symmetric and one-tube branches (:func:`vesicle.filaments.special_points.rod_energy_crossing`).
-The states and their measures are stored as a branch file (:mod:`vesicle.filaments.branch_file`).
+The states and their measures (:func:`vesicle.filaments.rod.analysis.analyse`: the rod force
+by Eq. 15, by the axial first integral of the shape equation of Eq. 1 and as 2 dG/dℓ, the
+morphology, the growth rates) are stored as a branch file (:mod:`vesicle.filaments.branch_file`).
 
 :func:`grid` reads the rod's grid datasets (the pieces of ``results/rod_phase.nc`` and the
 data of Figs. 2a and 2c) from a branch file: at each rod length the state of the branch
