@@ -41,7 +41,6 @@ STATUS_FLAGS = (
 )
 
 
-
 def package_version() -> str:
     """The installed vesicle's version (the ``version`` of pyproject.toml)."""
     from importlib.metadata import PackageNotFoundError, version
@@ -50,6 +49,7 @@ def package_version() -> str:
         return version("vesicle")
     except PackageNotFoundError:
         return "unknown"
+
 
 def status_code(status: str) -> int:
     """Integer code of a status name (see :data:`STATUS_FLAGS`)."""

@@ -324,7 +324,7 @@ def _rod_curves(v0, v_min, v_max, grid, files: _BranchFiles, max_wall) -> tuple[
     parameter, each started at v0 from the branch file there (``files``) and solved at
     every ``grid`` value: (pieces by boundary, what is known of each: method, start,
     notes)."""
-    from vesicle.filaments import rod
+    from vesicle.filaments.rod import continuation as rod
     from vesicle.model.gauge import POINT_LOAD
 
     n, tol = files.n, files.tol
