@@ -13,8 +13,9 @@ the figure goes on.
 import json
 import logging
 
-from vesicle.model.datasets import logged, write_netcdf
+from vesicle.model.datasets import logged
 from vesicle.pipeline import traced_boundaries as tb
+from vesicle.pipeline.curves_dataset import write_curves_file
 
 
 def traced_in_c0(job, paths):
@@ -50,20 +51,7 @@ def main(smk) -> None:
     job = dict(smk.params.job)
     logging.info("job %s: %s", smk.output[0], json.dumps(job))
     ds = traced_in_c0(job, smk.input.branches)
-    ds.attrs["job"] = json.dumps(job)
-    ds.attrs["branch_files"] = json.dumps(list(smk.input.branches))
-    write_netcdf(ds, smk.output[0])
-    for i, name in enumerate(ds["boundary"].values):
-        logging.info(
-            "%s: %d points, %.2f s; ends: %s | %s; fallback: %s",
-            name,
-            int(ds["curve_points"].values[i]),
-            float(ds["wall_time"].values[i]),
-            ds["lower_end_reason"].values[i],
-            ds["upper_end_reason"].values[i],
-            ds["curve_fallback"].values[i],
-        )
-    logging.info("wall time %.1f s", float(ds.attrs["wall_time_total"]))
+    write_curves_file(ds, smk.output[0], job, smk.input.branches)
 
 
 if __name__ == "__main__":

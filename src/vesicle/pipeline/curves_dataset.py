@@ -287,3 +287,28 @@ def to_json(ds: xr.Dataset) -> dict:
         out[str(name)] = row
     out["metadata"] = dict(ds.attrs.items())
     return out
+
+
+def write_curves_file(ds: xr.Dataset, path, job: dict, branch_files) -> None:
+    """Write the curves Dataset of one ``curves`` or ``c0_curves`` job to ``path``, with the
+    job and its branch files as attributes, and log one line per boundary (its points,
+    time, ends and fallback) and the job's wall time."""
+    import json
+    import logging
+
+    from vesicle.model.datasets import write_netcdf
+
+    ds.attrs["job"] = json.dumps(job)
+    ds.attrs["branch_files"] = json.dumps([str(p) for p in branch_files])
+    write_netcdf(ds, path)
+    for i, name in enumerate(ds["boundary"].values):
+        logging.info(
+            "%s: %d points, %.2f s; ends: %s | %s; fallback: %s",
+            name,
+            int(ds["curve_points"].values[i]),
+            float(ds["wall_time"].values[i]),
+            ds["lower_end_reason"].values[i],
+            ds["upper_end_reason"].values[i],
+            ds["curve_fallback"].values[i],
+        )
+    logging.info("wall time %.1f s", float(ds.attrs["wall_time_total"]))
