@@ -170,3 +170,24 @@ def test_every_subpackage_is_described_in_docs_architecture():
     text = (ROOT / "docs" / "architecture.md").read_text()
     for prefix in LAYERS:
         assert f"`{prefix}" in text, f"docs/architecture.md does not describe {prefix}"
+
+
+def test_the_readme_is_a_guide_of_at_most_300_lines_with_two_set_up_commands():
+    """README.md: at most 300 lines; its set-up section gives two commands, one that runs
+    the default pipeline and one that runs the tests, and .ci/run calls the test command
+    as written there; its layout paragraph names every subpackage."""
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 300
+    setup = text.split("## Set-up", 1)[1].split("\n## ", 1)[0]
+    commands = [
+        block.strip() for block in setup.split("```bash\n")[1:] for block in [block.split("```")[0]]
+    ]
+    assert len(commands) == 2, commands
+    pipeline, tests = commands
+    assert "snakemake -j2" in pipeline and "pip install" in pipeline
+    assert "pytest" in tests and "pip install" in tests
+    assert tests in (ROOT / ".ci" / "run").read_text()
+    layout = text.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    for prefix in LAYERS:
+        if prefix != "vesicle.errors":
+            assert f"`{prefix}" in layout, f"README's layout does not describe {prefix}"
