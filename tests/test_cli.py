@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from vesicle.cli import build_parser, checks, main
@@ -315,3 +316,60 @@ def test_stability_json(capsys):
     assert data["l_star"] == 6
     assert data["lambda_critical"] == pytest.approx(1.0954, abs=1e-3)
     assert "beta_plus" in data
+
+
+@pytest.mark.parametrize(
+    ("args", "flag"),
+    [
+        (["sweep", "rod", "--v", "1.2", "--grid", "3:4:1", "--out", "x.nc"], "--v"),
+        (["sweep", "rod", "--v", "0.7", "--grid", "4:3:1", "--out", "x.nc"], "--grid"),
+        (["sweep", "rod", "--v", "0.7", "--grid", "3:4:0", "--out", "x.nc"], "--grid"),
+        (["sweep", "rod", "--v", "0.7", "--grid", "a,b", "--out", "x.nc"], "--grid"),
+        (["sweep", "rod", "--v", "0.7", "--grid", "3", "--n", "41", "--out", "x.nc"], "--n"),
+        (
+            ["sweep", "rod", "--v", "0.7", "--grid", "3", "--inits", "oblate", "--out", "x"],
+            "--inits",
+        ),
+        (
+            ["sweep", "rod", "--v", "0.7", "--grid", "3", "--ring-model", "area", "--out", "x"],
+            "--ring-model",
+        ),
+        (["sweep", "ring", "--v", "0.7", "--grid", "1", "--c0", "99", "--out", "x.nc"], "--c0"),
+        (
+            ["sweep", "ring", "--v", "0.7", "--grid", "1", "--workers", "0", "--out", "x"],
+            "--workers",
+        ),
+        (["located-boundaries", "ring", "--v", "0.7", "0", "--out", "x.nc"], "--v"),
+        (
+            ["located-boundaries", "rod", "--v", "0.7", "--max-wall", "-1", "--out", "x"],
+            "--max-wall",
+        ),
+    ],
+)
+def test_sweep_commands_refuse_bad_flags(args, flag, capsys, tmp_path):
+    """A bad flag of ``sweep`` or ``located-boundaries``: status 2 and one line naming it,
+    before any computation (no file written)."""
+    out = tmp_path / "x.nc"
+    args = [str(out) if a in ("x", "x.nc") else a for a in args]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and flag in err[0]
+    assert not out.exists()
+
+
+def test_sweep_command_writes_the_library_sweep(tmp_path, capsys):
+    """``vesicle sweep`` writes the grid dataset of vesicle.pipeline.sweep.sweep for the
+    same arguments, and prints the file and its status counts."""
+    import xarray as xr
+
+    from vesicle.pipeline.sweep import sweep
+
+    out = tmp_path / "rod.nc"
+    args = ["sweep", "rod", "--v", "0.7", "--grid", "3:4:1", "--n", "24", "--out", str(out)]
+    assert main([*args, "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    with xr.open_dataset(out) as got:
+        assert summary["out"] == str(out) and summary["points"] == got["status"].size
+        want = sweep("rod", [0.7], {"start": 3.0, "stop": 4.0, "step": 1.0}, n=24, c0=[0.0])
+        np.testing.assert_allclose(got["energy"].values, want["energy"].values, rtol=1e-10)
+        assert sum(summary["status"].values()) == got["status"].size

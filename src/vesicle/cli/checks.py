@@ -35,6 +35,7 @@ __all__ = [
     "check_plot",
     "check_relax",
     "check_stability",
+    "check_sweeps",
     "error_line",
     "int_within",
     "integer",
@@ -267,6 +268,48 @@ def check_curves(args) -> None:
             raise ParameterError("--branches", path, "must be an existing branch file (netCDF)")
 
 
+def _grid_values(text: str):
+    """The --grid of ``vesicle sweep``: ``start:stop:step`` or a comma-separated list."""
+    try:
+        if ":" in text:
+            start, stop, step = (float(x) for x in text.split(":"))
+            values = {"start": start, "stop": stop, "step": step}
+            ok = all(map(math.isfinite, (start, stop, step))) and step > 0 and stop >= start
+        else:
+            values = [float(x) for x in text.split(",")]
+            ok = bool(values) and all(map(math.isfinite, values))
+    except ValueError:
+        ok = False
+    if not ok:
+        raise ParameterError(
+            "--grid", text, "start:stop:step with step > 0 and stop >= start, or a list a,b,c"
+        )
+    return values
+
+
+def check_sweeps(args) -> None:
+    """``sweep`` and ``located-boundaries``: every --v in (0, 1], N even, the tolerance, the
+    budget, the ring model; ``sweep`` also its grid, inits, c0 and workers."""
+    for v in args.v:
+        within("--v", v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
+    int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
+    within("--tol", args.tol, 0.0, 1.0, lo_open=True)
+    within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
+    _check_ring_model(args, args.family)
+    if args.command != "sweep":
+        return
+    args.grid_values = _grid_values(args.grid)
+    for c0 in args.c0:
+        within("--c0", c0, -_C0_MAX, _C0_MAX)
+    int_within("--workers", args.workers, 1)
+    inits = FAMILIES[args.family].inits
+    for init in args.inits or ():
+        if init not in inits:
+            raise ParameterError(
+                "--inits", init, f"must be among {', '.join(inits)} for the {args.family}"
+            )
+
+
 CHECKS = {
     "relax": check_relax,
     "limits": check_limits,
@@ -276,6 +319,8 @@ CHECKS = {
     "boundaries": check_continuation,
     "branch": check_continuation,
     "curves": check_curves,
+    "sweep": check_sweeps,
+    "located-boundaries": check_sweeps,
 }
 
 #: the flags a library parameter name can come from, per subcommand (several: the one

@@ -46,7 +46,7 @@ import argparse
 import json
 import sys
 
-from vesicle.cli import filaments, impurities, relax, show
+from vesicle.cli import filaments, impurities, relax, show, sweeps
 from vesicle.cli.checks import CHECKS, error_line
 from vesicle.errors import ParameterError
 from vesicle.model.datasets import jsonable
@@ -65,6 +65,8 @@ HANDLERS = {
     "boundaries": filaments.boundaries,
     "branch": filaments.branch,
     "curves": filaments.curves,
+    "sweep": sweeps.sweep,
+    "located-boundaries": sweeps.located_boundaries,
 }
 
 
@@ -89,6 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     impurities.add_parsers(sub)
     show.add_parsers(sub)
     filaments.add_parsers(sub)
+    sweeps.add_parsers(sub)
     return p
 
 

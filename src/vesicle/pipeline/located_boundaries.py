@@ -27,13 +27,12 @@ takes one c0 out):
 The boundary names form the ``boundary`` coordinate, with a ``long_name`` per name in the
 ``boundary_long_name`` variable; the family registry (:mod:`vesicle.pipeline.families`) lists them.
 
-Command line: ``python -m vesicle.pipeline.located_boundaries ring --v 0.6 0.7 --n 48 --out
+Command line: ``vesicle located-boundaries ring --v 0.6 0.7 --n 48 --out
 ring.nc``.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import math
@@ -219,32 +218,3 @@ def boundary_curves(
         )
     )
     return ds
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("family", choices=sorted(FILAMENTS))
-    p.add_argument("--v", type=float, nargs="+", required=True)
-    p.add_argument("--n", type=int, default=120)
-    p.add_argument("--tol", type=float, default=1e-8)
-    p.add_argument("--max-wall", type=float, default=1800.0)
-    p.add_argument("--ring-model", default=None, help="ring: pinned (default), area, sliding")
-    p.add_argument("--out", required=True)
-    args = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO)
-    from vesicle.model.datasets import write_netcdf
-
-    ds = boundary_curves(
-        args.family,
-        args.v,
-        args.n,
-        tol=args.tol,
-        max_wall=args.max_wall,
-        ring_model=args.ring_model,
-    )
-    write_netcdf(ds, args.out)
-    return int((ds["status"].values != 0).any())
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -22,16 +22,13 @@ importable from here too:
 
 Command line (for scripts; the Snakemake workflow calls the same functions)::
 
-    python -m vesicle.pipeline.sweep rod --v 0.7 0.8 --grid 2:6:0.25 --n 48 --out rod.nc
+    vesicle sweep rod --v 0.7 0.8 --grid 2:6:0.25 --n 48 --out rod.nc
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import logging
 import math
-import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from numbers import Real
 
@@ -53,7 +50,6 @@ from vesicle.pipeline.branch_jobs import (
     tasks_for,
 )
 from vesicle.pipeline.families import FAMILIES as FAMILIES
-from vesicle.pipeline.families import FILAMENTS
 from vesicle.pipeline.grid_pieces import assemble, grid_piece
 from vesicle.pipeline.phase_diagram import (
     C0_INDEPENDENT,
@@ -79,7 +75,6 @@ __all__ = [
     "grid_from_spec",
     "grid_piece",
     "is_failed",
-    "main",
     "phase_dataset",
     "ring_model_of",
     "ring_options",
@@ -206,69 +201,3 @@ def sweep(
     ds.attrs.update(sweep_attrs(family, n, tol, max_wall, **model))
     log.info(format_summary(summarize(ds), f"sweep {family}"))
     return ds
-
-
-def _grid_arg(text: str):
-    if ":" in text:
-        start, stop, step = (float(x) for x in text.split(":"))
-        return {"start": start, "stop": stop, "step": step}
-    return [float(x) for x in text.split(",")]
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m vesicle.pipeline.sweep {rod,ring} --v ... --grid start:stop:step
-    --out file.nc``."""
-    from vesicle.model.datasets import write_netcdf
-
-    p = argparse.ArgumentParser(
-        prog="python -m vesicle.pipeline.sweep", description=__doc__.split("\n")[0]
-    )
-    p.add_argument("family", choices=sorted(FILAMENTS))
-    p.add_argument("--v", type=float, nargs="+", required=True, help="reduced volumes")
-    p.add_argument(
-        "--grid",
-        type=_grid_arg,
-        required=True,
-        help="rod lengths / ring radii: start:stop:step or a comma-separated list",
-    )
-    p.add_argument("--inits", nargs="+", default=None, help="initial shapes (default: all)")
-    p.add_argument("--n", type=int, default=120, help="grid intervals N")
-    p.add_argument("--tol", type=float, default=1e-8)
-    p.add_argument(
-        "--c0", type=float, nargs="+", default=[0.0], help="spontaneous curvatures (default 0)"
-    )
-    p.add_argument("--max-wall", type=float, default=1800.0, help="seconds per branch file")
-    p.add_argument("--scheduler-address", default=None, help="dask.distributed scheduler")
-    p.add_argument(
-        "--scheduler", default="threads", choices=("threads", "processes", "synchronous")
-    )
-    p.add_argument("--workers", type=int, default=1)
-    p.add_argument(
-        "--ring-model",
-        default=None,
-        help="ring: pinned (default), area or sliding (vesicle.model.ring_models)",
-    )
-    p.add_argument("--out", required=True, help="netCDF file to write")
-    args = p.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    ds = sweep(
-        args.family,
-        args.v,
-        args.grid,
-        args.inits,
-        n=args.n,
-        tol=args.tol,
-        max_wall=args.max_wall,
-        scheduler_address=args.scheduler_address,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        ring_model=args.ring_model,
-        c0=args.c0,
-    )
-    ds.attrs["command"] = json.dumps(list(sys.argv))
-    write_netcdf(ds, args.out)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
