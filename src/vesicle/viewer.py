@@ -1,41 +1,31 @@
 r"""Look at stored results: draw one shape of a file, or say what a file holds.
 
-The kinds of file (:func:`file_kind`) whose shapes can be drawn (:data:`KINDS`):
+The kinds of file (:func:`file_kind`): ``relax``, one shape of ``vesicle relax --out``
+(:func:`vesicle.model.datasets.result_to_dataset`); ``rod_phase``, ``ring_phase``, the phase
+datasets ``results/<family>_phase.nc`` (dims ``c0, v, ell|r, init, s``; no ``c0`` in a file
+written before c0 was an axis); ``impurity``, an impurity run of ``vesicle impurity --out``
+(:meth:`vesicle.impurities.ImpurityRun.to_dataset`, dims ``time, s``); ``branches``, a branch
+file ``results/branches/<family>/N<N>/v~<v>[_c0~<c0>].nc`` (:mod:`vesicle.filaments.branch_file`,
+dims ``point, s``); ``boundaries``, a boundary dataset ``results/<family>_boundaries.nc``
+(:mod:`vesicle.pipeline.located_boundaries`, dims ``[c0,] v, boundary``); ``curves``, the
+boundaries traced in v or in c0, ``results/<family>_curves.nc`` and ``_c0_curves.nc``
+(:mod:`vesicle.pipeline.traced_boundaries`, dims ``boundary, point``).
 
-``relax``
-    One shape, as written by ``vesicle relax --out``
-    (:func:`vesicle.model.datasets.result_to_dataset`):
-    ``rho``, ``z``, ``H`` along ``s`` and the scalars of the solve.
-``rod_phase``, ``ring_phase``
-    A phase dataset of the workflow (``results/rod_phase.nc``, dims ``c0, v, ell, init, s``;
-    ``results/ring_phase.nc``, dims ``c0, v, r, init, s``; a file written before c0 was an
-    axis has no ``c0``): the contour ``rho``, ``z`` of every point and its ``energy``,
-    ``force`` and ``status``.
-``impurity``
-    An impurity run, as written by ``vesicle impurity --out``
-    (:meth:`vesicle.impurities.ImpurityRun.to_dataset`): ``rho``, ``z``, ``phi`` along
-    ``time, s``.
-``curves``
-    The boundary curves of a phase diagram traced in v (``results/rod_curves.nc``,
-    ``vesicle curves --out``; :mod:`vesicle.pipeline.traced_boundaries`): dims ``boundary, point``,
-    no shapes (:func:`describe` only).
-
-and two more that :func:`describe` reports on: ``branches``, a branch file
-(``results/branches/<family>/N<N>/v~<v>.nc``, :mod:`vesicle.filaments.branch_file`), and
-``boundaries``, a boundary dataset (``results/<family>_boundaries.nc``,
-:mod:`vesicle.pipeline.located_boundaries`).
-
-:func:`select_shape` picks one shape (the nearest grid value of ``v`` and ``ell`` or ``r``,
-an init, or the nearest time) and says which point it took; :func:`plot_shape` draws it,
-the meridian coloured by the mean curvature :math:`H = C_1 + C_2` (by :math:`\phi` for an
-impurity run) beside the surface of revolution in 3-D, with the energy, the force and the
-status in the title; :func:`describe` gives a few lines on the dims, the grid ranges, the
-status counts and the provenance of a file (of a branch file: per branch its states,
-range and unstable count, and the special points; of a boundary dataset: the status of
-each v and each boundary's located range).
+:func:`select_shape` picks one shape of a relax, phase or impurity file (the nearest grid
+value of ``v`` and ``ell`` or ``r``, an init, or the nearest time) and says which point it
+took; :func:`plot_shape` draws it, the meridian coloured by the mean curvature
+:math:`H = C_1 + C_2` of Eq. 8 (by :math:`\phi` of Eq. 23 for an impurity run) beside the
+surface of revolution, with the energy (Eq. 1), the force and the status in the title.
+:func:`describe` (``vesicle info``) says what any of these files holds: its kind and dims
+with their sizes, the grid ranges, the kind's summary (of a branch file per branch its
+states, range and unstable count and the special points; of a boundary dataset each
+boundary's located range; of a curves file each curve's points and its check against the
+per-v points), the provenance, every global attribute, the counts of every status
+variable and every variable with its dims, units and long name.
 
 A bad selection raises :class:`vesicle.errors.ParameterError` named ``v``, ``ell``, ``r``,
-``init``, ``time`` or ``out``, with the valid range read from the file.
+``init``, ``time`` or ``out``, with the valid range read from the file; a file of no known
+kind one named ``FILE``.
 """
 
 from __future__ import annotations
@@ -81,6 +71,16 @@ _PROVENANCE = (
     "t_end",
     "history",
 )
+
+#: the kinds :func:`select_shape` takes no shape from, and what they are
+_NO_SELECTION = {
+    "curves": "a boundary-curves file (no shapes)",
+    "boundaries": "a boundary dataset (no shapes)",
+    "branches": "a branch file (its states are read by the workflow, not selected here)",
+}
+
+#: global attributes that are a long record (JSON, lists, prose): shown by their size only
+_LONG_ATTR = 100
 
 #: image formats :func:`plot_shape` writes
 _FORMATS = (".png", ".pdf")
@@ -409,27 +409,19 @@ def select_shape(
         value is None).
     """
     kind = file_kind(ds)
-    if kind == "curves":
+    if kind in _NO_SELECTION:
         raise ParameterError(
             "FILE",
             ds.encoding.get("source", "dataset"),
-            "is a boundary-curves file: it holds no shapes ('vesicle info' describes it)",
+            f"is {_NO_SELECTION[kind]}: 'vesicle plot' draws a relax, phase or impurity "
+            "file ('vesicle info' describes this one)",
         )
-    if kind == "relax":
-        for name, value in (
-            ("v", v),
-            ("ell", ell),
-            ("r", r),
-            ("init", init),
-            ("time", time),
-            ("c0", c0),
-        ):
-            _refuse(name, value, kind)
-        return _relax_shape(ds)
-    if kind == "impurity":
-        for name, value in (("v", v), ("ell", ell), ("r", r), ("init", init), ("c0", c0)):
-            _refuse(name, value, kind)
-        return _impurity_shape(ds, time)
+    if kind in ("relax", "impurity"):
+        given = {"v": v, "ell": ell, "r": r, "init": init, "time": time, "c0": c0}
+        for name, value in given.items():
+            if not (kind == "impurity" and name == "time"):
+                _refuse(name, value, kind)
+        return _relax_shape(ds) if kind == "relax" else _impurity_shape(ds, time)
     _refuse("time", time, kind)
     _refuse("r" if kind == "rod_phase" else "ell", r if kind == "rod_phase" else ell, kind)
     return _phase_shape(ds, kind, v, ell if kind == "rod_phase" else r, init, c0)
@@ -668,7 +660,63 @@ def describe(ds: xr.Dataset, name: str = "") -> str:
     prov = [f"{k}={ds.attrs[k]}" for k in _PROVENANCE if k in ds.attrs]
     if prov:
         lines.append("made by: " + ", ".join(prov))
+    lines += _attribute_lines(ds)
+    lines += _status_lines(ds, kind)
+    lines += _variable_lines(ds)
     return "\n".join(lines)
+
+
+def _attribute_lines(ds: xr.Dataset) -> list[str]:
+    """The global attributes not on the ``made by`` line, one a line; a long one (a JSON
+    record, a list of files) by its first characters and its length."""
+    lines = []
+    for key, value in ds.attrs.items():
+        if key in _PROVENANCE:
+            continue
+        text = " ".join(str(value).split())
+        if len(text) > _LONG_ATTR:
+            text = f"{text[:60]} ... ({len(text)} characters)"
+        lines.append(f"  {key} = {text}")
+    return ["parameters (global attributes):", *lines] if lines else []
+
+
+def _status_lines(ds: xr.Dataset, kind: str) -> list[str]:
+    """Counts of every status variable (``status``, ``*_status``) that the kind's own lines
+    do not count already: per flag meaning (numeric flags) or per value (text)."""
+    counted = {"status"} if kind in (*_GRID, "boundaries") else set()
+    lines = []
+    for name, var in ds.data_vars.items():
+        if name in counted or not (name == "status" or name.endswith("_status")):
+            continue
+        values = np.asarray(var.values).ravel()
+        if values.dtype.kind in "iuf":
+            meanings = str(var.attrs.get("flag_meanings", "")).split() or list(STATUS_FLAGS)
+            flags = np.atleast_1d(var.attrs.get("flag_values", np.arange(len(meanings))))
+            codes = values.astype(int)
+            parts = [
+                f"{int((codes == f).sum())} {m}"
+                for f, m in zip(flags, meanings)
+                if (codes == f).any()
+            ]
+            other = int((~np.isin(codes, flags[: len(meanings)])).sum())
+            parts += [f"{other} with other codes"] if other else []
+        else:
+            names, counts = np.unique(values.astype(str), return_counts=True)
+            parts = [f"{c} {n if n else '(empty)'}" for n, c in zip(names, counts)]
+        where = ", ".join(var.dims)
+        lines.append(f"{name} of the {values.size} ({where}): " + ", ".join(parts))
+    return lines
+
+
+def _variable_lines(ds: xr.Dataset) -> list[str]:
+    """One line per coordinate and data variable: its dims, units and long name."""
+    lines = ["variables (dims) [units]: long name"]
+    for name, var in [*ds.coords.items(), *ds.data_vars.items()]:
+        dims = f"({', '.join(var.dims)})" if var.dims else "(scalar)"
+        text = f"  {name} {dims} [{var.attrs.get('units', 'no units')}]"
+        text += f": {var.attrs['long_name']}" if var.attrs.get("long_name") else ""
+        lines.append(text + (" (coordinate)" if name in ds.coords else ""))
+    return lines
 
 
 def _describe_branches(ds: xr.Dataset) -> list[str]:
