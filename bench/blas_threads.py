@@ -5,16 +5,15 @@ Runs ``vesicle boundaries rod|ring --v 0.7 --n 120 --json`` with ``VESICLE_THREA
 one core busy, and prints the median wall and CPU time of ``--repeat`` runs of each, with
 the ratio to the one-thread run under the same load.  The eight cases run interleaved
 (one repetition of each in turn), so that a change of the machine's load reaches all of
-them alike.  With ``--write`` the table replaces its section of docs/benchmarks.md.
+them alike.  bench/run_all.py puts the table into docs/benchmarks.md.
 
-    python bench/blas_threads.py [--family rod ring] [--repeat 3] [--write]
+    python bench/blas_threads.py [--family rod ring] [--repeat 3] [--n 120]
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import re
 import resource
 import statistics
 import subprocess
@@ -23,8 +22,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DOC = ROOT / "docs" / "benchmarks.md"
-TITLE = "## BLAS threads (`python bench/blas_threads.py`)"
 VESICLE = [sys.executable, "-m", "vesicle.cli"]
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -65,8 +62,6 @@ def measure(families, repeat: int, v: float, n: int) -> dict:
 
 def table(results: dict, repeat: int, v: float, n: int) -> str:
     lines = [
-        TITLE,
-        "",
         f"`vesicle boundaries FAMILY --v {v:g} --n {n} --json`, medians of {repeat} runs "
         "interleaved; 'busy' is a second process spinning on one core. The ratio is to "
         "the one-thread run under the same load. Load average at the end: "
@@ -86,26 +81,15 @@ def table(results: dict, repeat: int, v: float, n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_section(text: str) -> None:
-    """Replace (or append) this script's section of docs/benchmarks.md."""
-    doc = DOC.read_text()
-    pattern = re.compile(rf"^{re.escape(TITLE)}\n.*?(?=^## |\Z)", re.S | re.M)
-    doc = pattern.sub(text + "\n", doc) if pattern.search(doc) else doc.rstrip() + "\n\n" + text
-    DOC.write_text(doc)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--family", nargs="+", default=["rod", "ring"], choices=["rod", "ring"])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--v", type=float, default=0.7)
     ap.add_argument("--n", type=int, default=120)
-    ap.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = ap.parse_args()
     text = table(measure(args.family, args.repeat, args.v, args.n), args.repeat, args.v, args.n)
     print(text)
-    if args.write:
-        write_section(text)
 
 
 if __name__ == "__main__":
