@@ -74,6 +74,21 @@ DISCRETE = (
 CONTINUOUS = ("late_reduced_volume", "late_phi_max", "max_abs_phi_integral", "max_rel_area_error")
 
 
+#: modules the reference imports, by their names before the split into layers
+_MOVED = {
+    "dynamics": "vesicle.model.dynamics",
+    "gauge": "vesicle.model.gauge",
+    "io": "vesicle.model.datasets",
+    "geometry": "vesicle.model.geometry",
+    "jacobian": "vesicle.numerics.jacobian",
+    "operators": "vesicle.model.operators",
+    "shapes": "vesicle.model.shapes",
+    "spectra": "vesicle.impurities.spectra",
+    "stability": "vesicle.impurities.linear_theory",
+    "units": "vesicle.model.units",
+}
+
+
 def load_reference(rev: str):
     """vesicle.impurities as of commit ``rev``, as the module ``vesicle._impurities_ref``."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -86,6 +101,11 @@ def load_reference(rev: str):
     path = os.path.join(tempfile.mkdtemp(), "impurities_ref.py")
     with open(path, "w") as fh:
         fh.write(src)
+    # the reference imports its siblings by their names before the package was split into
+    # layers (``from .geometry import ...``): the same modules of today, under those names
+    for old, new in _MOVED.items():
+        if importlib.util.find_spec(f"vesicle.{old}") is None:
+            sys.modules[f"vesicle.{old}"] = importlib.import_module(new)
     spec = importlib.util.spec_from_file_location("vesicle._impurities_ref", path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = mod

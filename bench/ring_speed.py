@@ -87,7 +87,11 @@ def jobs(configfile: str) -> list[dict]:
 def child(spec: dict) -> dict:
     """Run one job in this process; its CPU and wall seconds and what it computed."""
     import vesicle
-    from vesicle.filaments.ring import branches as ring_branches
+
+    try:
+        from vesicle.filaments.ring import branches as ring_branches
+    except ImportError:  # a revision before the package was split into layers
+        from vesicle import ring_branches
 
     kw = {"model": spec["model"]} if spec["model"] != "pinned" else {}
     t0, w0 = time.process_time(), time.perf_counter()
