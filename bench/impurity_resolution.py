@@ -104,7 +104,7 @@ def main(argv=None) -> int:
             for r in runs:
                 f = r["frames"].get(k) or next(iter(r["frames"].values()))
                 cells.append(
-                    f"dom {f['domains']:2d} l {f['mode']:2d} E {f['energy']:+.5f} "
+                    f"dom {f['domains']:2d} l {f['mode']:2d} F {f['free_energy']:+.5f} "
                     f"d {f['pole_distance']:.4f}"
                 )
             print(f"  {k:>8s} " + " ".join(f"{c:>40s}" for c in cells))

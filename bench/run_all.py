@@ -207,10 +207,17 @@ def _git(*args: str) -> str:
     return out.stdout.strip() if out.returncode == 0 else ""
 
 
-def commit() -> str:
-    """``abc1234 (clean tree)`` or ``abc1234 (dirty tree: 3 tracked files differ)``."""
+def commit(written: Path | None = None) -> str:
+    """``abc1234 (clean tree)`` or ``abc1234 (dirty tree: 3 tracked files differ)``; the
+    file this run writes (``written``) does not count."""
     head = _git("rev-parse", "--short", "HEAD") or "unknown"
-    changed = _git("status", "--porcelain", "--untracked-files=no").splitlines()
+    inside = written is not None and written.resolve().is_relative_to(ROOT)
+    skip = written.resolve().relative_to(ROOT).as_posix() if inside else None
+    changed = [
+        line
+        for line in _git("status", "--porcelain", "--untracked-files=no").splitlines()
+        if line[3:] != skip
+    ]
     if not changed:
         return f"{head} (clean tree)"
     return f"{head} (dirty tree: {len(changed)} tracked files differ from it)"
@@ -280,7 +287,7 @@ def run(command: tuple[str, ...], tmp: Path, timeout: float | None) -> Outcome:
     return Outcome(shown(command), status, time.perf_counter() - t0, out, err)
 
 
-def section(b: Bench, mode: str, tmp: Path, timeout: float | None) -> str:
+def section(b: Bench, mode: str, tmp: Path, timeout: float | None, out: Path) -> str:
     """Run the commands of ``b`` (a failed one stops the rest of this script) and return
     its Markdown section."""
     lines = [MARK.format(b.script), f"## {b.title}", ""]
@@ -290,7 +297,7 @@ def section(b: Bench, mode: str, tmp: Path, timeout: float | None) -> str:
     when = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     lines += [
         f"- script: `bench/{b.script}`, {mode} run (`python bench/run_all.py --{mode}`)",
-        f"- commit: {commit()}",
+        f"- commit: {commit(out)}",
         f"- date: {when}",
         f"- machine: {machine()}",
     ]
@@ -341,8 +348,7 @@ tens of per cent from one run to the next, so the ratios measured side by side i
 script, not the seconds, are the figures to read. Convergence in N of the filament
 problems is in [docs/rod.md](rod.md) and [docs/ring.md](ring.md), of the impurity runs in
 [docs/impurities.md](impurities.md); the wall time and memory of every job of a run of
-config/paper.yaml are in [docs/benchmarks/paper_resources.tsv](benchmarks/paper_resources.tsv)
-(`bench/resources.py`).
+config/paper.yaml are in the table docs/benchmarks/paper_resources.tsv (`bench/resources.py`).
 """
 
 
@@ -406,7 +412,7 @@ def main(argv=None) -> int:
         for b in BENCHES:
             if b.script not in chosen:
                 continue
-            sections[b.script] = section(b, mode, Path(tmp), timeout)
+            sections[b.script] = section(b, mode, Path(tmp), timeout, args.out)
             if "(FAILED)" in sections[b.script]:
                 failed.append(b.script)
             args.out.parent.mkdir(parents=True, exist_ok=True)
