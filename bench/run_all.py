@@ -216,7 +216,7 @@ def commit(written: Path | None = None) -> str:
     changed = [
         line
         for line in _git("status", "--porcelain", "--untracked-files=no").splitlines()
-        if line[3:] != skip
+        if line.split(maxsplit=1)[-1] != skip
     ]
     if not changed:
         return f"{head} (clean tree)"
