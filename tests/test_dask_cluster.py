@@ -123,7 +123,10 @@ def test_a_malformed_address_names_the_key():
 
 
 def test_a_scheduler_without_workers_fails_within_the_worker_timeout(scheduler):
+    import dask
+
     address, _ = scheduler
+    before = dask.config.get("scheduler", None)
     t0 = time.monotonic()
     with pytest.raises(SchedulerError) as err:
         list(
@@ -136,16 +139,23 @@ def test_a_scheduler_without_workers_fails_within_the_worker_timeout(scheduler):
     assert address in message and "dask.worker_timeout" in message
     assert "two" in message and "three" in message and "\n" not in message
     assert 1.0 <= elapsed < 60  # 1 s asked, plus the client's set-up on a loaded machine
+    assert dask.config.get("scheduler", None) == before
 
 
 def test_results_come_with_their_index(scheduler):
+    import dask
+
     address, add_worker = scheduler
     add_worker()
+    before = dask.config.get("scheduler", None)
     got = {
         i: r
         for i, r, _ in dask_cluster.run_tasks(math.factorial, [2, 3, 4], ["a", "b", "c"], address)
     }
     assert got == {0: 2, 1: 6, 2: 24}
+    # the job's client is not made the process's default scheduler: xarray and dask code
+    # that runs after it in the same process computes as before
+    assert dask.config.get("scheduler", None) == before
 
 
 def test_the_workflow_defaults_are_the_modules():
