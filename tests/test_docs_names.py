@@ -550,7 +550,8 @@ def _options(parser) -> set[str]:
 
 
 _COMMAND = re.compile(
-    r"(?:^|[\s`(])(?:\.venv/bin/)?(?:vesicle|python -m vesicle\.cli)\s+([a-z]+)\b([^`\n#]*)"
+    r"(?:^|[\s`(])(?:\.venv/bin/)?(?:vesicle|python -m vesicle\.cli)\s+"
+    r"([a-z][a-z-]*[a-z])\b([^`\n#]*)"
 )
 
 
