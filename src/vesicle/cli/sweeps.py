@@ -69,7 +69,6 @@ def _add_common(p) -> None:
 
 def sweep(args) -> dict:
     """``vesicle sweep``: the grid dataset of the branch files of every --v and --c0."""
-    from vesicle.model.datasets import write_netcdf
     from vesicle.pipeline.sweep import sweep as run_sweep
 
     ds = run_sweep(
@@ -86,14 +85,11 @@ def sweep(args) -> dict:
         ring_model=args.ring_model,
         c0=args.c0,
     )
-    ds.attrs["command"] = json.dumps(list(sys.argv))
-    write_netcdf(ds, args.out)
-    return _summary(ds, args.out)
+    return _written(ds, args.out)
 
 
 def located_boundaries(args) -> dict:
     """``vesicle located-boundaries``: the boundaries located at every --v, into one file."""
-    from vesicle.model.datasets import write_netcdf
     from vesicle.pipeline.located_boundaries import boundary_curves
 
     ds = boundary_curves(
@@ -104,13 +100,16 @@ def located_boundaries(args) -> dict:
         max_wall=args.max_wall,
         ring_model=args.ring_model,
     )
+    return _written(ds, args.out)
+
+
+def _written(ds, out: str) -> dict:
+    """Write ``ds`` to ``out`` with the command line as an attribute; the file written and
+    the count of each status over its points."""
+    from vesicle.model.datasets import write_netcdf
+
     ds.attrs["command"] = json.dumps(list(sys.argv))
-    write_netcdf(ds, args.out)
-    return _summary(ds, args.out)
-
-
-def _summary(ds, out: str) -> dict:
-    """The file written and the count of each status over its points."""
+    write_netcdf(ds, out)
     status = ds["status"]
     meanings = str(status.attrs.get("flag_meanings", "")).split()
     codes, counts = np.unique(status.values, return_counts=True)
