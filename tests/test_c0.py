@@ -442,6 +442,26 @@ def test_c0_changes_the_impurity_run(capsys, tmp_path):
     assert abs(moved["p2"] - base["p2"]) > 1e-3 * abs(base["p2"])
 
 
+def test_c0_changes_the_sweep(capsys, tmp_path):
+    """``vesicle sweep --c0``: the grid's energies at c0 = 1 differ from those at c0 = 0
+    at every converged point, and the file holds the c0 asked for."""
+    import xarray as xr
+
+    energies = []
+    for c0 in ("0", "1"):
+        out = tmp_path / f"rod_c0_{c0}.nc"
+        argv = ["sweep", "rod", "--v", "0.7", "--grid", "3:4:1", "--n", "24", "--c0", c0]
+        assert cli.main([*argv, "--out", str(out), "--json"]) == 0
+        capsys.readouterr()
+        with xr.open_dataset(out) as ds:
+            assert ds["c0"].values.tolist() == [float(c0)]
+            energies.append(ds["energy"].values.copy())
+    a, b = energies
+    ok = np.isfinite(a) & np.isfinite(b)
+    assert ok.any()
+    assert np.all(np.abs(a[ok] - b[ok]) > 1e-6)
+
+
 def test_every_command_with_c0_is_walked():
     """Every subcommand that takes --c0 is in the walk above (a new one must be added)."""
     parser = cli.build_parser()
@@ -453,7 +473,7 @@ def test_every_command_with_c0_is_walked():
     }
     # plot's --c0 selects one of the c0 a phase dataset holds: the shape and energy drawn
     # are that c0's (tests/test_c0_axis.py, test_vesicle_plot_draws_the_c0_asked_for)
-    walked = {case.split()[0] for case in WALK} | {"impurity", "plot"}
+    walked = {case.split()[0] for case in WALK} | {"impurity", "plot", "sweep"}
     assert with_c0 == walked
 
 
