@@ -338,9 +338,10 @@ def section(b: Bench, mode: str, tmp: Path, timeout: float | None, out: Path) ->
 
 HEAD = """# Benchmarks
 
-Written by `python bench/run_all.py --{mode}` (do not edit by hand: rerun it). Each
-section is one script of bench/: the commands it ran, the commit, the date, the machine
-and its load when the script started, and the script's own output, verbatim. `--quick`
+Written by `python bench/run_all.py --quick|--full [--only SCRIPT]` (do not edit by hand:
+rerun it). Each section is one script of bench/, with the mode it ran in, the commands,
+the commit, the date, the machine and its load when the script started, and the script's
+own output, verbatim. `--quick`
 runs every script at its smallest setting (a few N, one repetition: the orders and ratios
 are those of coarse grids), `--full` at the settings the scripts default to
 (`python bench/run_all.py --list` prints both). The machine is shared: timings vary by
