@@ -418,7 +418,7 @@ def main(argv=None) -> int:
                 failed.append(b.script)
             args.out.parent.mkdir(parents=True, exist_ok=True)
             body = [sections[x.script] for x in BENCHES if x.script in sections]
-            args.out.write_text(HEAD.format(mode=mode) + "\n" + "\n".join(body))
+            args.out.write_text(HEAD + "\n" + "\n".join(body))
     print(f"wrote {args.out}" + (f"; failed: {', '.join(failed)}" if failed else ""))
     return 0
 

@@ -339,7 +339,11 @@ def test_stability_json(capsys):
             ["sweep", "ring", "--v", "0.7", "--grid", "1", "--workers", "0", "--out", "x"],
             "--workers",
         ),
+        (["sweep", "rod", "--v", "0.7", "--grid", "3,2", "--out", "x.nc"], "--grid"),
+        (["sweep", "rod", "--v", "0.7", "0.7", "--grid", "3", "--out", "x.nc"], "--v"),
+        (["sweep", "ring", "--v", "0.7", "--grid", "1", "--c0", "1", "1", "--out", "x"], "--c0"),
         (["located-boundaries", "ring", "--v", "0.7", "0", "--out", "x.nc"], "--v"),
+        (["located-boundaries", "ring", "--v", "0.7", "0.7", "--out", "x.nc"], "--v"),
         (
             ["located-boundaries", "rod", "--v", "0.7", "--max-wall", "-1", "--out", "x"],
             "--max-wall",
@@ -359,17 +363,26 @@ def test_sweep_commands_refuse_bad_flags(args, flag, capsys, tmp_path):
 
 def test_sweep_command_writes_the_library_sweep(tmp_path, capsys):
     """``vesicle sweep`` writes the grid dataset of vesicle.pipeline.sweep.sweep for the
-    same arguments, and prints the file and its status counts."""
+    same arguments (statuses and energies), records its own command line, and prints the
+    file and its status counts."""
     import xarray as xr
 
+    from vesicle.model.datasets import STATUS_FLAGS
     from vesicle.pipeline.sweep import sweep
 
     out = tmp_path / "rod.nc"
     args = ["sweep", "rod", "--v", "0.7", "--grid", "3:4:1", "--n", "24", "--out", str(out)]
     assert main([*args, "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
+    want = sweep("rod", [0.7], {"start": 3.0, "stop": 4.0, "step": 1.0}, n=24, c0=[0.0])
     with xr.open_dataset(out) as got:
-        assert summary["out"] == str(out) and summary["points"] == got["status"].size
-        want = sweep("rod", [0.7], {"start": 3.0, "stop": 4.0, "step": 1.0}, n=24, c0=[0.0])
-        np.testing.assert_allclose(got["energy"].values, want["energy"].values, rtol=1e-10)
-        assert sum(summary["status"].values()) == got["status"].size
+        status = got["status"].values
+        assert (status == STATUS_FLAGS.index("converged")).any()
+        np.testing.assert_array_equal(status, want["status"].values)
+        ok = np.isfinite(want["energy"].values)
+        assert ok.any()
+        np.testing.assert_allclose(got["energy"].values[ok], want["energy"].values[ok], rtol=1e-10)
+        assert json.loads(got.attrs["command"]) == ["vesicle", *args, "--json"]
+    codes, counts = np.unique(status, return_counts=True)
+    assert summary["out"] == str(out)
+    assert summary["status"] == {STATUS_FLAGS[c]: int(k) for c, k in zip(codes, counts)}

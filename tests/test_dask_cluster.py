@@ -34,6 +34,14 @@ def _square(x):
     return x * x
 
 
+def _no_default_client() -> bool:
+    """No dask.distributed client is the process's default scheduler."""
+    import dask
+    from distributed.client import _get_global_client
+
+    return dask.config.get("scheduler", None) is None and _get_global_client() is None
+
+
 def _start(args, scheduler_file=None, wait=120.0):
     """A dask scheduler or worker as its own process (its event loop is not a thread of
     the test process, which a loaded machine may start too late for an in-process
@@ -114,7 +122,10 @@ def test_an_unreachable_scheduler_fails_within_the_connect_timeout():
     assert address in message and "dask.scheduler_address" in message
     assert "dask.connect_timeout" in message and "\n" not in message
     assert isinstance(err.value, RunError)
-    assert elapsed < 60  # 1 s asked, plus the client's set-up on a loaded machine
+    # 1 s asked, plus the client's set-up on a loaded machine; below the default's 30 s
+    assert elapsed < dask_cluster.CONNECT_TIMEOUT
+    # a failed connect leaves no default scheduler behind
+    assert _no_default_client()
 
 
 def test_a_malformed_address_names_the_key():
@@ -123,10 +134,7 @@ def test_a_malformed_address_names_the_key():
 
 
 def test_a_scheduler_without_workers_fails_within_the_worker_timeout(scheduler):
-    import dask
-
     address, _ = scheduler
-    before = dask.config.get("scheduler", None)
     t0 = time.monotonic()
     with pytest.raises(SchedulerError) as err:
         list(
@@ -139,23 +147,22 @@ def test_a_scheduler_without_workers_fails_within_the_worker_timeout(scheduler):
     assert address in message and "dask.worker_timeout" in message
     assert "two" in message and "three" in message and "\n" not in message
     assert 1.0 <= elapsed < 60  # 1 s asked, plus the client's set-up on a loaded machine
-    assert dask.config.get("scheduler", None) == before
+    assert _no_default_client()
 
 
 def test_results_come_with_their_index(scheduler):
-    import dask
-
     address, add_worker = scheduler
     add_worker()
-    before = dask.config.get("scheduler", None)
-    got = {
-        i: r
-        for i, r, _ in dask_cluster.run_tasks(math.factorial, [2, 3, 4], ["a", "b", "c"], address)
-    }
+    assert _no_default_client()
+    tasks = dask_cluster.run_tasks(math.factorial, [2, 3, 4], ["a", "b", "c"], address)
+    first = next(tasks)
+    # while the job's client is open (between two results, where a job writes what it
+    # got) it is not the process's default scheduler: xarray and dask code there computes
+    # as it would without the cluster
+    assert _no_default_client()
+    got = dict(r[:2] for r in [first, *tasks])
     assert got == {0: 2, 1: 6, 2: 24}
-    # the job's client is not made the process's default scheduler: xarray and dask code
-    # that runs after it in the same process computes as before
-    assert dask.config.get("scheduler", None) == before
+    assert _no_default_client()
 
 
 def test_the_workflow_defaults_are_the_modules():

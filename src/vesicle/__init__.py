@@ -42,7 +42,7 @@ _API = {
     "ImpurityParams": "vesicle.impurities",
     "simulate": "vesicle.impurities",
     # reading the pipeline's results
-    "at_c0": "vesicle.pipeline.sweep",
+    "at_c0": "vesicle.pipeline.phase_diagram",
     # bad input
     "ParameterError": "vesicle.errors",
 }
@@ -52,9 +52,14 @@ __all__ = ["__version__", *sorted(_API)]
 
 def __getattr__(name: str):
     if name == "__version__":
-        from vesicle.model.datasets import package_version
+        from importlib.metadata import PackageNotFoundError, version
 
-        return package_version()
+        try:
+            value = version("vesicle")
+        except PackageNotFoundError:
+            value = "unknown"
+        globals()[name] = value
+        return value
     if name in _API:
         value = getattr(importlib.import_module(_API[name]), name)
         globals()[name] = value

@@ -269,22 +269,30 @@ def check_curves(args) -> None:
 
 
 def _grid_values(text: str):
-    """The --grid of ``vesicle sweep``: ``start:stop:step`` or a comma-separated list."""
+    """The --grid of ``vesicle sweep``: ``start:stop:step`` or a comma-separated list,
+    checked as the sweep reads it (:func:`vesicle.pipeline.branch_jobs.grid_from_spec`)."""
+    from vesicle.pipeline.branch_jobs import grid_from_spec
+
     try:
         if ":" in text:
             start, stop, step = (float(x) for x in text.split(":"))
-            values = {"start": start, "stop": stop, "step": step}
-            ok = all(map(math.isfinite, (start, stop, step))) and step > 0 and stop >= start
+            spec = {"start": start, "stop": stop, "step": step}
         else:
-            values = [float(x) for x in text.split(",")]
-            ok = bool(values) and all(map(math.isfinite, values))
-    except ValueError:
-        ok = False
-    if not ok:
+            spec = [float(x) for x in text.split(",")]
+        grid_from_spec(spec)
+    except ValueError as exc:
         raise ParameterError(
-            "--grid", text, "start:stop:step with step > 0 and stop >= start, or a list a,b,c"
-        )
-    return values
+            "--grid",
+            text,
+            f"start:stop:step with step > 0 and stop >= start, or a list "
+            f"a,b,c increasing strictly ({exc})",
+        ) from None
+    return spec
+
+
+def _distinct(flag: str, values) -> None:
+    if len(set(values)) < len(values):
+        raise ParameterError(flag, list(values), "must not repeat a value")
 
 
 def check_sweeps(args) -> None:
@@ -292,15 +300,17 @@ def check_sweeps(args) -> None:
     budget, the ring model; ``sweep`` also its grid, inits, c0 and workers."""
     for v in args.v:
         within("--v", v, 0.0, 1.0, lo_open=True, note=" (reduced volume V/(4 pi R0^3/3))")
+    _distinct("--v", args.v)
     int_within("--n", args.n, *_N_RANGE, even=True, note=" (a node sits on the equator)")
     within("--tol", args.tol, 0.0, 1.0, lo_open=True)
     within("--max-wall", args.max_wall, 0.0, None, lo_open=True, note=" (seconds)")
     _check_ring_model(args, args.family)
     if args.command != "sweep":
         return
-    args.grid_values = _grid_values(args.grid)
+    _grid_values(args.grid)
     for c0 in args.c0:
         within("--c0", c0, -_C0_MAX, _C0_MAX)
+    _distinct("--c0", args.c0)
     int_within("--workers", args.workers, 1)
     inits = FAMILIES[args.family].inits
     for init in args.inits or ():
@@ -391,6 +401,21 @@ FLAGS = {
         "branches": ("--branches",),
         "grid": ("--grid",),
     },
+}
+#: the sweep commands' (the same names as their flags)
+FLAGS["sweep"] = FLAGS["located-boundaries"] = {
+    "v": ("--v",),
+    "vs": ("--v",),
+    "c0": ("--c0",),
+    "N": ("--n",),
+    "n": ("--n",),
+    "tol": ("--tol",),
+    "max_wall": ("--max-wall",),
+    "ring_model": ("--ring-model",),
+    "model": ("--ring-model",),
+    "grid": ("--grid",),
+    "inits": ("--inits",),
+    "workers": ("--workers",),
 }
 
 

@@ -13,8 +13,8 @@ plot       draw a stored shape: a ``relax --out`` file, one point of a phase dat
            are taken and named) or one frame of an impurity run (``--time``), as the
            meridian coloured by the mean curvature (by phi for an impurity run) beside the
            surface of revolution, into ``--out F.png`` or ``F.pdf``
-info       what a result file holds: its kind, dims, grid ranges, status counts and
-           provenance, in a few lines
+info       what a result file holds: its kind, dims, grid ranges, every attribute, the
+           status counts and every variable with its units
 boundaries ``boundaries ring``: the phase boundaries of the ring at one reduced volume,
            located on the whole branches (r_c, the folds, the zeros of the force, the
            stability changes; :mod:`vesicle.filaments.phase_boundaries`)
@@ -23,6 +23,11 @@ branch     ``branch ring``: the special points along one whole branch (``--out``
 curves     ``curves rod|ring``: the boundaries of Fig. 2b or 3c as curves in v, traced by
            two-parameter continuation from one located point each
            (:mod:`vesicle.pipeline.traced_boundaries`; ``--out`` stores them as netCDF)
+sweep      ``sweep rod|ring``: the grid dataset of several v (and c0), read from one
+           branch computation per v, into ``--out`` (:mod:`vesicle.pipeline.sweep`)
+located-boundaries
+           the phase boundaries located at several v, into ``--out``
+           (:mod:`vesicle.pipeline.located_boundaries`)
 
 The computations run with one BLAS/OpenMP thread unless ``VESICLE_THREADS`` says otherwise
 (:mod:`vesicle.numerics.threads`).  Bad input prints one line naming the flag as typed (``--rod``,
@@ -34,7 +39,8 @@ its parameter came from.
 This module holds the parser of all subcommands (each added by the module that runs it:
 :mod:`vesicle.cli.relax` relax and limits, :mod:`vesicle.cli.impurities` stability and
 impurity, :mod:`vesicle.cli.show` plot and info, :mod:`vesicle.cli.filaments` boundaries,
-branch and curves), the dispatch from a subcommand to its checks and its function, and the
+branch and curves, :mod:`vesicle.cli.sweeps` sweep and located-boundaries), the dispatch
+from a subcommand to its checks and its function, and the
 printing of a result (one JSON object with ``--json``).  The command line only parses,
 checks and calls: the computations are in the library, the drawing and the summaries in
 :mod:`vesicle.viewer`.
@@ -141,6 +147,7 @@ def main(argv=None) -> int:
     """Run ``vesicle`` on ``argv`` (default the command line); the exit status (2: bad input)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
         CHECKS.get(args.command, lambda _: None)(args)
         with limits():

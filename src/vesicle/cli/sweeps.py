@@ -12,11 +12,12 @@ checked in :mod:`vesicle.cli.checks`.
 from __future__ import annotations
 
 import json
+import logging
 import sys
 
 import numpy as np
 
-from vesicle.cli.checks import integer, number
+from vesicle.cli.checks import _grid_values, integer, number
 from vesicle.pipeline.families import FILAMENTS
 
 __all__ = ["add_parsers", "located_boundaries", "sweep"]
@@ -68,13 +69,15 @@ def _add_common(p) -> None:
 
 
 def sweep(args) -> dict:
-    """``vesicle sweep``: the grid dataset of the branch files of every --v and --c0."""
+    """``vesicle sweep``: the grid dataset of the branch files of every --v and --c0 (the
+    branch jobs' progress logged to stderr)."""
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     from vesicle.pipeline.sweep import sweep as run_sweep
 
     ds = run_sweep(
         args.family,
         args.v,
-        args.grid_values,
+        _grid_values(args.grid),
         args.inits,
         n=args.n,
         tol=args.tol,
@@ -85,11 +88,14 @@ def sweep(args) -> dict:
         ring_model=args.ring_model,
         c0=args.c0,
     )
-    return _written(ds, args.out)
+    return _written(ds, args)
 
 
 def located_boundaries(args) -> dict:
-    """``vesicle located-boundaries``: the boundaries located at every --v, into one file."""
+    """``vesicle located-boundaries``: the boundaries located at every --v, into one file
+    (a v whose branch computation fails is recorded with status ``failed`` and its message,
+    and counted in the summary; the command's exit status stays 0)."""
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     from vesicle.pipeline.located_boundaries import boundary_curves
 
     ds = boundary_curves(
@@ -100,15 +106,16 @@ def located_boundaries(args) -> dict:
         max_wall=args.max_wall,
         ring_model=args.ring_model,
     )
-    return _written(ds, args.out)
+    return _written(ds, args)
 
 
-def _written(ds, out: str) -> dict:
-    """Write ``ds`` to ``out`` with the command line as an attribute; the file written and
-    the count of each status over its points."""
+def _written(ds, args) -> dict:
+    """Write ``ds`` to ``--out`` with the command line as an attribute; the file written
+    and the count of each status over its points."""
     from vesicle.model.datasets import write_netcdf
 
-    ds.attrs["command"] = json.dumps(list(sys.argv))
+    out = args.out
+    ds.attrs["command"] = json.dumps(["vesicle", *getattr(args, "argv", sys.argv[1:])])
     write_netcdf(ds, out)
     status = ds["status"]
     meanings = str(status.attrs.get("flag_meanings", "")).split()

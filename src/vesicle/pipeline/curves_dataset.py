@@ -14,6 +14,7 @@ after v are named after c0.  :func:`to_json` is the JSON of ``vesicle curves --j
 
 from __future__ import annotations
 
+import logging
 import math
 import re
 
@@ -25,7 +26,9 @@ from vesicle.model.variables import var
 from vesicle.pipeline.curve_tracing import _Piece
 from vesicle.pipeline.families import FAMILIES
 
-__all__ = ["to_json"]
+__all__ = ["to_json", "write_curves_file"]
+
+log = logging.getLogger(__name__)
 
 
 def _scalars(states) -> tuple[float, float, float]:
@@ -294,7 +297,6 @@ def write_curves_file(ds: xr.Dataset, path, job: dict, branch_files) -> None:
     job and its branch files as attributes, and log one line per boundary (its points,
     time, ends and fallback) and the job's wall time."""
     import json
-    import logging
 
     from vesicle.model.datasets import write_netcdf
 
@@ -302,7 +304,7 @@ def write_curves_file(ds: xr.Dataset, path, job: dict, branch_files) -> None:
     ds.attrs["branch_files"] = json.dumps([str(p) for p in branch_files])
     write_netcdf(ds, path)
     for i, name in enumerate(ds["boundary"].values):
-        logging.info(
+        log.info(
             "%s: %d points, %.2f s; ends: %s | %s; fallback: %s",
             name,
             int(ds["curve_points"].values[i]),
@@ -311,4 +313,4 @@ def write_curves_file(ds: xr.Dataset, path, job: dict, branch_files) -> None:
             ds["upper_end_reason"].values[i],
             ds["curve_fallback"].values[i],
         )
-    logging.info("wall time %.1f s", float(ds.attrs["wall_time_total"]))
+    log.info("wall time %.1f s", float(ds.attrs["wall_time_total"]))

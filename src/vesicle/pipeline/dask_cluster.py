@@ -42,13 +42,14 @@ _KEY = "config key dask.scheduler_address"
 def connect(address: str, connect_timeout: float = CONNECT_TIMEOUT):
     """A :class:`distributed.Client` of the scheduler at ``address``, or
     :class:`SchedulerError` within ``connect_timeout`` seconds.  The client is not made
-    the process's default scheduler: dask and xarray code run after the job in the same
-    process computes as before."""
+    the process's default scheduler (:func:`run_tasks` makes it current only while it
+    waits), so that dask and xarray code elsewhere in the process computes as before, also
+    after a connect that failed."""
     from distributed import Client
 
     try:
         return Client(address, timeout=connect_timeout, set_as_default=False)
-    except (OSError, TimeoutError) as exc:
+    except OSError as exc:  # TimeoutError included
         raise SchedulerError(
             f"the dask.distributed scheduler {address} ({_KEY}) did not answer within "
             f"{connect_timeout:g} s (dask.connect_timeout): {_first_line(exc)}"
@@ -58,18 +59,6 @@ def connect(address: str, connect_timeout: float = CONNECT_TIMEOUT):
             f"the dask.distributed scheduler address {address!r} ({_KEY}) is not valid: "
             f"{_first_line(exc)}"
         ) from None
-
-
-def _first_done(pending: set, timeout: float) -> tuple[set, set]:
-    """(the futures of ``pending`` that are done, the others) once one is done or after
-    ``timeout`` seconds: read from the futures' own client, which is not the process's
-    default (:func:`connect`), so that the job leaves dask's global scheduler alone."""
-    deadline = time.monotonic() + timeout
-    while True:
-        done = {f for f in pending if f.done()}
-        if done or time.monotonic() >= deadline:
-            return done, pending - done
-        time.sleep(0.02)
 
 
 def _first_line(exc: BaseException) -> str:
@@ -111,6 +100,8 @@ def run_tasks(
     ``(index, result, note)`` in the order the tasks finish, ``note`` empty or telling
     that the task was redone after the loss of a worker.  Raises :class:`SchedulerError`
     as the module's docstring says."""
+    from distributed import wait
+
     with connect(address, connect_timeout) as client:
         log.info("dask.distributed client: %s (dashboard %s)", address, client.dashboard_link)
         futures = client.map(fn, args, pure=False, **kwargs)
@@ -122,7 +113,16 @@ def run_tasks(
         suspicious: dict = {}  # task key -> workers lost under it, as last counted
         idle_since = None
         while pending:
-            done, pending = _first_done(pending, POLL)
+            try:
+                with client.as_current():  # current only for the wait (connect)
+                    done, pending = wait(pending, timeout=POLL, return_when="FIRST_COMPLETED")
+            except TimeoutError:
+                done = set()
+            except Exception as exc:  # the futures were cancelled: the scheduler is gone
+                raise SchedulerError(
+                    f"lost the dask.distributed scheduler {address} ({_KEY}) with "
+                    f"{len(pending)} task(s) unfinished: {_first_line(exc)}"
+                ) from None
             for fut in done:
                 i = index[fut.key]
                 try:

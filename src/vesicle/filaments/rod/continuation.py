@@ -253,25 +253,6 @@ def first_branch_point(sym) -> SpecialPoint | None:
     return None
 
 
-def _full_point(sym: _RodSystem, full: _RodSystem, p: Point) -> Point:
-    """A point of the symmetric system lifted into the whole space (x, tangent, F_x)."""
-    x = full.pack(*sym.unpack(p.x))
-    t_x = sym.lift(p.tangent[:-1])
-    tangent = np.append(t_x, p.tangent[-1])
-    jac, f_lam = full.system.linearise(x, p.lam)
-    return Point(
-        x=x,
-        lam=p.lam,
-        tangent=tangent,
-        row=np.append(full.x_weight**2 * t_x, tangent[-1]),
-        jac=jac,
-        f_lam=f_lam,
-        orientation=p.orientation,
-        newton=0,
-        s=0.0,
-    )
-
-
 def one_tube_run(
     sym: _RodSystem,
     at: SpecialPoint,
@@ -296,7 +277,7 @@ def one_tube_run(
     full = _RodSystem(sym.problem, sym.n, sym.tol, sym.gauge, sector="full")
     full.stability_on = stability and specials
     full.deadline = time.perf_counter() + max_wall
-    p = _full_point(sym, full, at.point)
+    p = full.lift_point(sym, at.point)
     phi = null_vector(p.jac, full.qy_anti, full.qe_anti)
     settings = full.settings(
         lam_min=float(ell_min),
