@@ -287,13 +287,13 @@ def run(command: tuple[str, ...], tmp: Path, timeout: float | None) -> Outcome:
     return Outcome(shown(command), status, time.perf_counter() - t0, out, err)
 
 
-def section(b: Bench, mode: str, tmp: Path, timeout: float | None, out: Path) -> str:
+def section(b: Bench, mode: str, tmp: Path, timeout: float | None, out: Path) -> tuple[str, bool]:
     """Run the commands of ``b`` (a failed one stops the rest of this script) and return
-    its Markdown section."""
+    its Markdown section and whether every command succeeded."""
     lines = [MARK.format(b.script), f"## {b.title}", ""]
     if b.not_run:
         lines += [f"`bench/{b.script}` is not run by bench/run_all.py: {b.not_run}.", ""]
-        return "\n".join(lines)
+        return "\n".join(lines), True
     when = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     lines += [
         f"- script: `bench/{b.script}`, {mode} run (`python bench/run_all.py --{mode}`)",
@@ -333,7 +333,7 @@ def section(b: Bench, mode: str, tmp: Path, timeout: float | None, out: Path) ->
     if skipped:
         lines += ["", f"({skipped} later command(s) of this script not run.)"]
     lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines), all(o.status == 0 for o in outcomes)
 
 
 HEAD = """# Benchmarks
@@ -413,14 +413,14 @@ def main(argv=None) -> int:
         for b in BENCHES:
             if b.script not in chosen:
                 continue
-            sections[b.script] = section(b, mode, Path(tmp), timeout, args.out)
-            if "(FAILED)" in sections[b.script]:
+            sections[b.script], ok = section(b, mode, Path(tmp), timeout, args.out)
+            if not ok:
                 failed.append(b.script)
             args.out.parent.mkdir(parents=True, exist_ok=True)
             body = [sections[x.script] for x in BENCHES if x.script in sections]
             args.out.write_text(HEAD + "\n" + "\n".join(body))
     print(f"wrote {args.out}" + (f"; failed: {', '.join(failed)}" if failed else ""))
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

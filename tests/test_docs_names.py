@@ -52,7 +52,7 @@ def _short_names() -> dict[str, tuple[str, ...]]:
         rel = p.relative_to(SRC).with_suffix("").parts
         if rel[-1] == "__init__":
             rel = rel[:-1]
-        if rel:
+        if rel and rel[-1] != "__main__":  # runs the command line when imported
             out.setdefault(rel[-1], []).append(".".join(rel))
     return {k: tuple(v) for k, v in out.items()}
 
